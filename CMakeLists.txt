@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(cfn_racing VERSION 0.1.0 LANGUAGES C CXX ASM)
+
+# Two worlds share this tree:
+#  - CFN_TARGET=host      : firmware core + shared (freestanding rules) and the host simulator.
+#  - CFN_TARGET=cortex-m7 : only the freestanding parts, cross-compiled, tested under QEMU.
+set(CFN_TARGET "host" CACHE STRING "host or cortex-m7")
+set_property(CACHE CFN_TARGET PROPERTY STRINGS host cortex-m7)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(CFN_ASAN "This build runs under AddressSanitizer and UBSan" OFF)
+enable_testing()
+if(NOT CFN_TARGET STREQUAL "cortex-m7")
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+include(cmake/Firmware.cmake)
+
+# Freestanding parts: built for both targets.
+add_subdirectory(shared)
+add_subdirectory(firmware/core)
+
+if(CFN_TARGET STREQUAL "cortex-m7")
+  include(toolchain/CortexM7Test.cmake)
+  add_subdirectory(firmware/platform/cortex_m)
+  add_subdirectory(tests)
+else()
+  include(cmake/Host.cmake)
+  foreach(dir transport host_sim/world host_sim/physics host_sim/render host_sim/learn
+              host_sim/bridge host_sim/eval firmware/platform/posix tools)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+      add_subdirectory(${dir})
+    endif()
+  endforeach()
+  add_subdirectory(tests)
+endif()
