@@ -1,3 +1,9 @@
+foreach(dir export)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+
 # The `cfn` front end: every tools/cfn/*.cpp is linked directly into the executable so that the
 # static registrars of each area's subcommands run (see tools/cfn/registry.hpp).
 file(GLOB CFN_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cfn/*.cpp)
@@ -12,8 +18,3 @@ foreach(lib cfn_core cfn_nn cfn_protocol cfn_transport cfn_world cfn_physics cfn
   endif()
 endforeach()
 
-foreach(dir export)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
