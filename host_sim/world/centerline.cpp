@@ -1,0 +1,203 @@
+#include "host_sim/world/centerline.hpp"
+
+#include "host_sim/world/track.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace cfn::world {
+namespace {
+
+// Centripetal knot interval: the square root of the chord length (alpha = 0.5).
+double knot_interval(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::sqrt((b - a).norm());
+}
+
+}  // namespace
+
+Centerline::Centerline(const std::vector<Eigen::Vector3d>& points) : points_(points) {
+  const std::size_t n = points_.size();
+  if (n < kMinPathPoints)
+    throw TrackError("centerline: needs at least " + std::to_string(kMinPathPoints) +
+                     " points, got " + std::to_string(n));
+  for (std::size_t i = 0; i < n; ++i)
+    if ((points_[(i + 1) % n] - points_[i]).norm() < 1e-9)
+      throw TrackError("centerline: points " + std::to_string(i) + " and " +
+                       std::to_string((i + 1) % n) + " coincide");
+
+  // Each segment P1 -> P2 as a cubic Hermite curve whose end tangents are those of the
+  // centripetal Catmull-Rom spline (Barry-Goldman pyramid differentiated at the knots).
+  segments_.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d& p0 = points_[(i + n - 1) % n];
+    const Eigen::Vector3d& p1 = points_[i];
+    const Eigen::Vector3d& p2 = points_[(i + 1) % n];
+    const Eigen::Vector3d& p3 = points_[(i + 2) % n];
+    const double dt0 = knot_interval(p0, p1), dt1 = knot_interval(p1, p2),
+                 dt2 = knot_interval(p2, p3);
+    Eigen::Vector3d m1 = (p1 - p0) / dt0 - (p2 - p0) / (dt0 + dt1) + (p2 - p1) / dt1;
+    Eigen::Vector3d m2 = (p2 - p1) / dt1 - (p3 - p1) / (dt1 + dt2) + (p3 - p2) / dt2;
+    m1 *= dt1;  // from d/dt to d/du, u = (t - t1) / dt1
+    m2 *= dt1;
+    Segment seg;
+    seg.a = 2.0 * p1 - 2.0 * p2 + m1 + m2;
+    seg.b = -3.0 * p1 + 3.0 * p2 - 2.0 * m1 - m2;
+    seg.c = m1;
+    seg.d = p1;
+    segments_.push_back(seg);
+  }
+
+  // Arc-length table; 3-point Gauss-Legendre per interval is exact to ~1e-9 m at this density.
+  const std::size_t samples = n * kSamplesPerSegment;
+  const double h = 1.0 / kSamplesPerSegment;
+  const double gl_x = std::sqrt(3.0 / 5.0);
+  s_table_.resize(samples + 1);
+  s_table_[0] = 0.0;
+  for (std::size_t k = 0; k < samples; ++k) {
+    const double mid = (static_cast<double>(k) + 0.5) * h;
+    const double half = 0.5 * h;
+    const double len = half * (5.0 / 9.0 * eval_d1(mid - gl_x * half).norm() +
+                               8.0 / 9.0 * eval_d1(mid).norm() +
+                               5.0 / 9.0 * eval_d1(mid + gl_x * half).norm());
+    s_table_[k + 1] = s_table_[k] + len;
+  }
+  length_ = s_table_.back();
+}
+
+double Centerline::wrap(double s) const {
+  double w = std::fmod(s, length_);
+  if (w < 0.0) w += length_;
+  if (w >= length_) w = 0.0;  // fmod of a tiny negative can round up to length_
+  return w;
+}
+
+double Centerline::wrap_g(double g) const {
+  const double n = static_cast<double>(segments_.size());
+  double w = std::fmod(g, n);
+  if (w < 0.0) w += n;
+  if (w >= n) w = 0.0;
+  return w;
+}
+
+Eigen::Vector3d Centerline::eval(double g) const {
+  const std::size_t i = std::min(static_cast<std::size_t>(g), segments_.size() - 1);
+  const double u = g - static_cast<double>(i);
+  const Segment& s = segments_[i];
+  return ((s.a * u + s.b) * u + s.c) * u + s.d;
+}
+
+Eigen::Vector3d Centerline::eval_d1(double g) const {
+  const std::size_t i = std::min(static_cast<std::size_t>(g), segments_.size() - 1);
+  const double u = g - static_cast<double>(i);
+  const Segment& s = segments_[i];
+  return (3.0 * s.a * u + 2.0 * s.b) * u + s.c;
+}
+
+Eigen::Vector3d Centerline::eval_d2(double g) const {
+  const std::size_t i = std::min(static_cast<std::size_t>(g), segments_.size() - 1);
+  const double u = g - static_cast<double>(i);
+  const Segment& s = segments_[i];
+  return 6.0 * s.a * u + 2.0 * s.b;
+}
+
+std::size_t Centerline::sample_of_s(double s) const {
+  const auto it = std::upper_bound(s_table_.begin(), s_table_.end(), s);
+  const std::size_t k = static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - s_table_.begin() - 1, 0));
+  return std::min(k, s_table_.size() - 2);
+}
+
+double Centerline::g_of_s(double s) const {
+  const std::size_t k = sample_of_s(s);
+  const double span = s_table_[k + 1] - s_table_[k];
+  const double frac = span > 0.0 ? (s - s_table_[k]) / span : 0.0;
+  return (static_cast<double>(k) + frac) / kSamplesPerSegment;
+}
+
+double Centerline::s_of_g(double g) const {
+  const double x = g * kSamplesPerSegment;
+  const std::size_t k = std::min(static_cast<std::size_t>(x), s_table_.size() - 2);
+  const double frac = x - static_cast<double>(k);
+  return s_table_[k] + frac * (s_table_[k + 1] - s_table_[k]);
+}
+
+Eigen::Vector3d Centerline::position(double s) const { return eval(g_of_s(wrap(s))); }
+
+Eigen::Vector3d Centerline::tangent(double s) const {
+  return eval_d1(g_of_s(wrap(s))).normalized();
+}
+
+double Centerline::curvature(double s) const {
+  const double g = g_of_s(wrap(s));
+  const Eigen::Vector3d d1 = eval_d1(g);
+  return d1.cross(eval_d2(g)).norm() / std::pow(d1.norm(), 3);
+}
+
+double Centerline::point_s(std::size_t path_index) const {
+  if (path_index >= points_.size())
+    throw TrackError("centerline: path index " + std::to_string(path_index) + " out of range (" +
+                     std::to_string(points_.size()) + " points)");
+  return s_table_[path_index * kSamplesPerSegment];
+}
+
+double Centerline::project(const Eigen::Vector3d& p, double s_hint, double window_m) const {
+  const std::ptrdiff_t samples = static_cast<std::ptrdiff_t>(s_table_.size() - 1);
+  const auto wrap_k = [samples](std::ptrdiff_t k) { return ((k % samples) + samples) % samples; };
+  const auto sample_point = [this](std::ptrdiff_t k) {
+    return eval(static_cast<double>(k) / kSamplesPerSegment);
+  };
+  const double window = std::min(window_m, 0.5 * length_);
+  const std::ptrdiff_t k0 = static_cast<std::ptrdiff_t>(sample_of_s(wrap(s_hint)));
+
+  // Coarse: the nearest table sample in the window, walking both ways from the hint.
+  std::ptrdiff_t best_k = k0;
+  double best_d2 = (sample_point(k0) - p).squaredNorm();
+  for (int dir = -1; dir <= 1; dir += 2) {
+    double walked = 0.0;
+    std::ptrdiff_t k = k0;
+    for (std::ptrdiff_t step = 0; step < samples && walked <= window; ++step) {
+      const std::ptrdiff_t next = k + dir;
+      const std::ptrdiff_t lo = wrap_k(std::min(k, next));
+      walked += s_table_[static_cast<std::size_t>(lo) + 1] - s_table_[static_cast<std::size_t>(lo)];
+      k = next;
+      const double d2 = (sample_point(wrap_k(k)) - p).squaredNorm();
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best_k = k;
+      }
+    }
+  }
+
+  // Fine: golden-section search on the two intervals around that sample.
+  const double inv_phi = (std::sqrt(5.0) - 1.0) / 2.0;
+  const auto dist2 = [&](double x) {
+    return (eval(wrap_g(x / kSamplesPerSegment)) - p).squaredNorm();
+  };
+  double lo = static_cast<double>(best_k) - 1.0, hi = static_cast<double>(best_k) + 1.0;
+  double x1 = hi - inv_phi * (hi - lo), x2 = lo + inv_phi * (hi - lo);
+  double f1 = dist2(x1), f2 = dist2(x2);
+  for (int it = 0; it < 40; ++it) {
+    if (f1 < f2) {
+      hi = x2; x2 = x1; f2 = f1;
+      x1 = hi - inv_phi * (hi - lo); f1 = dist2(x1);
+    } else {
+      lo = x1; x1 = x2; f1 = f2;
+      x2 = lo + inv_phi * (hi - lo); f2 = dist2(x2);
+    }
+  }
+  return wrap(s_of_g(wrap_g(0.5 * (lo + hi) / kSamplesPerSegment)));
+}
+
+double Centerline::min_turn_radius_m() const {
+  double max_k = 0.0;
+  const std::size_t samples = s_table_.size() - 1;
+  for (std::size_t k = 0; k < samples; ++k) {
+    const double g = static_cast<double>(k) / kSamplesPerSegment;
+    const Eigen::Vector3d d1 = eval_d1(g);
+    max_k = std::max(max_k, d1.cross(eval_d2(g)).norm() / std::pow(d1.norm(), 3));
+  }
+  return max_k > 0.0 ? 1.0 / max_k : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace cfn::world

@@ -1,0 +1,61 @@
+// The track's centerline: the closed centripetal Catmull-Rom spline (alpha = 0.5) through the
+// path points, parametrised by arc length s in metres, s in [0, length()). s = 0 is path[0].
+//
+// Arc length is tabulated densely (kSamplesPerSegment samples per spline segment, each interval
+// integrated by 3-point Gauss-Legendre) and inverted by binary search with linear
+// interpolation inside an interval; position(s) and point_s()/project() use the same table, so
+// they agree with each other to rounding.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <vector>
+
+namespace cfn::world {
+
+inline constexpr int kSamplesPerSegment = 256;
+// project() searches this far either side of the hint by default: far more than a racing quad
+// flies between two referee steps (30 m/s * 0.02 s), far less than any track's length.
+inline constexpr double kProjectWindow_m = 10.0;
+
+class Centerline {
+ public:
+  // Throws TrackError if there are fewer than 4 points or two consecutive points coincide.
+  explicit Centerline(const std::vector<Eigen::Vector3d>& points);
+
+  double length() const { return length_; }                 // m, one lap
+  double wrap(double s) const;                              // into [0, length)
+  Eigen::Vector3d position(double s) const;                 // world, m; s is wrapped
+  Eigen::Vector3d tangent(double s) const;                  // unit, direction of travel
+  double curvature(double s) const;                         // 1/m, 3-D curvature
+  double point_s(std::size_t path_index) const;             // s of path point i
+  std::size_t point_count() const { return points_.size(); }
+
+  // Arc length of the centerline point nearest to p among those within `window_m` of s_hint
+  // (measured along the track, wrapping across s = 0). Cost grows with the window, not with the
+  // track. Returns s in [0, length).
+  double project(const Eigen::Vector3d& p, double s_hint, double window_m = kProjectWindow_m) const;
+
+  // The smallest radius of curvature anywhere on the loop (m), from the table samples.
+  double min_turn_radius_m() const;
+
+ private:
+  struct Segment {  // p(u) = ((a u + b) u + c) u + d, u in [0, 1]
+    Eigen::Vector3d a, b, c, d;
+  };
+  Eigen::Vector3d eval(double g) const;        // g = segment index + u, in [0, n)
+  Eigen::Vector3d eval_d1(double g) const;     // dp/dg
+  Eigen::Vector3d eval_d2(double g) const;     // d2p/dg2
+  double wrap_g(double g) const;
+  double g_of_s(double s) const;               // s already wrapped
+  double s_of_g(double g) const;               // g already wrapped
+  std::size_t sample_of_s(double s) const;     // table index k with s_k <= s < s_{k+1}
+
+  std::vector<Eigen::Vector3d> points_;
+  std::vector<Segment> segments_;
+  std::vector<double> s_table_;  // s at g = k / kSamplesPerSegment, k = 0 .. n*M (last = length)
+  double length_ = 0.0;
+};
+
+}  // namespace cfn::world

@@ -1,0 +1,52 @@
+// Gates: a rectangular opening centred on a path point, its plane normal to the centerline.
+//
+// Gate frame (FLU-like, so a vehicle flying through faces along `normal`):
+//   normal = centerline tangent at the gate (direction of travel, "forward"),
+//   up     = world +z made orthogonal to normal (Gram-Schmidt), unit,
+//   right  = normal x up (so right, up, normal is a right-handed set and left = -right).
+// The opening spans |right offset| <= width_m/2 and |up offset| <= height_m/2. Around it sits a
+// square tube of side kGateFrameThickness_m: it fills the band between the opening and the
+// opening grown by that thickness on every side, and is that thick along the normal.
+#pragma once
+
+#include "host_sim/world/centerline.hpp"
+#include "host_sim/world/track.hpp"
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace cfn::world {
+
+inline constexpr double kGateFrameThickness_m = 0.1;
+
+struct Gate {
+  int index = 0;       // 0 .. gates per lap - 1, in path order
+  int path_index = 0;  // the path point it is centred on
+  double s = 0.0;      // arc length of its centre along the centerline, m
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitX();  // unit, direction of travel
+  Eigen::Vector3d right = -Eigen::Vector3d::UnitY();  // unit
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();      // unit
+  double width_m = 0.0;
+  double height_m = 0.0;
+};
+
+// The gates of a track in path order. Throws TrackError naming the gate if the centerline is
+// too steep there (|tangent.z| > 0.95) for the gate to have a defined up direction.
+std::vector<Gate> make_gates(const Track& track, const Centerline& centerline);
+
+// True if the straight move a -> b crosses the gate plane from behind to in front (along
+// `normal`) and the crossing point lies inside the opening (edges included). A move that ends
+// exactly on the plane counts; the next move, starting on the plane, does not count again.
+bool segment_crosses_gate_opening(const Gate& gate, const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+
+// True if a sphere of radius vehicle_radius_m swept along a -> b touches the gate frame (each of
+// the four bars as a box grown by the radius: slightly conservative at the box corners).
+bool segment_hits_gate_frame(const Gate& gate, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             double vehicle_radius_m);
+
+// Yaw (rad, about world +z, 0 = facing +x east, CCW positive) of a direction's horizontal part.
+double heading_yaw_rad(const Eigen::Vector3d& direction);
+
+}  // namespace cfn::world
