@@ -1,6 +1,16 @@
-# The firmware core (placeholder until the core lands).
-add_library(cfn_core INTERFACE)
-target_include_directories(cfn_core INTERFACE ${CMAKE_SOURCE_DIR})
+# The fixed-point flight-control core: freestanding C++17, built for the host and for the
+# Cortex-M7 (see docs/firmware-core.md).
+add_library(cfn_core STATIC
+  math/scalar.cpp
+  math/quat.cpp
+  control/pid.cpp
+  control/mixer.cpp
+  control/attitude.cpp
+  pilot/racing_pilot.cpp
+  pilot/pilot_table.cpp
+  fc/flight_controller.cpp)
+target_include_directories(cfn_core PUBLIC ${CMAKE_SOURCE_DIR})
+cfn_firmware_target(cfn_core)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
   add_subdirectory(nn)
 endif()

@@ -1,0 +1,44 @@
+// Elementary functions on fx::Q16 (angles in radians).
+//
+// Maximum absolute errors against a double reference, measured by the dense sweeps in
+// tests/firmware/core/math/test_scalar.cpp (1 LSB = 2^-16 = 1.53e-5):
+//   sqrt   x in [0, 32767]          <= 0.5 LSB  (exact integer square root, rounded)
+//   sin    x in [-32768, 32767] rad <= 1.0 LSB  (|x| <= 2*pi: <= 0.5 LSB + polynomial error)
+//   cos    x in [-32768, 32767] rad <= 1.0 LSB
+//   atan2  any (y, x)               <= 1.0 LSB  (result in [-pi, pi])
+// The table in docs/firmware-core.md carries the measured figures.
+//
+// Method: sqrt is a bit-by-bit integer square root of raw * 2^16 (64-bit, 32 iterations).
+// sin/cos reduce the angle modulo 2*pi in Q32, fold it into [-pi/4, pi/4], and evaluate
+// Taylor polynomials (to x^7 and x^8) in Q30; atan2 is a 32-step CORDIC in vectoring mode on
+// operands normalised to 58 bits. All loops have fixed bounds.
+#pragma once
+
+#include "firmware/core/math/fixed.hpp"
+
+namespace cfn::math {
+
+// pi and friends, rounded to Q16.
+inline constexpr fx::Q16 kPi = fx::Q16::from_raw(205887);
+inline constexpr fx::Q16 kHalfPi = fx::Q16::from_raw(102944);
+inline constexpr fx::Q16 kTwoPi = fx::Q16::from_raw(411775);
+
+// Square root; negative input returns 0 (there is no error channel in the core).
+fx::Q16 sqrt(fx::Q16 x);
+
+struct SinCos {
+  fx::Q16 sin;
+  fx::Q16 cos;
+};
+// Both at once (one range reduction).
+SinCos sincos(fx::Q16 angle_rad);
+fx::Q16 sin(fx::Q16 angle_rad);
+fx::Q16 cos(fx::Q16 angle_rad);
+
+// Angle of the vector (x, y) in [-pi, pi]; atan2(0, 0) == 0.
+fx::Q16 atan2(fx::Q16 y, fx::Q16 x);
+
+// Wraps an angle into [-pi, pi].
+fx::Q16 wrap_pi(fx::Q16 angle_rad);
+
+}  // namespace cfn::math

@@ -1,0 +1,60 @@
+#include "firmware/core/pilot/racing_pilot.hpp"
+
+#include "firmware/core/math/scalar.hpp"
+
+namespace cfn::pilot {
+
+using fx::Q16;
+
+namespace {
+RacingPilotGains common_gains() {
+  RacingPilotGains g{};
+  g.heading_gain = Q16::from_milli(1500);
+  g.lateral_offset_gain = Q16::from_milli(800);
+  g.lateral_velocity_gain = Q16::from_milli(150);
+  g.speed_gain = Q16::from_milli(120);
+  g.height_gain = Q16::from_milli(150);
+  g.vertical_velocity_gain = Q16::from_milli(100);
+  g.hover_throttle = Q16::from_milli(450);
+  g.min_cos_tilt = Q16::from_milli(500);
+  return g;
+}
+}  // namespace
+
+RacingPilotGains default_pid1_gains() {
+  RacingPilotGains g = common_gains();
+  g.target_waypoint = 0;
+  g.cruise_speed_m_s = Q16::from_int(4);
+  return g;
+}
+
+RacingPilotGains default_pid2_gains() {
+  RacingPilotGains g = common_gains();
+  g.target_waypoint = 3;
+  g.cruise_speed_m_s = Q16::from_int(12);
+  return g;
+}
+
+ctl::Sticks fly_racing_pilot(const RacingPilotGains& gains, const PilotInput& input) {
+  const std::size_t index = gains.target_waypoint < kWaypointCount ? gains.target_waypoint : kWaypointCount - 1;
+  const math::Vec3& target = input.waypoints_body_m[index];
+  const math::Vec3& v = input.velocity_body_m_s;
+
+  const Q16 heading_error = math::atan2(target.y, target.x);
+  const Q16 desired_lateral_speed = gains.lateral_offset_gain * target.y;
+
+  const math::Vec3 target_world = math::rotate(input.attitude, target);
+  const math::Vec3 velocity_world = math::rotate(input.attitude, v);
+  const Q16 cos_tilt = fx::max(math::body_up_in_world(input.attitude).z, gains.min_cos_tilt);
+  const Q16 collective = gains.hover_throttle + gains.height_gain * target_world.z -
+                         gains.vertical_velocity_gain * velocity_world.z;
+
+  ctl::Sticks sticks{};
+  sticks.rudder = gains.heading_gain * heading_error;
+  sticks.aileron = gains.lateral_velocity_gain * (v.y - desired_lateral_speed);
+  sticks.elevator = gains.speed_gain * (gains.cruise_speed_m_s - v.x);
+  sticks.throttle = collective / cos_tilt;
+  return ctl::clamp_sticks(sticks);
+}
+
+}  // namespace cfn::pilot
