@@ -1,0 +1,13 @@
+# cfn_learn: float training on the host (Eigen, single-threaded so results depend only on seeds).
+add_library(cfn_learn STATIC
+  model.cpp loss.cpp adam.cpp binary_io.cpp model_file.cpp dataset.cpp trainer.cpp)
+target_include_directories(cfn_learn PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(cfn_learn PUBLIC Eigen3::Eigen cfn_shared)
+target_compile_options(cfn_learn PRIVATE ${CFN_HOST_WARNINGS})
+# Eigen must not spread GEMMs over threads: the summation order would vary between runs.
+target_compile_definitions(cfn_learn PUBLIC EIGEN_DONT_PARALLELIZE)
+
+# Throughput of the perception net (not a test): samples/s for training steps and inference.
+add_executable(bench_learn bench_learn.cpp)
+target_link_libraries(bench_learn PRIVATE cfn_learn benchmark::benchmark)
+target_compile_options(bench_learn PRIVATE ${CFN_HOST_WARNINGS})
