@@ -9,7 +9,9 @@ add_library(cfn_core STATIC
   pilot/racing_pilot.cpp
   pilot/pilot_table.cpp
   fc/flight_controller.cpp)
-target_include_directories(cfn_core PUBLIC ${CMAKE_SOURCE_DIR})
+# Include root is the repository, so includes read "firmware/core/math/fixed.hpp".
+get_filename_component(CFN_CORE_INCLUDE_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
+target_include_directories(cfn_core PUBLIC ${CFN_CORE_INCLUDE_ROOT})
 cfn_firmware_target(cfn_core)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
   add_subdirectory(nn)

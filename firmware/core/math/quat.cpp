@@ -55,23 +55,28 @@ Quat normalized(const Quat& q) {
 }
 
 Vec3 rotate(const Quat& q, const Vec3& v) {
-  // Rotation matrix R = I + 2 w [u]x + 2 [u]x^2 (u = (x, y, z)) built exactly in Q32.
-  const std::int64_t xx = p(q.x, q.x), yy = p(q.y, q.y), zz = p(q.z, q.z);
+  // R = (n^2 I + 2 w [u]x + 2 [u]x^2) / n^2 with u = (x, y, z), n = |q|, built exactly in Q32.
+  // Dividing by the exact n^2 removes the error a quantised (not quite unit) quaternion would
+  // otherwise add as a scale factor.
+  const std::int64_t ww = p(q.w, q.w), xx = p(q.x, q.x), yy = p(q.y, q.y), zz = p(q.z, q.z);
   const std::int64_t xy = p(q.x, q.y), xz = p(q.x, q.z), yz = p(q.y, q.z);
   const std::int64_t wx = p(q.w, q.x), wy = p(q.w, q.y), wz = p(q.w, q.z);
-  constexpr std::int64_t kOneQ32 = std::int64_t{1} << 32;
-  // Matrix entries in Q32, then rounded to Q24 so the product with a Q16 vector fits 64 bits
-  // (entries |.| <= 2^24 after scaling, vector raw < 2^31, three terms: < 2^57).
+  const std::int64_t n2 = ww + xx + yy + zz;
+  if (n2 == 0) return v;
+  // Entries and n^2 are rounded to Q24 so the product with a Q16 vector fits 64 bits (entries
+  // of a quaternion with |q| <= 2 stay below 2^27, vector raw < 2^31, three terms: < 2^60).
   const std::int64_t m[3][3] = {
-      {kOneQ32 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)},
-      {2 * (xy + wz), kOneQ32 - 2 * (xx + zz), 2 * (yz - wx)},
-      {2 * (xz - wy), 2 * (yz + wx), kOneQ32 - 2 * (xx + yy)}};
-  Q16 out[3];
+      {n2 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)},
+      {2 * (xy + wz), n2 - 2 * (xx + zz), 2 * (yz - wx)},
+      {2 * (xz - wy), 2 * (yz + wx), n2 - 2 * (xx + yy)}};
+  const std::int64_t n2_q24 = round_shift(n2, 8);
+  if (n2_q24 == 0) return v;
   const std::int64_t vin[3] = {v.x.raw(), v.y.raw(), v.z.raw()};
+  Q16 out[3];
   for (int r = 0; r < 3; ++r) {
     std::int64_t acc = 0;
     for (int c = 0; c < 3; ++c) acc += round_shift(m[r][c], 8) * vin[c];  // Q24 * Q16 = Q40
-    out[r] = Q16::from_raw(saturate_i32(round_shift(acc, 24)));
+    out[r] = Q16::from_raw(saturate_i32(round_div(acc, n2_q24)));      // Q40 / Q24 = Q16
   }
   return Vec3{out[0], out[1], out[2]};
 }

@@ -1,9 +1,12 @@
 // Attitude quaternions and Euler angles.
 //
 // A Quat is a rotation (unit quaternion w + xi + yj + zk); in the core `attitude` always rotates
-// body (FLU) vectors into the world (ENU) frame. Components are fx::Q16 (resolution 1.5e-5),
-// which bounds the rotation error of a normalised quaternion to about 1e-4 rad; every product
-// below accumulates in 64 bits and rounds once per component to keep it there.
+// body (FLU) vectors into the world (ENU) frame. Components are fx::Q16 (resolution 1.5e-5);
+// every product below accumulates in 64 bits and rounds once per component. Measured bounds
+// (tests/firmware/core/math/test_quat.cpp): rotate() error <= 1e-4 * |v| (sum over the three
+// components, 8000 attitudes), Euler round trip <= 2e-3 rad (sum of the three angles, |pitch| <=
+// 1.4 rad). rotate() divides by the exact |q|^2, so a quaternion that is not quite unit still
+// rotates without scaling the vector.
 //
 // Euler angles are the aerospace Z-Y-X sequence in the FLU body frame: yaw psi about world z,
 // then pitch theta about the new y (positive = nose DOWN in FLU, because +y points left), then

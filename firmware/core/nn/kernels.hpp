@@ -1,0 +1,98 @@
+// int8 inference kernels of the flight controller (CMSIS-NN style, written for this project).
+//
+// Quantization scheme (the TFLite int8 scheme, see docs/nn-int8.md):
+//  - real = scale * (q - zero_point); activations int8 asymmetric, one scale per tensor;
+//  - weights int8 symmetric per output channel (zero point 0, range [-127, 127]);
+//  - bias int32 with scale input_scale * weight_scale[c], zero point 0;
+//  - the int32 accumulator is brought to the output scale by a Q31 multiplier and a shift per
+//    output channel: requantize() below, rounding defined bit for bit;
+//  - fused ReLU = clamp at the output zero point.
+// Tensors are HWC (channel fastest); convolution weights OHWI, dense weights [out][in].
+// Memory is caller-owned: no kernel allocates, every loop is bounded by the layer shape, and
+// shapes are checked before any work (a bad layer returns a Status, nothing is written).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+
+#include "shared/nn/network_spec.hpp"
+
+namespace cfn::nn {
+
+enum class Status : uint8_t {
+  Ok,
+  NullPointer,        // a tensor or parameter pointer is null
+  BadShape,           // a dimension is not positive or exceeds kMaxDimension
+  ShapeMismatch,      // layer i does not read what layer i-1 wrote
+  ArenaTooSmall,      // an activation does not fit one arena buffer
+  BadQuantization,    // a shift outside [kMinShift, kMaxShift] or a zero point outside int8
+};
+
+// Bounds that make every loop bounded and every index fit int32.
+constexpr int32_t kMaxDimension = 4096;
+constexpr int32_t kMaxShift = 30;   // left shift (effective scale >= 1)
+constexpr int32_t kMinShift = -31;  // right shift
+
+// Constants of one quantized layer, all owned by the caller (normally firmware/weights).
+struct QuantizedLayer {
+  const int8_t* weights;      // conv OHWI [out_c][k][k][in_c]; dense [out_c][in_c]
+  const int32_t* bias;        // [out_c], scale input_scale * weight_scale[c]
+  const int32_t* multiplier;  // [out_c], Q31 in [2^30, 2^31) (or 0 for a dead channel)
+  const int32_t* shift;       // [out_c], > 0 shifts left, < 0 shifts right
+  int32_t input_zero_point;   // of the input tensor, in [-128, 127]
+  int32_t output_zero_point;  // of the output tensor, in [-128, 127]
+};
+
+// gemmlowp's SaturatingRoundingDoublingHighMul: round(a * b / 2^31) with ties toward +inf
+// (the same value as CMSIS-NN's (a * b + 2^30) >> 31); the single overflow case
+// (INT32_MIN * INT32_MIN) saturates.
+constexpr int32_t saturating_rounding_doubling_high_mul(int32_t a, int32_t b) {
+  if (a == std::numeric_limits<int32_t>::min() && b == std::numeric_limits<int32_t>::min()) {
+    return std::numeric_limits<int32_t>::max();
+  }
+  const int64_t ab = int64_t{a} * int64_t{b};
+  const int64_t nudge = ab >= 0 ? (int64_t{1} << 30) : (int64_t{1} - (int64_t{1} << 30));
+  // Division truncates toward zero; with the sign-dependent nudge that rounds ties up.
+  return static_cast<int32_t>((ab + nudge) / (int64_t{1} << 31));
+}
+
+// gemmlowp's RoundingDivideByPOT: x / 2^exponent rounded to nearest, ties away from zero.
+// exponent in [0, 31].
+constexpr int32_t rounding_divide_by_pot(int32_t x, int32_t exponent) {
+  const int32_t mask = static_cast<int32_t>((int64_t{1} << exponent) - 1);
+  const int32_t remainder = x & mask;
+  const int32_t threshold = (mask >> 1) + (x < 0 ? 1 : 0);
+  return (x >> exponent) + (remainder > threshold ? 1 : 0);
+}
+
+// acc * multiplier * 2^shift / 2^31 with the TFLite double rounding: first the saturating
+// left shift (shift > 0), then the rounding high multiply, then the rounding right shift
+// (shift < 0). The left shift saturates at the int32 range instead of overflowing.
+constexpr int32_t requantize(int32_t acc, int32_t multiplier, int32_t shift) {
+  const int32_t left = shift > 0 ? shift : 0;
+  const int32_t right = shift > 0 ? 0 : -shift;
+  int64_t shifted = int64_t{acc} * (int64_t{1} << left);
+  if (shifted > std::numeric_limits<int32_t>::max()) shifted = std::numeric_limits<int32_t>::max();
+  if (shifted < std::numeric_limits<int32_t>::min()) shifted = std::numeric_limits<int32_t>::min();
+  return rounding_divide_by_pot(
+      saturating_rounding_doubling_high_mul(static_cast<int32_t>(shifted), multiplier), right);
+}
+
+// Checks a layer's shape and quantization constants (the "Prepare" step).
+Status check_layer(const spec::Layer& layer, const QuantizedLayer& q);
+
+// Convolution (square kernel, stride, padding with the input zero point) + optional ReLU.
+// in: HWC [in_h][in_w][in_c]; out: HWC [out_h][out_w][out_c]. in and out must not overlap.
+Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* in, int8_t* out);
+
+// Fully connected layer + optional ReLU. in: [in_c]; out: [out_c]. Must not overlap.
+Status dense(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* in, int8_t* out);
+
+// Standalone ReLU on an int8 tensor in place: clamp at the tensor's zero point.
+void relu(int8_t* data, int32_t count, int32_t zero_point);
+
+// Dispatches on layer.op.
+Status run_layer(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* in, int8_t* out);
+
+}  // namespace cfn::nn
