@@ -1,0 +1,72 @@
+// fc_image: the smallest complete firmware image of the core for the Cortex-M7. The link check
+// (tests/toolchain) reports its flash and RAM; CTest boots it under QEMU (fc_image_boots).
+//
+// With the FlightController present, main() flies 2 s of simulated 500 Hz steps (armed, PID1 on
+// fresh level inputs and waypoints straight ahead) and exits 0 when every step ran and the
+// motors spin; otherwise the image only proves that startup and the core link and boot.
+#include <cstdint>
+
+#include "firmware/platform/cortex_m/semihosting.h"
+
+#if __has_include("firmware/core/fc/flight_controller.hpp")
+#include "firmware/core/fc/flight_controller.hpp"
+#define CFN_FC_IMAGE_HAS_FLIGHT_CONTROLLER 1
+#else
+#define CFN_FC_IMAGE_HAS_FLIGHT_CONTROLLER 0
+#endif
+
+// Firmware never returns from main into a C library exit, so destructors of statics are never
+// registered: this keeps newlib's atexit machinery (and its malloc) out of the image.
+extern "C" int __aeabi_atexit(void*, void (*)(void*), void*) { return 0; }
+
+namespace {
+
+// Written so that the optimiser must keep the whole computation of the motor commands.
+volatile std::int32_t g_motor_sink = 0;
+
+#if CFN_FC_IMAGE_HAS_FLIGHT_CONTROLLER
+constexpr std::uint32_t kSteps = 1000;      // 2 s at 500 Hz
+constexpr std::uint32_t kStepUs = 2000;
+
+int fly() {
+  namespace fc = cfn::fc;
+  const fc::Config config{};
+  fc::FlightController controller(config);
+  fc::Input input{};
+  input.mode = fc::Mode::Pid1;
+  input.arm = true;
+  input.imu_fresh = true;
+  input.estimate_fresh = true;
+  input.waypoints_fresh = true;
+  for (std::size_t i = 0; i < input.waypoints.body_m.size(); ++i) {
+    // 2 m, 4 m, ... straight ahead on the body x axis.
+    input.waypoints.body_m[i].x = cfn::fx::Q16::from_int(static_cast<std::int32_t>(2 * (i + 1)));
+  }
+  fc::Output output{};
+  for (std::uint32_t k = 0; k < kSteps; ++k) {
+    input.time_us = k * kStepUs;
+    output = controller.step(input);
+    g_motor_sink = g_motor_sink + output.motors[0].raw();
+  }
+  bool motors_spin = true;
+  for (const auto& motor : output.motors) {
+    motors_spin = motors_spin && motor.raw() > 0;
+  }
+  if (output.telemetry.step_count != kSteps || !motors_spin || !output.telemetry.armed) {
+    cfn_semihosting_write0("fc_image: FlightController did not fly the expected steps\n");
+    return 1;
+  }
+  cfn_semihosting_write0("fc_image: FlightController stepped 1000 times, motors spinning\n");
+  return 0;
+}
+#else
+int fly() {
+  cfn_semihosting_write0("fc_image: no FlightController in the core yet; startup only\n");
+  g_motor_sink = 0;
+  return 0;
+}
+#endif
+
+}  // namespace
+
+int main() { return fly(); }
