@@ -1,0 +1,54 @@
+// The exporter: a QuantizedNetwork as C++ source for the firmware, firmware/weights/
+// <net>_weights.{h,cpp}: const int8/int32 arrays, constexpr shapes static_assert-ed against
+// shared/nn/network_spec.hpp, integer quantization parameters (float scales only in comments),
+// the model hash (FNV-1a 64) and the format version.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "host_sim/learn/network_weights.hpp"
+#include "tools/export/quantizer.hpp"
+
+namespace cfn::exporter {
+
+// The networks the firmware runs, by their CLI name.
+enum class NetId { Perception, Cfn };
+NetId parse_net_id(const std::string& name);  // "perception" | "cfn"; throws ModelError
+const char* net_name(NetId id);                 // file stem: "perception" | "cfn"
+
+struct GeneratedFiles {
+  std::string header_name;  // e.g. "perception_weights.h"
+  std::string header;
+  std::string source_name;  // e.g. "perception_weights.cpp"
+  std::string source;
+};
+
+// provenance: one or more lines for the header comment (where the weights come from).
+GeneratedFiles generate_c_arrays(const QuantizedNetwork& q, NetId id, const std::string& provenance);
+
+// Writes both files into out_dir (which must exist). Throws ExportError naming the file.
+class ExportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+void write_files(const GeneratedFiles& files, const std::string& out_dir);
+
+// Calibration inputs, as the float network reads them.
+//  perception: a file of raw 64x48 uint8 gray frames back to back (size a multiple of 3072);
+//  cfn: text, one input per line, 20 numbers separated by spaces or commas ('#' comments).
+std::vector<std::vector<float>> load_calibration(NetId id, const std::string& path);
+
+// The random-init stand-in: spec-shaped random network from `seed`, calibrated on `count`
+// synthetic inputs from the same seed. What `cfn export --random-seed N` quantizes.
+learn::NetworkWeights random_model(NetId id, uint64_t seed);
+std::vector<std::vector<float>> random_calibration(NetId id, uint64_t seed, int count);
+QuantizedNetwork quantize_for_firmware(NetId id, const learn::NetworkWeights& net,
+                                       const std::vector<std::vector<float>>& calibration);
+std::string random_provenance(NetId id, uint64_t seed, int count);
+
+constexpr int kDefaultCalibrationCount = 64;
+
+}  // namespace cfn::exporter

@@ -1,0 +1,162 @@
+#include "tools/export/quantizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "tools/export/float_forward.hpp"
+
+namespace cfn::exporter {
+
+QuantizedMultiplier quantize_multiplier(double m) {
+  if (!std::isfinite(m) || m < 0) throw ModelError("requantization multiplier " + std::to_string(m) + " is not finite and >= 0");
+  if (m == 0) return {};
+  int exponent = 0;
+  const double mantissa = std::frexp(m, &exponent);  // m = mantissa * 2^exponent, mantissa in [0.5, 1)
+  long long q = std::llround(mantissa * 2147483648.0);
+  if (q == (1LL << 31)) {  // rounding reached 1.0: renormalise
+    q /= 2;
+    ++exponent;
+  }
+  if (exponent < -31) return {};  // below 2^-32: any int32 accumulator maps to 0 anyway
+  if (exponent > 30) throw ModelError("requantization multiplier " + std::to_string(m) + " needs a left shift > 30");
+  return {static_cast<int32_t>(q), exponent};
+}
+
+TensorQuantization activation_quantization(double lo, double hi) {
+  lo = std::min(lo, 0.0);
+  hi = std::max(hi, 0.0);
+  TensorQuantization t;
+  if (hi - lo <= 0) return t;  // all zeros: any scale represents it exactly
+  t.scale = (hi - lo) / 255.0;
+  const long long zp = std::llround(-128.0 - lo / t.scale);
+  t.zero_point = static_cast<int32_t>(std::clamp<long long>(zp, -128, 127));
+  return t;
+}
+
+namespace {
+
+int8_t quantize_value(double real, const TensorQuantization& t) {
+  const long long q = std::llround(real / t.scale) + t.zero_point;
+  return static_cast<int8_t>(std::clamp<long long>(q, -128, 127));
+}
+
+}  // namespace
+
+QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<std::vector<float>>& calibration,
+                          InputKind input_kind) {
+  validate(net);
+  if (calibration.empty()) throw ModelError("network '" + net.name + "': the calibration set is empty");
+
+  const std::size_t n_layers = net.layers.size();
+  std::vector<double> lo(n_layers, 0.0), hi(n_layers, 0.0);
+  double in_lo = 0.0, in_hi = 0.0;
+  for (const auto& x : calibration) {
+    const auto outs = forward_all(net, x);
+    for (float v : x) {
+      in_lo = std::min(in_lo, double{v});
+      in_hi = std::max(in_hi, double{v});
+    }
+    for (std::size_t i = 0; i < n_layers; ++i)
+      for (float v : outs[i]) {
+        lo[i] = std::min(lo[i], double{v});
+        hi[i] = std::max(hi[i], double{v});
+      }
+  }
+
+  QuantizedNetwork q;
+  q.name = net.name;
+  q.calibration_count = static_cast<int>(calibration.size());
+  if (input_kind == InputKind::CameraFrame) {
+    q.input = {1.0 / 255.0, -128};
+  } else {
+    q.input = activation_quantization(in_lo, in_hi);
+  }
+
+  TensorQuantization in_t = q.input;
+  for (std::size_t i = 0; i < n_layers; ++i) {
+    const auto& l = net.layers[i];
+    QuantizedLayerData d;
+    d.shape = to_spec(l);
+    d.input = in_t;
+    d.output = activation_quantization(lo[i], hi[i]);
+    const int out_c = d.shape.out_c;
+    const std::size_t per_channel = static_cast<std::size_t>(d.shape.weight_count() / out_c);
+    d.weights.resize(l.weights.size());
+    // The largest |sum of products| an accumulator can reach; the bias is clamped so that
+    // products + bias never leave int32 (the firmware also saturates the addition).
+    const double acc_bound = static_cast<double>(per_channel) * 127.0 * 255.0;
+    const double bias_limit = 2147483647.0 - acc_bound;
+    for (int c = 0; c < out_c; ++c) {
+      double max_abs = 0;
+      for (std::size_t j = 0; j < per_channel; ++j) max_abs = std::max(max_abs, std::fabs(double{l.weights[c * per_channel + j]}));
+      const double ws = max_abs > 0 ? max_abs / 127.0 : 1.0;
+      d.weight_scale.push_back(ws);
+      for (std::size_t j = 0; j < per_channel; ++j) {
+        const long long w = std::llround(double{l.weights[c * per_channel + j]} / ws);
+        d.weights[c * per_channel + j] = static_cast<int8_t>(std::clamp<long long>(w, -127, 127));
+      }
+      const double bias_scale = in_t.scale * ws;
+      const double b = std::clamp(std::round(double{l.bias[c]} / bias_scale), -bias_limit, bias_limit);
+      d.bias.push_back(static_cast<int32_t>(b));
+      const QuantizedMultiplier m = quantize_multiplier(bias_scale / d.output.scale);
+      d.multiplier.push_back(m.multiplier);
+      d.shift.push_back(m.shift);
+    }
+    in_t = d.output;
+    q.layers.push_back(std::move(d));
+  }
+  q.output = in_t;
+  q.input_from_q16 = quantize_multiplier(1.0 / (65536.0 * q.input.scale));
+  q.output_to_q16 = quantize_multiplier(q.output.scale * 65536.0);
+  return q;
+}
+
+std::vector<int8_t> quantize_input(const QuantizedNetwork& q, const std::vector<float>& input) {
+  std::vector<int8_t> out;
+  out.reserve(input.size());
+  for (float v : input) out.push_back(quantize_value(v, q.input));
+  return out;
+}
+
+std::vector<double> dequantize_output(const QuantizedNetwork& q, const std::vector<int8_t>& output) {
+  std::vector<double> out;
+  out.reserve(output.size());
+  for (int8_t v : output) out.push_back(q.output.scale * (int{v} - q.output.zero_point));
+  return out;
+}
+
+namespace {
+struct Fnv {
+  uint64_t h = 14695981039346656037ULL;
+  void byte(uint8_t b) {
+    h ^= b;
+    h *= 1099511628211ULL;
+  }
+  void i32(int32_t v) {
+    const uint32_t u = static_cast<uint32_t>(v);
+    byte(u & 0xFF); byte((u >> 8) & 0xFF); byte((u >> 16) & 0xFF); byte((u >> 24) & 0xFF);
+  }
+};
+}  // namespace
+
+uint64_t model_hash(const QuantizedNetwork& q) {
+  Fnv f;
+  for (const auto& l : q.layers) {
+    for (int8_t w : l.weights) f.byte(static_cast<uint8_t>(w));
+    for (int32_t v : l.bias) f.i32(v);
+    for (int32_t v : l.multiplier) f.i32(v);
+    for (int32_t v : l.shift) f.i32(v);
+    f.i32(l.input.zero_point);
+    f.i32(l.output.zero_point);
+  }
+  f.i32(q.input.zero_point);
+  f.i32(q.input_from_q16.multiplier);
+  f.i32(q.input_from_q16.shift);
+  f.i32(q.output.zero_point);
+  f.i32(q.output_to_q16.multiplier);
+  f.i32(q.output_to_q16.shift);
+  return f.h;
+}
+
+}  // namespace cfn::exporter

@@ -1,0 +1,76 @@
+// Post-training quantization of a float network (learn::NetworkWeights) to the int8 scheme of
+// firmware/core/nn (TFLite int8: per-channel symmetric weights, asymmetric activations
+// calibrated by min/max per tensor, int32 bias, Q31 multiplier + shift per output channel).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "host_sim/learn/network_weights.hpp"
+#include "shared/nn/network_spec.hpp"
+
+namespace cfn::exporter {
+
+// real = scale * (q - zero_point)
+struct TensorQuantization {
+  double scale = 1.0;
+  int32_t zero_point = 0;
+};
+
+// A real multiplier M as a Q31 mantissa and a power of two: M ~= multiplier * 2^shift / 2^31,
+// multiplier in [2^30, 2^31) (0 for M = 0). Throws ModelError when M is negative, not finite,
+// or needs a shift beyond [-31, 30] (then M is flushed to 0 if it is below 2^-32).
+struct QuantizedMultiplier {
+  int32_t multiplier = 0;
+  int32_t shift = 0;
+};
+QuantizedMultiplier quantize_multiplier(double real_multiplier);
+
+// min/max calibration: the range always contains 0; scale = (max - min) / 255; zero point
+// = round(-128 - min / scale) clamped to int8. A degenerate range (all zeros) gets scale 1.
+TensorQuantization activation_quantization(double min_value, double max_value);
+
+struct QuantizedLayerData {
+  spec::Layer shape{};
+  std::vector<int8_t> weights;  // same layout as the float weights
+  std::vector<int32_t> bias;
+  std::vector<int32_t> multiplier;
+  std::vector<int32_t> shift;
+  std::vector<double> weight_scale;  // per output channel (documentation / comments only)
+  TensorQuantization input;
+  TensorQuantization output;
+};
+
+// How the network input is quantized.
+enum class InputKind {
+  CameraFrame,  // uint8 gray p; the float net sees p / 255, int8 is p - 128 (scale 1/255, zp -128)
+  Calibrated,   // float inputs, min/max over the calibration set (the CFN's Q16.16 inputs)
+};
+
+struct QuantizedNetwork {
+  std::string name;
+  std::vector<QuantizedLayerData> layers;
+  TensorQuantization input;
+  TensorQuantization output;
+  // Q16.16 <-> int8 at the network boundary (see firmware/core/nn/network.hpp IoQuantization).
+  QuantizedMultiplier input_from_q16;   // 1 / (65536 * input.scale)
+  QuantizedMultiplier output_to_q16;    // output.scale * 65536
+  int calibration_count = 0;
+};
+
+// Quantizes `net` using its activations on `calibration` (each one network input as the float
+// net reads it). Throws ModelError on an inconsistent network or an empty calibration set.
+QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<std::vector<float>>& calibration,
+                          InputKind input_kind);
+
+// Float input -> int8 the way the firmware does it (CameraFrame: value * 255 - 128, rounded).
+std::vector<int8_t> quantize_input(const QuantizedNetwork& q, const std::vector<float>& input);
+// int8 output -> real.
+std::vector<double> dequantize_output(const QuantizedNetwork& q, const std::vector<int8_t>& output);
+
+// FNV-1a 64 over the constants in the order documented in docs/nn-int8.md (the same value the
+// firmware's compute_model_hash() gives for the exported arrays).
+uint64_t model_hash(const QuantizedNetwork& q);
+
+}  // namespace cfn::exporter
