@@ -1,0 +1,4 @@
+cfn_host_test(test_learn_gradients SOURCES test_gradients.cpp LIBS cfn_learn)
+cfn_host_test(test_learn_layout SOURCES test_layout.cpp LIBS cfn_learn)
+cfn_host_test(test_learn_training SOURCES test_training.cpp LIBS cfn_learn)
+cfn_host_test(test_learn_files SOURCES test_files.cpp LIBS cfn_learn)
