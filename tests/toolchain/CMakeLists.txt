@@ -24,6 +24,15 @@ add_test(NAME semihosting_failure_exits_nonzero
 set_tests_properties(semihosting_failure_exits_nonzero PROPERTIES
   TIMEOUT ${CFN_TARGET_TEST_TIMEOUT} LABELS "qemu")
 
+# A fault must end the image with status 3 and name the fault.
+cfn_target_test_image(semihosting_fault_image SOURCES semihosting_fault_test.cpp)
+add_test(NAME semihosting_fault_exits_3
+  COMMAND ${CMAKE_COMMAND} -DQEMU_COMMAND=${qemu_command} -DIMAGE=$<TARGET_FILE:semihosting_fault_image>
+          -DEXPECT_STATUS=3 "-DEXPECT_LINES=cortex-m: HardFault"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/run_expect_failure.cmake)
+set_tests_properties(semihosting_fault_exits_3 PROPERTIES
+  TIMEOUT ${CFN_TARGET_TEST_TIMEOUT} LABELS "qemu")
+
 # --- Link check ------------------------------------------------------------------------------
 set(link_check_tools --nm ${CMAKE_NM} --objdump ${CMAKE_OBJDUMP} --size ${CFN_ARM_SIZE})
 

@@ -30,8 +30,9 @@ constexpr std::uint32_t kStepUs = 2000;
 
 int fly() {
   namespace fc = cfn::fc;
-  const fc::Config config{};
-  fc::FlightController controller(config);
+  // Static, as in real firmware: the controller's state is counted in the image's RAM (.bss).
+  static const fc::Config config{};
+  static fc::FlightController controller(config);
   fc::Input input{};
   input.mode = fc::Mode::Pid1;
   input.arm = true;
