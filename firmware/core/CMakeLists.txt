@@ -13,6 +13,6 @@ add_library(cfn_core STATIC
 get_filename_component(CFN_CORE_INCLUDE_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
 target_include_directories(cfn_core PUBLIC ${CFN_CORE_INCLUDE_ROOT})
 cfn_firmware_target(cfn_core)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt AND NOT CFN_CORE_WITHOUT_NN)
   add_subdirectory(nn)
 endif()
