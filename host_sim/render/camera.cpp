@@ -1,0 +1,612 @@
+#include "host_sim/render/camera.hpp"
+
+#include "host_sim/render/environment.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace cfn::render {
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+constexpr double kNearPlane_m = 0.01;   // project(): points closer than this are "behind"
+constexpr double kClipNear_m = 0.05;    // polygons are clipped at this depth
+constexpr double kBoardHeight_m = 1.2;  // advertising boards around the field
+constexpr double kStandDepth_m = 25.0;  // stands rise behind the boards ...
+constexpr double kStandTop_m = 14.0;    // ... up to this height
+constexpr double kMarkerWidth_m = 0.25;
+constexpr double kMarkerHeight_m = 1.5;
+constexpr double kMarkerTipFrom_m = 1.0;  // upper band of a marker pole
+constexpr double kCloudHeight_m = 400.0;
+constexpr int kPolySubpixelBits = 4;      // fillConvexPoly vertex precision 1/16 px
+
+// splitmix64: a small, fully specified generator so rain and stars are identical everywhere.
+std::uint64_t splitmix(std::uint64_t& s) {
+  std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+double uniform01(std::uint64_t& s) { return static_cast<double>(splitmix(s) >> 11) * 0x1.0p-53; }
+
+std::string num(double v) { return std::to_string(v); }
+
+void require(bool ok, const std::string& what) {
+  if (!ok) throw RenderError(what);
+}
+
+void validate(const CameraParams& p) {
+  require(p.width >= 1 && p.width <= 4096, "CameraParams.width must be in [1, 4096] (got " + std::to_string(p.width) + ")");
+  require(p.height >= 1 && p.height <= 4096, "CameraParams.height must be in [1, 4096] (got " + std::to_string(p.height) + ")");
+  require(p.hfov_deg > 0.0 && p.hfov_deg <= 170.0, "CameraParams.hfov_deg must be in (0, 170] (got " + num(p.hfov_deg) + ")");
+  require(p.uptilt_deg >= -60.0 && p.uptilt_deg <= 80.0, "CameraParams.uptilt_deg must be in [-60, 80] (got " + num(p.uptilt_deg) + ")");
+  require(p.supersample >= 1 && p.supersample <= 8, "CameraParams.supersample must be in [1, 8] (got " + std::to_string(p.supersample) + ")");
+  require(p.offset_body_m.allFinite(), "CameraParams.offset_body_m must be finite");
+}
+
+void validate_unit(const Eigen::Vector3d& v, const std::string& field) {
+  require(v.allFinite() && std::abs(v.norm() - 1.0) < 1e-3, "Scene." + field + " must be a unit vector");
+}
+
+void validate(const Scene& s) {
+  require(std::isfinite(s.field_x_min) && std::isfinite(s.field_x_max) && s.field_x_min < s.field_x_max,
+          "Scene.field_x_min must be < Scene.field_x_max (got " + num(s.field_x_min) + ", " + num(s.field_x_max) + ")");
+  require(std::isfinite(s.field_y_min) && std::isfinite(s.field_y_max) && s.field_y_min < s.field_y_max,
+          "Scene.field_y_min must be < Scene.field_y_max (got " + num(s.field_y_min) + ", " + num(s.field_y_max) + ")");
+  for (std::size_t i = 0; i < s.gates.size(); ++i) {
+    const GateGeometry& g = s.gates[i];
+    const std::string at = "gates[" + std::to_string(i) + "]";
+    require(g.center.allFinite(), "Scene." + at + ".center must be finite");
+    validate_unit(g.normal, at + ".normal");
+    validate_unit(g.right, at + ".right");
+    validate_unit(g.up, at + ".up");
+    require(g.width_m > 0.0, "Scene." + at + ".width_m must be > 0 (got " + num(g.width_m) + ")");
+    require(g.height_m > 0.0, "Scene." + at + ".height_m must be > 0 (got " + num(g.height_m) + ")");
+    require(g.frame_thickness_m > 0.0, "Scene." + at + ".frame_thickness_m must be > 0 (got " + num(g.frame_thickness_m) + ")");
+  }
+  for (std::size_t i = 0; i < s.left_markers.size(); ++i)
+    require(s.left_markers[i].allFinite(), "Scene.left_markers[" + std::to_string(i) + "] must be finite");
+  for (std::size_t i = 0; i < s.right_markers.size(); ++i)
+    require(s.right_markers[i].allFinite(), "Scene.right_markers[" + std::to_string(i) + "] must be finite");
+}
+
+// Camera axes in the body frame (columns: image right, image down, optical axis).
+Eigen::Matrix3d body_from_camera(double uptilt_rad) {
+  const double c = std::cos(uptilt_rad), s = std::sin(uptilt_rad);
+  Eigen::Matrix3d r;
+  r.col(0) = Eigen::Vector3d(0, -1, 0);
+  r.col(1) = Eigen::Vector3d(s, 0, -c);
+  r.col(2) = Eigen::Vector3d(c, 0, s);
+  return r;
+}
+
+cv::Vec3d lerp(const cv::Vec3d& a, const cv::Vec3d& b, double t) { return a + (b - a) * t; }
+
+// One convex polygon after clipping, in camera coordinates.
+struct Polygon {
+  static constexpr int kMaxVertices = 12;  // 4 corners + one per clipping plane, with margin
+  std::array<Eigen::Vector3d, kMaxVertices> v;
+  int n = 0;
+  cv::Vec3d colour;
+  double depth = 0.0;  // distance of the centroid from the camera (painter's key)
+};
+
+// The view of one frame at the internal resolution.
+struct View {
+  Eigen::Matrix3d cam_from_world;
+  Eigen::Vector3d centre;  // camera centre, world
+  double f, cx, cy;
+  int w, h;
+  double guard;            // |x| <= guard * z keeps projected coordinates bounded
+
+  Eigen::Vector3d to_camera(const Eigen::Vector3d& p) const { return cam_from_world * (p - centre); }
+  cv::Point to_pixel_fixed(const Eigen::Vector3d& pc) const {
+    constexpr double scale = 1 << kPolySubpixelBits;
+    return {static_cast<int>(std::lround((cx + f * pc.x() / pc.z()) * scale)),
+            static_cast<int>(std::lround((cy + f * pc.y() / pc.z()) * scale))};
+  }
+};
+
+// Sutherland-Hodgman against the near plane and a guard band around the frustum. Returns the
+// number of vertices left (0 when the polygon is entirely outside).
+int clip(const Eigen::Vector3d* in, int n, const View& view, Polygon& out) {
+  std::array<Eigen::Vector3d, Polygon::kMaxVertices> a, b;
+  int na = std::min(n, Polygon::kMaxVertices);
+  for (int i = 0; i < na; ++i) a[i] = in[i];
+  const double g = view.guard;
+  const auto plane = [&](int k, const Eigen::Vector3d& p) {
+    switch (k) {
+      case 0: return p.z() - kClipNear_m;
+      case 1: return g * p.z() - p.x();
+      case 2: return g * p.z() + p.x();
+      case 3: return g * p.z() - p.y();
+      default: return g * p.z() + p.y();
+    }
+  };
+  for (int k = 0; k < 5 && na > 0; ++k) {
+    int nb = 0;
+    for (int i = 0; i < na; ++i) {
+      const Eigen::Vector3d& p = a[i];
+      const Eigen::Vector3d& q = a[(i + 1) % na];
+      const double dp = plane(k, p), dq = plane(k, q);
+      if (dp >= 0 && nb < Polygon::kMaxVertices) b[nb++] = p;
+      if ((dp >= 0) != (dq >= 0) && nb < Polygon::kMaxVertices) b[nb++] = p + (q - p) * (dp / (dp - dq));
+    }
+    a = b;
+    na = nb;
+  }
+  out.n = na < 3 ? 0 : na;
+  for (int i = 0; i < out.n; ++i) out.v[i] = a[i];
+  return out.n;
+}
+
+}  // namespace
+
+struct Camera::Impl {
+  detail::Environment env;
+  detail::GroundTexture ground;
+  cv::Mat clouds;                         // CV_32F cloud cover in [0, 1], tiles across the sky
+  double cloud_texel_m = 4.0;
+  std::vector<Eigen::Vector3d> stars;     // unit directions
+  std::array<float, 1025> fog_lut{};      // 1 - exp(-x), x = distance / visibility in [0, 8]
+  double sun_shade_cos = 0.0;
+
+  float fog_alpha(double distance_m) const {
+    const double x = distance_m / env.visibility_m * 128.0;
+    return x >= 1024.0 ? fog_lut[1024] : fog_lut[static_cast<std::size_t>(x)];
+  }
+};
+
+Camera::Camera(Scene scene, CameraParams params, Condition condition, std::uint64_t seed)
+    : scene_(std::move(scene)), params_(params), condition_(condition), seed_(seed) {
+  validate(params_);
+  validate(scene_);
+  condition_name(condition_);  // throws for a value outside the enum
+  for (auto& g : scene_.gates) {
+    g.normal.normalize();
+    g.right.normalize();
+    g.up.normalize();
+  }
+  focal_px_ = 0.5 * params_.width / std::tan(0.5 * params_.hfov_deg * kDegToRad);
+  impl_ = std::make_unique<Impl>();
+  impl_->env = detail::environment_of(condition_);
+  impl_->ground = detail::make_ground_texture(condition_, scene_, seed_);
+  for (std::size_t i = 0; i < impl_->fog_lut.size(); ++i)
+    impl_->fog_lut[i] = static_cast<float>(1.0 - std::exp(-static_cast<double>(i) / 128.0));
+  if (impl_->env.clouds) {
+    cv::RNG rng(seed_ * 31 + 7);
+    cv::Mat sum = cv::Mat::zeros(256, 256, CV_32F);
+    double amp = 1.0;
+    for (int cell = 32; cell >= 4; cell /= 2, amp *= 0.5) {
+      cv::Mat grid(256 / cell, 256 / cell, CV_32F);
+      rng.fill(grid, cv::RNG::UNIFORM, -1.0, 1.0);
+      // Periodic upsampling keeps the cloud layer tileable.
+      cv::Mat big;
+      cv::Mat padded;
+      cv::copyMakeBorder(grid, padded, 2, 2, 2, 2, cv::BORDER_WRAP);
+      cv::resize(padded, big, cv::Size((padded.cols) * cell, (padded.rows) * cell), 0, 0, cv::INTER_CUBIC);
+      sum += amp * big(cv::Rect(2 * cell, 2 * cell, 256, 256));
+    }
+    cv::Mat cover = (sum - 0.05) * 2.2;
+    cv::threshold(cover, cover, 1.0, 1.0, cv::THRESH_TRUNC);
+    cv::max(cover, 0.0, impl_->clouds);
+  }
+  if (impl_->env.stars) {
+    std::uint64_t s = seed_ ^ 0x5EED57A25ull;
+    for (int i = 0; i < 400; ++i) {
+      const double z = 0.05 + 0.95 * uniform01(s), az = 2 * M_PI * uniform01(s);
+      const double r = std::sqrt(1 - z * z);
+      impl_->stars.emplace_back(r * std::cos(az), r * std::sin(az), z);
+    }
+  }
+}
+
+Camera::~Camera() = default;
+Camera::Camera(Camera&&) noexcept = default;
+Camera& Camera::operator=(Camera&&) noexcept = default;
+
+std::optional<Eigen::Vector2d> Camera::project(const Eigen::Vector3d& world_point,
+                                               const Eigen::Vector3d& position_m,
+                                               const Eigen::Quaterniond& attitude) const {
+  const Eigen::Matrix3d world_from_body = attitude.normalized().toRotationMatrix();
+  const Eigen::Matrix3d world_from_cam = world_from_body * body_from_camera(params_.uptilt_deg * kDegToRad);
+  const Eigen::Vector3d centre = position_m + world_from_body * params_.offset_body_m;
+  const Eigen::Vector3d pc = world_from_cam.transpose() * (world_point - centre);
+  if (!(pc.z() > kNearPlane_m)) return std::nullopt;
+  const double cx = 0.5 * (params_.width - 1), cy = 0.5 * (params_.height - 1);
+  return Eigen::Vector2d(cx + focal_px_ * pc.x() / pc.z(), cy + focal_px_ * pc.y() / pc.z());
+}
+
+namespace {
+
+// Everything one frame needs while it is drawn.
+struct Painter {
+  const View& view;
+  const detail::Environment& env;
+  std::vector<Polygon> polys;
+
+  // Face colour under the condition's light, then fog by distance. `normal` may be zero for
+  // billboards (lit as if facing the sun's horizontal direction, half strength).
+  cv::Vec3d lit(const cv::Vec3d& base, const Eigen::Vector3d& normal, bool emissive) const {
+    if (emissive && env.lit_gates) return base;
+    const double ndotl = normal.isZero() ? 0.5 * std::max(0.0, std::sqrt(1 - env.sun_dir.z() * env.sun_dir.z()))
+                                         : std::max(0.0, normal.dot(env.sun_dir));
+    const double shade = env.ambient + env.diffuse * ndotl;
+    return {base[0] * env.sun_colour[0] / 255.0 * shade, base[1] * env.sun_colour[1] / 255.0 * shade,
+            base[2] * env.sun_colour[2] / 255.0 * shade};
+  }
+
+  void add(const Eigen::Vector3d* world, int n, const cv::Vec3d& colour, double fog_scale,
+           const float* lut, double visibility_m) {
+    std::array<Eigen::Vector3d, Polygon::kMaxVertices> cam;
+    for (int i = 0; i < n; ++i) cam[i] = view.to_camera(world[i]);
+    Polygon p;
+    if (clip(cam.data(), n, view, p) == 0) return;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int i = 0; i < n; ++i) c += cam[i];
+    p.depth = (c / n).norm();
+    const double x = p.depth / visibility_m * 128.0;
+    const double a = fog_scale * (x >= 1024.0 ? lut[1024] : lut[static_cast<std::size_t>(x)]);
+    p.colour = lerp(colour, env.fog_colour, a);
+    polys.push_back(p);
+  }
+
+  void draw(cv::Mat& img, bool sort) {
+    if (sort) {
+      std::stable_sort(polys.begin(), polys.end(),
+                       [](const Polygon& a, const Polygon& b) { return a.depth > b.depth; });
+    }
+    std::array<cv::Point, Polygon::kMaxVertices> pts;
+    for (const Polygon& p : polys) {
+      for (int i = 0; i < p.n; ++i) pts[i] = view.to_pixel_fixed(p.v[i]);
+      cv::fillConvexPoly(img, pts.data(), p.n, cv::Scalar(p.colour[0], p.colour[1], p.colour[2]),
+                         cv::LINE_8, kPolySubpixelBits);
+    }
+    polys.clear();
+  }
+};
+
+struct Box {
+  Eigen::Vector3d centre;
+  std::array<Eigen::Vector3d, 3> axis;  // orthonormal
+  std::array<double, 3> half;           // half extents along axis
+};
+
+// The visible faces (facing the camera) of a box; `emit(corners, outward_normal)`.
+template <class Emit>
+void box_faces(const Box& b, const Eigen::Vector3d& eye, bool cull, Emit&& emit) {
+  for (int k = 0; k < 3; ++k) {
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+      const Eigen::Vector3d n = sgn * b.axis[k];
+      const Eigen::Vector3d fc = b.centre + n * b.half[k];
+      if (cull && n.dot(eye - fc) <= 0) continue;
+      const Eigen::Vector3d di = b.axis[i] * b.half[i], dj = b.axis[j] * b.half[j];
+      const std::array<Eigen::Vector3d, 4> q = {fc - di - dj, fc + di - dj, fc + di + dj, fc - di + dj};
+      emit(q.data(), n);
+    }
+  }
+}
+
+// The four bars of a gate's frame plus two posts down to the ground.
+void gate_boxes(const GateGeometry& g, std::vector<Box>& bars, std::vector<Box>& posts) {
+  const double t = g.frame_thickness_m, hw = 0.5 * g.width_m, hh = 0.5 * g.height_m;
+  const std::array<Eigen::Vector3d, 3> ax = {g.right, g.up, g.normal};
+  bars.push_back({g.center + g.up * (hh + 0.5 * t), ax, {hw + t, 0.5 * t, 0.5 * t}});
+  bars.push_back({g.center - g.up * (hh + 0.5 * t), ax, {hw + t, 0.5 * t, 0.5 * t}});
+  bars.push_back({g.center + g.right * (hw + 0.5 * t), ax, {0.5 * t, hh, 0.5 * t}});
+  bars.push_back({g.center - g.right * (hw + 0.5 * t), ax, {0.5 * t, hh, 0.5 * t}});
+  for (int s = -1; s <= 1; s += 2) {
+    const Eigen::Vector3d foot_top = g.center + g.right * (s * (hw + 0.5 * t)) - g.up * (hh + t);
+    if (foot_top.z() <= 0.05) continue;
+    Eigen::Vector3d fwd = g.normal;
+    fwd.z() = 0;
+    if (fwd.norm() < 1e-6) continue;  // a gate lying flat has no posts
+    fwd.normalize();
+    const Eigen::Vector3d side = Eigen::Vector3d::UnitZ().cross(fwd);
+    const double w = 0.3 * t;
+    posts.push_back({Eigen::Vector3d(foot_top.x(), foot_top.y(), 0.5 * foot_top.z()),
+                     {side, fwd, Eigen::Vector3d::UnitZ()}, {w, w, 0.5 * foot_top.z()}});
+  }
+}
+
+}  // namespace
+
+cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Quaterniond& attitude,
+                             double t_s) const {
+  const Impl& im = *impl_;
+  const detail::Environment& env = im.env;
+  const int ss = params_.supersample;
+  View view;
+  view.w = params_.width * ss;
+  view.h = params_.height * ss;
+  view.f = focal_px_ * ss;
+  view.cx = 0.5 * (view.w - 1);
+  view.cy = 0.5 * (view.h - 1);
+  view.guard = 3.0 * 0.5 * view.w / view.f + 3.0 * 0.5 * view.h / view.f;
+  const Eigen::Matrix3d world_from_body = attitude.normalized().toRotationMatrix();
+  const Eigen::Matrix3d world_from_cam = world_from_body * body_from_camera(params_.uptilt_deg * kDegToRad);
+  view.cam_from_world = world_from_cam.transpose();
+  view.centre = position_m + world_from_body * params_.offset_body_m;
+  const Eigen::Vector3d& C = view.centre;
+
+  cv::Mat img(view.h, view.w, CV_8UC3);
+  cv::Mat ground_mask = cv::Mat::zeros(view.h, view.w, CV_8U);
+  cv::Mat ground_fog(view.h, view.w, CV_32F);
+
+  // 1. Background, per pixel: the ray of pixel (x, y) is d = d0 + x * dx + y * dy (world).
+  //    Above the horizon: sky gradient, sun, clouds. Below it: where the ray meets the field
+  //    (masked for the textured ground), else the ground outside the stadium.
+  const Eigen::Vector3d d0 = world_from_cam * Eigen::Vector3d(-view.cx / view.f, -view.cy / view.f, 1.0);
+  const Eigen::Vector3d dx = world_from_cam.col(0) / view.f, dy = world_from_cam.col(1) / view.f;
+  const double cos_sun_disc = std::cos(1.8 * kDegToRad);
+  const cv::Vec3d sun_core(235, 250, 255);
+  int gx0 = view.w, gx1 = -1, gy0 = view.h, gy1 = -1;
+  const cv::Vec3d outside_fogged = lerp(env.outside_ground, env.fog_colour, 0.5 * (1 + env.sky_fog));
+  const double fx0 = scene_.field_x_min, fx1 = scene_.field_x_max, fy0 = scene_.field_y_min, fy1 = scene_.field_y_max;
+  const double cloud_scale = 1.0 / im.cloud_texel_m;
+  for (int y = 0; y < view.h; ++y) {
+    auto* px = img.ptr<cv::Vec3b>(y);
+    auto* mask = ground_mask.ptr<std::uint8_t>(y);
+    auto* fog = ground_fog.ptr<float>(y);
+    // Stepping the ray along the row: d = d0 + y * dy + x * dx.
+    double rx = d0.x() + dy.x() * y, ry = d0.y() + dy.y() * y, rz = d0.z() + dy.z() * y;
+    for (int x = 0; x < view.w; ++x, rx += dx.x(), ry += dx.y(), rz += dx.z()) {
+      if (rz < -1e-9) {
+        if (C.z() <= 0) {  // under the ground plane: only ground to see
+          px[x] = outside_fogged;
+          continue;
+        }
+        const double t = -C.z() / rz;
+        const double gxw = C.x() + t * rx, gyw = C.y() + t * ry;
+        if (gxw >= fx0 && gxw <= fx1 && gyw >= fy0 && gyw <= fy1) {
+          mask[x] = 255;
+          fog[x] = im.fog_alpha(t * std::sqrt(rx * rx + ry * ry + rz * rz));
+          gx0 = std::min(gx0, x); gx1 = std::max(gx1, x);
+          gy0 = std::min(gy0, y); gy1 = std::max(gy1, y);
+        } else {
+          px[x] = outside_fogged;
+        }
+        continue;
+      }
+      const double len = std::sqrt(rx * rx + ry * ry + rz * rz);
+      const double s = std::min(1.0, std::max(0.0, rz / len));
+      const double k = 1.0 - (1.0 - s) * (1.0 - s) * (1.0 - s);
+      cv::Vec3d c = lerp(env.sky_horizon, env.sky_zenith, k);
+      if (!im.clouds.empty() && rz > 1e-3) {
+        const double r = (kCloudHeight_m - C.z()) / rz;
+        // Bilinear lookup in the tiling cloud layer.
+        const double u = (C.x() + r * rx) * cloud_scale, v = (C.y() + r * ry) * cloud_scale;
+        const double fu = std::floor(u), fv = std::floor(v);
+        const double au = u - fu, av = v - fv;
+        const int u0 = static_cast<int>(static_cast<long long>(fu) & 255), v0 = static_cast<int>(static_cast<long long>(fv) & 255);
+        const int u1 = (u0 + 1) & 255, v1 = (v0 + 1) & 255;
+        const float* row0 = im.clouds.ptr<float>(v0);
+        const float* row1 = im.clouds.ptr<float>(v1);
+        const double cover_raw = (row0[u0] * (1 - au) + row0[u1] * au) * (1 - av) + (row1[u0] * (1 - au) + row1[u1] * au) * av;
+        const double cover = cover_raw * std::min(1.0, s * 6.0);
+        c = lerp(c, lerp(env.sky_horizon, cv::Vec3d(245, 245, 245), 0.6) * (1.0 - 0.25 * cover), cover * 0.85);
+      }
+      if (env.sun_disc) {
+        const double cs = (rx * env.sun_dir.x() + ry * env.sun_dir.y() + rz * env.sun_dir.z()) / len;
+        if (cs > cos_sun_disc) {
+          c = sun_core;
+        } else {
+          const double glow = std::exp((cs - 1.0) * 14.0);
+          c = lerp(c, env.sun_colour, 0.85 * glow);
+        }
+      }
+      px[x] = lerp(c, env.fog_colour, env.sky_fog);
+    }
+  }
+  for (const Eigen::Vector3d& sd : im.stars) {
+    const Eigen::Vector3d pc = view.cam_from_world * sd;
+    if (pc.z() <= 0) continue;
+    const int u = static_cast<int>(std::lround(view.cx + view.f * pc.x() / pc.z()));
+    const int v = static_cast<int>(std::lround(view.cy + view.f * pc.y() / pc.z()));
+    if (u < 0 || v < 0 || u >= view.w || v >= view.h || ground_mask.at<std::uint8_t>(v, u)) continue;
+    img.at<cv::Vec3b>(v, u) = cv::Vec3b(230, 230, 220);
+  }
+
+  Painter painter{view, env, {}};
+  painter.polys.reserve(256);
+  const float* lut = im.fog_lut.data();
+
+  // 2. Ground: the field texture by the homography texture -> image, for the masked pixels.
+  if (gx1 >= gx0) {
+    const detail::GroundTexture& tex = im.ground;
+    Eigen::Matrix3d world_plane;  // (X, Y, 1) on z = 0 -> camera coordinates
+    world_plane.col(0) = view.cam_from_world.col(0);
+    world_plane.col(1) = view.cam_from_world.col(1);
+    world_plane.col(2) = -view.cam_from_world * C;
+    Eigen::Matrix3d K;
+    K << view.f, 0, view.cx - gx0, 0, view.f, view.cy - gy0, 0, 0, 1;  // into the ground ROI
+    Eigen::Matrix3d tex_to_world;
+    tex_to_world << tex.texel_m, 0, scene_.field_x_min + 0.5 * tex.texel_m, 0, -tex.texel_m,
+        scene_.field_y_max - 0.5 * tex.texel_m, 0, 0, 1;
+    const Eigen::Matrix3d H = K * world_plane * tex_to_world;
+    cv::Mat Hcv(3, 3, CV_64F);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) Hcv.at<double>(r, c) = H(r, c);
+    const cv::Rect roi(gx0, gy0, gx1 - gx0 + 1, gy1 - gy0 + 1);
+    cv::Mat warped;
+    cv::warpPerspective(tex.bgr, warped, Hcv, roi.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+
+    // Cast shadows of gates and markers on the ground (union of projected faces).
+    cv::Mat shadow;
+    if (env.shadow > 0 && env.sun_dir.z() > 0.05) {
+      shadow = cv::Mat::zeros(view.h, view.w, CV_8U);
+      const Eigen::Vector3d L = env.sun_dir;
+      const auto onto_ground = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(p - L * (p.z() / L.z())); };
+      std::vector<Box> bars, posts;
+      for (const auto& g : scene_.gates) gate_boxes(g, bars, posts);
+      bars.insert(bars.end(), posts.begin(), posts.end());
+      for (const Box& b : bars) {
+        box_faces(b, C, false, [&](const Eigen::Vector3d* q, const Eigen::Vector3d&) {
+          const std::array<Eigen::Vector3d, 4> s = {onto_ground(q[0]), onto_ground(q[1]), onto_ground(q[2]), onto_ground(q[3])};
+          painter.add(s.data(), 4, cv::Vec3d(255, 255, 255), 0.0, lut, env.visibility_m);
+        });
+      }
+      Eigen::Vector3d across(-L.y(), L.x(), 0);
+      if (across.norm() > 1e-6) {
+        across = across.normalized() * (0.5 * kMarkerWidth_m);
+        for (const auto* list : {&scene_.left_markers, &scene_.right_markers}) {
+          for (const auto& m : *list) {
+            const Eigen::Vector3d top = onto_ground(m + Eigen::Vector3d(0, 0, kMarkerHeight_m));
+            const std::array<Eigen::Vector3d, 4> s = {m - across, m + across, top + across, top - across};
+            painter.add(s.data(), 4, cv::Vec3d(255, 255, 255), 0.0, lut, env.visibility_m);
+          }
+        }
+      }
+      painter.draw(shadow, false);
+    }
+    const float shadow_gain = static_cast<float>(env.shadow / 255.0);
+    const cv::Vec3f fogc(env.fog_colour);
+    for (int y = 0; y < roi.height; ++y) {
+      const auto* src = warped.ptr<cv::Vec3b>(y);
+      auto* dst = img.ptr<cv::Vec3b>(y + gy0) + gx0;
+      const auto* mask = ground_mask.ptr<std::uint8_t>(y + gy0) + gx0;
+      const auto* fog = ground_fog.ptr<float>(y + gy0) + gx0;
+      const std::uint8_t* sh = shadow.empty() ? nullptr : shadow.ptr<std::uint8_t>(y + gy0) + gx0;
+      for (int x = 0; x < roi.width; ++x) {
+        if (!mask[x]) continue;
+        cv::Vec3f c(src[x]);
+        if (sh) c *= 1.0f - shadow_gain * sh[x];
+        dst[x] = c * (1.0f - fog[x]) + fogc * fog[x];
+      }
+    }
+  }
+
+  // 3. The stadium: advertising boards on the field border, stands rising behind them.
+  {
+    const double x0 = scene_.field_x_min, x1 = scene_.field_x_max, y0 = scene_.field_y_min, y1 = scene_.field_y_max;
+    // Corners of the field, counter-clockwise, and the outward direction of each corner.
+    const std::array<Eigen::Vector2d, 4> corner = {Eigen::Vector2d(x0, y0), Eigen::Vector2d(x1, y0),
+                                                   Eigen::Vector2d(x1, y1), Eigen::Vector2d(x0, y1)};
+    const std::array<Eigen::Vector2d, 4> out = {Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, -1),
+                                                Eigen::Vector2d(1, 1), Eigen::Vector2d(-1, 1)};
+    constexpr int kTiers = 4;
+    for (int side = 0; side < 4; ++side) {
+      const int n = (side + 1) % 4;
+      const Eigen::Vector2d a = corner[side], b = corner[n];
+      const Eigen::Vector2d edge = b - a;
+      const Eigen::Vector3d inward = Eigen::Vector3d(-edge.y(), edge.x(), 0).normalized();
+      for (int tier = 0; tier < kTiers; ++tier) {
+        const double f0 = double(tier) / kTiers, f1 = double(tier + 1) / kTiers;
+        const auto at = [&](const Eigen::Vector2d& c, const Eigen::Vector2d& o, double f) {
+          const Eigen::Vector2d p = c + o * (kStandDepth_m * f);
+          return Eigen::Vector3d(p.x(), p.y(), kBoardHeight_m + (kStandTop_m - kBoardHeight_m) * f);
+        };
+        const std::array<Eigen::Vector3d, 4> q = {at(a, out[side], f0), at(b, out[n], f0), at(b, out[n], f1), at(a, out[side], f1)};
+        const Eigen::Vector3d normal = (inward * (kStandTop_m - kBoardHeight_m) + Eigen::Vector3d::UnitZ() * kStandDepth_m).normalized();
+        if (normal.dot(C - q[0]) <= 0) continue;
+        painter.add(q.data(), 4, painter.lit(tier % 2 ? env.stand_a : env.stand_b, normal, false), 1.0, lut, env.visibility_m);
+      }
+      // Boards in 10 m panels of alternating sponsors.
+      if (inward.dot(C - Eigen::Vector3d(a.x(), a.y(), 0)) > 0) {
+        const int panels = std::max(1, static_cast<int>(std::ceil(edge.norm() / 10.0)));
+        for (int i = 0; i < panels; ++i) {
+          const Eigen::Vector2d p = a + edge * (double(i) / panels), r = a + edge * (double(i + 1) / panels);
+          const std::array<Eigen::Vector3d, 4> q = {Eigen::Vector3d(p.x(), p.y(), 0), Eigen::Vector3d(r.x(), r.y(), 0),
+                                                    Eigen::Vector3d(r.x(), r.y(), kBoardHeight_m),
+                                                    Eigen::Vector3d(p.x(), p.y(), kBoardHeight_m)};
+          painter.add(q.data(), 4, painter.lit((i + side) % 2 ? env.board_a : env.board_b, inward, env.stadium_lights),
+                      env.stadium_lights ? 0.6 : 1.0, lut, env.visibility_m);
+        }
+      }
+      if (env.stadium_lights) {  // floodlight banks along the top of the stands
+        const int lights = std::max(1, static_cast<int>(edge.norm() / 20.0));
+        for (int i = 0; i < lights; ++i) {
+          const Eigen::Vector2d m = a + edge * ((i + 0.5) / lights);
+          const Eigen::Vector3d base(m.x() - inward.x() * kStandDepth_m, m.y() - inward.y() * kStandDepth_m, kStandTop_m + 1.0);
+          const Eigen::Vector3d along = Eigen::Vector3d(edge.x(), edge.y(), 0).normalized();
+          const std::array<Eigen::Vector3d, 4> q = {base - along * 1.5, base + along * 1.5,
+                                                    base + along * 1.5 + Eigen::Vector3d(0, 0, 1.2),
+                                                    base - along * 1.5 + Eigen::Vector3d(0, 0, 1.2)};
+          painter.add(q.data(), 4, cv::Vec3d(225, 250, 255), 0.0, lut, env.visibility_m);
+        }
+      }
+    }
+    painter.draw(img, true);
+  }
+
+  // 4. Gates and markers, far to near (painter's algorithm on the clipped polygons).
+  {
+    std::vector<Box> bars, posts;
+    for (const auto& g : scene_.gates) gate_boxes(g, bars, posts);
+    const double gate_fog = env.lit_gates ? 0.35 : 1.0;  // lit gates shine through the dark
+    for (const Box& b : bars) {
+      box_faces(b, C, true, [&](const Eigen::Vector3d* q, const Eigen::Vector3d& n) {
+        painter.add(q, 4, painter.lit(env.gate_colour, n, true), gate_fog, lut, env.visibility_m);
+      });
+    }
+    for (const Box& b : posts) {
+      box_faces(b, C, true, [&](const Eigen::Vector3d* q, const Eigen::Vector3d& n) {
+        painter.add(q, 4, painter.lit(env.post_colour, n, false), 1.0, lut, env.visibility_m);
+      });
+    }
+    for (const auto* list : {&scene_.left_markers, &scene_.right_markers}) {
+      for (const auto& m : *list) {
+        Eigen::Vector3d to_eye = C - m;
+        to_eye.z() = 0;
+        if (to_eye.norm() < 1e-6) continue;
+        const Eigen::Vector3d across = Eigen::Vector3d(-to_eye.y(), to_eye.x(), 0).normalized() * (0.5 * kMarkerWidth_m);
+        const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+        const std::array<Eigen::Vector3d, 4> low = {m - across, m + across, m + across + up * kMarkerTipFrom_m,
+                                                    m - across + up * kMarkerTipFrom_m};
+        const std::array<Eigen::Vector3d, 4> high = {low[3], low[2], m + across + up * kMarkerHeight_m,
+                                                     m - across + up * kMarkerHeight_m};
+        const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+        painter.add(low.data(), 4, painter.lit(env.marker_low, zero, false), 1.0, lut, env.visibility_m);
+        painter.add(high.data(), 4, painter.lit(env.marker_high, zero, true), env.lit_gates ? 0.35 : 1.0, lut,
+                    env.visibility_m);
+      }
+    }
+    painter.draw(img, true);
+  }
+
+  // 5. Rain: seeded streaks, a new set each camera frame (60 Hz) so (seed, t) fixes the image.
+  if (env.rain_streaks_per_kpx > 0) {
+    const auto frame = static_cast<std::uint64_t>(std::floor(t_s * 60.0 + 1e-6));
+    std::uint64_t s = seed_ * 0xD1B54A32D192ED03ull + frame;
+    const int count = static_cast<int>(std::lround(env.rain_streaks_per_kpx * params_.width * params_.height / 1000.0));
+    cv::Mat streaks = cv::Mat::zeros(view.h, view.w, CV_8U);
+    const int thickness = std::max(1, ss / 2);
+    for (int i = 0; i < count; ++i) {
+      const double x = uniform01(s) * view.w * 1.2 - 0.1 * view.w, y = uniform01(s) * view.h * 1.1 - 0.1 * view.h;
+      const double len = (0.05 + 0.1 * uniform01(s)) * view.h;
+      const int strength = 120 + static_cast<int>(135 * uniform01(s));
+      constexpr double scale = 1 << kPolySubpixelBits;
+      cv::line(streaks, cv::Point(int(x * scale), int(y * scale)), cv::Point(int((x - 0.2 * len) * scale), int((y + len) * scale)),
+               cv::Scalar(strength), thickness, cv::LINE_AA, kPolySubpixelBits);
+    }
+    const cv::Vec3f drop(215, 215, 212);
+    for (int y = 0; y < view.h; ++y) {
+      auto* px = img.ptr<cv::Vec3b>(y);
+      const auto* m = streaks.ptr<std::uint8_t>(y);
+      for (int x = 0; x < view.w; ++x) {
+        if (!m[x]) continue;
+        const float a = 0.55f * m[x] / 255.0f;
+        px[x] = cv::Vec3f(px[x]) * (1.0f - a) + drop * a;
+      }
+    }
+  }
+
+  if (ss == 1) return img;
+  cv::Mat out;
+  cv::resize(img, out, cv::Size(params_.width, params_.height), 0, 0, cv::INTER_AREA);
+  return out;
+}
+
+cv::Mat Camera::render_gray(const Eigen::Vector3d& position_m, const Eigen::Quaterniond& attitude, double t_s) const {
+  cv::Mat gray;
+  cv::cvtColor(render_color(position_m, attitude, t_s), gray, cv::COLOR_BGR2GRAY);
+  return gray;
+}
+
+}  // namespace cfn::render

@@ -1,0 +1,81 @@
+// The onboard camera: a monocular forward camera, tilted up like a racing FPV camera, rendering
+// the scene of host_sim/render/scene.hpp under one of the eight conditions.
+//
+// Geometry (see docs/camera.md):
+//  - Body frame FLU. The optical axis is body +x rotated up (about body -y) by uptilt_deg;
+//    image u points to body -y (right), image v points down.
+//  - Exact pinhole, no distortion: focal length f = (width / 2) / tan(hfov / 2) pixels,
+//    principal point at the image centre ((width - 1) / 2, (height - 1) / 2) in OpenCV's
+//    pixel-centre convention (pixel (0, 0) is centred at u = v = 0).
+//  - The renderer draws at supersample x the output resolution and averages down with
+//    cv::INTER_AREA; that mapping keeps the same pinhole model at the output resolution.
+// Units: metres, radians inside, degrees in CameraParams; time in simulated seconds.
+#pragma once
+
+#include "host_sim/render/condition.hpp"
+#include "host_sim/render/scene.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+namespace cfn::render {
+
+struct CameraParams {
+  int width = 64;              // output pixels
+  int height = 48;             // output pixels
+  double hfov_deg = 90.0;      // horizontal field of view, (0, 170]
+  double uptilt_deg = 25.0;    // optical axis above body +x, [-60, 80]
+  Eigen::Vector3d offset_body_m{0.08, 0.0, 0.03};  // camera centre in the body frame
+  int supersample = 3;         // internal resolution factor, 1..8
+};
+
+class Camera {
+ public:
+  // Throws RenderError naming the field if params or scene are invalid. The ground texture of
+  // the condition is generated here from `seed`; rendering is then a pure function of
+  // (pose, t_s), so identical inputs give identical bytes.
+  Camera(Scene scene, CameraParams params = {}, Condition condition = Condition::grass,
+         std::uint64_t seed = 1);
+  ~Camera();
+  Camera(Camera&&) noexcept;
+  Camera& operator=(Camera&&) noexcept;
+  Camera(const Camera&) = delete;
+  Camera& operator=(const Camera&) = delete;
+
+  const CameraParams& params() const { return params_; }
+  Condition condition() const { return condition_; }
+  const Scene& scene() const { return scene_; }
+  // Focal length in output pixels.
+  double focal_px() const { return focal_px_; }
+
+  // Pixel (u right, v down; output resolution) of a world point seen from a vehicle at
+  // `position_m` with `attitude` (body -> world). nullopt if the point is not in front of the
+  // camera (depth along the optical axis <= 1 cm). Points outside the image are still returned.
+  std::optional<Eigen::Vector2d> project(const Eigen::Vector3d& world_point,
+                                         const Eigen::Vector3d& position_m,
+                                         const Eigen::Quaterniond& attitude) const;
+
+  // Colour view, CV_8UC3 (BGR), params().width x params().height.
+  cv::Mat render_color(const Eigen::Vector3d& position_m, const Eigen::Quaterniond& attitude,
+                       double t_s) const;
+  // The network's view: the colour view converted to luma (BT.601), CV_8UC1, width x height
+  // (64 x 48 by default).
+  cv::Mat render_gray(const Eigen::Vector3d& position_m, const Eigen::Quaterniond& attitude,
+                      double t_s) const;
+
+ private:
+  struct Impl;
+  Scene scene_;
+  CameraParams params_;
+  Condition condition_;
+  std::uint64_t seed_;
+  double focal_px_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cfn::render

@@ -1,0 +1,57 @@
+// Frames per second of the onboard camera on the demo scene: the network's 64 x 48 gray view
+// (what the race renders at 60 Hz) and the 320 x 240 colour view. Not a test.
+#include "host_sim/render/camera.hpp"
+
+#include <benchmark/benchmark.h>
+#include <opencv2/core/utility.hpp>
+
+namespace {
+
+using cfn::render::Camera;
+using cfn::render::CameraParams;
+using cfn::render::Condition;
+
+// Flies the camera along the demo corridor so every frame differs (sim time 1/60 s apart).
+void fly(benchmark::State& state, const Camera& cam, bool gray) {
+  const auto pose = cfn::render::demo_pose();
+  int k = 0;
+  for (auto _ : state) {
+    const double t = k / 60.0;
+    const Eigen::Vector3d p = pose.position_m + Eigen::Vector3d(0.2 * (k % 100), 0.03 * (k % 100), 0);
+    cv::Mat m = gray ? cam.render_gray(p, pose.attitude, t) : cam.render_color(p, pose.attitude, t);
+    benchmark::DoNotOptimize(m.data);
+    ++k;
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+void BM_Gray64x48(benchmark::State& state) {
+  CameraParams p;
+  if (state.range(1) > 0) p.supersample = static_cast<int>(state.range(1));
+  const Camera cam(cfn::render::demo_scene(), p, static_cast<Condition>(state.range(0)), 1);
+  fly(state, cam, true);
+}
+// Args: condition (kAllConditions order), supersample (0 = the default).
+BENCHMARK(BM_Gray64x48)->ArgsProduct({benchmark::CreateDenseRange(0, 7, 1), {0, 2, 4}})->Unit(benchmark::kMicrosecond);
+
+void BM_Color320x240(benchmark::State& state) {
+  CameraParams p;
+  p.width = 320;
+  p.height = 240;
+  p.supersample = 2;
+  const Camera cam(cfn::render::demo_scene(), p, static_cast<Condition>(state.range(0)), 1);
+  fly(state, cam, false);
+}
+BENCHMARK(BM_Color320x240)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+// One core, as in the race: OpenCV's own worker threads are switched off.
+int main(int argc, char** argv) {
+  cv::setNumThreads(0);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
