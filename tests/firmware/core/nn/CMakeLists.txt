@@ -1,0 +1,5 @@
+# int8 kernels against the host reference's golden vectors (golden/nn_golden.h, regenerated
+# and compared by tests/tools/export). Runs on the host and, through cfn_unit_test, on the
+# Cortex-M7 under QEMU.
+cfn_unit_test(nn_kernels_golden_test SOURCES test_kernels_golden.cpp LIBS cfn_nn)
+cfn_unit_test(nn_network_test SOURCES test_network.cpp LIBS cfn_nn)
