@@ -28,7 +28,10 @@ if(EXISTS ${CMAKE_SOURCE_DIR}/firmware/core/fc/flight_controller.hpp)
   target_link_libraries(fc_image PRIVATE ${CFN_CORE_LIBRARIES})
 else()
   # No FlightController yet: keep every object of the core's static libraries so the figures
-  # cover the whole core.
+  # cover the whole core. CMake 3.25 predefines WHOLE_ARCHIVE only for hosted platforms.
+  set(CMAKE_LINK_LIBRARY_USING_WHOLE_ARCHIVE
+      "LINKER:--whole-archive" "<LINK_ITEM>" "LINKER:--no-whole-archive")
+  set(CMAKE_LINK_LIBRARY_USING_WHOLE_ARCHIVE_SUPPORTED TRUE)
   foreach(lib ${CFN_CORE_LIBRARIES})
     get_target_property(type ${lib} TYPE)
     if(type STREQUAL "STATIC_LIBRARY")

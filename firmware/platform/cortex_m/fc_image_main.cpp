@@ -4,6 +4,7 @@
 // With the FlightController present, main() flies 2 s of simulated 500 Hz steps (armed, PID1 on
 // fresh level inputs and waypoints straight ahead) and exits 0 when every step ran and the
 // motors spin; otherwise the image only proves that startup and the core link and boot.
+#include <cstddef>
 #include <cstdint>
 
 #include "firmware/platform/cortex_m/semihosting.h"
@@ -15,11 +16,57 @@
 #define CFN_FC_IMAGE_HAS_FLIGHT_CONTROLLER 0
 #endif
 
+extern "C" std::uint32_t __stack_limit;  // toolchain/mps2-an500.ld
+extern "C" std::uint32_t __stack_top;
+
 // Firmware never returns from main into a C library exit, so destructors of statics are never
 // registered: this keeps newlib's atexit machinery (and its malloc) out of the image.
 extern "C" int __aeabi_atexit(void*, void (*)(void*), void*) { return 0; }
 
 namespace {
+
+constexpr std::uint32_t kStackPaint = 0xC0FFEE11u;
+
+// Paints the unused stack below the caller's frame so that peak_stack_bytes() can find the
+// deepest word written since (stack painting: the usual high-water mark on bare metal).
+__attribute__((noinline)) void paint_stack() {
+  std::uint32_t* sp = nullptr;
+  __asm__ volatile("mov %0, sp" : "=r"(sp));
+  for (std::uint32_t* word = &__stack_limit; word < sp - 16; ++word) {
+    *word = kStackPaint;
+  }
+}
+
+std::uint32_t peak_stack_bytes() {
+  const std::uint32_t* word = &__stack_limit;
+  while (word < &__stack_top && *word == kStackPaint) {
+    ++word;
+  }
+  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(&__stack_top) -
+                                    reinterpret_cast<std::uintptr_t>(word));
+}
+
+// Writes "<label><value>\n" to the debug console.
+void write_number_line(const char* label, std::uint32_t value) {
+  char text[96];
+  std::size_t n = 0;
+  while (label[n] != '\0' && n < 80) {
+    text[n] = label[n];
+    ++n;
+  }
+  char digits[10];
+  std::size_t count = 0;
+  do {
+    digits[count++] = static_cast<char>('0' + value % 10u);
+    value /= 10u;
+  } while (value != 0u);
+  while (count > 0) {
+    text[n++] = digits[--count];
+  }
+  text[n++] = '\n';
+  text[n] = '\0';
+  cfn_semihosting_write0(text);
+}
 
 // Written so that the optimiser must keep the whole computation of the motor commands.
 volatile std::int32_t g_motor_sink = 0;
@@ -44,6 +91,7 @@ int fly() {
     input.waypoints.body_m[i].x = cfn::fx::Q16::from_int(static_cast<std::int32_t>(2 * (i + 1)));
   }
   fc::Output output{};
+  paint_stack();
   for (std::uint32_t k = 0; k < kSteps; ++k) {
     input.time_us = k * kStepUs;
     output = controller.step(input);
@@ -58,6 +106,7 @@ int fly() {
     return 1;
   }
   cfn_semihosting_write0("fc_image: FlightController stepped 1000 times, motors spinning\n");
+  write_number_line("fc_image: peak stack bytes (startup + main + step): ", peak_stack_bytes());
   return 0;
 }
 #else
