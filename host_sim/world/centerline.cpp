@@ -2,6 +2,8 @@
 
 #include "host_sim/world/track.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -189,15 +191,17 @@ double Centerline::project(const Eigen::Vector3d& p, double s_hint, double windo
   return wrap(s_of_g(wrap_g(0.5 * (lo + hi) / kSamplesPerSegment)));
 }
 
-double Centerline::min_turn_radius_m() const {
-  double max_k = 0.0;
-  const std::size_t samples = s_table_.size() - 1;
-  for (std::size_t k = 0; k < samples; ++k) {
-    const double g = static_cast<double>(k) / kSamplesPerSegment;
-    const Eigen::Vector3d d1 = eval_d1(g);
-    max_k = std::max(max_k, d1.cross(eval_d2(g)).norm() / std::pow(d1.norm(), 3));
+double Centerline::min_turn_radius_m(double half_chord_m) const {
+  double r_min = std::numeric_limits<double>::infinity();
+  const int steps = static_cast<int>(std::ceil(length_ / 0.25));
+  for (int k = 0; k < steps; ++k) {
+    const double s = length_ * k / steps;
+    const Eigen::Vector3d a = position(s - half_chord_m), b = position(s), c = position(s + half_chord_m);
+    const double area2 = (b - a).cross(c - a).norm();  // twice the triangle's area
+    if (area2 < 1e-12) continue;                        // straight: infinite radius
+    r_min = std::min(r_min, (b - a).norm() * (c - b).norm() * (a - c).norm() / (2.0 * area2));
   }
-  return max_k > 0.0 ? 1.0 / max_k : std::numeric_limits<double>::infinity();
+  return r_min;
 }
 
 }  // namespace cfn::world

@@ -37,8 +37,11 @@ class Centerline {
   // track. Returns s in [0, length).
   double project(const Eigen::Vector3d& p, double s_hint, double window_m = kProjectWindow_m) const;
 
-  // The smallest radius of curvature anywhere on the loop (m), from the table samples.
-  double min_turn_radius_m() const;
+  // The tightest turn on the loop (m): the smallest radius of the circle through
+  // position(s - half_chord_m), position(s), position(s + half_chord_m), s every 0.25 m. A
+  // chord, not the pointwise curvature(), because the spline is only C1: its curvature jumps at
+  // the path points, and a vehicle feels the turn over metres, not at a point.
+  double min_turn_radius_m(double half_chord_m = 2.0) const;
 
  private:
   struct Segment {  // p(u) = ((a u + b) u + c) u + d, u in [0, 1]

@@ -1,5 +1,7 @@
 #include "host_sim/world/gate.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <array>
 #include <cmath>

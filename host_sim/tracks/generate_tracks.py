@@ -1,0 +1,294 @@
+#!/usr/bin/env python3
+"""Writes the 14 cfn-track-1 files in train/ and test/ (the JSON files are the product; this
+script only records how they were designed). Deterministic: no randomness.
+
+Each track is a closed curve (turtle lines and arcs, or a parametric curve), sampled densely,
+then resampled with point spacing that shrinks in tight turns (so the Catmull-Rom spline keeps
+the designed radius), then given a height profile and gates spread evenly in arc length.
+
+Run: python3 host_sim/tracks/generate_tracks.py   (from the repository root)
+"""
+import json
+import math
+import os
+
+FIELD_X, FIELD_Y = 55.0, 35.0  # football-stadium-sized field, metres, centred on the origin
+DENSE_STEP = 0.2
+SPACING_MAX = 6.0
+SPACING_PER_RADIUS = 0.4
+
+
+RAMP = 0.35  # fraction of a turn at each end over which its curvature eases in (sin^2)
+
+
+def eased_heading(u):
+    """Heading fraction (0..1) at turn fraction u: curvature ramps in and out smoothly, because a
+    Catmull-Rom spline through a line-to-arc step overshoots the arc's curvature by ~1.6x."""
+    def cum(v):
+        if v < RAMP:
+            return v / 2 - RAMP / (2 * math.pi) * math.sin(math.pi * v / RAMP)
+        return RAMP / 2 + (v - RAMP)
+    total = 1 - RAMP
+    return (cum(u) if u <= 0.5 else total - cum(1 - u)) / total
+
+
+def turtle(commands):
+    """commands: ("line", length) | ("arc", r, degrees; + left, - right), where r is the
+    tightest radius of the eased turn. Start at (0, 0) heading east."""
+    x, y, h = 0.0, 0.0, 0.0
+    pts = [(x, y)]
+    for c in commands:
+        if c[0] == "line":
+            n = max(1, int(round(c[1] / DENSE_STEP)))
+            for _ in range(n):
+                x += math.cos(h) * c[1] / n
+                y += math.sin(h) * c[1] / n
+                pts.append((x, y))
+        else:
+            r, turn = c[1], math.radians(c[2])
+            length = abs(turn) * r / (1 - RAMP)  # peak curvature 1/r
+            n = max(1, int(round(length / DENSE_STEP)))
+            sub = 20  # midpoint-rule substeps per output point
+            for k in range(n):
+                for q in range(sub):
+                    u = (k * sub + q + 0.5) / (n * sub)
+                    hk = h + turn * eased_heading(u)
+                    x += math.cos(hk) * length / (n * sub)
+                    y += math.sin(hk) * length / (n * sub)
+                pts.append((x, y))
+            h += turn
+    err = math.hypot(pts[-1][0] - pts[0][0], pts[-1][1] - pts[0][1])
+    assert err < 1e-3, f"turtle path does not close: {err:.3f} m"
+    return pts[:-1]
+
+
+def turn_offset(r, deg):
+    """(forward, left) displacement of one eased turn, for designs that close by arithmetic."""
+    return turtle_open([("arc", r, deg)])[-1]
+
+
+def turtle_open(commands):
+    x, y, h = 0.0, 0.0, 0.0
+    for c in commands:
+        if c[0] == "line":
+            x += math.cos(h) * c[1]
+            y += math.sin(h) * c[1]
+        else:
+            r, turn = c[1], math.radians(c[2])
+            length = abs(turn) * r / (1 - RAMP)
+            n = 20000
+            for q in range(n):
+                hk = h + turn * eased_heading((q + 0.5) / n)
+                x += math.cos(hk) * length / n
+                y += math.sin(hk) * length / n
+            h += turn
+    return [(x, y)]
+
+
+def parametric(fx, fy, n=6000):
+    return [(fx(2 * math.pi * k / n), fy(2 * math.pi * k / n)) for k in range(n)]
+
+
+def local_radius(pts, i, k=5):
+    n = len(pts)
+    a, b, c = pts[(i - k) % n], pts[i], pts[(i + k) % n]
+    ab = math.dist(a, b)
+    bc = math.dist(b, c)
+    ca = math.dist(c, a)
+    cross = abs((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+    return float("inf") if cross < 1e-12 else ab * bc * ca / (2 * cross)
+
+
+def resample(pts, start_fraction=0.0):
+    n = len(pts)
+    cum = [0.0]
+    for i in range(1, n + 1):
+        cum.append(cum[-1] + math.dist(pts[i - 1], pts[i % n]))
+    length = cum[-1]
+    # Uniform spacing, a fraction of the tightest designed radius: Catmull-Rom curvature jumps
+    # at the points, and jumps most where the spacing changes, so keep it even and dense.
+    r_min = min(local_radius(pts, i) for i in range(n))
+    count = max(8, int(math.ceil(length / min(SPACING_MAX, SPACING_PER_RADIUS * r_min))))
+    spacing = length / count
+    # Points at exact arc positions (interpolated along the dense polyline), so that the
+    # spacing does not jitter by the dense step.
+    out = []
+    s0 = start_fraction * length
+    j = 0
+    for k in range(count):
+        s = (s0 + k * spacing) % length
+        while not (cum[j] <= s < cum[j + 1]):
+            j = (j + 1) % n
+        f = (s - cum[j]) / (cum[j + 1] - cum[j])
+        p, q = pts[j], pts[(j + 1) % n]
+        out.append((p[0] + f * (q[0] - p[0]), p[1] + f * (q[1] - p[1])))
+    return out, length
+
+
+def build(name, pts2d, z_of_f, gates, laps=2, corridor=3.5, start_fraction=0.0):
+    pts, _ = resample(pts2d, start_fraction)
+    # Centre the bounding box on the field's origin.
+    xs = [p[0] for p in pts]
+    ys = [p[1] for p in pts]
+    ox, oy = (max(xs) + min(xs)) / 2, (max(ys) + min(ys)) / 2
+    pts = [(p[0] - ox, p[1] - oy) for p in pts]
+    print(f"{name}: x span {max(xs) - min(xs):.1f} m, y span {max(ys) - min(ys):.1f} m")
+    n = len(pts)
+    cum = [0.0]
+    for i in range(1, n):
+        cum.append(cum[-1] + math.dist(pts[i - 1], pts[i]))
+    length = cum[-1] + math.dist(pts[-1], pts[0])
+    gate_at = {}
+    g = len(gates)
+    for k, (w, h) in enumerate(gates):
+        target = (k + 0.5) / g * length
+        best = min((i for i in range(1, n) if i not in gate_at), key=lambda i: abs(cum[i] - target))
+        gate_at[best] = (w, h)
+    path = []
+    for i, (x, y) in enumerate(pts):
+        z = z_of_f(cum[i] / length)
+        assert abs(x) <= FIELD_X - 2 and abs(y) <= FIELD_Y - 2, f"{name}: point {i} outside field"
+        assert 1.5 <= z <= 8.0, f"{name}: point {i} height {z}"
+        p = {"pos": [round(x, 3), round(y, 3), round(z, 3)]}
+        if i in gate_at:
+            w, h = gate_at[i]
+            assert z - h / 2 >= 0.25, f"{name}: gate at point {i} touches the ground"
+            p["gate"] = {"width_m": w, "height_m": h}
+        path.append(p)
+    return {"format": "cfn-track-1", "name": name, "laps": laps,
+            "corridor_half_width_m": corridor, "path": path}
+
+
+def const(z):
+    return lambda f: z
+
+
+def wave(z_mid, amp, periods=1, phase=0.0):
+    return lambda f: z_mid - amp * math.cos(2 * math.pi * (periods * f + phase))
+
+
+def sizes(pattern, count):
+    return [pattern[k % len(pattern)] for k in range(count)]
+
+
+def bump(r, deg=45):  # a chicane: left deg, right 2 deg, left deg -> back on the same line
+    return [("arc", r, deg), ("arc", r, -2 * deg), ("arc", r, deg)]
+
+
+def weave(r, deg, k):
+    """A slalom: left deg, then k pairs (right 2 deg, left 2 deg), right 2 deg, left deg.
+    Its heading is odd about the middle, so it ends on the line it started on."""
+    return ([("arc", r, deg)] + [("arc", r, -2 * deg), ("arc", r, 2 * deg)] * k +
+            [("arc", r, -2 * deg), ("arc", r, deg)])
+
+
+def hull(points):
+    pts = sorted(set(points))
+    def half(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1]) -
+                                     (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+    lower, upper = half(pts), half(reversed(pts))
+    return lower[:-1] + upper[:-1]
+
+
+def densify(poly):
+    out = []
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        n = max(1, int(math.dist(a, b) / DENSE_STEP))
+        out += [(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n) for k in range(n)]
+    return out
+
+
+def belt(c1, r1, c2, r2):
+    """The closed curve around two circles (a teardrop when the radii differ), CCW."""
+    circle = lambda c, r: [(c[0] + r * math.cos(2 * math.pi * k / 2000),
+                            c[1] + r * math.sin(2 * math.pi * k / 2000)) for k in range(2000)]
+    return densify(hull(circle(c1, r1) + circle(c2, r2)))
+
+
+R90 = turn_offset(9, 90)[0]  # forward offset of an eased 90-degree turn of radius 9
+W = [(2.5, 2.5), (2.0, 2.0), (3.0, 2.5), (2.5, 2.0), (2.0, 2.5), (3.0, 3.0)]
+
+TRACKS = {
+    "test": [
+        build("test-01-oval",
+              turtle([("line", 50), ("arc", 15, 180), ("line", 50), ("arc", 15, 180)]),
+              const(2.5), sizes(W, 8), start_fraction=0.05),
+        build("test-02-figure-eight",
+              parametric(lambda t: 47 * math.sin(t), lambda t: 24 * math.sin(2 * t)),
+              lambda f: 4.5 + 2.5 * math.cos(2 * math.pi * f), sizes(W, 10), corridor=3.0),
+        build("test-03-hairpin", belt((-30, 0), 16, (38, 0), 7),
+              wave(3.0, 1.0), sizes(W, 7), start_fraction=0.75),
+        build("test-04-s-curve",
+              turtle([("line", 5)] + bump(8, 35) + [("line", 4)] + bump(8, 35) + [("line", 5),
+                     ("arc", 10, 90), ("line", 16), ("arc", 10, 90),
+                     ("line", 5 + 4 + 5 + 2 * turtle_open(bump(8, 35))[-1][0]),
+                     ("arc", 10, 90), ("line", 16), ("arc", 10, 90)]),
+              wave(3.0, 0.8, 2), sizes(W, 9), corridor=3.0),
+        build("test-05-climb-dive",
+              turtle([("line", 45), ("arc", 14, 180), ("line", 45), ("arc", 14, 180)]),
+              wave(4.75, 3.25, 2), sizes(W, 8), corridor=4.0, start_fraction=0.1),
+        build("test-06-l-shape",
+              # Closes when the long sides equal the short ones plus two turn offsets.
+              turtle([("line", 50 + 2 * R90), ("arc", 9, 90), ("line", 10 + 2 * R90),
+                      ("arc", 9, 90), ("line", 25), ("arc", 9, 90), ("line", 4), ("arc", 9, -90),
+                      ("line", 25), ("arc", 9, 90), ("line", 6), ("arc", 9, 90)]),
+              wave(3.5, 1.5, 1, 0.25), sizes(W, 12), start_fraction=0.02),
+        build("test-07-serpentine",
+              turtle([("line", 46), ("arc", 8, 180), ("line", 28), ("arc", 8, -180), ("line", 28),
+                      ("arc", 8, 180), ("line", 46), ("arc", 24, 180)]),
+              wave(3.0, 1.2, 3), sizes(W, 14), corridor=3.0, start_fraction=0.02),
+    ],
+    "train": [
+        build("train-01-rounded-rectangle",
+              turtle([("line", 60), ("arc", 10, 90), ("line", 25), ("arc", 10, 90),
+                      ("line", 60), ("arc", 10, 90), ("line", 25), ("arc", 10, 90)]),
+              const(3.0), sizes(W, 10), start_fraction=0.03),
+        build("train-02-ellipse-climb",
+              parametric(lambda t: 46 * math.cos(t), lambda t: 28 * math.sin(t)),
+              wave(4.5, 3.0), sizes(W, 8), corridor=4.0),
+        build("train-03-figure-eight",
+              parametric(lambda t: 40 * math.sin(t), lambda t: 20 * math.sin(2 * t)),
+              lambda f: 4.0 + 2.5 * math.cos(2 * math.pi * f), sizes(W, 8)),
+        build("train-04-hairpin",
+              turtle([("line", 75), ("arc", 7, 180), ("line", 75), ("arc", 7, 180)]),
+              wave(3.5, 1.5, 1, 0.25), sizes(W, 6), start_fraction=0.05),
+        build("train-05-s-curve",
+              turtle([("line", 6)] + bump(9, 35) + [("line", 6), ("arc", 12, 180), ("line", 6)] +
+                     bump(9, 35) + [("line", 6), ("arc", 12, 180)]),
+              wave(3.0, 1.0, 2), sizes(W, 9), start_fraction=0.02),
+        build("train-06-triangle",
+              turtle([("line", 35), ("arc", 10, 120)] * 3),
+              wave(4.0, 2.0, 3), sizes(W, 9), start_fraction=0.03),
+        build("train-07-slalom",
+              turtle([("line", 6)] + weave(10, 20, 1) + [("line", 6), ("arc", 14, 180),
+                     ("line", 6)] + weave(10, 20, 1) + [("line", 6), ("arc", 14, 180)]),
+              wave(3.0, 1.0, 1), sizes(W, 15), corridor=3.0, start_fraction=0.01),
+    ],
+}
+
+
+def main():
+    here = os.path.dirname(os.path.abspath(__file__))
+    for split, tracks in TRACKS.items():
+        os.makedirs(os.path.join(here, split), exist_ok=True)
+        for t in tracks:
+            with open(os.path.join(here, split, t["name"] + ".json"), "w") as f:
+                f.write("{\n")
+                f.write(f'  "format": "{t["format"]}",\n  "name": "{t["name"]}",\n')
+                f.write(f'  "laps": {t["laps"]},\n  "corridor_half_width_m": {t["corridor_half_width_m"]},\n')
+                f.write('  "path": [\n')
+                lines = [f"    {json.dumps(p)}" for p in t["path"]]
+                f.write(",\n".join(lines) + "\n  ]\n}\n")
+            gates = sum(1 for p in t["path"] if "gate" in p)
+            print(f"{split}/{t['name']}: {len(t['path'])} points, {gates} gates")
+
+
+if __name__ == "__main__":
+    main()
