@@ -1,0 +1,140 @@
+#include "transport/candump.hpp"
+
+#include <cctype>
+#include <cstdio>
+
+namespace cfn::transport {
+namespace {
+
+constexpr std::uint8_t kFlagBrs = 0x1;
+constexpr std::uint8_t kFlagEsi = 0x2;
+
+int hex_value(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  return -1;
+}
+
+[[noreturn]] void bad(const std::string& where, const std::string& what, const std::string& line) {
+  throw CandumpError(where + ": " + what + " in '" + line + "'");
+}
+
+}  // namespace
+
+std::string format_candump_line(const LogRecord& r) {
+  char head[64];
+  std::snprintf(head, sizeof head, "(%010llu.%06llu) ",
+                static_cast<unsigned long long>(r.timestamp_us / 1'000'000U),
+                static_cast<unsigned long long>(r.timestamp_us % 1'000'000U));
+  std::string line = head;
+  line += r.interface_name;
+  char id[16];
+  std::snprintf(id, sizeof id, r.frame.extended ? " %08X" : " %03X", static_cast<unsigned>(r.frame.id));
+  line += id;
+  if (r.frame.fd) {
+    line += "##";
+    line += "0123456789ABCDEF"[r.frame.brs ? kFlagBrs : 0];
+  } else {
+    line += "#";
+  }
+  static constexpr char kHex[] = "0123456789ABCDEF";
+  for (std::size_t i = 0; i < r.frame.len; ++i) {
+    line += kHex[r.frame.data[i] >> 4U];
+    line += kHex[r.frame.data[i] & 0xFU];
+  }
+  return line;
+}
+
+LogRecord parse_candump_line(const std::string& line, const std::string& where) {
+  LogRecord r;
+  // (seconds.micro)
+  if (line.empty() || line[0] != '(') bad(where, "expected '(' starting the timestamp", line);
+  const std::size_t close = line.find(')');
+  const std::size_t dot = line.find('.');
+  if (close == std::string::npos || dot == std::string::npos || dot > close) {
+    bad(where, "timestamp is not (seconds.microseconds)", line);
+  }
+  const std::string sec = line.substr(1, dot - 1), usec = line.substr(dot + 1, close - dot - 1);
+  if (sec.empty() || usec.size() != 6) bad(where, "timestamp needs 6 microsecond digits", line);
+  std::uint64_t s = 0, u = 0;
+  for (char c : sec) {
+    if (!std::isdigit(static_cast<unsigned char>(c)) || s > 1'000'000'000'000ULL) bad(where, "bad timestamp seconds", line);
+    s = s * 10U + static_cast<std::uint64_t>(c - '0');
+  }
+  for (char c : usec) {
+    if (!std::isdigit(static_cast<unsigned char>(c))) bad(where, "bad timestamp microseconds", line);
+    u = u * 10U + static_cast<std::uint64_t>(c - '0');
+  }
+  r.timestamp_us = s * 1'000'000U + u;
+  // interface
+  std::size_t pos = close + 1;
+  if (pos >= line.size() || line[pos] != ' ') bad(where, "expected a space after the timestamp", line);
+  ++pos;
+  const std::size_t space = line.find(' ', pos);
+  if (space == std::string::npos || space == pos) bad(where, "missing interface name", line);
+  r.interface_name = line.substr(pos, space - pos);
+  pos = space + 1;
+  // ID#...
+  const std::size_t hash = line.find('#', pos);
+  if (hash == std::string::npos) bad(where, "missing '#' after the CAN ID", line);
+  const std::string id = line.substr(pos, hash - pos);
+  if (id.size() != 3 && id.size() != 8) bad(where, "CAN ID must have 3 (11-bit) or 8 (29-bit) hex digits", line);
+  std::uint32_t value = 0;
+  for (char c : id) {
+    const int h = hex_value(c);
+    if (h < 0) bad(where, "CAN ID is not hex", line);
+    value = value << 4U | static_cast<std::uint32_t>(h);
+  }
+  r.frame.extended = id.size() == 8;
+  r.frame.id = value;
+  pos = hash + 1;
+  r.frame.fd = pos < line.size() && line[pos] == '#';
+  r.frame.brs = false;
+  if (r.frame.fd) {
+    ++pos;
+    if (pos >= line.size()) bad(where, "CAN FD frame needs a flags nibble after '##'", line);
+    const int flags = hex_value(line[pos]);
+    if (flags < 0) bad(where, "CAN FD flags nibble is not hex", line);
+    r.frame.brs = (flags & kFlagBrs) != 0;
+    ++pos;
+  } else if (pos < line.size() && (line[pos] == 'R' || line[pos] == 'r')) {
+    bad(where, "remote frames are not supported", line);
+  }
+  std::size_t end = line.size();
+  while (end > pos && (line[end - 1] == '\r' || line[end - 1] == ' ')) --end;
+  const std::string hex = line.substr(pos, end - pos);
+  if (hex.size() % 2 != 0) bad(where, "data has an odd number of hex digits", line);
+  if (hex.size() / 2 > r.frame.data.size()) bad(where, "more than 64 data bytes", line);
+  for (std::size_t i = 0; i < hex.size(); i += 2) {
+    const int hi = hex_value(hex[i]), lo = hex_value(hex[i + 1]);
+    if (hi < 0 || lo < 0) bad(where, "data is not hex", line);
+    r.frame.data[i / 2] = static_cast<std::uint8_t>(hi << 4 | lo);
+  }
+  r.frame.len = static_cast<std::uint8_t>(hex.size() / 2);
+  try {
+    validate_frame(r.frame, where);
+  } catch (const TransportError& e) {
+    throw CandumpError(std::string(e.what()) + " in '" + line + "'");
+  }
+  return r;
+}
+
+void CandumpWriter::write(std::uint64_t timestamp_us, const CanFrame& frame) {
+  validate_frame(frame, "candump writer");
+  out_ << format_candump_line(LogRecord{timestamp_us, interface_, frame}) << '\n';
+  if (!out_) throw TransportError("candump writer: write failed");
+  ++lines_;
+}
+
+std::optional<LogRecord> CandumpReader::next() {
+  std::string line;
+  while (std::getline(in_, line)) {
+    ++line_number_;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    return parse_candump_line(line, source_ + ":" + std::to_string(line_number_));
+  }
+  return std::nullopt;
+}
+
+}  // namespace cfn::transport

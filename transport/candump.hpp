@@ -1,0 +1,63 @@
+// candump log files (can-utils' compact format, as written by `candump -l` and read by
+// canplayer, log2asc and python-can's can.LogReader), one frame per line:
+//   (SSSSSSSSSS.UUUUUU) IFACE ID#DATA       classic CAN; ID is 3 hex digits (11-bit) or 8 (29-bit)
+//   (SSSSSSSSSS.UUUUUU) IFACE ID##FDATA     CAN FD; F is the flags nibble (1 = BRS, 2 = ESI)
+// DATA is upper-case hex, two digits per byte. Timestamps here are SIMULATED time (seconds and
+// microseconds since the start of the run, from the clock messages), so a recording of the same
+// run is byte-identical.
+#pragma once
+
+#include "transport/bus.hpp"
+
+#include <cstdint>
+#include <istream>
+#include <optional>
+#include <ostream>
+#include <string>
+
+namespace cfn::transport {
+
+struct LogRecord {
+  std::uint64_t timestamp_us = 0;
+  std::string interface_name;
+  CanFrame frame;
+};
+
+// Thrown for a line that is not a valid candump record; the message names the file and line.
+class CandumpError : public TransportError {
+ public:
+  using TransportError::TransportError;
+};
+
+std::string format_candump_line(const LogRecord& record);
+// Parses one line; `where` (e.g. "run.log:12") prefixes the error message.
+LogRecord parse_candump_line(const std::string& line, const std::string& where);
+
+class CandumpWriter {
+ public:
+  explicit CandumpWriter(std::ostream& out, std::string interface_name = "can0")
+      : out_(out), interface_(std::move(interface_name)) {}
+  void write(std::uint64_t timestamp_us, const CanFrame& frame);
+  std::uint64_t lines() const { return lines_; }
+
+ private:
+  std::ostream& out_;
+  std::string interface_;
+  std::uint64_t lines_ = 0;
+};
+
+class CandumpReader {
+ public:
+  // `source_name` names the input in errors (a file path or "<stdin>").
+  CandumpReader(std::istream& in, std::string source_name) : in_(in), source_(std::move(source_name)) {}
+  // The next record, nullopt at the end; blank lines are skipped; anything else that does not
+  // parse throws CandumpError naming source:line.
+  std::optional<LogRecord> next();
+
+ private:
+  std::istream& in_;
+  std::string source_;
+  std::uint64_t line_number_ = 0;
+};
+
+}  // namespace cfn::transport

@@ -1,0 +1,61 @@
+// CAN over UDP multicast in python-can's `udp_multicast` wire format, kept on the loopback
+// interface: one datagram per frame, each a msgpack map with exactly python-can 4.x's keys
+// (can/interfaces/udp_multicast/utils.py, pack_message):
+//   timestamp (float64, seconds; we send 0.0: frames carry no wall time, receivers stamp them),
+//   arbitration_id, is_extended_id, is_remote_frame, is_error_frame, channel (nil), dlc (data
+//   length in bytes, as python-can counts it), data (bin), is_fd, bitrate_switch,
+//   error_state_indicator.
+//
+// Loopback only: the group is joined on 127.0.0.1, sent through 127.0.0.1 with TTL 0 and
+// multicast loop on; datagrams from a sender outside 127.0.0.0/8 are dropped and counted.
+// Own frames: each endpoint sends from its own socket bound to 127.0.0.1:<ephemeral>, and its
+// receive socket drops datagrams from that address (counted as dropped_own), so an endpoint
+// never sees its own frames while other processes (fc_sil, the host bridge, python-can, which
+// sends from its bound port) see everything.
+#pragma once
+
+#include "transport/bus.hpp"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace cfn::transport {
+
+struct UdpConfig {
+  std::string group = "239.74.163.2";  // IPv4 multicast group (python-can's default v4 group)
+  std::uint16_t port = 43113;
+};
+
+// Parses "udp", "udp://", "udp://GROUP", "udp://GROUP:PORT"; throws TransportError.
+UdpConfig parse_udp_spec(const std::string& spec);
+
+// python-can msgpack encoding of one frame.
+std::vector<std::uint8_t> pack_python_can(const CanFrame& frame);
+// Decodes one datagram; nullopt (with `why` set) if it is not a valid data frame.
+std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t size,
+                                          std::string* why = nullptr);
+
+class UdpMulticastBus final : public Bus {
+ public:
+  explicit UdpMulticastBus(const UdpConfig& config);
+  ~UdpMulticastBus() override;
+  UdpMulticastBus(const UdpMulticastBus&) = delete;
+  UdpMulticastBus& operator=(const UdpMulticastBus&) = delete;
+
+  void send(const CanFrame& frame) override;
+  std::optional<CanFrame> receive(std::chrono::microseconds timeout) override;
+  BusStats stats() const override { return stats_; }
+  std::string spec() const override;
+
+ private:
+  UdpConfig config_;
+  int rx_fd_ = -1;
+  int tx_fd_ = -1;
+  std::uint32_t group_be_ = 0;
+  std::uint16_t tx_port_be_ = 0;  // our sending port, to drop our own datagrams
+  BusStats stats_;
+};
+
+}  // namespace cfn::transport
