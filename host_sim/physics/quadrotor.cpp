@@ -1,0 +1,405 @@
+#include "host_sim/physics/quadrotor.hpp"
+
+#include <Simbody.h>
+
+#include <cmath>
+#include <sstream>
+#include <utility>
+
+namespace cfn::physics {
+namespace {
+
+using SimTK::Real;
+
+constexpr int kRotors = 4;
+// Spin seen from above, as the yaw reaction on the body: CW rotors (0, 2) push the body +z.
+constexpr std::array<double, kRotors> kYawSign{+1.0, -1.0, +1.0, -1.0};
+// Rotor axis positions in the body xy plane, in units of arm / sqrt(2) (quad-X, 45 deg arms):
+// 0 front-left, 1 front-right, 2 rear-right, 3 rear-left.
+constexpr std::array<double, kRotors> kRotorX{+1.0, +1.0, -1.0, -1.0};
+constexpr std::array<double, kRotors> kRotorY{+1.0, -1.0, -1.0, +1.0};
+
+[[noreturn]] void fail(const std::string& what) { throw PhysicsError("cfn::physics: " + what); }
+
+void require(bool ok, const char* field, double value, const char* rule) {
+  if (!ok) {
+    std::ostringstream msg;
+    msg << "QuadParams." << field << " must be " << rule << " (got " << value << ")";
+    fail(msg.str());
+  }
+}
+
+bool positive(double x) { return std::isfinite(x) && x > 0.0; }
+bool non_negative(double x) { return std::isfinite(x) && x >= 0.0; }
+
+// Rotor speeds over one step: each rotor relaxes from `start` towards `target` with the motor
+// time constant. Evaluated in closed form at any time of the step, so the integrator sees the
+// exact first-order lag however it subdivides the step (no rotor state to integrate).
+struct RotorBank {
+  std::array<double, kRotors> start_rad_s{};
+  std::array<double, kRotors> target_rad_s{};
+  double segment_start_s = 0.0;
+  double time_constant_s = 0.03;
+
+  std::array<double, kRotors> speeds_at(double t_s) const {
+    const double decay = std::exp(-(t_s - segment_start_s) / time_constant_s);
+    std::array<double, kRotors> out{};
+    for (int i = 0; i < kRotors; ++i) {
+      out[i] = target_rad_s[i] + (start_rad_s[i] - target_rad_s[i]) * decay;
+    }
+    return out;
+  }
+};
+
+double thrust_of_speed(const QuadParams& p, double speed_rad_s) {
+  const double ratio = speed_rad_s / p.max_rotor_speed_rad_s;
+  return p.max_thrust_n * ratio * ratio;  // thrust proportional to speed squared
+}
+
+// Thrust force (body frame) and torque (body frame, about the centre of mass) of the rotors.
+void rotor_wrench(const QuadParams& p, const std::array<double, kRotors>& speeds,
+                  Eigen::Vector3d& force_body, Eigen::Vector3d& torque_body) {
+  const double half_diag = p.arm_m / std::sqrt(2.0);
+  force_body.setZero();
+  torque_body.setZero();
+  for (int i = 0; i < kRotors; ++i) {
+    const double thrust = thrust_of_speed(p, speeds[i]);
+    force_body.z() += thrust;
+    // r x (0, 0, T) = (y T, -x T, 0)
+    torque_body.x() += kRotorY[i] * half_diag * thrust;
+    torque_body.y() -= kRotorX[i] * half_diag * thrust;
+    torque_body.z() += kYawSign[i] * p.yaw_torque_per_thrust_m * thrust;
+  }
+}
+
+Eigen::Vector3d drag_force_world(const QuadParams& p, const Eigen::Vector3d& v_world) {
+  return -(p.drag_linear + p.drag_quadratic * v_world.norm()) * v_world;
+}
+
+Eigen::Vector3d to_eigen(const SimTK::Vec3& v) { return {v[0], v[1], v[2]}; }
+SimTK::Vec3 to_simtk(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+// Rotor thrust and yaw torque, body drag; gravity is a separate Simbody element.
+class RotorsAndDrag : public SimTK::Force::Custom::Implementation {
+public:
+  RotorsAndDrag(const QuadParams& params, const RotorBank& rotors,
+                const SimTK::SimbodyMatterSubsystem& matter, SimTK::MobilizedBodyIndex body)
+      : params_(params), rotors_(rotors), matter_(matter), body_(body) {}
+
+  void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
+                 SimTK::Vector_<SimTK::Vec3>&, SimTK::Vector&) const override {
+    const SimTK::MobilizedBody& mobod = matter_.getMobilizedBody(body_);
+    const SimTK::Rotation& r_wb = mobod.getBodyRotation(s);
+    Eigen::Vector3d force_body;
+    Eigen::Vector3d torque_body;
+    rotor_wrench(params_, rotors_.speeds_at(s.getTime()), force_body, torque_body);
+    const SimTK::Vec3 v_world = mobod.getBodyOriginVelocity(s);
+    const SimTK::Vec3 w_world = mobod.getBodyAngularVelocity(s);
+    const SimTK::Vec3 force_world =
+        r_wb * to_simtk(force_body) + to_simtk(drag_force_world(params_, to_eigen(v_world)));
+    const SimTK::Vec3 torque_world = r_wb * to_simtk(torque_body) - params_.drag_angular * w_world;
+    // The body origin is the centre of mass, so no moment arm is added here.
+    body_forces[body_] += SimTK::SpatialVec(torque_world, force_world);
+  }
+
+  Real calcPotentialEnergy(const SimTK::State&) const override { return 0.0; }
+
+private:
+  const QuadParams& params_;
+  const RotorBank& rotors_;
+  const SimTK::SimbodyMatterSubsystem& matter_;
+  SimTK::MobilizedBodyIndex body_;
+};
+
+std::unique_ptr<SimTK::Integrator> make_integrator(IntegrationMethod method,
+                                                   const SimTK::MultibodySystem& system) {
+  switch (method) {
+    case IntegrationMethod::RungeKuttaMerson:
+      return std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);
+    case IntegrationMethod::RungeKutta3:
+      return std::make_unique<SimTK::RungeKutta3Integrator>(system);
+    case IntegrationMethod::RungeKutta2:
+      return std::make_unique<SimTK::RungeKutta2Integrator>(system);
+    case IntegrationMethod::SemiExplicitEuler2:
+      return std::make_unique<SimTK::SemiExplicitEuler2Integrator>(system);
+    case IntegrationMethod::SemiExplicitEuler:
+      return std::make_unique<SimTK::SemiExplicitEulerIntegrator>(system, 1e-3);
+  }
+  fail("unknown IntegrationMethod");
+}
+
+}  // namespace
+
+QuadParams QuadParams::racing_5inch() { return QuadParams{}; }
+
+double QuadParams::hover_command() const { return weight_n() / (kRotors * max_thrust_n); }
+
+void QuadParams::validate() const {
+  require(positive(mass_kg), "mass_kg", mass_kg, "> 0");
+  require(positive(arm_m), "arm_m", arm_m, "> 0");
+  for (int i = 0; i < 3; ++i) {
+    require(positive(inertia_kg_m2[i]), "inertia_kg_m2", inertia_kg_m2[i], "> 0 on every axis");
+  }
+  const Eigen::Vector3d& j = inertia_kg_m2;
+  const bool triangle = j.x() <= j.y() + j.z() && j.y() <= j.x() + j.z() && j.z() <= j.x() + j.y();
+  require(triangle, "inertia_kg_m2", j.maxCoeff(),
+          "a physical rigid body's inertia (each moment <= sum of the other two)");
+  require(positive(max_thrust_n), "max_thrust_n", max_thrust_n, "> 0");
+  require(positive(max_rotor_speed_rad_s), "max_rotor_speed_rad_s", max_rotor_speed_rad_s, "> 0");
+  require(positive(motor_time_constant_s), "motor_time_constant_s", motor_time_constant_s, "> 0");
+  require(non_negative(yaw_torque_per_thrust_m), "yaw_torque_per_thrust_m",
+          yaw_torque_per_thrust_m, ">= 0");
+  require(non_negative(drag_linear), "drag_linear", drag_linear, ">= 0");
+  require(non_negative(drag_quadratic), "drag_quadratic", drag_quadratic, ">= 0");
+  require(non_negative(drag_angular), "drag_angular", drag_angular, ">= 0");
+  require(positive(body_radius_m), "body_radius_m", body_radius_m, "> 0");
+  require(non_negative(crash_speed_m_s), "crash_speed_m_s", crash_speed_m_s, ">= 0");
+  require(non_negative(gravity_m_s2), "gravity_m_s2", gravity_m_s2, ">= 0");
+  require(4.0 * max_thrust_n > weight_n(), "max_thrust_n", max_thrust_n,
+          "large enough that four rotors lift the weight");
+}
+
+struct Quadrotor::Impl {
+  QuadParams params;
+  SimOptions options;
+  // Declared before the system: the force element keeps references to these two.
+  RotorBank rotors;
+
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter{system};
+  SimTK::GeneralForceSubsystem forces{system};
+  SimTK::MobilizedBodyIndex body;
+  SimTK::State default_state;
+  std::unique_ptr<SimTK::Integrator> integrator;
+  double internal_step_s = -1.0;
+
+  RigidState state;
+  double time_s = 0.0;
+  bool crashed = false;
+  bool on_ground = false;
+
+  Impl(const QuadParams& p, const SimOptions& o) : params(p), options(o) {
+    params.validate();
+    if (!positive(options.max_internal_step_s)) {
+      std::ostringstream msg;
+      msg << "SimOptions.max_internal_step_s must be > 0 (got " << options.max_internal_step_s
+          << ")";
+      fail(msg.str());
+    }
+    rotors.time_constant_s = params.motor_time_constant_s;
+
+    const Eigen::Vector3d& j = params.inertia_kg_m2;
+    const SimTK::Body::Rigid rigid(SimTK::MassProperties(
+        params.mass_kg, SimTK::Vec3(0), SimTK::Inertia(j.x(), j.y(), j.z())));
+    SimTK::MobilizedBody::Free free_body(matter.Ground(), SimTK::Transform(), rigid,
+                                         SimTK::Transform());
+    body = free_body.getMobilizedBodyIndex();
+    const SimTK::Force::Gravity gravity(forces, matter, SimTK::UnitVec3(0, 0, -1),
+                                        params.gravity_m_s2);
+    // Simbody's Force::Custom takes ownership of the implementation it is handed.
+    const SimTK::Force::Custom rotors_and_drag(forces,
+                                               new RotorsAndDrag(params, rotors, matter, body));
+    default_state = system.realizeTopology();
+
+    integrator = make_integrator(options.method, system);
+    // Fixed steps: the step size is chosen for speed and accuracy (docs/physics.md), and the
+    // error estimate must not make the cost depend on the manoeuvre.
+    integrator->setAllowInterpolation(false);
+    // The attitude quaternion is projected back to unit norm when its error exceeds this.
+    integrator->setConstraintTolerance(1e-10);
+  }
+
+  const SimTK::MobilizedBody& mobod() const { return matter.getMobilizedBody(body); }
+
+  void read_state(const SimTK::State& s) {
+    const SimTK::Vector& q = s.getQ();  // Free mobilizer: quaternion (w, x, y, z), position
+    const SimTK::Vector& u = s.getU();  // angular velocity, linear velocity, both in world
+    state.attitude = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized();
+    state.position_m = {q[4], q[5], q[6]};
+    state.velocity_world_m_s = {u[3], u[4], u[5]};
+    state.angular_velocity_body_rad_s =
+        state.attitude.conjugate() * Eigen::Vector3d(u[0], u[1], u[2]);
+  }
+
+  // Starts the integrator from `pose` at rest or moving, at the current clock.
+  void start_from(const RigidState& pose) {
+    SimTK::State s = default_state;
+    const Eigen::Quaterniond qa = pose.attitude.normalized();
+    const SimTK::Rotation r_wb(SimTK::Quaternion(qa.w(), qa.x(), qa.y(), qa.z()));
+    mobod().setQToFitTransform(s, SimTK::Transform(r_wb, to_simtk(pose.position_m)));
+    const Eigen::Vector3d w_world = qa * pose.angular_velocity_body_rad_s;
+    mobod().setUToFitVelocity(
+        s, SimTK::SpatialVec(to_simtk(w_world), to_simtk(pose.velocity_world_m_s)));
+    s.setTime(time_s);
+    integrator->initialize(s);
+    read_state(integrator->getState());
+  }
+
+  // The ground holds the body: centre at body radius, at rest, attitude kept.
+  void hold_on_ground() {
+    RigidState held = state;
+    held.position_m.z() = params.body_radius_m;
+    held.velocity_world_m_s.setZero();
+    held.angular_velocity_body_rad_s.setZero();
+    SimTK::State& s = integrator->updAdvancedState();
+    const Eigen::Quaterniond& qa = held.attitude;
+    const SimTK::Rotation r_wb(SimTK::Quaternion(qa.w(), qa.x(), qa.y(), qa.z()));
+    mobod().setQToFitTransform(s, SimTK::Transform(r_wb, to_simtk(held.position_m)));
+    mobod().setUToFitVelocity(s, SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0)));
+    integrator->reinitialize(SimTK::Stage::Position, false);
+    state = held;
+    on_ground = true;
+  }
+
+  void set_rotor_segment(const std::array<double, kRotors>& targets_rad_s) {
+    rotors.start_rad_s = rotors.speeds_at(time_s);
+    rotors.target_rad_s = targets_rad_s;
+    rotors.segment_start_s = time_s;
+  }
+
+  void step(const std::array<double, 4>& commands, double dt_s) {
+    if (!positive(dt_s)) {
+      std::ostringstream msg;
+      msg << "Quadrotor::step dt_s must be > 0 and finite (got " << dt_s << ")";
+      fail(msg.str());
+    }
+    std::array<double, kRotors> targets{};
+    for (int i = 0; i < kRotors; ++i) {
+      const double c = commands[i];
+      if (!(c >= 0.0 && c <= 1.0)) {
+        std::ostringstream msg;
+        msg << "Quadrotor::step motor_commands[" << i << "] must be in [0, 1] (got " << c << ")";
+        fail(msg.str());
+      }
+      // Command is linear in steady thrust: thrust = c * max_thrust, speed = sqrt(c) * max.
+      targets[i] = crashed ? 0.0 : params.max_rotor_speed_rad_s * std::sqrt(c);
+    }
+    set_rotor_segment(targets);
+    const double t_end = time_s + dt_s;
+
+    if (crashed && on_ground) {  // wreck at rest: only the rotors keep spinning down
+      time_s = t_end;
+      return;
+    }
+
+    const double n_internal = std::ceil(dt_s / options.max_internal_step_s - 1e-9);
+    const double h = dt_s / n_internal;
+    if (h != internal_step_s) {
+      integrator->setFixedStepSize(h);
+      internal_step_s = h;
+    }
+    // No reinitialisation for the new rotor targets: rotor speed is continuous across the step
+    // boundary (the segment starts where the last one ended), so the forces Simbody holds for
+    // the step start are still exact, and later stages see the new targets through the time.
+    // This halves the per-step cost (measured: docs/physics.md).
+    // After (re)initialisation Simbody first returns StartOfContinuousInterval without moving.
+    for (int call = 0; call < 4 && integrator->getTime() < t_end; ++call) {
+      integrator->stepTo(t_end);
+    }
+    if (integrator->getTime() != t_end) {
+      fail("Quadrotor::step: Simbody integrator did not reach the end of the step");
+    }
+    read_state(integrator->getState());
+    time_s = integrator->getState().getTime();
+
+    if (state.position_m.z() <= params.body_radius_m) {
+      if (!crashed && state.velocity_world_m_s.norm() > params.crash_speed_m_s) {
+        crash();
+      }
+      hold_on_ground();
+    } else {
+      on_ground = false;
+    }
+  }
+
+  void crash() {
+    crashed = true;
+    set_rotor_segment({0.0, 0.0, 0.0, 0.0});
+  }
+
+  void reset(const RigidState& pose, bool rotors_at_hover) {
+    for (int i = 0; i < 3; ++i) {
+      if (!std::isfinite(pose.position_m[i]) || !std::isfinite(pose.velocity_world_m_s[i]) ||
+          !std::isfinite(pose.angular_velocity_body_rad_s[i])) {
+        fail("Quadrotor::reset state must be finite (position, velocity, angular velocity)");
+      }
+    }
+    if (!(pose.attitude.norm() > 0.0) || !std::isfinite(pose.attitude.norm())) {
+      fail("Quadrotor::reset attitude must be a finite non-zero quaternion");
+    }
+    crashed = false;
+    on_ground = false;
+    const double hover_speed = params.max_rotor_speed_rad_s * std::sqrt(params.hover_command());
+    const double speed = rotors_at_hover ? hover_speed : 0.0;
+    rotors.start_rad_s.fill(speed);
+    rotors.target_rad_s.fill(speed);
+    rotors.segment_start_s = time_s;
+    start_from(pose);
+    if (state.position_m.z() <= params.body_radius_m) {
+      hold_on_ground();
+    }
+  }
+
+  ImuReading imu() const {
+    ImuReading r;
+    r.gyro_rad_s = state.angular_velocity_body_rad_s;
+    if (on_ground) {
+      // At rest the ground's push cancels gravity: the specific force is straight up.
+      r.accel_m_s2 = state.attitude.conjugate() * Eigen::Vector3d(0, 0, params.gravity_m_s2);
+      return r;
+    }
+    // Specific force = everything except gravity, divided by the mass.
+    Eigen::Vector3d force_body;
+    Eigen::Vector3d torque_body;
+    rotor_wrench(params, rotors.speeds_at(time_s), force_body, torque_body);
+    force_body += state.attitude.conjugate() * drag_force_world(params, state.velocity_world_m_s);
+    r.accel_m_s2 = force_body / params.mass_kg;
+    return r;
+  }
+};
+
+Quadrotor::Quadrotor(const QuadParams& params, const SimOptions& options)
+    : impl_(std::make_unique<Impl>(params, options)) {
+  reset(Eigen::Vector3d(0, 0, params.body_radius_m), 0.0, false);
+}
+
+Quadrotor::~Quadrotor() = default;
+Quadrotor::Quadrotor(Quadrotor&&) noexcept = default;
+Quadrotor& Quadrotor::operator=(Quadrotor&&) noexcept = default;
+
+void Quadrotor::reset(const Eigen::Vector3d& position_m, double yaw_rad, bool rotors_at_hover) {
+  if (!std::isfinite(yaw_rad)) fail("Quadrotor::reset yaw_rad must be finite");
+  RigidState pose;
+  pose.position_m = position_m;
+  pose.attitude = Eigen::Quaterniond(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()));
+  impl_->reset(pose, rotors_at_hover);
+}
+
+void Quadrotor::reset(const RigidState& state, bool rotors_at_hover) {
+  impl_->reset(state, rotors_at_hover);
+}
+
+void Quadrotor::step(const std::array<double, 4>& motor_commands, double dt_s) {
+  impl_->step(motor_commands, dt_s);
+}
+
+const RigidState& Quadrotor::state() const { return impl_->state; }
+ImuReading Quadrotor::imu() const { return impl_->imu(); }
+
+std::array<double, 4> Quadrotor::rotor_speed_rad_s() const {
+  return impl_->rotors.speeds_at(impl_->time_s);
+}
+
+std::array<double, 4> Quadrotor::rotor_thrust_n() const {
+  std::array<double, 4> out = rotor_speed_rad_s();
+  for (double& t : out) t = thrust_of_speed(impl_->params, t);
+  return out;
+}
+
+bool Quadrotor::on_ground() const { return impl_->on_ground; }
+bool Quadrotor::crashed() const { return impl_->crashed; }
+void Quadrotor::crash() { impl_->crash(); }
+double Quadrotor::time_s() const { return impl_->time_s; }
+const QuadParams& Quadrotor::params() const { return impl_->params; }
+
+}  // namespace cfn::physics

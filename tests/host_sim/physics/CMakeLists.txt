@@ -1,0 +1,15 @@
+if(NOT TARGET cfn_physics)
+  return()
+endif()
+
+cfn_host_test(test_physics SOURCES test_quadrotor.cpp LIBS cfn_physics)
+
+# Integration error of the physics step vs. step size and method (numbers in docs/physics.md).
+add_executable(physics_convergence physics_convergence.cpp)
+target_link_libraries(physics_convergence PRIVATE cfn_physics)
+target_compile_options(physics_convergence PRIVATE ${CFN_HOST_WARNINGS})
+
+# Simulated seconds per wall second of the physics alone (not a test).
+add_executable(bench_physics bench_physics.cpp)
+target_link_libraries(bench_physics PRIVATE cfn_physics benchmark::benchmark)
+target_compile_options(bench_physics PRIVATE ${CFN_HOST_WARNINGS})
