@@ -1,0 +1,126 @@
+// Gates: their frame axes, the forward crossing of the opening, and the frame collision test.
+#include "host_sim/world/gate.hpp"
+
+#include "tests/host_sim/world/test_tracks.hpp"
+
+#include <gtest/gtest.h>
+
+namespace {
+
+using cfn::world::Gate;
+using Eigen::Vector3d;
+
+class GateTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    gates = cfn::world::make_gates(track, centerline);
+    ASSERT_EQ(gates.size(), 3u);
+    gate = gates[0];  // at (0, 0, 2) on the eastward bottom straight, 2 m x 2 m
+  }
+  cfn::world::Track track = cfn::world::testing::stadium_track();
+  cfn::world::Centerline centerline{track.points()};
+  std::vector<Gate> gates;
+  Gate gate;
+};
+
+TEST_F(GateTest, GatesAreInPathOrderWithTheirFrameAxes) {
+  EXPECT_EQ(gates[0].path_index, 6);
+  EXPECT_EQ(gates[1].path_index, 10);
+  EXPECT_EQ(gates[2].path_index, 24);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(gates[i].index, i);
+  EXPECT_NEAR(gate.s, centerline.point_s(6), 1e-12);
+  EXPECT_LT((gate.center - Vector3d(0, 0, 2)).norm(), 1e-12);
+  EXPECT_LT((gate.normal - Vector3d(1, 0, 0)).norm(), 1e-9);   // direction of travel: east
+  EXPECT_LT((gate.up - Vector3d(0, 0, 1)).norm(), 1e-9);
+  EXPECT_LT((gate.right - Vector3d(0, -1, 0)).norm(), 1e-9);   // normal x up: south
+  EXPECT_LT((gates[2].normal - Vector3d(-1, 0, 0)).norm(), 1e-9);  // top straight: west
+  EXPECT_LT((gates[2].right - Vector3d(0, 1, 0)).norm(), 1e-9);
+  EXPECT_NEAR(cfn::world::heading_yaw_rad(gates[2].normal), cfn::world::testing::kPi, 1e-9);
+}
+
+TEST_F(GateTest, UpIsWorldZMadeOrthogonalToAClimbingNormal) {
+  for (auto& p : track.path) p.pos.z() += 0.2 * p.pos.x();  // climb eastwards on the straight
+  for (auto& p : track.path) p.pos.z() = std::max(p.pos.z(), 0.5);
+  const cfn::world::Centerline climbing(track.points());
+  const Gate g = cfn::world::make_gates(track, climbing)[0];
+  EXPECT_NEAR(g.normal.dot(g.up), 0.0, 1e-12);
+  EXPECT_NEAR(g.up.norm(), 1.0, 1e-12);
+  EXPECT_GT(g.up.z(), 0.9);
+  EXPECT_LT(g.up.x(), 0.0);  // leans back against the climb
+  EXPECT_LT((g.right - g.normal.cross(g.up)).norm(), 1e-12);
+}
+
+TEST_F(GateTest, ASteepGateIsRejectedByName) {
+  // A tower: the centerline rises straight up through the gate's point.
+  track.path[5].pos = Vector3d(0.0, 0.0, 10.0);
+  track.path[6].pos = Vector3d(0.0, 0.0, 20.0);
+  track.path[7].pos = Vector3d(0.1, 0.0, 30.0);
+  const cfn::world::Centerline steep(track.points());
+  try {
+    cfn::world::make_gates(track, steep);
+    ADD_FAILURE() << "a vertical gate was accepted";
+  } catch (const cfn::world::TrackError& e) {
+    EXPECT_NE(std::string(e.what()).find("path[6].gate"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(GateTest, MoveThroughTheOpeningForwardsCounts) {
+  EXPECT_TRUE(segment_crosses_gate_opening(gate, Vector3d(-0.5, 0.3, 2.2), Vector3d(0.5, 0.3, 2.2)));
+  EXPECT_TRUE(segment_crosses_gate_opening(gate, Vector3d(-0.5, 0.9, 1.1), Vector3d(0.5, 0.9, 1.1)));
+  // The crossing point matters, not the end points: a diagonal move entering the opening.
+  EXPECT_TRUE(segment_crosses_gate_opening(gate, Vector3d(-1.0, 1.5, 2.0), Vector3d(1.0, -0.5, 2.0)));
+}
+
+TEST_F(GateTest, MoveBackwardsThroughTheOpeningDoesNotCount) {
+  EXPECT_FALSE(segment_crosses_gate_opening(gate, Vector3d(0.5, 0.3, 2.2), Vector3d(-0.5, 0.3, 2.2)));
+}
+
+TEST_F(GateTest, MoveOutsideTheOpeningDoesNotCount) {
+  EXPECT_FALSE(segment_crosses_gate_opening(gate, Vector3d(-0.5, 1.05, 2.0), Vector3d(0.5, 1.05, 2.0)));
+  EXPECT_FALSE(segment_crosses_gate_opening(gate, Vector3d(-0.5, 0.0, 3.05), Vector3d(0.5, 0.0, 3.05)));
+  EXPECT_FALSE(segment_crosses_gate_opening(gate, Vector3d(-0.5, 0.0, 0.9), Vector3d(0.5, 0.0, 0.9)));
+  EXPECT_FALSE(segment_crosses_gate_opening(gate, Vector3d(-0.5, 5.0, 2.0), Vector3d(0.5, 5.0, 2.0)));
+}
+
+TEST_F(GateTest, MovesThatDoNotReachThePlaneDoNotCount) {
+  EXPECT_FALSE(segment_crosses_gate_opening(gate, Vector3d(-1.0, 0, 2), Vector3d(-0.1, 0, 2)));
+  EXPECT_FALSE(segment_crosses_gate_opening(gate, Vector3d(0.1, 0, 2), Vector3d(1.0, 0, 2)));
+}
+
+TEST_F(GateTest, ACrossingSplitOverStepsCountsOnce) {
+  // Ending exactly on the plane, then leaving it: one crossing.
+  const Vector3d a(-0.01, 0.0, 2.0), on(0.0, 0.0, 2.0), b(0.01, 0.0, 2.0);
+  EXPECT_EQ(int(segment_crosses_gate_opening(gate, a, on)) + int(segment_crosses_gate_opening(gate, on, b)), 1);
+  // A fly-through in 1 mm steps: exactly one step counts.
+  int crossings = 0;
+  for (int k = -1000; k < 1000; ++k)
+    crossings += segment_crosses_gate_opening(gate, Vector3d(k * 1e-3, 0.2, 2.1),
+                                              Vector3d((k + 1) * 1e-3, 0.2, 2.1));
+  EXPECT_EQ(crossings, 1);
+}
+
+TEST_F(GateTest, FlyingThroughTheFrameHitsItAndDoesNotCount) {
+  // The right post occupies 1.0 .. 1.1 m to the right (y -1.0 .. -1.1), 0.1 m deep.
+  const Vector3d a(-0.5, -1.05, 2.0), b(0.5, -1.05, 2.0);
+  EXPECT_TRUE(segment_hits_gate_frame(gate, a, b, 0.0));
+  EXPECT_FALSE(segment_crosses_gate_opening(gate, a, b));
+  // The top bar, from above the opening.
+  EXPECT_TRUE(segment_hits_gate_frame(gate, Vector3d(-0.5, 0.0, 3.05), Vector3d(0.5, 0.0, 3.05), 0.0));
+}
+
+TEST_F(GateTest, TheOpeningIsClearButTheVehicleRadiusCounts) {
+  EXPECT_FALSE(segment_hits_gate_frame(gate, Vector3d(-0.5, 0, 2), Vector3d(0.5, 0, 2), 0.2));
+  // 0.95 m off centre with a 0.1 m radius reaches the post's inner face at 1.0 m.
+  const Vector3d a(-0.5, 0.95, 2.0), b(0.5, 0.95, 2.0);
+  EXPECT_FALSE(segment_hits_gate_frame(gate, a, b, 0.0));
+  EXPECT_TRUE(segment_hits_gate_frame(gate, a, b, 0.1));
+  EXPECT_TRUE(segment_crosses_gate_opening(gate, a, b));
+}
+
+TEST_F(GateTest, PassingBesideOrInFrontOfTheFrameDoesNotHitIt) {
+  EXPECT_FALSE(segment_hits_gate_frame(gate, Vector3d(-0.5, 1.3, 2), Vector3d(0.5, 1.3, 2), 0.1));
+  EXPECT_FALSE(segment_hits_gate_frame(gate, Vector3d(-1.0, -1.05, 2), Vector3d(-0.2, -1.05, 2), 0.1));
+  EXPECT_FALSE(segment_hits_gate_frame(gate, Vector3d(-0.5, 0, 3.3), Vector3d(0.5, 0, 3.3), 0.1));
+}
+
+}  // namespace

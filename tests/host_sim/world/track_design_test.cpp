@@ -1,0 +1,95 @@
+// The 14 track files satisfy the design constraints: 7 train + 7 test, 6-15 gates a lap, inside
+// the football-stadium field, flyable turns, no self-crossing at one height, gates above ground.
+#include "host_sim/world/gate.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+using cfn::world::Centerline;
+
+constexpr double kFieldHalfX_m = 55.0, kFieldHalfY_m = 35.0;
+constexpr double kMinPointHeight_m = 1.5, kMaxPointHeight_m = 8.0;
+constexpr double kMinTurnRadius_m = 6.0;       // flyable by a racing quad
+constexpr double kMinSelfSeparation_m = 4.0;   // figure-eights cross at different heights
+constexpr double kSelfSeparationArc_m = 20.0;  // ... between parts this far apart along the track
+
+std::vector<fs::path> split_files(const char* split) {
+  return cfn::world::list_track_files(fs::path(CFN_SOURCE_DIR) / "host_sim/tracks" / split);
+}
+
+TEST(TrackDesign, SevenTrainingAndSevenTestTracksNamedAfterTheirSplit) {
+  for (const char* split : {"train", "test"}) {
+    const auto files = split_files(split);
+    EXPECT_EQ(files.size(), 7u) << split;
+    for (const auto& f : files)
+      EXPECT_EQ(f.stem().string().rfind(std::string(split) + "-", 0), 0u) << f.string();
+  }
+  EXPECT_TRUE(fs::exists(fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/test/test-01-oval.json"));
+}
+
+TEST(TrackDesign, EveryTrackMeetsTheConstraints) {
+  double test_min_radius = 1e9, test_max_radius = 0.0;
+  for (const char* split : {"train", "test"}) {
+    for (const auto& f : split_files(split)) {
+      SCOPED_TRACE(f.string());
+      const auto track = cfn::world::load_track(f);
+      EXPECT_GE(track.gate_count(), 6);
+      EXPECT_LE(track.gate_count(), 15);
+      EXPECT_EQ(track.laps, 2);
+      EXPECT_GE(track.corridor_half_width_m, 3.0);
+      EXPECT_LE(track.corridor_half_width_m, 4.0);
+      EXPECT_FALSE(track.path[0].gate.has_value());
+      for (const auto& p : track.path) {
+        EXPECT_LE(std::abs(p.pos.x()), kFieldHalfX_m);
+        EXPECT_LE(std::abs(p.pos.y()), kFieldHalfY_m);
+        EXPECT_GE(p.pos.z(), kMinPointHeight_m);
+        EXPECT_LE(p.pos.z(), kMaxPointHeight_m);
+        if (p.gate) {
+          EXPECT_GE(p.gate->width_m, 2.0);
+          EXPECT_LE(p.gate->width_m, 3.0);
+          EXPECT_GE(p.gate->height_m, 2.0);
+          EXPECT_LE(p.gate->height_m, 3.0);
+          EXPECT_GT(p.pos.z() - 0.5 * p.gate->height_m - cfn::world::kGateFrameThickness_m, 0.0)
+              << "gate frame in the ground";
+        }
+      }
+      const Centerline c(track.points());
+      const auto gates = cfn::world::make_gates(track, c);  // throws on a steep gate
+      for (std::size_t i = 1; i < gates.size(); ++i) EXPECT_GT(gates[i].s, gates[i - 1].s);
+      for (double s = 0.0; s < c.length(); s += 0.5) {
+        const Eigen::Vector3d p = c.position(s);
+        EXPECT_LE(std::abs(p.x()), kFieldHalfX_m) << "s = " << s;
+        EXPECT_LE(std::abs(p.y()), kFieldHalfY_m) << "s = " << s;
+        EXPECT_GT(p.z(), 1.0) << "s = " << s;
+      }
+      const double r = c.min_turn_radius_m();
+      EXPECT_GE(r, kMinTurnRadius_m);
+      if (std::string(split) == "test") {
+        test_min_radius = std::min(test_min_radius, r);
+        test_max_radius = std::max(test_max_radius, r);
+      }
+      // No part of the loop comes close to another part far from it along the track.
+      std::vector<Eigen::Vector3d> samples;
+      const double step = 1.0;
+      for (double s = 0.0; s < c.length(); s += step) samples.push_back(c.position(s));
+      double closest = 1e9;
+      for (std::size_t i = 0; i < samples.size(); ++i)
+        for (std::size_t j = i + 1; j < samples.size(); ++j) {
+          const double arc = std::min((j - i) * step, c.length() - (j - i) * step);
+          if (arc > kSelfSeparationArc_m) closest = std::min(closest, (samples[i] - samples[j]).norm());
+        }
+      EXPECT_GE(closest, kMinSelfSeparation_m);
+    }
+  }
+  // A mix: the test set has a hairpin an aggressive pilot overshoots, and an easy track.
+  EXPECT_LE(test_min_radius, 8.0);
+  EXPECT_GE(test_max_radius, 12.0);
+}
+
+}  // namespace
