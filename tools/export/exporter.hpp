@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "host_sim/learn/network_weights.hpp"
+#include "tools/export/float_forward.hpp"  // ModelError
 #include "tools/export/quantizer.hpp"
 
 namespace cfn::exporter {

@@ -1,0 +1,11 @@
+# The quantizer, the exporter, the integer reference, and the firmware kernels against it.
+if(TARGET cfn_export AND TARGET cfn_weights)
+  cfn_host_test(export_quantizer_test SOURCES test_quantizer.cpp LIBS cfn_export)
+  cfn_host_test(export_reference_test SOURCES test_reference.cpp LIBS cfn_export cfn_nn)
+  cfn_host_test(export_bit_exact_test SOURCES test_bit_exact.cpp LIBS cfn_export cfn_nn cfn_weights)
+  cfn_host_test(export_accuracy_test SOURCES test_accuracy.cpp LIBS cfn_export cfn_nn cfn_weights)
+  cfn_host_test(export_files_test SOURCES test_exporter.cpp LIBS cfn_export cfn_nn cfn_weights)
+endif()
+if(TARGET export_files_test)
+  target_compile_definitions(export_files_test PRIVATE CFN_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
+endif()

@@ -1,0 +1,86 @@
+// int8 against float: the firmware networks (committed random-init weights, seed 1, through
+// Perception::infer / CfnNet::infer and their Q16.16 outputs) agree with the plain float
+// forward of the same float model on a validation set drawn apart from the calibration set.
+// Bounds, relative to the float output range of the validation set (docs/nn-int8.md):
+// RMS error <= 1 %, largest error <= 5 %. Measured with seed 1: perception 0.47 % / 2.1 %,
+// CFN 0.33 % / 1.4 % (`cfn nn compare`).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "firmware/core/nn/network.hpp"
+#include "firmware/weights/cfn_weights.h"
+#include "firmware/weights/perception_weights.h"
+#include "tools/export/exporter.hpp"
+#include "tools/export/float_forward.hpp"
+#include "tools/export/random_model.hpp"
+
+namespace {
+
+using namespace cfn::exporter;
+
+constexpr double kRmsBoundOfRange = 0.01;
+constexpr double kMaxBoundOfRange = 0.05;
+constexpr uint64_t kValidationSeed = 1001;  // calibration used seed 1
+
+struct Agreement {
+  double rms = 0, max = 0, range = 0;
+};
+
+template <typename Infer>
+Agreement compare(const cfn::learn::NetworkWeights& net, const std::vector<std::vector<float>>& inputs, Infer infer) {
+  double sq = 0, lo = 1e300, hi = -1e300, worst = 0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    const auto f = forward(net, inputs[k]);
+    const std::vector<double> y = infer(k);
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const double e = y[i] - f[i];
+      sq += e * e;
+      worst = std::max(worst, std::fabs(e));
+      lo = std::min(lo, double{f[i]});
+      hi = std::max(hi, double{f[i]});
+      ++n;
+    }
+  }
+  return {std::sqrt(sq / static_cast<double>(n)), worst, hi - lo};
+}
+
+TEST(Int8VsFloat, PerceptionWaypointsAgreeWithinOnePercentRmsOfRange) {
+  const auto net = random_model(NetId::Perception, 1);
+  const auto frames = synthetic_frames(kValidationSeed, 100);
+  std::vector<std::vector<float>> inputs;
+  for (const auto& f : frames) inputs.push_back(frame_to_float(f));
+  auto perception = std::make_unique<cfn::nn::Perception>(cfn::weights::perception::kModel);
+  const Agreement a = compare(net, inputs, [&](std::size_t k) {
+    int32_t wp[cfn::spec::kWaypointValues];
+    EXPECT_EQ(static_cast<int>(perception->infer(frames[k].data(), wp)), 0);
+    std::vector<double> y;
+    for (int32_t v : wp) y.push_back(v / 65536.0);
+    return y;
+  });
+  RecordProperty("rms_percent_of_range", std::to_string(100 * a.rms / a.range));
+  EXPECT_GT(a.range, 0.1);
+  EXPECT_LE(a.rms, kRmsBoundOfRange * a.range) << "rms " << a.rms << " range " << a.range;
+  EXPECT_LE(a.max, kMaxBoundOfRange * a.range) << "max " << a.max << " range " << a.range;
+}
+
+TEST(Int8VsFloat, CfnSticksAgreeWithinOnePercentRmsOfRange) {
+  const auto net = random_model(NetId::Cfn, 1);
+  const auto inputs = random_cfn_inputs(kValidationSeed, 300);
+  cfn::nn::CfnNet cfn_net(cfn::weights::cfn_net::kModel);
+  const Agreement a = compare(net, inputs, [&](std::size_t k) {
+    int32_t in[cfn::spec::cfn_net::kInputs], taer[cfn::spec::kStickValues];
+    for (int i = 0; i < cfn::spec::cfn_net::kInputs; ++i) in[i] = static_cast<int32_t>(std::lround(inputs[k][i] * 65536.0));
+    EXPECT_EQ(static_cast<int>(cfn_net.infer(in, taer)), 0);
+    std::vector<double> y;
+    for (int32_t v : taer) y.push_back(v / 65536.0);
+    return y;
+  });
+  EXPECT_GT(a.range, 1.0);
+  EXPECT_LE(a.rms, kRmsBoundOfRange * a.range) << "rms " << a.rms << " range " << a.range;
+  EXPECT_LE(a.max, kMaxBoundOfRange * a.range) << "max " << a.max << " range " << a.range;
+}
+
+}  // namespace
