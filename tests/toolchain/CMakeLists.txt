@@ -14,7 +14,9 @@ set(expected_failure_lines
   "\\[ FAILED \\] ExpectedFailure.AssertStopsTheTest"
   "The difference between 1.0 and 1.5 is 0.5, which exceeds 0.25"
   "\\[ OK \\] AfterFailures.RunnerContinuesAndAssertReturnedEarly"
-  "1 passed, 3 failed")
+  "actual: 2-byte object <01-AB> vs 2-byte object <01-02>"
+  "\\[ FAILED \\] ExpectedFailure.UnprintableValuesShowTheirBytes"
+  "1 passed, 4 failed")
 string(REPLACE ";" "@@" expected_failure_lines "${expected_failure_lines}")
 string(REPLACE ";" "@@" qemu_command "${CFN_QEMU_RUN_IMAGE}")
 add_test(NAME semihosting_failure_exits_nonzero

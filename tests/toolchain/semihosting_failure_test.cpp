@@ -17,6 +17,17 @@ TEST(ExpectedFailure, AssertStopsTheTest) {
   g_code_after_failed_assert_ran = true;
 }
 
+namespace {
+struct Raw {
+  unsigned char bytes[2];
+  bool operator==(const Raw& other) const {
+    return bytes[0] == other.bytes[0] && bytes[1] == other.bytes[1];
+  }
+};
+}  // namespace
+
+TEST(ExpectedFailure, UnprintableValuesShowTheirBytes) { EXPECT_EQ((Raw{{0x01, 0xAB}}), (Raw{{0x01, 0x02}})); }
+
 TEST(ExpectedFailure, NearReportsTheDifference) { EXPECT_NEAR(1.0, 1.5, 0.25); }
 
 TEST(AfterFailures, RunnerContinuesAndAssertReturnedEarly) {

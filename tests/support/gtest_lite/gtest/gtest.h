@@ -210,9 +210,19 @@ class Message {
     } else if constexpr (std::is_pointer_v<Plain>) {
       AppendHex(reinterpret_cast<std::uintptr_t>(value));
     } else {
-      Append("<");
+      // Like GoogleTest: the object's bytes in memory order (e.g. a Q16 one is 00-00-01-00).
       AppendUnsigned(sizeof(T));
-      Append("-byte object>");
+      Append("-byte object <");
+      const unsigned char* bytes = reinterpret_cast<const unsigned char*>(&value);
+      constexpr std::size_t kShownBytes = sizeof(T) < 32 ? sizeof(T) : 32;
+      for (std::size_t i = 0; i < kShownBytes; ++i) {
+        if (i != 0) {
+          AppendChar('-');
+        }
+        AppendChar("0123456789ABCDEF"[bytes[i] >> 4u]);
+        AppendChar("0123456789ABCDEF"[bytes[i] & 0xFu]);
+      }
+      Append(sizeof(T) > kShownBytes ? " ...>" : ">");
     }
   }
 
