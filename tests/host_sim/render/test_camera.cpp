@@ -1,0 +1,372 @@
+// The camera's geometry: pinhole projection, uptilt, occlusion, clipping, frame format.
+#include "host_sim/render/camera.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+namespace {
+
+using cfn::render::Camera;
+using cfn::render::CameraParams;
+using cfn::render::Condition;
+using cfn::render::GateGeometry;
+using cfn::render::RenderError;
+using cfn::render::Scene;
+
+constexpr double kDeg = M_PI / 180.0;
+
+Eigen::Quaterniond yaw_pitch(double yaw_deg, double pitch_down_deg) {
+  // Pitch about body +y: positive is nose down (architecture.md conventions).
+  return Eigen::Quaterniond(Eigen::AngleAxisd(yaw_deg * kDeg, Eigen::Vector3d::UnitZ()) *
+                            Eigen::AngleAxisd(pitch_down_deg * kDeg, Eigen::Vector3d::UnitY()));
+}
+
+// A gate facing a vehicle that flies along +x.
+GateGeometry gate_at(const Eigen::Vector3d& centre, double size_m, double thickness_m) {
+  GateGeometry g;
+  g.center = centre;
+  g.normal = Eigen::Vector3d::UnitX();
+  g.right = -Eigen::Vector3d::UnitY();
+  g.up = Eigen::Vector3d::UnitZ();
+  g.width_m = g.height_m = size_m;
+  g.frame_thickness_m = thickness_m;
+  return g;
+}
+
+CameraParams precise(int w, int h) {
+  CameraParams p;
+  p.width = w;
+  p.height = h;
+  p.supersample = 4;
+  p.offset_body_m = Eigen::Vector3d::Zero();
+  return p;
+}
+
+// The gate's orange under the grass condition (shaded, BGR about (30, 105, 255)), told apart
+// from sky, grass, the grey posts, the red boards and markers and their blends by channel ratios.
+bool is_gate_orange(const cv::Vec3b& c) {
+  return c[2] > 150 && c[1] > 0.3 * c[2] && c[1] < 0.6 * c[2] && c[0] < 0.35 * c[2];
+}
+
+struct Blob {
+  int count = 0;
+  double u_min = 1e9, u_max = -1e9, v_min = 1e9, v_max = -1e9, u_sum = 0, v_sum = 0;
+};
+Blob gate_pixels(const cv::Mat& bgr, int u_from = 0, int u_to = -1) {
+  Blob b;
+  if (u_to < 0) u_to = bgr.cols;
+  for (int v = 0; v < bgr.rows; ++v) {
+    for (int u = u_from; u < u_to; ++u) {
+      if (!is_gate_orange(bgr.at<cv::Vec3b>(v, u))) continue;
+      ++b.count;
+      b.u_min = std::min<double>(b.u_min, u); b.u_max = std::max<double>(b.u_max, u);
+      b.v_min = std::min<double>(b.v_min, v); b.v_max = std::max<double>(b.v_max, v);
+      b.u_sum += u; b.v_sum += v;
+    }
+  }
+  return b;
+}
+
+TEST(RenderCamera, DefaultGrayFrameIs64x48SingleChannel) {
+  Scene scene;
+  scene.gates.push_back(gate_at({8, 0, 2}, 2.0, 0.2));
+  const Camera cam(scene);
+  const cv::Mat gray = cam.render_gray({0, 0, 2}, Eigen::Quaterniond::Identity(), 0.0);
+  EXPECT_EQ(gray.cols, 64);
+  EXPECT_EQ(gray.rows, 48);
+  EXPECT_EQ(gray.type(), CV_8UC1);
+  EXPECT_TRUE(gray.isContinuous());
+  const cv::Mat colour = cam.render_color({0, 0, 2}, Eigen::Quaterniond::Identity(), 0.0);
+  EXPECT_EQ(colour.type(), CV_8UC3);
+  EXPECT_EQ(colour.cols, 64);
+  EXPECT_EQ(colour.rows, 48);
+}
+
+TEST(RenderCamera, ColourViewHasTheRequestedResolution) {
+  CameraParams p;
+  p.width = 320;
+  p.height = 240;
+  const cv::Mat colour = Camera(Scene{}, p).render_color({0, 0, 2}, Eigen::Quaterniond::Identity(), 0.0);
+  EXPECT_EQ(colour.cols, 320);
+  EXPECT_EQ(colour.rows, 240);
+}
+
+TEST(RenderCamera, FocalLengthFollowsTheHorizontalFieldOfView) {
+  CameraParams p = precise(64, 48);
+  EXPECT_NEAR(Camera(Scene{}, p).focal_px(), 32.0, 1e-12);  // 90 deg: f = half the width
+  p.hfov_deg = 60.0;
+  EXPECT_NEAR(Camera(Scene{}, p).focal_px(), 32.0 / std::tan(30.0 * kDeg), 1e-12);
+}
+
+TEST(RenderCamera, ProjectIsThePinholeWithUptiltAndPrincipalPointAtTheCentre) {
+  CameraParams p = precise(64, 48);
+  p.uptilt_deg = 25.0;
+  const Camera cam(Scene{}, p);
+  const Eigen::Vector3d pos(1, 2, 3);
+  const auto q = Eigen::Quaterniond::Identity();
+  // On the optical axis (25 deg above body +x): the principal point ((W-1)/2, (H-1)/2).
+  const auto axis = cam.project(pos + Eigen::Vector3d(std::cos(25 * kDeg), 0, std::sin(25 * kDeg)) * 10, pos, q);
+  ASSERT_TRUE(axis.has_value());
+  EXPECT_NEAR(axis->x(), 31.5, 1e-9);
+  EXPECT_NEAR(axis->y(), 23.5, 1e-9);
+  // Straight ahead, level: f * tan(uptilt) below the centre.
+  const auto ahead = cam.project(pos + Eigen::Vector3d(10, 0, 0), pos, q);
+  ASSERT_TRUE(ahead.has_value());
+  EXPECT_NEAR(ahead->x(), 31.5, 1e-9);
+  EXPECT_NEAR(ahead->y(), 23.5 + 32.0 * std::tan(25 * kDeg), 1e-9);
+  // Body +y is left, so a point to the left on the optical axis plane lands at smaller u.
+  const Eigen::Vector3d axis_dir(std::cos(25 * kDeg), 0, std::sin(25 * kDeg));
+  const auto left = cam.project(pos + axis_dir * 10 + Eigen::Vector3d(0, 10, 0), pos, q);
+  ASSERT_TRUE(left.has_value());
+  EXPECT_NEAR(left->x(), 31.5 - 32.0, 1e-9);  // 45 deg left = the image's left edge at hfov 90
+  EXPECT_NEAR(left->y(), 23.5, 1e-9);
+  // A yawed vehicle: world point rotates with it.
+  const auto yq = yaw_pitch(90.0, 0.0);
+  const auto yawed = cam.project(pos + Eigen::Vector3d(0, 10, 0), pos, yq);
+  ASSERT_TRUE(yawed.has_value());
+  EXPECT_NEAR(yawed->x(), ahead->x(), 1e-9);
+  EXPECT_NEAR(yawed->y(), ahead->y(), 1e-9);
+}
+
+TEST(RenderCamera, CameraOffsetInTheBodyFrameIsApplied) {
+  CameraParams p = precise(64, 48);
+  p.uptilt_deg = 0.0;
+  p.offset_body_m = Eigen::Vector3d(0.1, 0.5, 0.0);  // 0.5 m to the left of the body origin
+  const Camera cam(Scene{}, p);
+  // A point straight ahead of the camera (not of the body) is on the principal point.
+  const auto uv = cam.project(Eigen::Vector3d(10, 0.5, 0), Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity());
+  ASSERT_TRUE(uv.has_value());
+  EXPECT_NEAR(uv->x(), 31.5, 1e-9);
+  EXPECT_NEAR(uv->y(), 23.5, 1e-9);
+}
+
+TEST(RenderCamera, PointsBehindOrBesideTheCameraAreNotProjected) {
+  const Camera cam(Scene{}, precise(64, 48));
+  const Eigen::Vector3d pos(0, 0, 2);
+  const auto q = Eigen::Quaterniond::Identity();
+  EXPECT_FALSE(cam.project(pos + Eigen::Vector3d(-5, 0, 0), pos, q).has_value());
+  EXPECT_FALSE(cam.project(pos + Eigen::Vector3d(-0.5, 3, -1), pos, q).has_value());
+  EXPECT_FALSE(cam.project(pos, pos, q).has_value());  // the centre itself
+  // Beside the camera, in the plane through its centre normal to the optical axis.
+  const Eigen::Vector3d down_axis(std::sin(25 * kDeg), 0, -std::cos(25 * kDeg));
+  EXPECT_FALSE(cam.project(pos + down_axis * 3, pos, q).has_value());
+  EXPECT_TRUE(cam.project(pos + Eigen::Vector3d(5, 0, 0), pos, q).has_value());
+}
+
+// Pixels that change by more than half the gate's contrast when the gate is added.
+Blob changed_pixels(const cv::Mat& with, const cv::Mat& without) {
+  Blob b;
+  for (int v = 0; v < with.rows; ++v) {
+    for (int u = 0; u < with.cols; ++u) {
+      const cv::Vec3d d = cv::Vec3d(with.at<cv::Vec3b>(v, u)) - cv::Vec3d(without.at<cv::Vec3b>(v, u));
+      if (std::abs(d[0]) + std::abs(d[1]) + std::abs(d[2]) < 250) continue;
+      ++b.count;
+      b.u_min = std::min<double>(b.u_min, u); b.u_max = std::max<double>(b.u_max, u);
+      b.v_min = std::min<double>(b.v_min, v); b.v_max = std::max<double>(b.v_max, v);
+      b.u_sum += u; b.v_sum += v;
+    }
+  }
+  return b;
+}
+
+TEST(RenderCamera, RenderedGateLandsWherePinholeMathSays) {
+  // At night the gate is lit against a dark, shadowless background: high contrast, and the
+  // pixels that change when the gate is added are exactly the gate's (posts stay dark).
+  const CameraParams p = precise(160, 120);
+  Scene scene, empty;
+  const GateGeometry g = gate_at({8, 0, 2.5}, 2.0, 0.25);
+  scene.gates.push_back(g);
+  const Camera cam(scene, p, Condition::night);
+  // Camera level with the gate centre (so only the front faces show), yawed and pitched so the
+  // gate sits off-centre in both axes.
+  const Eigen::Vector3d pos(0, 0, 2.5);
+  const auto q = yaw_pitch(9.0, 14.0);
+  const cv::Mat img = cam.render_color(pos, q, 0.0);
+  const Blob blob = changed_pixels(img, Camera(empty, p, Condition::night).render_color(pos, q, 0.0));
+  ASSERT_GT(blob.count, 100);
+  double u_min = 1e9, u_max = -1e9, v_min = 1e9, v_max = -1e9;
+  const double hw = 0.5 * g.width_m + g.frame_thickness_m, hh = 0.5 * g.height_m + g.frame_thickness_m;
+  for (int su = -1; su <= 1; su += 2) {
+    for (int sv = -1; sv <= 1; sv += 2) {
+      const Eigen::Vector3d corner = g.center - g.normal * (0.5 * g.frame_thickness_m) + g.right * (su * hw) + g.up * (sv * hh);
+      const auto uv = cam.project(corner, pos, q);
+      ASSERT_TRUE(uv.has_value());
+      u_min = std::min(u_min, uv->x()); u_max = std::max(u_max, uv->x());
+      v_min = std::min(v_min, uv->y()); v_max = std::max(v_max, uv->y());
+    }
+  }
+  // Pixels count as gate when at least about half covered: edges within a pixel.
+  EXPECT_NEAR(blob.u_min, u_min, 1.0);
+  EXPECT_NEAR(blob.u_max, u_max, 1.0);
+  EXPECT_NEAR(blob.v_min, v_min, 1.0);
+  EXPECT_NEAR(blob.v_max, v_max, 1.0);
+  const auto centre = cam.project(g.center, pos, q);
+  ASSERT_TRUE(centre.has_value());
+  EXPECT_GT(std::abs(centre->x() - 79.5), 10.0);  // really off-centre
+  // The frame's image centroid, by the pinhole: front-face points weighted by their image area
+  // (proportional to 1 / depth^3 on a plane).
+  const Eigen::Vector3d axis = q * Eigen::Vector3d(std::cos(p.uptilt_deg * kDeg), 0, std::sin(p.uptilt_deg * kDeg));
+  double wsum = 0, usum = 0, vsum = 0;
+  constexpr int kSamples = 300;
+  for (int i = 0; i < kSamples; ++i) {
+    for (int j = 0; j < kSamples; ++j) {
+      const double a = -hw + 2 * hw * (i + 0.5) / kSamples, b = -hh + 2 * hh * (j + 0.5) / kSamples;
+      if (std::abs(a) < 0.5 * g.width_m && std::abs(b) < 0.5 * g.height_m) continue;  // the opening
+      const Eigen::Vector3d pt = g.center - g.normal * (0.5 * g.frame_thickness_m) + g.right * a + g.up * b;
+      const auto uv = cam.project(pt, pos, q);
+      ASSERT_TRUE(uv.has_value());
+      const double depth = (pt - pos).dot(axis);
+      const double w = 1.0 / (depth * depth * depth);
+      wsum += w; usum += w * uv->x(); vsum += w * uv->y();
+    }
+  }
+  // Tolerance: the bars' inner faces (0.25 m deep) show through the opening, about 0.3 px.
+  EXPECT_NEAR(blob.u_sum / blob.count, usum / wsum, 0.75);
+  EXPECT_NEAR(blob.v_sum / blob.count, vsum / wsum, 0.75);
+  // The opening is see-through: the projected gate centre is dark.
+  const cv::Vec3b opening = img.at<cv::Vec3b>(static_cast<int>(std::lround(centre->y())), static_cast<int>(std::lround(centre->x())));
+  EXPECT_LT(opening[0] + opening[1] + opening[2], 150);
+}
+
+// First row (from the top) whose pixel is grass rather than sky, in column u.
+int first_ground_row(const cv::Mat& bgr, int u) {
+  for (int v = 0; v < bgr.rows; ++v) {
+    const cv::Vec3b c = bgr.at<cv::Vec3b>(v, u);
+    if (c[1] > c[0] + 15) return v;
+  }
+  return bgr.rows;
+}
+
+TEST(RenderCamera, UptiltMovesTheHorizonByFocalTimesTanUptilt) {
+  Scene huge;  // boards and stands so far away they sit on the horizon
+  huge.field_x_min = huge.field_y_min = -5000.0;
+  huge.field_x_max = huge.field_y_max = 5000.0;
+  for (double tilt : {0.0, 12.0, 30.0}) {
+    CameraParams p = precise(160, 120);
+    p.uptilt_deg = tilt;
+    const Camera cam(huge, p);
+    const cv::Mat img = cam.render_color({0, 0, 2}, Eigen::Quaterniond::Identity(), 0.0);
+    const double expected = 59.5 + cam.focal_px() * std::tan(tilt * kDeg);  // level ray ahead
+    for (int u : {5, 80, 150}) {
+      // The boundary lies between the last sky row and the first ground row.
+      EXPECT_NEAR(first_ground_row(img, u) - 0.5, expected, 1.5) << "uptilt " << tilt << " column " << u;
+    }
+  }
+}
+
+TEST(RenderCamera, RollTiltsTheHorizon) {
+  Scene huge;
+  huge.field_x_min = huge.field_y_min = -5000.0;
+  huge.field_x_max = huge.field_y_max = 5000.0;
+  CameraParams p = precise(160, 120);
+  p.uptilt_deg = 0.0;
+  const Camera cam(huge, p);
+  // Roll right (about +x): the right side drops, so on the image the horizon rises on the right.
+  const Eigen::Quaterniond roll(Eigen::AngleAxisd(10.0 * kDeg, Eigen::Vector3d::UnitX()));
+  const cv::Mat img = cam.render_color({0, 0, 2}, roll, 0.0);
+  const double slope = (first_ground_row(img, 150) - first_ground_row(img, 10)) / 140.0;
+  EXPECT_NEAR(slope, -std::tan(10.0 * kDeg), 0.03);
+}
+
+TEST(RenderCamera, NearGateCoversFarGate) {
+  // In fog a gate's colour depends on its distance, so the pixel tells which gate is on top.
+  // The far gate is the near one scaled by 3.5 about the camera: identical image footprint.
+  CameraParams p = precise(96, 72);
+  p.uptilt_deg = 0.0;
+  const Eigen::Vector3d pos(0, 0, 2.0);
+  const auto q = Eigen::Quaterniond::Identity();
+  Scene near_only, far_only, both;
+  const GateGeometry near_gate = gate_at({4, 0, 2.0}, 2.0, 0.2);
+  const GateGeometry far_gate = gate_at({14, 0, 2.0}, 7.0, 0.7);
+  near_only.gates = {near_gate};
+  far_only.gates = {far_gate};
+  both.gates = {far_gate, near_gate};
+  Scene both_reversed;
+  both_reversed.gates = {near_gate, far_gate};
+  const auto render = [&](const Scene& s) { return Camera(s, p, Condition::fog).render_color(pos, q, 0.0); };
+  const cv::Mat a = render(near_only), b = render(far_only), ab = render(both), ba = render(both_reversed);
+  // Middle of the top bar.
+  const auto uv = Camera(both, p).project(near_gate.center + near_gate.up * 1.1, pos, q);
+  ASSERT_TRUE(uv.has_value());
+  const cv::Point px(static_cast<int>(std::lround(uv->x())), static_cast<int>(std::lround(uv->y())));
+  const cv::Vec3b near_colour = a.at<cv::Vec3b>(px), far_colour = b.at<cv::Vec3b>(px);
+  ASSERT_GT(cv::norm(cv::Vec3d(near_colour) - cv::Vec3d(far_colour)), 30.0) << "fog must tell the gates apart";
+  for (const cv::Mat* m : {&ab, &ba}) {
+    EXPECT_LE(cv::norm(cv::Vec3d(m->at<cv::Vec3b>(px)) - cv::Vec3d(near_colour)), 2.0);
+  }
+}
+
+TEST(RenderCamera, MarkerInFrontOfAGateHidesItAndBehindItIsHidden) {
+  CameraParams p = precise(96, 72);
+  p.uptilt_deg = 0.0;
+  const Eigen::Vector3d pos(0, 0, 0.5);
+  const auto q = Eigen::Quaterniond::Identity();
+  // A low gate whose bottom bar is at 0.4..0.6 m, the marker pole (0..1.5 m) in line with its middle.
+  const GateGeometry g = gate_at({10, 0, 1.6}, 2.0, 0.2);
+  Scene in_front, behind;
+  in_front.gates = behind.gates = {g};
+  in_front.left_markers = {Eigen::Vector3d(5, 0, 0)};
+  behind.left_markers = {Eigen::Vector3d(20, 0, 0)};
+  const Camera cam(in_front, p);
+  const auto uv = cam.project(g.center - g.up * 1.1, pos, q);  // bottom bar centre
+  ASSERT_TRUE(uv.has_value());
+  const cv::Point px(static_cast<int>(std::lround(uv->x())), static_cast<int>(std::lround(uv->y())));
+  EXPECT_FALSE(is_gate_orange(cam.render_color(pos, q, 0.0).at<cv::Vec3b>(px)));
+  EXPECT_TRUE(is_gate_orange(Camera(behind, p).render_color(pos, q, 0.0).at<cv::Vec3b>(px)));
+}
+
+TEST(RenderCamera, PolygonsCrossingTheCameraPlaneAreClippedNotMirrored) {
+  // A 40 m wide gate standing along the flight direction, 3 m to the left: its bars run from
+  // behind the camera to far ahead. Only the left half of the image may show it.
+  GateGeometry g;
+  g.center = {0, 3, 2.5};
+  g.normal = Eigen::Vector3d::UnitY();
+  g.right = Eigen::Vector3d::UnitX();
+  g.up = Eigen::Vector3d::UnitZ();
+  g.width_m = 40.0;
+  g.height_m = 2.0;
+  g.frame_thickness_m = 0.3;
+  Scene scene;
+  scene.gates = {g};
+  CameraParams p = precise(96, 72);
+  p.uptilt_deg = 0.0;
+  const cv::Mat img = Camera(scene, p).render_color({0, 0, 2.5}, Eigen::Quaterniond::Identity(), 0.0);
+  EXPECT_GT(gate_pixels(img, 0, 40).count, 50);
+  EXPECT_EQ(gate_pixels(img, 50, 96).count, 0);
+}
+
+TEST(RenderCamera, InvalidParametersNameTheField) {
+  const auto message = [](const CameraParams& p, const Scene& s) -> std::string {
+    try {
+      Camera cam(s, p);
+    } catch (const RenderError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  CameraParams bad;
+  bad.width = 0;
+  EXPECT_NE(message(bad, Scene{}).find("CameraParams.width"), std::string::npos);
+  bad = CameraParams{};
+  bad.hfov_deg = 180.0;
+  EXPECT_NE(message(bad, Scene{}).find("CameraParams.hfov_deg"), std::string::npos);
+  bad = CameraParams{};
+  bad.supersample = 0;
+  EXPECT_NE(message(bad, Scene{}).find("CameraParams.supersample"), std::string::npos);
+  Scene s;
+  s.gates.push_back(gate_at({5, 0, 2}, 2.0, 0.2));
+  s.gates.push_back(gate_at({9, 0, 2}, -1.0, 0.2));
+  EXPECT_NE(message(CameraParams{}, s).find("Scene.gates[1].width_m"), std::string::npos);
+  s.gates.pop_back();
+  s.gates[0].normal = Eigen::Vector3d(0, 0, 0);
+  EXPECT_NE(message(CameraParams{}, s).find("Scene.gates[0].normal"), std::string::npos);
+  Scene field;
+  field.field_x_min = 10.0;
+  field.field_x_max = -10.0;
+  EXPECT_NE(message(CameraParams{}, field).find("Scene.field_x_min"), std::string::npos);
+  EXPECT_THROW(Camera{field}, std::runtime_error);  // RenderError is a runtime_error
+}
+
+}  // namespace
