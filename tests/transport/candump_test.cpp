@@ -1,0 +1,202 @@
+// candump logs: exact line format, round trip through writer and reader, errors naming the
+// line, and that can-utils (log2asc, canplayer) and python-can's LogReader read what we write.
+#include "transport/candump.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace cfn::transport {
+namespace {
+
+CanFrame fd_frame(std::uint32_t id, std::uint8_t len, std::uint8_t seed) {
+  CanFrame f;
+  f.id = id;
+  f.len = len;
+  for (std::uint8_t i = 0; i < len; ++i) f.data[i] = static_cast<std::uint8_t>(seed + 17U * i);
+  return f;
+}
+
+CanFrame classic_standard() {
+  CanFrame f;
+  f.id = 0x123;
+  f.extended = false;
+  f.fd = false;
+  f.brs = false;
+  f.len = 4;
+  f.data = {0xDE, 0xAD, 0xBE, 0xEF};
+  return f;
+}
+
+std::vector<LogRecord> sample_records() {
+  return {
+      {2000, "can0", fd_frame(0x08606401U, 16, 1)},
+      {2000, "can0", fd_frame(0x1460820AU, 64, 9)},
+      {1'234'567'890ULL, "can0", fd_frame(0x0000000AU, 0, 0)},
+      {4'000'001ULL, "can0", classic_standard()},
+  };
+}
+
+// Runs a shell command, returns its stdout+stderr and sets `status` to its exit code.
+std::string run(const std::string& command, int& status) {
+  std::string output;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) {
+    status = -1;
+    return output;
+  }
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr) output += buffer.data();
+  const int raw = pclose(pipe);
+  status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return output;
+}
+
+std::string write_sample_log(const std::string& name) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream out(path);
+  CandumpWriter writer(out);
+  for (const LogRecord& r : sample_records()) writer.write(r.timestamp_us, r.frame);
+  return path;
+}
+
+std::string hex_spaced(const CanFrame& f) {
+  std::string s;
+  char b[4];
+  for (std::size_t i = 0; i < f.len; ++i) {
+    std::snprintf(b, sizeof b, i ? " %02X" : "%02X", f.data[i]);
+    s += b;
+  }
+  return s;
+}
+
+TEST(CandumpFormat, WritesCanUtilsCompactLines) {
+  // FD: 8-digit ID, '##', flags nibble 1 (BRS), data upper-case; timestamp zero-padded
+  // seconds and 6 microsecond digits, as `candump -l` writes them.
+  CanFrame f = fd_frame(0x08606401U, 2, 0xAB);
+  EXPECT_EQ(format_candump_line({2000, "can0", f}), "(0000000000.002000) can0 08606401##1ABBC");
+  EXPECT_EQ(format_candump_line({4'000'001, "vcan0", classic_standard()}),
+            "(0000000004.000001) vcan0 123#DEADBEEF");
+}
+
+TEST(CandumpFormat, WriterAndReaderRoundTrip) {
+  std::stringstream log;
+  CandumpWriter writer(log);
+  for (const LogRecord& r : sample_records()) writer.write(r.timestamp_us, r.frame);
+  EXPECT_EQ(writer.lines(), 4U);
+  CandumpReader reader(log, "memory.log");
+  for (const LogRecord& expected : sample_records()) {
+    const auto got = reader.next();
+    ASSERT_TRUE(got.has_value());
+    EXPECT_EQ(got->timestamp_us, expected.timestamp_us);
+    EXPECT_EQ(got->interface_name, "can0");
+    EXPECT_EQ(got->frame, expected.frame);
+  }
+  EXPECT_FALSE(reader.next().has_value());
+}
+
+TEST(CandumpFormat, BadLinesNameTheFileLineAndProblem) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"0.000001 can0 123#00", "expected '('"},
+      {"(0.01) can0 123#00", "6 microsecond digits"},
+      {"(0.000001) can0 12#00", "3 (11-bit) or 8 (29-bit)"},
+      {"(0.000001) can0 123#0", "odd number"},
+      {"(0.000001) can0 123#GG", "not hex"},
+      {"(0.000001) can0 12345678##1" "000102030405060708", "not a valid CAN FD length"},
+      {"(0.000001) can0 123#R", "remote frames"},
+      {"(0.000001) can0 123", "missing '#'"},
+  };
+  for (const auto& [line, reason] : cases) {
+    std::stringstream log;
+    log << "(0000000000.000001) can0 123#00\n\n" << line << "\n";
+    CandumpReader reader(log, "bad.log");
+    ASSERT_TRUE(reader.next().has_value());
+    try {
+      reader.next();
+      ADD_FAILURE() << "no error for " << line;
+    } catch (const CandumpError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("bad.log:3"), std::string::npos) << what;
+      EXPECT_NE(what.find(reason), std::string::npos) << what;
+    }
+  }
+}
+
+TEST(CandumpInterop, PythonCanLogReaderReadsOurLog) {
+  const std::string path = write_sample_log("python_can.log");
+  int status = 0;
+  const std::string out = run(
+      "/usr/bin/python3 -c \"import can, sys\n"
+      "for m in can.LogReader(sys.argv[1]):\n"
+      "    print('%.6f %X %d %d %d %d %s' % (m.timestamp, m.arbitration_id, m.is_extended_id, m.is_fd,"
+      " m.bitrate_switch, m.dlc, m.data.hex().upper()))\" " + path, status);
+  ASSERT_EQ(status, 0) << out;
+  std::istringstream lines(out);
+  for (const LogRecord& r : sample_records()) {
+    std::string line;
+    ASSERT_TRUE(static_cast<bool>(std::getline(lines, line))) << out;
+    char expected[256];
+    std::string hex;
+    for (std::size_t i = 0; i < r.frame.len; ++i) {
+      char b[3];
+      std::snprintf(b, sizeof b, "%02X", r.frame.data[i]);
+      hex += b;
+    }
+    std::snprintf(expected, sizeof expected, "%llu.%06llu %X %d %d %d %d %s",
+                  static_cast<unsigned long long>(r.timestamp_us / 1'000'000),
+                  static_cast<unsigned long long>(r.timestamp_us % 1'000'000), r.frame.id,
+                  r.frame.extended ? 1 : 0, r.frame.fd ? 1 : 0, r.frame.brs ? 1 : 0, r.frame.len, hex.c_str());
+    EXPECT_EQ(line, std::string(expected));
+  }
+}
+
+TEST(CandumpInterop, Log2ascConvertsEveryFrame) {
+  const std::string path = write_sample_log("log2asc.log");
+  int status = 0;
+  const std::string out = run("log2asc -I " + path + " can0", status);
+  ASSERT_EQ(status, 0) << out;
+  for (const LogRecord& r : sample_records()) {
+    char id[16];
+    // ASC writes extended IDs in hex with a trailing 'x', standard ones plain.
+    std::snprintf(id, sizeof id, r.frame.extended ? "%Xx" : "%X", r.frame.id);
+    const std::string bytes = hex_spaced(r.frame);
+    bool found = false;
+    std::istringstream lines(out);
+    std::string line;
+    while (std::getline(lines, line)) {
+      found = found || (line.find(std::string(" ") + id + " ") != std::string::npos &&
+                        line.find(bytes) != std::string::npos &&
+                        (line.find("CANFD") != std::string::npos) == r.frame.fd);
+    }
+    EXPECT_TRUE(found) << "frame " << id << " [" << bytes << "] not in:\n" << out;
+  }
+}
+
+TEST(CandumpInterop, CanplayerReplaysOurLogToStdout) {
+  const std::string path = write_sample_log("canplayer.log");
+  int status = 0;
+  const std::string out = run("canplayer -t -I " + path + " stdout=can0", status);
+  if (status != 0 && out.find("Address family not supported") != std::string::npos) {
+    GTEST_SKIP() << "canplayer opens a CAN_RAW socket even for stdout and this kernel has no "
+                    "SocketCAN: " << out;
+  }
+  ASSERT_EQ(status, 0) << out;
+  std::istringstream lines(out);
+  std::string line;
+  std::size_t n = 0;
+  const auto expected = sample_records();
+  while (std::getline(lines, line) && n < expected.size()) {
+    const LogRecord r = parse_candump_line(line, "canplayer stdout");
+    EXPECT_EQ(r.frame, expected[n].frame) << line;
+    ++n;
+  }
+  EXPECT_EQ(n, expected.size()) << out;
+}
+
+}  // namespace
+}  // namespace cfn::transport

@@ -1,0 +1,184 @@
+// The udp transport on loopback multicast. MUST run inside a private network namespace
+// (tests/transport/netns_run.sh): the first check refuses to run where any interface other
+// than loopback exists.
+#include "transport/bus.hpp"
+#include "transport/udp_multicast.hpp"
+
+#include <arpa/inet.h>
+#include <net/if.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+namespace cfn::transport {
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr const char* kDefaultSpec = "udp://239.74.163.2:43113";
+
+// Only loopback may exist: proof that we are in the private namespace of netns_run.sh.
+bool only_loopback(std::string& interfaces) {
+  struct if_nameindex* list = if_nameindex();
+  bool ok = list != nullptr;
+  for (struct if_nameindex* i = list; ok && i->if_index != 0; ++i) {
+    interfaces += std::string(i->if_name) + " ";
+    ok = std::string(i->if_name) == "lo";
+  }
+  if (list) if_freenameindex(list);
+  return ok;
+}
+
+class UdpMulticast : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string interfaces;
+    if (!only_loopback(interfaces)) {
+      GTEST_FAIL() << "refusing to run: interfaces besides lo exist (" << interfaces
+                   << "); run through tests/transport/netns_run.sh";
+    }
+  }
+};
+
+CanFrame frame(std::uint32_t id, std::uint8_t len) {
+  CanFrame f;
+  f.id = id;
+  f.len = len;
+  for (std::uint8_t i = 0; i < len; ++i) f.data[i] = static_cast<std::uint8_t>(id + i);
+  return f;
+}
+
+// Sends one datagram to the group from `source` (an address on lo in this namespace).
+void send_raw(const std::string& source, const std::uint8_t* data, std::size_t size) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in from{};
+  from.sin_family = AF_INET;
+  inet_pton(AF_INET, source.c_str(), &from.sin_addr);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&from), sizeof from), 0) << source;
+  ASSERT_EQ(setsockopt(fd, IPPROTO_IP, IP_MULTICAST_IF, &from.sin_addr, sizeof from.sin_addr), 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(43113);
+  inet_pton(AF_INET, "239.74.163.2", &to.sin_addr);
+  ASSERT_EQ(::sendto(fd, data, size, 0, reinterpret_cast<sockaddr*>(&to), sizeof to), static_cast<ssize_t>(size));
+  ::close(fd);
+}
+
+TEST_F(UdpMulticast, TwoEndpointsExchangeFramesAndNeverHearThemselves) {
+  auto a = open_bus(kDefaultSpec);
+  auto b = open_bus("udp");  // the default is the same group and port
+  EXPECT_EQ(b->spec(), kDefaultSpec);
+  const std::uint8_t lengths[] = {0, 8, 12, 64};
+  for (std::uint8_t len : lengths) a->send(frame(0x08606401U + len, len));
+  for (std::uint8_t len : lengths) {
+    const auto got = b->receive(2'000'000us);
+    ASSERT_TRUE(got.has_value()) << "length " << int{len};
+    EXPECT_EQ(*got, frame(0x08606401U + len, len));
+  }
+  EXPECT_FALSE(a->receive(100'000us).has_value());
+  EXPECT_EQ(a->stats().dropped_own, 4U);
+  b->send(frame(0x123, 8));
+  const auto back = a->receive(2'000'000us);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(*back, frame(0x123, 8));
+}
+
+TEST_F(UdpMulticast, OtherGroupsAndPortsAreSeparateBuses) {
+  auto a = open_bus("udp://239.74.163.9:43200");
+  auto b = open_bus("udp://239.74.163.9:43200");
+  auto other = open_bus(kDefaultSpec);
+  a->send(frame(0x42, 1));
+  ASSERT_TRUE(b->receive(2'000'000us).has_value());
+  EXPECT_FALSE(other->receive(100'000us).has_value());
+}
+
+TEST_F(UdpMulticast, DatagramsFromANonLocalSenderAreDroppedAndCounted) {
+  auto rx = open_bus(kDefaultSpec);
+  // A non-loopback address exists only inside this private namespace, on lo itself.
+  ASSERT_EQ(std::system("ip addr add 10.213.0.1/32 dev lo"), 0);
+  const auto datagram = pack_python_can(frame(0x77, 8));
+  send_raw("10.213.0.1", datagram.data(), datagram.size());
+  EXPECT_FALSE(rx->receive(200'000us).has_value());
+  EXPECT_EQ(rx->stats().dropped_foreign, 1U);
+  send_raw("127.0.0.1", datagram.data(), datagram.size());
+  ASSERT_TRUE(rx->receive(2'000'000us).has_value());
+  std::system("ip addr del 10.213.0.1/32 dev lo");
+}
+
+TEST_F(UdpMulticast, MalformedDatagramsAreDroppedAndCounted) {
+  auto rx = open_bus(kDefaultSpec);
+  const std::uint8_t junk[] = {0x93, 0x01, 0x02, 0x03};  // a msgpack array, not a map
+  send_raw("127.0.0.1", junk, sizeof junk);
+  EXPECT_FALSE(rx->receive(200'000us).has_value());
+  EXPECT_EQ(rx->stats().dropped_malformed, 1U);
+}
+
+// Shared with python_can_peer.py.
+constexpr std::uint32_t kReadyId = 0x1FFFFF00, kDoneId = 0x1FFFFF01;
+constexpr std::uint32_t kCppBase = 0x10600000, kPyBase = 0x10700000;
+constexpr std::array<std::uint8_t, 11> kLengths{0, 1, 7, 8, 12, 16, 20, 24, 32, 48, 64};
+
+CanFrame pattern(std::uint32_t base, std::size_t i) {
+  CanFrame f;
+  f.id = base + static_cast<std::uint32_t>(i);
+  f.len = kLengths[i];
+  for (std::size_t j = 0; j < f.len; ++j) f.data[j] = static_cast<std::uint8_t>((i * 31 + j) & 0xFF);
+  return f;
+}
+
+TEST_F(UdpMulticast, PythonCanUdpMulticastExchangesFramesBothWays) {
+  auto bus = open_bus(kDefaultSpec);
+  const std::string command = std::string("/usr/bin/python3 ") + CFN_TRANSPORT_TEST_DIR +
+                              "/python_can_peer.py 239.74.163.2 43113 2>&1";
+  FILE* python = popen(command.c_str(), "r");
+  ASSERT_TRUE(python != nullptr);
+  // Wait for python-can to announce itself, then send our pattern and one classic frame.
+  bool ready = false;
+  for (int i = 0; i < 200 && !ready; ++i) {
+    const auto f = bus->receive(100'000us);
+    ready = f && f->id == kReadyId;
+  }
+  ASSERT_TRUE(ready) << "python-can never sent READY";
+  for (std::size_t i = 0; i < kLengths.size(); ++i) bus->send(pattern(kCppBase, i));
+  CanFrame classic;
+  classic.id = 0x123;
+  classic.extended = false;
+  classic.fd = false;
+  classic.brs = false;
+  classic.len = 3;
+  classic.data = {0x11, 0x22, 0x33};
+  bus->send(classic);
+  std::size_t got = 0;
+  bool done = false;
+  for (int i = 0; i < 400 && !done; ++i) {
+    const auto f = bus->receive(50'000us);
+    if (!f || f->id == kReadyId) continue;
+    if (f->id == kDoneId) {
+      done = true;
+      continue;
+    }
+    ASSERT_LT(got, kLengths.size());
+    EXPECT_EQ(*f, pattern(kPyBase, got)) << "python frame " << got;
+    ++got;
+  }
+  std::string output;
+  std::array<char, 512> line{};
+  while (std::fgets(line.data(), line.size(), python) != nullptr) output += line.data();
+  const int status = pclose(python);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << output;
+  EXPECT_TRUE(done) << output;
+  EXPECT_EQ(got, kLengths.size()) << output;
+  std::printf("%s", output.c_str());
+}
+
+}  // namespace
+}  // namespace cfn::transport
