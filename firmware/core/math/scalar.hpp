@@ -1,13 +1,14 @@
 // Elementary functions on fx::Q16 (angles in radians).
 //
-// Maximum absolute errors against a double reference, measured by the dense sweeps in
-// tests/firmware/core/math/test_scalar.cpp (1 LSB = 2^-16 = 1.53e-5):
-//   sqrt   x in [0, 32767]          <= 0.5 LSB  (exact integer square root, rounded)
-//   sin    x in [-32768, 32767] rad <= 1.0 LSB  (|x| <= 2*pi: <= 0.5 LSB + polynomial error)
-//   cos    x in [-32768, 32767] rad <= 1.0 LSB
-//   atan2  any (y, x)               <= 1.0 LSB  (result in [-pi, pi])
-// The table in docs/firmware-core.md carries the measured figures.
-//
+// Maximum absolute errors against a double reference evaluated at the same Q16 input
+// (1 LSB = 2^-16 = 1.53e-5; the final rounding to Q16 alone costs up to 0.5 LSB). Checked by
+// the sweeps in tests/firmware/core/math/test_scalar.cpp (bounds below), measured densely:
+//   function  domain                     bound    measured
+//   sqrt      [0, 32767]                 0.5 LSB  0.500 LSB (exact integer square root, rounded)
+//   sin, cos  [-2 pi, 2 pi]              0.6 LSB  0.520 LSB
+//   sin, cos  [-32768, 32767] rad        0.6 LSB  0.521 LSB
+//   atan2     |(x, y)| in [0.001, 30000] 0.55 LSB 0.500 LSB (result in [-pi, pi])
+// The table in docs/firmware-core.md carries the same figures.
 // Method: sqrt is a bit-by-bit integer square root of raw * 2^16 (64-bit, 32 iterations).
 // sin/cos reduce the angle modulo 2*pi in Q32, fold it into [-pi/4, pi/4], and evaluate
 // Taylor polynomials (to x^7 and x^8) in Q30; atan2 is a 32-step CORDIC in vectoring mode on

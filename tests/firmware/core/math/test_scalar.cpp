@@ -34,7 +34,7 @@ TEST(Sqrt, WithinHalfLsbOverTheWholeRange) {
   EXPECT_EQ(cfn::math::sqrt(Q16::from_int(-4)).raw(), 0);
 }
 
-TEST(SinCos, WithinOneLsbAroundTheCircle) {
+TEST(SinCos, WithinSixTenthsLsbAroundTheCircle) {
   double worst_sin = 0.0;
   double worst_cos = 0.0;
   // -2pi..2pi in steps of 1 LSB * 5: ~165k points.
@@ -46,8 +46,8 @@ TEST(SinCos, WithinOneLsbAroundTheCircle) {
     if (es > worst_sin) worst_sin = es;
     if (ec > worst_cos) worst_cos = ec;
   }
-  EXPECT_LE(worst_sin, 1.0) << "worst sin error in LSB: " << worst_sin;
-  EXPECT_LE(worst_cos, 1.0) << "worst cos error in LSB: " << worst_cos;
+  EXPECT_LE(worst_sin, 0.6) << "worst sin error in LSB: " << worst_sin;
+  EXPECT_LE(worst_cos, 0.6) << "worst cos error in LSB: " << worst_cos;
 }
 
 TEST(SinCos, LargeAnglesReduceCorrectly) {
@@ -60,7 +60,7 @@ TEST(SinCos, LargeAnglesReduceCorrectly) {
     if (es > worst) worst = es;
     if (ec > worst) worst = ec;
   }
-  EXPECT_LE(worst, 1.0) << "worst sin/cos error at large angles in LSB: " << worst;
+  EXPECT_LE(worst, 0.6) << "worst sin/cos error at large angles in LSB: " << worst;
 }
 
 TEST(SinCos, QuadrantSigns) {
@@ -71,7 +71,7 @@ TEST(SinCos, QuadrantSigns) {
   EXPECT_EQ(cfn::math::sin(Q16::zero()).raw(), 0);
 }
 
-TEST(Atan2, WithinOneLsbAllAround) {
+TEST(Atan2, WithinHalfLsbPlusMarginAllAround) {
   double worst = 0.0;
   // Points on circles of radius 0.01 .. 1000 m (6 radii x 25k angles = 150k points).
   const double radii[] = {0.01, 0.1, 1.0, 10.0, 100.0, 1000.0};
@@ -84,7 +84,7 @@ TEST(Atan2, WithinOneLsbAllAround) {
       if (e > worst) worst = e;
     }
   }
-  EXPECT_LE(worst, 1.0) << "worst atan2 error in LSB: " << worst;
+  EXPECT_LE(worst, 0.55) << "worst atan2 error in LSB: " << worst;
 }
 
 TEST(Atan2, AxesAndOrigin) {
