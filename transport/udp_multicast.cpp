@@ -1,6 +1,7 @@
 #include "transport/udp_multicast.hpp"
 
 #include <arpa/inet.h>
+#include <net/if.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -165,7 +166,13 @@ UdpMulticastBus::UdpMulticastBus(const UdpConfig& config) : config_(config) {
   ip_mreq membership{};
   membership.imr_multiaddr = group;
   membership.imr_interface = loopback;
-  if (::bind(rx_fd_, reinterpret_cast<sockaddr*>(&bind_addr), sizeof bind_addr) != 0 ||
+  loopback_index_ = static_cast<int>(if_nametoindex("lo"));
+  if (loopback_index_ == 0) {
+    ::close(rx_fd_);
+    fail(config_, "no loopback interface 'lo'");
+  }
+  if (setsockopt(rx_fd_, IPPROTO_IP, IP_PKTINFO, &one, sizeof one) != 0 ||
+      ::bind(rx_fd_, reinterpret_cast<sockaddr*>(&bind_addr), sizeof bind_addr) != 0 ||
       setsockopt(rx_fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &membership, sizeof membership) != 0) {
     const std::string e = errno_text();
     ::close(rx_fd_);
@@ -229,12 +236,31 @@ std::optional<CanFrame> UdpMulticastBus::receive(std::chrono::microseconds timeo
     if (ready < 0 && errno != EINTR) fail(config_, "poll(): " + errno_text());
     if (ready > 0) {
       sockaddr_in from{};
-      socklen_t from_len = sizeof from;
-      const ssize_t n = ::recvfrom(rx_fd_, buffer.data(), buffer.size(), MSG_DONTWAIT,
-                                   reinterpret_cast<sockaddr*>(&from), &from_len);
+      std::array<char, CMSG_SPACE(sizeof(in_pktinfo))> control{};
+      iovec iov{buffer.data(), buffer.size()};
+      msghdr msg{};
+      msg.msg_name = &from;
+      msg.msg_namelen = sizeof from;
+      msg.msg_iov = &iov;
+      msg.msg_iovlen = 1;
+      msg.msg_control = control.data();
+      msg.msg_controllen = control.size();
+      const ssize_t n = ::recvmsg(rx_fd_, &msg, MSG_DONTWAIT);
       if (n >= 0) {
         const std::uint32_t source = ntohl(from.sin_addr.s_addr);
-        if ((source >> 24) != 127U) {
+        int arrived_on = -1;
+        for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+          if (c->cmsg_level == IPPROTO_IP && c->cmsg_type == IP_PKTINFO) {
+            in_pktinfo info{};
+            std::memcpy(&info, CMSG_DATA(c), sizeof info);
+            arrived_on = info.ipi_ifindex;
+          }
+        }
+        // Local: arrived on loopback, from 127.0.0.0/8 or from 0.0.0.0 (what a sender that
+        // sets no IP_MULTICAST_IF, like python-can, gets when the group's route on lo names no
+        // source address, as in tests/transport/netns_run.sh).
+        const bool local = arrived_on == loopback_index_ && ((source >> 24) == 127U || source == 0U);
+        if (!local) {
           ++stats_.dropped_foreign;
         } else if (from.sin_port == tx_port_be_ && source == kLoopbackBe) {
           ++stats_.dropped_own;

@@ -7,7 +7,9 @@
 //   error_state_indicator.
 //
 // Loopback only: the group is joined on 127.0.0.1, sent through 127.0.0.1 with TTL 0 and
-// multicast loop on; datagrams from a sender outside 127.0.0.0/8 are dropped and counted.
+// multicast loop on. Datagrams count as local only if they arrived on the loopback interface
+// from 127.0.0.0/8 or 0.0.0.0 (the source a sender without IP_MULTICAST_IF, e.g. python-can,
+// gets when the route of 224.0.0.0/4 on lo names no source); all others are dropped and counted.
 // Own frames: each endpoint sends from its own socket bound to 127.0.0.1:<ephemeral>, and its
 // receive socket drops datagrams from that address (counted as dropped_own), so an endpoint
 // never sees its own frames while other processes (fc_sil, the host bridge, python-can, which
@@ -54,7 +56,8 @@ class UdpMulticastBus final : public Bus {
   int rx_fd_ = -1;
   int tx_fd_ = -1;
   std::uint32_t group_be_ = 0;
-  std::uint16_t tx_port_be_ = 0;  // our sending port, to drop our own datagrams
+  std::uint16_t tx_port_be_ = 0;
+  int loopback_index_ = 0;        // datagrams must arrive on this interface  // our sending port, to drop our own datagrams
   BusStats stats_;
 };
 

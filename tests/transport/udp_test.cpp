@@ -147,7 +147,16 @@ TEST_F(UdpMulticast, PythonCanUdpMulticastExchangesFramesBothWays) {
     const auto f = bus->receive(100'000us);
     ready = f && f->id == kReadyId;
   }
-  ASSERT_TRUE(ready) << "python-can never sent READY";
+  std::string output;
+  std::array<char, 512> line{};
+  auto collect = [&] {
+    while (std::fgets(line.data(), line.size(), python) != nullptr) output += line.data();
+    return pclose(python);
+  };
+  if (!ready) {
+    collect();
+    FAIL() << "python-can never sent READY:\n" << output;
+  }
   for (std::size_t i = 0; i < kLengths.size(); ++i) bus->send(pattern(kCppBase, i));
   CanFrame classic;
   classic.id = 0x123;
@@ -170,10 +179,7 @@ TEST_F(UdpMulticast, PythonCanUdpMulticastExchangesFramesBothWays) {
     EXPECT_EQ(*f, pattern(kPyBase, got)) << "python frame " << got;
     ++got;
   }
-  std::string output;
-  std::array<char, 512> line{};
-  while (std::fgets(line.data(), line.size(), python) != nullptr) output += line.data();
-  const int status = pclose(python);
+  const int status = collect();
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << output;
   EXPECT_TRUE(done) << output;
   EXPECT_EQ(got, kLengths.size()) << output;
