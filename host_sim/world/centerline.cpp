@@ -53,18 +53,11 @@ Centerline::Centerline(const std::vector<Eigen::Vector3d>& points) : points_(poi
 
   // Arc-length table; 3-point Gauss-Legendre per interval is exact to ~1e-9 m at this density.
   const std::size_t samples = n * kSamplesPerSegment;
-  const double h = 1.0 / kSamplesPerSegment;
-  const double gl_x = std::sqrt(3.0 / 5.0);
   s_table_.resize(samples + 1);
   s_table_[0] = 0.0;
-  for (std::size_t k = 0; k < samples; ++k) {
-    const double mid = (static_cast<double>(k) + 0.5) * h;
-    const double half = 0.5 * h;
-    const double len = half * (5.0 / 9.0 * eval_d1(mid - gl_x * half).norm() +
-                               8.0 / 9.0 * eval_d1(mid).norm() +
-                               5.0 / 9.0 * eval_d1(mid + gl_x * half).norm());
-    s_table_[k + 1] = s_table_[k] + len;
-  }
+  for (std::size_t k = 0; k < samples; ++k)
+    s_table_[k + 1] =
+        s_table_[k] + arc_in_interval(k, static_cast<double>(k + 1) / kSamplesPerSegment);
   length_ = s_table_.back();
 }
 
@@ -110,18 +103,35 @@ std::size_t Centerline::sample_of_s(double s) const {
   return std::min(k, s_table_.size() - 2);
 }
 
+double Centerline::arc_in_interval(std::size_t k, double g) const {
+  const double g0 = static_cast<double>(k) / kSamplesPerSegment;
+  const double half = 0.5 * (g - g0), mid = g0 + half;
+  const double x = std::sqrt(3.0 / 5.0) * half;
+  return half * (5.0 / 9.0 * eval_d1(mid - x).norm() + 8.0 / 9.0 * eval_d1(mid).norm() +
+                 5.0 / 9.0 * eval_d1(mid + x).norm());
+}
+
 double Centerline::g_of_s(double s) const {
   const std::size_t k = sample_of_s(s);
   const double span = s_table_[k + 1] - s_table_[k];
   const double frac = span > 0.0 ? (s - s_table_[k]) / span : 0.0;
-  return (static_cast<double>(k) + frac) / kSamplesPerSegment;
+  const double g_lo = static_cast<double>(k) / kSamplesPerSegment;
+  const double g_hi = static_cast<double>(k + 1) / kSamplesPerSegment;
+  double g = g_lo + frac * (g_hi - g_lo);
+  // The speed |dp/dg| varies inside an interval; two Newton steps take the linear guess to
+  // rounding error.
+  for (int it = 0; it < 2; ++it) {
+    const double speed = eval_d1(g).norm();
+    if (!(speed > 0.0)) break;
+    g = std::clamp(g - (s_table_[k] + arc_in_interval(k, g) - s) / speed, g_lo, g_hi);
+  }
+  return g;
 }
 
 double Centerline::s_of_g(double g) const {
   const double x = g * kSamplesPerSegment;
   const std::size_t k = std::min(static_cast<std::size_t>(x), s_table_.size() - 2);
-  const double frac = x - static_cast<double>(k);
-  return s_table_[k] + frac * (s_table_[k + 1] - s_table_[k]);
+  return s_table_[k] + arc_in_interval(k, g);
 }
 
 Eigen::Vector3d Centerline::position(double s) const { return eval(g_of_s(wrap(s))); }

@@ -2,9 +2,9 @@
 // path points, parametrised by arc length s in metres, s in [0, length()). s = 0 is path[0].
 //
 // Arc length is tabulated densely (kSamplesPerSegment samples per spline segment, each interval
-// integrated by 3-point Gauss-Legendre) and inverted by binary search with linear
-// interpolation inside an interval; position(s) and point_s()/project() use the same table, so
-// they agree with each other to rounding.
+// integrated by 3-point Gauss-Legendre) and inverted by binary search for the interval, then
+// Newton steps on the arc length inside it; position(s), point_s() and project() use the same
+// table, so they agree with each other to rounding.
 #pragma once
 
 #include <Eigen/Core>
@@ -54,6 +54,7 @@ class Centerline {
   double g_of_s(double s) const;               // s already wrapped
   double s_of_g(double g) const;               // g already wrapped
   std::size_t sample_of_s(double s) const;     // table index k with s_k <= s < s_{k+1}
+  double arc_in_interval(std::size_t k, double g) const;  // arc length from g_k to g
 
   std::vector<Eigen::Vector3d> points_;
   std::vector<Segment> segments_;

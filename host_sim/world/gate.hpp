@@ -13,6 +13,7 @@
 #include "host_sim/world/track.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products on the gate axes
 
 #include <vector>
 

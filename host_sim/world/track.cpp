@@ -77,7 +77,7 @@ Track parse_track(std::string_view json_text, const std::string& src) {
   json doc;
   try {
     doc = json::parse(json_text.begin(), json_text.end());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax errors, and numbers that overflow a double
     fail(src, "(syntax)", std::string("invalid JSON: ") + e.what());
   }
   require_keys(src, "", doc, {"format", "name", "path", "corridor_half_width_m"}, {"laps"});

@@ -17,7 +17,7 @@ using Eigen::Vector3d;
 using cfn::world::Gate;
 
 constexpr double kDt_s = 0.01;
-constexpr double kSpeed_m_s = 10.0;
+constexpr double kSpeed_m_s = 20.0;  // a lap of the stadium (214 m) in under 11 s
 
 class RefereeTest : public ::testing::Test {
  protected:

@@ -145,8 +145,8 @@ TEST(TrackLoader, RejectsNonFiniteNumbers) {
   expect_error(error_of([](json& j) { j["path"][2]["pos"][1] = std::nan(""); }), "path[2].pos[1]",
                "must be a number, got null");
   std::string text = good_track().dump();
-  text.replace(text.find("30.0"), 4, "1e999");  // overflows to infinity
-  expect_error(error_of_text(text), "path[2].pos[0]", "must be finite");
+  text.replace(text.find("30.0"), 4, "1e999");  // overflows a double
+  expect_error(error_of_text(text), "(syntax)", "number overflow");
   text = good_track().dump();
   text.replace(text.find("30.0"), 4, "NaN");
   expect_error(error_of_text(text), "(syntax)", "invalid JSON");
