@@ -70,10 +70,10 @@ void run_export(const ExportOptions& o) {
     calib = o.calib.empty() ? random_calibration(id, static_cast<uint64_t>(o.seed), o.count) : load_calibration(id, o.calib);
     provenance = random_provenance(id, static_cast<uint64_t>(o.seed), static_cast<int>(calib.size()));
   } else {
-    // The model file format is host_sim/learn's; until it lands only --random-seed works.
-    throw ModelError("--model " + o.model +
-                     ": reading trained model files is not available yet (host_sim/learn has no model file "
-                     "format); use --random-seed N");
+    if (o.calib.empty()) throw ModelError("--model needs --calib FILE (calibration inputs of the trained network)");
+    net = load_model_weights(id, o.model);
+    calib = load_calibration(id, o.calib);
+    provenance = "Trained model " + o.model + ", calibrated on " + std::to_string(calib.size()) + " inputs from " + o.calib + ".";
   }
   const QuantizedNetwork q = quantize_for_firmware(id, net, calib);
   const GeneratedFiles files = generate_c_arrays(q, id, provenance);

@@ -9,6 +9,10 @@
 #include "tools/export/float_forward.hpp"
 #include "tools/export/random_model.hpp"
 
+#ifdef CFN_HAVE_LEARN_MODEL_FILES
+#include "host_sim/learn/model_file.hpp"
+#endif
+
 namespace cfn::exporter {
 
 NetId parse_net_id(const std::string& name) {
@@ -189,6 +193,26 @@ QuantizedNetwork quantize_for_firmware(NetId id, const learn::NetworkWeights& ne
   }
   check_against_spec(net, spec::cfn_net::kLayers);
   return quantize(net, calibration, InputKind::Calibrated);
+}
+
+bool model_files_supported() {
+#ifdef CFN_HAVE_LEARN_MODEL_FILES
+  return true;
+#else
+  return false;
+#endif
+}
+
+learn::NetworkWeights load_model_weights(NetId id, const std::string& path) {
+#ifdef CFN_HAVE_LEARN_MODEL_FILES
+  return id == NetId::Perception ? learn::read_model_file(path, std::vector<spec::Layer>(spec::perception::kLayers.begin(),
+                                                                                          spec::perception::kLayers.end()))
+                                 : learn::read_model_file(path, std::vector<spec::Layer>(spec::cfn_net::kLayers.begin(),
+                                                                                          spec::cfn_net::kLayers.end()));
+#else
+  (void)id;
+  throw ModelError("--model " + path + ": this build has no host_sim/learn, so it cannot read model files");
+#endif
 }
 
 std::string random_provenance(NetId id, uint64_t seed, int count) {

@@ -50,6 +50,12 @@ QuantizedNetwork quantize_for_firmware(NetId id, const learn::NetworkWeights& ne
                                        const std::vector<std::vector<float>>& calibration);
 std::string random_provenance(NetId id, uint64_t seed, int count);
 
+// A trained model file (host_sim/learn's format, docs/model-format.md) checked against the
+// spec of `id`. Throws learn::ModelFileError (a std::runtime_error naming the file) on a bad
+// file, ModelError when this build has no host_sim/learn.
+learn::NetworkWeights load_model_weights(NetId id, const std::string& path);
+bool model_files_supported();
+
 constexpr int kDefaultCalibrationCount = 64;
 
 }  // namespace cfn::exporter
