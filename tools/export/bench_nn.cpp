@@ -109,7 +109,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const auto& r : runs) {
       if (r.run_type == Run::RT_Iteration && r.iterations > 0) {
-        seconds_[r.benchmark_name()] = r.cpu_accumulated_time  // CPU time: the 2 cores are shared / static_cast<double>(r.iterations);
+        // CPU time: the machine's cores are shared, wall time would measure the neighbours.
+        seconds_[r.benchmark_name()] = r.cpu_accumulated_time / static_cast<double>(r.iterations);
       }
     }
     ConsoleReporter::ReportRuns(runs);
