@@ -2,6 +2,8 @@
 // limits are the configured parameters.
 #include <gtest/gtest.h>
 
+#include <cstdint>
+
 #include "firmware/core/control/attitude.hpp"
 #include "firmware/core/math/quat.hpp"
 
@@ -90,4 +92,28 @@ TEST(Attitude, RateLoopDampsMeasuredRotation) {
   const AttitudeOutput o = one_step(Sticks{kHalf, Q16::zero(), Q16::zero(), Q16::zero()}, Quat::identity(),
                                     Vec3{Q16::from_int(2), Q16::zero(), Q16::zero()});
   EXPECT_LT(o.torque.roll, Q16::zero());
+}
+
+TEST(Attitude, DefaultGainsSettleRollOnARigidBody) {
+  // Closed loop on a one-axis rigid body (double, as the reference): roll torque =
+  // arm * max_thrust * (m0 - m1 - m2 + m3), a 5-inch quad: 0.085 m, 8 N per motor, I = 0.003 kg m^2.
+  // Half right stick must settle at half the max angle without a large overshoot.
+  constexpr double kArmM = 0.085, kMaxThrustN = 8.0, kInertia = 0.003, kStep = 0.002;
+  const AttitudeConfig cfg = cfn::ctl::default_attitude_config();
+  AttitudeController c(cfg);
+  double roll = 0.0, rate = 0.0, peak = 0.0;
+  for (int k = 0; k < 1000; ++k) {  // 2 s
+    const Quat att = cfn::math::from_euler(
+        Euler{Q16::from_raw(static_cast<std::int32_t>(roll * 65536.0)), Q16::zero(), Q16::zero()});
+    const Vec3 gyro{Q16::from_raw(static_cast<std::int32_t>(rate * 65536.0)), Q16::zero(), Q16::zero()};
+    const AttitudeOutput o = c.update(Sticks{kHalf, kHalf, Q16::zero(), Q16::zero()}, att, gyro, kDt);
+    const double u = d(o.mix.motors[0]) - d(o.mix.motors[1]) - d(o.mix.motors[2]) + d(o.mix.motors[3]);
+    rate += kArmM * kMaxThrustN * u / kInertia * kStep;
+    roll += rate * kStep;
+    peak = roll > peak ? roll : peak;
+  }
+  const double target = 0.5 * d(cfg.max_angle_rad);
+  EXPECT_NEAR(roll, target, 0.01) << "final roll " << roll;
+  EXPECT_LT(peak, 1.25 * target) << "peak roll " << peak;
+  EXPECT_NEAR(rate, 0.0, 0.05);
 }
