@@ -192,7 +192,7 @@ Camera::Camera(Scene scene, CameraParams params, Condition condition, std::uint6
       cv::resize(padded, big, cv::Size((padded.cols) * cell, (padded.rows) * cell), 0, 0, cv::INTER_CUBIC);
       sum += amp * big(cv::Rect(2 * cell, 2 * cell, 256, 256));
     }
-    cv::Mat cover = (sum - 0.05) * 2.2;
+    cv::Mat cover = (sum + 0.05) * 1.4;  // soft-edged cumulus, about half the sky
     cv::threshold(cover, cover, 1.0, 1.0, cv::THRESH_TRUNC);
     cv::max(cover, 0.0, impl_->clouds);
   }
@@ -506,6 +506,15 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
         const Eigen::Vector3d normal = (inward * (kStandTop_m - kBoardHeight_m) + Eigen::Vector3d::UnitZ() * kStandDepth_m).normalized();
         if (normal.dot(C - q[0]) <= 0) continue;
         painter.add(q.data(), 4, painter.lit(tier % 2 ? env.stand_a : env.stand_b, normal, false), 1.0, lut, env.visibility_m);
+      }
+      {  // The roof over the stands: a dark canopy seen from below, for the skyline.
+        const auto roof = [&](const Eigen::Vector2d& c, const Eigen::Vector2d& o, double reach) {
+          const Eigen::Vector2d p = c + o * reach;
+          return Eigen::Vector3d(p.x(), p.y(), kStandTop_m + 2.5);
+        };
+        const std::array<Eigen::Vector3d, 4> q = {roof(a, out[side], kStandDepth_m * 0.55), roof(b, out[n], kStandDepth_m * 0.55),
+                                                  roof(b, out[n], kStandDepth_m * 1.05), roof(a, out[side], kStandDepth_m * 1.05)};
+        if (C.z() < q[0].z()) painter.add(q.data(), 4, painter.lit(env.roof, -Eigen::Vector3d::UnitZ(), false), 1.0, lut, env.visibility_m);
       }
       // Boards in 10 m panels of alternating sponsors.
       if (inward.dot(C - Eigen::Vector3d(a.x(), a.y(), 0)) > 0) {

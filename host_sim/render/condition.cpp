@@ -164,8 +164,9 @@ Environment environment_of(Condition c) {
   e.marker_high = {245, 245, 245};
   e.board_a = {190, 80, 25};
   e.board_b = {35, 35, 200};
-  e.stand_a = {125, 112, 105};
-  e.stand_b = {160, 150, 145};
+  e.stand_a = {140, 96, 66};   // blue seats
+  e.stand_b = {132, 128, 124};  // concrete
+  e.roof = {78, 76, 74};
   e.outside_ground = {55, 95, 65};
   switch (c) {
     case Condition::grass: break;
@@ -222,10 +223,10 @@ Environment environment_of(Condition c) {
       e.sky_horizon = {95, 165, 255};
       e.fog_colour = {130, 175, 240};
       e.visibility_m = 400.0;
-      e.sun_dir = sun_from(7.0, -20.0);  // low in the east-south-east, ahead-right of +x
+      e.sun_dir = sun_from(11.0, -22.0);  // low in the east-south-east, just above the stands
       e.sun_colour = {120, 185, 255};
       e.sun_disc = true;
-      e.ambient = 0.32;
+      e.ambient = 0.38;
       e.diffuse = 0.95;
       e.shadow = 0.55;
       break;
@@ -247,8 +248,9 @@ Environment environment_of(Condition c) {
       e.stars = true;
       e.board_a = {140, 70, 30};
       e.board_b = {40, 40, 150};
-      e.stand_a = {45, 40, 38};
+      e.stand_a = {60, 40, 30};
       e.stand_b = {60, 55, 52};
+      e.roof = {20, 18, 16};
       e.outside_ground = {12, 18, 12};
       break;
   }

@@ -25,7 +25,7 @@ struct Environment {
   double shadow = 0.0;             // ground darkening in cast shadows, 0 = no shadows
   cv::Vec3d gate_colour, post_colour, marker_low, marker_high;
   bool lit_gates = false;          // gates and marker tips ignore shading and fog (night)
-  cv::Vec3d board_a, board_b, stand_a, stand_b, outside_ground;
+  cv::Vec3d board_a, board_b, stand_a, stand_b, roof, outside_ground;
   bool stadium_lights = false;
   bool stars = false;
   double rain_streaks_per_kpx = 0.0;  // streaks per 1000 output pixels per frame
