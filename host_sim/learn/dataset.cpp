@@ -1,5 +1,6 @@
 #include "host_sim/learn/dataset.hpp"
 
+#include <algorithm>
 #include <cstring>
 
 #include "host_sim/learn/binary_io.hpp"

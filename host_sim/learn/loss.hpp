@@ -17,4 +17,13 @@ template <typename S>
 S weighted_l1_loss(const MatrixT<S>& pred, const MatrixT<S>& target, const VectorT<S>& weights,
                    MatrixT<S>* grad);
 
+// Float spellings, so a null grad needs no explicit template argument.
+inline float l2_loss(const Eigen::MatrixXf& pred, const Eigen::MatrixXf& target, Eigen::MatrixXf* grad = nullptr) {
+  return l2_loss<float>(pred, target, grad);
+}
+inline float weighted_l1_loss(const Eigen::MatrixXf& pred, const Eigen::MatrixXf& target,
+                              const Eigen::VectorXf& weights, Eigen::MatrixXf* grad = nullptr) {
+  return weighted_l1_loss<float>(pred, target, weights, grad);
+}
+
 }  // namespace cfn::learn

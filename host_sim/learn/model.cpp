@@ -1,5 +1,6 @@
 #include "host_sim/learn/model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <utility>

@@ -1,5 +1,6 @@
 #include "host_sim/learn/trainer.hpp"
 
+#include <algorithm>
 #include <limits>
 #include <stdexcept>
 #include <string>

@@ -72,7 +72,7 @@ spec::Layer conv_layer(int h, int w, int c, int out_c, int k, int stride, int pa
 TEST(LearnGradients, ConvolutionStride2Padding1MatchesFiniteDifferences) {
   BasicModel<double> m("conv", {conv_layer(7, 6, 3, 4, 3, 2, 1, false)}, 11);
   // Non-zero biases so the bias gradient is exercised away from the initial state.
-  for (auto& p : m.params()) p.value->setRandom();
+  for (auto& p : m.params()) *p.value = random_mat(p.value->rows(), p.value->cols(), 5);
   check_model(m, random_mat(3, 7 * 6 * 3, 12), 13);
 }
 
@@ -83,7 +83,7 @@ TEST(LearnGradients, Convolution5x5Pad2OnOddSizeMatchesFiniteDifferences) {
 
 TEST(LearnGradients, DenseMatchesFiniteDifferences) {
   BasicModel<double> m("dense", {spec::dense(6, 4, false)}, 31);
-  for (auto& p : m.params()) p.value->setRandom();
+  for (auto& p : m.params()) *p.value = random_mat(p.value->rows(), p.value->cols(), 5);
   check_model(m, random_mat(5, 6, 32), 33);
 }
 

@@ -10,6 +10,13 @@
 namespace cfn::learn {
 namespace {
 
+Eigen::MatrixXf random_mat(Eigen::Index r, Eigen::Index c, uint64_t seed) {
+  Rng rng(seed);
+  Eigen::MatrixXf m(r, c);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(2.0 * rng.uniform() - 1.0);
+  return m;
+}
+
 constexpr int kH = 3, kW = 4, kC = 2, kOut = 2, kK = 3;
 
 // Weight o,ky,kx,c in OHWI and input y,x,c in HWC, computed by hand-written loops.
@@ -82,7 +89,7 @@ TEST(LearnLayout, DenseAfterConvReadsHwcFlattenedAndUsesOutInOrder) {
   nw.layers.push_back(d);
   Model full = Model::from_weights(nw);
   Model conv_only = Model::from_weights(tiny_conv_weights());
-  Eigen::MatrixXf x = Eigen::MatrixXf::Random(2, kH * kW * kC);
+  const Eigen::MatrixXf x = random_mat(2, kH * kW * kC, 1);
   const Eigen::MatrixXf hidden = conv_only.forward(x, false);
   const Eigen::MatrixXf y = full.forward(x, false);
   for (int s = 0; s < 2; ++s) {
@@ -96,7 +103,7 @@ TEST(LearnLayout, DenseAfterConvReadsHwcFlattenedAndUsesOutInOrder) {
 
 TEST(LearnLayout, BatchedForwardEqualsOneSampleAtATime) {
   Model m = make_model(spec::perception::kLayers, 5, "perception");
-  const Eigen::MatrixXf x = Eigen::MatrixXf::Random(3, m.input_size());
+  const Eigen::MatrixXf x = random_mat(3, m.input_size(), 2);
   const Eigen::MatrixXf batch = m.forward(x, false);
   for (int s = 0; s < 3; ++s) {
     const Eigen::MatrixXf one = m.forward(x.row(s), false);
