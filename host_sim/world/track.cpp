@@ -39,11 +39,11 @@ void require_keys(const std::string& src, const std::string& field, const json& 
   }
 }
 
+// JSON cannot carry NaN or infinity: a NaN literal is a syntax error, a number that overflows a
+// double is rejected by the parser, and a NaN written by a tool arrives as null (not a number).
 double finite_number(const std::string& src, const std::string& field, const json& j) {
   if (!j.is_number()) fail(src, field, std::string("must be a number, got ") + type_name(j));
-  const double v = j.get<double>();
-  if (!std::isfinite(v)) fail(src, field, "must be finite, got " + number_text(v));
-  return v;
+  return j.get<double>();
 }
 
 double positive_number(const std::string& src, const std::string& field, const json& j) {

@@ -46,6 +46,38 @@ TEST(Centerline, PassesThroughEveryPathPointAtItsArcLength) {
   EXPECT_THROW(c.point_s(track.path.size()), cfn::world::TrackError);
 }
 
+// Reference: the Barry-Goldman pyramid of the centripetal Catmull-Rom segment P1 -> P2 at knot
+// parameter t in [t1, t2], knots spaced by the square root of the chord (alpha = 0.5).
+Eigen::Vector3d barry_goldman(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+                              const Eigen::Vector3d& p2, const Eigen::Vector3d& p3, double u) {
+  const double t0 = 0.0;
+  const double t1 = t0 + std::pow((p1 - p0).norm(), 0.5);
+  const double t2 = t1 + std::pow((p2 - p1).norm(), 0.5);
+  const double t3 = t2 + std::pow((p3 - p2).norm(), 0.5);
+  const double t = t1 + u * (t2 - t1);
+  const auto lerp = [t](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double ta, double tb) {
+    return Eigen::Vector3d(((tb - t) * a + (t - ta) * b) / (tb - ta));
+  };
+  const Eigen::Vector3d a1 = lerp(p0, p1, t0, t1), a2 = lerp(p1, p2, t1, t2), a3 = lerp(p2, p3, t2, t3);
+  const Eigen::Vector3d b1 = lerp(a1, a2, t0, t2), b2 = lerp(a2, a3, t1, t3);
+  return lerp(b1, b2, t1, t2);
+}
+
+TEST(Centerline, IsTheCentripetalCatmullRomSplineOfThePoints) {
+  // Unevenly spaced points, where uniform or chordal Catmull-Rom would give another curve.
+  const std::vector<Eigen::Vector3d> p{{0, 0, 2}, {1, 0, 2}, {9, 1, 3}, {10, 8, 2}, {2, 9, 4}, {-3, 4, 2}};
+  const Centerline c(p);
+  const std::size_t n = p.size();
+  double s_hint = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (double u : {0.25, 0.5, 0.75}) {
+      const Eigen::Vector3d ref = barry_goldman(p[(i + n - 1) % n], p[i], p[(i + 1) % n], p[(i + 2) % n], u);
+      s_hint = c.project(ref, c.point_s(i), c.length());
+      EXPECT_LT((c.position(s_hint) - ref).norm(), 1e-6) << "segment " << i << " u " << u;
+    }
+  }
+}
+
 TEST(Centerline, IsClosedAndSmoothAcrossTheEndOfTheLap) {
   const Centerline c(circle_points());
   EXPECT_LT((c.position(c.length()) - c.position(0.0)).norm(), 1e-9);
