@@ -42,7 +42,7 @@ Q16 Pid::update(Q16 setpoint, Q16 measurement, Q16 dt_s) {
   last_measurement_ = measurement;
   has_last_measurement_ = true;
 
-  const Q16 limit = gains_.output_limit;
+  const Q16 limit = fx::abs(gains_.output_limit);  // limits are magnitudes
   const Q16 proportional_and_derivative = gains_.kp * error + gains_.kd * derivative_;
   // Conditional integration: only integrate when it does not drive a saturated output deeper.
   const Q16 unclamped = proportional_and_derivative + integral_;
@@ -50,7 +50,7 @@ Q16 Pid::update(Q16 setpoint, Q16 measurement, Q16 dt_s) {
   const bool saturated_low = unclamped <= -limit && error < Q16::zero();
   if (!saturated_high && !saturated_low) {
     integral_q32_ += integral_increment_q32(gains_.ki, error, dt_s);
-    const std::int64_t bound = static_cast<std::int64_t>(gains_.integral_limit.raw()) << 16;
+    const std::int64_t bound = static_cast<std::int64_t>(fx::abs(gains_.integral_limit).raw()) * 65536;
     if (integral_q32_ > bound) integral_q32_ = bound;
     if (integral_q32_ < -bound) integral_q32_ = -bound;
     integral_ = Q16::from_raw(fx::detail::saturate_i32(fx::detail::round_shift(integral_q32_, 16)));

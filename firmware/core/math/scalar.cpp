@@ -69,7 +69,7 @@ fx::Q16 sqrt(fx::Q16 x) {
 }
 
 SinCos sincos(fx::Q16 angle_rad) {
-  const std::int64_t r = reduce_pi_q32(static_cast<std::int64_t>(angle_rad.raw()) << 16);
+  const std::int64_t r = reduce_pi_q32(static_cast<std::int64_t>(angle_rad.raw()) * 65536);
   // Quadrant n = round(r / (pi/2)) in -2..2, remainder y in [-pi/4, pi/4].
   std::int64_t n = (r >= 0 ? r + kHalfPiQ32 / 2 : r - kHalfPiQ32 / 2) / kHalfPiQ32;
   const std::int64_t y = round_shift(r - n * kHalfPiQ32, 2);  // Q30
@@ -108,12 +108,14 @@ fx::Q16 atan2(fx::Q16 y, fx::Q16 x) {
   const std::int64_t ay = ys < 0 ? -ys : ys;
   std::int64_t m = xs > ay ? xs : ay;
   int shift = 0;
-  while (m < (std::int64_t{1} << 58) && shift < 64) {  // at most 27 steps for int32 input
+  while (m < (std::int64_t{1} << 58) && shift < 58) {  // at most 58 steps (m >= 1)
     m <<= 1;
     ++shift;
   }
-  xs <<= shift;
-  ys <<= shift;
+  // Multiplying, not shifting: a left shift of a negative value is undefined in C++17.
+  const std::int64_t scale = std::int64_t{1} << shift;
+  xs *= scale;
+  ys *= scale;
   std::int64_t z = 0;
   for (int i = 0; i < 32; ++i) {
     const std::int64_t dx = ys >> i;
@@ -137,7 +139,7 @@ fx::Q16 atan2(fx::Q16 y, fx::Q16 x) {
 }
 
 fx::Q16 wrap_pi(fx::Q16 angle_rad) {
-  const std::int64_t r = reduce_pi_q32(static_cast<std::int64_t>(angle_rad.raw()) << 16);
+  const std::int64_t r = reduce_pi_q32(static_cast<std::int64_t>(angle_rad.raw()) * 65536);
   return fx::Q16::from_raw(saturate_i32(round_shift(r, 16)));
 }
 
