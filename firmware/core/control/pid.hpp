@@ -23,8 +23,8 @@ struct PidGains {
   fx::Q16 kp;
   fx::Q16 ki;
   fx::Q16 kd;
-  fx::Q16 integral_limit;       // |I| bound, output units
-  fx::Q16 output_limit;         // |output| bound, output units
+  fx::Q16 integral_limit;       // |I| bound, output units (a magnitude; the sign is ignored)
+  fx::Q16 output_limit;         // |output| bound, output units (a magnitude)
   fx::Q16 derivative_cutoff_hz;  // low-pass of the D term; 0 = unfiltered
 };
 
