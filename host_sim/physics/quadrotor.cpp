@@ -400,6 +400,9 @@ bool Quadrotor::on_ground() const { return impl_->on_ground; }
 bool Quadrotor::crashed() const { return impl_->crashed; }
 void Quadrotor::crash() { impl_->crash(); }
 double Quadrotor::time_s() const { return impl_->time_s; }
+std::uint64_t Quadrotor::time_us() const {
+  return static_cast<std::uint64_t>(std::llround(impl_->time_s * 1e6));
+}
 const QuadParams& Quadrotor::params() const { return impl_->params; }
 
 }  // namespace cfn::physics

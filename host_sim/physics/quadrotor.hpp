@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -90,7 +91,7 @@ public:
 
   // At rest at `position_m`, level, heading `yaw_rad` (0 faces +x, positive turns left);
   // rotors at hover speed (hover_command) or stopped. Clears a crash. The clock keeps running
-  // (the referee resets mid-race).
+  // (the referee resets mid-race). A centre at or below body_radius_m is put on the ground.
   void reset(const Eigen::Vector3d& position_m, double yaw_rad, bool rotors_at_hover = true);
   // Any pose and velocity (attitude is normalised). Same rotor and crash handling as above.
   void reset(const RigidState& state, bool rotors_at_hover = true);
@@ -110,6 +111,8 @@ public:
   // body falls and comes to rest on the ground until reset().
   void crash();
   double time_s() const;
+  // The same clock in whole microseconds (the shared time convention), rounded to nearest.
+  std::uint64_t time_us() const;
   const QuadParams& params() const;
 
 private:

@@ -229,6 +229,7 @@ TEST(Quadrotor, ResetPutsTheVehicleAtRestAtThePoseAndClearsACrash) {
   EXPECT_FALSE(quad.crashed());
   EXPECT_FALSE(quad.on_ground());
   EXPECT_EQ(quad.time_s(), clock);  // the race clock keeps running
+  EXPECT_EQ(quad.time_us(), 1000000u);  // 1000 steps of 1 ms
   EXPECT_EQ(quad.state().position_m, pose);
   const Eigen::Quaterniond expected(Eigen::AngleAxisd(kYaw, Eigen::Vector3d::UnitZ()));
   EXPECT_LT(quad.state().attitude.angularDistance(expected), 1e-12);
