@@ -1,9 +1,11 @@
 // Simulated seconds per wall second of the physics alone, at the race loop's 1 kHz step.
-// The counter `sim_s_per_s` is that figure (reported against CPU time, since the build machine
-// is shared; wall time is in the "Time" column). Usage: bench_physics [--benchmark_repetitions=N]
+// Counters: `sim_s_per_wall_s` (the figure asked for) and `sim_s_per_cpu_s` (steadier when the
+// machine is shared). Usage: bench_physics [--benchmark_repetitions=N]
 #include "manoeuvre.hpp"
 
 #include <benchmark/benchmark.h>
+
+#include <chrono>
 
 namespace {
 
@@ -15,6 +17,15 @@ using cfn::physics::SimOptions;
 constexpr double kDt = 1e-3;
 constexpr int kStepsPerIteration = 1000;  // one simulated second
 
+using Clock = std::chrono::steady_clock;
+
+void report(benchmark::State& bench, long steps, Clock::time_point start) {
+  const double simulated_s = static_cast<double>(steps) * kDt;
+  const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+  bench.counters["sim_s_per_wall_s"] = simulated_s / wall_s;
+  bench.counters["sim_s_per_cpu_s"] = benchmark::Counter(simulated_s, benchmark::Counter::kIsRate);
+}
+
 // The aggressive manoeuvre, commands recomputed every step (the controller is a few dozen
 // flops, negligible next to a physics step).
 void fly(benchmark::State& bench, IntegrationMethod method) {
@@ -22,6 +33,7 @@ void fly(benchmark::State& bench, IntegrationMethod method) {
   options.method = method;
   Quadrotor quad(QuadParams::racing_5inch(), options);
   long steps = 0;
+  const Clock::time_point start = Clock::now();
   for (auto _ : bench) {
     cfn::physics::testing::fly_manoeuvre(quad, kStepsPerIteration * kDt, kDt, 1,
                                          [](long, const cfn::physics::RigidState& s) {
@@ -29,8 +41,7 @@ void fly(benchmark::State& bench, IntegrationMethod method) {
                                          });
     steps += kStepsPerIteration;
   }
-  bench.counters["sim_s_per_s"] =
-      benchmark::Counter(static_cast<double>(steps) * kDt, benchmark::Counter::kIsRate);
+  report(bench, steps, start);
 }
 
 void BM_PhysicsDefault(benchmark::State& s) { fly(s, SimOptions{}.method); }
@@ -45,13 +56,13 @@ void BM_PhysicsHover(benchmark::State& bench) {
   quad.reset(Eigen::Vector3d(0, 0, 10), 0.0, true);
   const double h = quad.params().hover_command();
   long steps = 0;
+  const Clock::time_point start = Clock::now();
   for (auto _ : bench) {
     for (int k = 0; k < kStepsPerIteration; ++k) quad.step({h, h, h, h}, kDt);
     benchmark::DoNotOptimize(quad.state().position_m.data());
     steps += kStepsPerIteration;
   }
-  bench.counters["sim_s_per_s"] =
-      benchmark::Counter(static_cast<double>(steps) * kDt, benchmark::Counter::kIsRate);
+  report(bench, steps, start);
 }
 
 }  // namespace
