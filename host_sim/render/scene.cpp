@@ -1,5 +1,6 @@
 #include "host_sim/render/scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace cfn::render {
@@ -43,6 +44,18 @@ Scene demo_scene() {
     scene.right_markers.push_back(c - left * kDemoHalfWidth_m);
   }
   return scene;
+}
+
+void fit_field_to_content(Scene& scene, double margin_m) {
+  const auto include = [&](const Eigen::Vector3d& p, double reach) {
+    scene.field_x_min = std::min(scene.field_x_min, p.x() - reach);
+    scene.field_x_max = std::max(scene.field_x_max, p.x() + reach);
+    scene.field_y_min = std::min(scene.field_y_min, p.y() - reach);
+    scene.field_y_max = std::max(scene.field_y_max, p.y() + reach);
+  };
+  for (const auto& g : scene.gates) include(g.center, margin_m + 0.5 * std::max(g.width_m, g.height_m) + g.frame_thickness_m);
+  for (const auto& m : scene.left_markers) include(m, margin_m);
+  for (const auto& m : scene.right_markers) include(m, margin_m);
 }
 
 Pose demo_pose() {

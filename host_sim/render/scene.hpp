@@ -35,6 +35,11 @@ struct Scene {
   double field_y_max = 40.0;
 };
 
+// Grows the field rectangle (never shrinks it) so that every gate and marker lies at least
+// margin_m inside it, keeping the stadium outside the course. Call it after filling a Scene
+// from a track whose extent is not known in advance.
+void fit_field_to_content(Scene& scene, double margin_m = 15.0);
+
 // A camera pose: vehicle position (world, m) and attitude (body FLU -> world).
 struct Pose {
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();

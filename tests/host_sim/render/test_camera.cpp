@@ -369,4 +369,15 @@ TEST(RenderCamera, InvalidParametersNameTheField) {
   EXPECT_THROW(Camera{field}, std::runtime_error);  // RenderError is a runtime_error
 }
 
+TEST(RenderCamera, FieldGrowsToHoldTheCourseWithAMargin) {
+  Scene s;  // default field -60..60 x -40..40
+  s.gates.push_back(gate_at({100, 0, 2}, 2.0, 0.2));
+  s.left_markers.push_back({0, -70, 0});
+  cfn::render::fit_field_to_content(s, 15.0);
+  EXPECT_NEAR(s.field_x_max, 100 + 15 + 1.0 + 0.2, 1e-12);  // margin + half the frame's size
+  EXPECT_NEAR(s.field_y_min, -85.0, 1e-12);
+  EXPECT_EQ(s.field_x_min, -60.0);  // never shrinks
+  EXPECT_EQ(s.field_y_max, 40.0);
+}
+
 }  // namespace
