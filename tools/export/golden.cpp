@@ -125,7 +125,16 @@ std::string generate_golden_header(uint64_t seed) {
     for (auto& x : in) x = rng.integer(0, 1) ? int8_t{127} : int8_t{-128};
     for (auto& w : d.weights) w = rng.integer(0, 1) ? int8_t{127} : int8_t{-127};
     d.input.zero_point = rng.integer(0, 1) ? 127 : -128;
-    for (int c = 0; c < 30; c += 3) d.bias[c] = c % 2 ? 2147000000 : -2147000000;  // huge bias: saturates
+    // Huge bias on every third channel, with weights that push the products the same way, so
+    // products + bias leave int32: the firmware must saturate the sum, not wrap it.
+    for (int c = 0; c < 30; c += 3) {
+      const bool up = c % 2 == 1;
+      d.bias[c] = up ? 2147483000 : -2147483000;
+      for (int i = 0; i < 40; ++i) {
+        const bool positive_offset = int{in[static_cast<std::size_t>(i)]} - d.input.zero_point > 0;
+        d.weights[static_cast<std::size_t>(c * 40 + i)] = (positive_offset == up) ? int8_t{127} : int8_t{-127};
+      }
+    }
     for (int c = 1; c < 30; c += 5) d.shift[c] = rng.integer(1, 6);                  // effective scale > 1
     layer_case(o, "dense_saturating", "inputs at -128/127, weights at +-127, huge bias and left shifts", d, in);
   }

@@ -14,6 +14,7 @@
 #include "firmware/weights/perception_weights.h"
 #include "tools/export/exporter.hpp"
 #include "tools/export/float_forward.hpp"
+#include "tools/export/int8_reference.hpp"
 #include "tools/export/random_model.hpp"
 
 namespace {
@@ -81,6 +82,21 @@ TEST(Int8VsFloat, CfnSticksAgreeWithinOnePercentRmsOfRange) {
   EXPECT_GT(a.range, 1.0);
   EXPECT_LE(a.rms, kRmsBoundOfRange * a.range) << "rms " << a.rms << " range " << a.range;
   EXPECT_LE(a.max, kMaxBoundOfRange * a.range) << "max " << a.max << " range " << a.range;
+}
+
+// The same bound for what the quantizer produces now (the committed weights above only change
+// when re-exported), through the integer reference, for both networks.
+TEST(Int8VsFloat, FreshQuantizationThroughReferenceAgreesWithinBound) {
+  for (NetId id : {NetId::Perception, NetId::Cfn}) {
+    const auto net = random_model(id, 1);
+    const auto q = quantize_for_firmware(id, net, random_calibration(id, 1, kDefaultCalibrationCount));
+    const auto inputs = random_calibration(id, kValidationSeed, 60);
+    const Agreement a = compare(net, inputs, [&](std::size_t k) {
+      return dequantize_output(q, reference_network(q, quantize_input(q, inputs[k])));
+    });
+    EXPECT_LE(a.rms, kRmsBoundOfRange * a.range) << net_name(id) << " rms " << a.rms << " range " << a.range;
+    EXPECT_LE(a.max, kMaxBoundOfRange * a.range) << net_name(id) << " max " << a.max << " range " << a.range;
+  }
 }
 
 }  // namespace
