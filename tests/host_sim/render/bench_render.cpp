@@ -3,6 +3,8 @@
 #include "host_sim/render/camera.hpp"
 
 #include <benchmark/benchmark.h>
+
+#include <cmath>
 #include <opencv2/core/utility.hpp>
 
 namespace {
@@ -33,6 +35,38 @@ void BM_Gray64x48(benchmark::State& state) {
 }
 // Args: condition (kAllConditions order), supersample (0 = the default).
 BENCHMARK(BM_Gray64x48)->ArgsProduct({benchmark::CreateDenseRange(0, 7, 1), {0, 2, 4}})->Unit(benchmark::kMicrosecond);
+
+// A race-sized course: 20 gates on a 70 m circle, markers every 4 m on both sides (220).
+void BM_Gray64x48_RaceCourse(benchmark::State& state) {
+  cfn::render::Scene scene;
+  constexpr double kRadius = 35.0, kPi = 3.14159265358979323846;
+  for (int i = 0; i < 20; ++i) {
+    const double a = 2 * kPi * i / 20;
+    cfn::render::GateGeometry g;
+    g.center = {kRadius * std::cos(a), kRadius * std::sin(a), 2.5};
+    g.normal = {-std::sin(a), std::cos(a), 0};
+    g.right = g.normal.cross(Eigen::Vector3d::UnitZ());
+    scene.gates.push_back(g);
+  }
+  for (int i = 0; i < 55; ++i) {
+    const double a = 2 * kPi * i / 55;
+    scene.left_markers.push_back({(kRadius - 3) * std::cos(a), (kRadius - 3) * std::sin(a), 0});
+    scene.right_markers.push_back({(kRadius + 3) * std::cos(a), (kRadius + 3) * std::sin(a), 0});
+  }
+  const Camera cam(scene, CameraParams{}, static_cast<Condition>(state.range(0)), 1);
+  int k = 0;
+  for (auto _ : state) {
+    const double a = 0.01 * k;
+    const Eigen::Vector3d p(kRadius * std::cos(a), kRadius * std::sin(a), 2.0);
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(a + kPi / 2, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()));
+    cv::Mat m = cam.render_gray(p, q, k / 60.0);
+    benchmark::DoNotOptimize(m.data);
+    ++k;
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Gray64x48_RaceCourse)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
 
 void BM_Color320x240(benchmark::State& state) {
   CameraParams p;

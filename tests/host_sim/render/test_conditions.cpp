@@ -59,6 +59,7 @@ TEST(RenderConditions, EveryPairOfConditionsDiffersVisibly) {
     colour.push_back(Camera(scene, colour_params, c, 1).render_color(pose.position_m, pose.attitude, 0.0));
     gray.push_back(Camera(scene, CameraParams{}, c, 1).render_gray(pose.position_m, pose.attitude, 0.0));
   }
+  // Measured closest pair (grass vs grass-hd): 14.2 colour, 10.0 gray.
   constexpr double kMinColourDifference = 8.0;  // mean |difference| per channel, 0..255
   constexpr double kMinGrayDifference = 5.0;
   for (std::size_t i = 0; i < kAllConditions.size(); ++i) {
