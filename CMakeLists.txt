@@ -23,6 +23,7 @@ include(cmake/Firmware.cmake)
 # Freestanding parts: built for both targets.
 add_subdirectory(shared)
 add_subdirectory(firmware/core)
+add_subdirectory(firmware/node)
 
 if(CFN_TARGET STREQUAL "cortex-m7")
   include(toolchain/CortexM7Test.cmake)

@@ -6,7 +6,7 @@ using fx::Q16;
 
 AttitudeConfig default_attitude_config() {
   AttitudeConfig c{};
-  c.max_angle_rad = Q16::from_milli(610);        // 35 deg
+  c.max_angle_rad = Q16::from_milli(960);        // 55 deg: racing tilt
   c.max_yaw_rate_rad_s = Q16::from_milli(3490);  // 200 deg/s
   c.angle_kp = Q16::from_int(6);
   c.max_tilt_rate_rad_s = Q16::from_int(8);

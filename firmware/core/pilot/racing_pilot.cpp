@@ -15,7 +15,7 @@ RacingPilotGains common_gains() {
   g.speed_gain = Q16::from_milli(120);
   g.height_gain = Q16::from_milli(150);
   g.vertical_velocity_gain = Q16::from_milli(100);
-  g.hover_throttle = Q16::from_milli(450);
+  g.hover_throttle = Q16::from_milli(229);  // the simulated 5-inch quad hovers at 0.229
   g.min_cos_tilt = Q16::from_milli(500);
   return g;
 }
@@ -24,14 +24,16 @@ RacingPilotGains common_gains() {
 RacingPilotGains default_pid1_gains() {
   RacingPilotGains g = common_gains();
   g.target_waypoint = 0;
-  g.cruise_speed_m_s = Q16::from_int(4);
+  g.cruise_speed_m_s = Q16::from_int(5);
+  g.cruise_elevator = Q16::from_milli(180);  // ~10 deg: drag at 5 m/s
   return g;
 }
 
 RacingPilotGains default_pid2_gains() {
   RacingPilotGains g = common_gains();
   g.target_waypoint = 3;
-  g.cruise_speed_m_s = Q16::from_int(12);
+  g.cruise_speed_m_s = Q16::from_int(14);
+  g.cruise_elevator = Q16::from_milli(830);  // ~46 deg: drag at 14 m/s
   return g;
 }
 
@@ -52,7 +54,7 @@ ctl::Sticks fly_racing_pilot(const RacingPilotGains& gains, const PilotInput& in
   ctl::Sticks sticks{};
   sticks.rudder = gains.heading_gain * heading_error;
   sticks.aileron = gains.lateral_velocity_gain * (v.y - desired_lateral_speed);
-  sticks.elevator = gains.speed_gain * (gains.cruise_speed_m_s - v.x);
+  sticks.elevator = gains.cruise_elevator + gains.speed_gain * (gains.cruise_speed_m_s - v.x);
   sticks.throttle = collective / cos_tilt;
   return ctl::clamp_sticks(sticks);
 }

@@ -10,7 +10,10 @@
 //   lateral: desired sideways speed vy* = lateral_offset_gain * t.y  (toward the target)
 //   A = clamp(lateral_velocity_gain * (v.y - vy*))          target left -> A < 0 (bank left,
 //                                                           the thrust tilts toward +y)
-//   E = clamp(speed_gain * (cruise_speed - v.x))            slow -> E > 0 (nose down, speed up)
+//   E = clamp(cruise_elevator + speed_gain * (cruise_speed - v.x))
+//                                                           slow -> E > 0 (nose down, speed up);
+//                                                           cruise_elevator is the tilt that
+//                                                           balances drag at cruise speed
 //   height error dz = (attitude * t).z (world up, m); climb rate vz = (attitude * v).z
 //   T = clamp((hover_throttle + height_gain * dz - vertical_velocity_gain * vz) / cos_tilt)
 //       cos_tilt = cos(roll) cos(pitch), floored at min_cos_tilt (gravity compensation).
@@ -41,6 +44,7 @@ struct RacingPilotGains {
   fx::Q16 lateral_offset_gain;     // (m/s of desired sideways speed) per m of target offset
   fx::Q16 lateral_velocity_gain;   // A per m/s of sideways-speed error
   fx::Q16 speed_gain;              // E per m/s of forward-speed error
+  fx::Q16 cruise_elevator;         // E that holds cruise_speed against drag (feedforward)
   fx::Q16 height_gain;             // T per m of target height above the vehicle
   fx::Q16 vertical_velocity_gain;  // T per m/s of climb rate
   fx::Q16 hover_throttle;          // T that holds height when level

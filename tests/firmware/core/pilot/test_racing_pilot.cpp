@@ -71,13 +71,16 @@ TEST(RacingPilot, Pid2TiltsForwardMoreThanPid1OnAStraightTrack) {
   EXPECT_GT(pid2(in).elevator, pid1(in).elevator);
 }
 
-TEST(RacingPilot, HoldsItsCruiseSpeed) {
+TEST(RacingPilot, HoldsItsCruiseSpeedWithTheDragFeedforward) {
+  // At cruise speed only the feedforward tilt remains (it balances drag); faster than cruise
+  // the pilot pitches up past it to brake.
   PilotInput in = straight_track();
   const RacingPilotGains g = cfn::pilot::default_pid1_gains();
   in.velocity_body_m_s = Vec3{g.cruise_speed_m_s, Q16::zero(), Q16::zero()};
-  EXPECT_EQ(pid1(in).elevator, Q16::zero());
-  in.velocity_body_m_s = Vec3{g.cruise_speed_m_s + Q16::from_int(2), Q16::zero(), Q16::zero()};
-  EXPECT_LT(pid1(in).elevator, Q16::zero());  // too fast: nose up to brake
+  EXPECT_EQ(pid1(in).elevator, g.cruise_elevator);
+  EXPECT_GT(g.cruise_elevator, Q16::zero());
+  in.velocity_body_m_s = Vec3{g.cruise_speed_m_s + Q16::from_int(4), Q16::zero(), Q16::zero()};
+  EXPECT_LT(pid1(in).elevator, Q16::zero());  // much too fast: nose up to brake
 }
 
 TEST(RacingPilot, Pid1SteersToWaypointOnePid2ToWaypointFour) {

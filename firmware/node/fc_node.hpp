@@ -1,0 +1,70 @@
+// The flight controller as a node on the bus: wire messages in, one core step per clock tick,
+// wire messages out. This is the "module" layer of the firmware (PX4 style: it only wires
+// messages to the core's maths). It is freestanding and obeys the firmware rules, so the same
+// node runs linked into the host (InProcessLink), inside fc_sil over CAN, under replay of a
+// recorded bus log, and on a real flight controller.
+//
+// Semantics:
+//  - Imu, StateEstimate, GroundTruthWaypoints, CameraFrame and ModeCommand are stored as they
+//    arrive; each counts as fresh for the next clock tick only.
+//  - on_clock() steps the FlightController once at the tick's time and returns the answer:
+//    the MotorCommand (echoing the tick's step) and, at PilotTelemetry's rate, the telemetry.
+//  - Clock loss: a tick whose time jumps more than kClockLossLimitUs past the previous one sets
+//    kFailsafeClockLost in the status (latched until the next ModeCommand re-arms); the core's
+//    own stale-input failsafe then levels, descends and disarms (firmware/core/fc).
+//  - Mode: ModeCommand{arm, pilot} maps to fc::Mode Pid1 / Pid2 / Cfn; unarmed is Disarmed.
+#pragma once
+
+#include "firmware/core/fc/flight_controller.hpp"
+#include "shared/protocol/messages.hpp"
+
+#include <cstdint>
+
+namespace cfn::node {
+
+inline constexpr std::uint64_t kClockLossLimitUs = 100000;  // 100 ms of simulated time
+inline constexpr std::uint32_t kTelemetryDivider = 5;       // 500 Hz steps -> 100 Hz telemetry
+
+struct Answer {
+  proto::MotorCommand motors;
+  bool telemetry_due = false;
+  proto::PilotTelemetry telemetry;
+  fc::Telemetry core;  // the core's full telemetry of this step (not on the wire)
+};
+
+class FcNode {
+ public:
+  explicit FcNode(const fc::Config& config);
+
+  void on_message(const proto::Imu& msg);
+  void on_message(const proto::StateEstimate& msg);
+  void on_message(const proto::GroundTruthWaypoints& msg);
+  void on_message(const proto::CameraFrame& msg);
+  void on_message(const proto::ModeCommand& msg);
+
+  // One firmware step.
+  const Answer& on_clock(const proto::ClockTick& tick);
+
+  // The heartbeat; rx_errors / decode_errors are filled in by the transport layer that owns
+  // the reassembler (see FcNodeFrames in firmware/node/fc_node_frames.hpp).
+  proto::FirmwareStatus status() const;
+  std::uint32_t steps() const { return steps_; }
+  const proto::CameraFrame& last_camera_frame() const { return camera_; }
+  bool camera_fresh() const { return camera_fresh_; }
+
+ private:
+  fc::FlightController fc_;
+  fc::Input input_{};
+  proto::ModeCommand mode_{};
+  proto::CameraFrame camera_{};
+  bool camera_fresh_ = false;
+  Answer answer_{};
+  bool has_clock_ = false;
+  proto::ClockTick last_tick_{};
+  std::uint16_t node_flags_ = 0;
+  std::uint32_t steps_ = 0;
+  std::uint32_t missed_steps_ = 0;
+  std::uint64_t uptime_us_ = 0;
+};
+
+}  // namespace cfn::node

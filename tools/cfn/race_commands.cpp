@@ -1,0 +1,94 @@
+// `cfn race`: fly one track (or every track in a folder) with a pilot, print the score rows.
+// `cfn eval`: the standard table, every test track × both PID pilots.
+#include "host_sim/bridge/in_process_link.hpp"
+#include "host_sim/eval/race.hpp"
+#include "tools/cfn/registry.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<fs::path> track_files(const std::string& arg) {
+  std::vector<fs::path> files;
+  if (fs::is_directory(arg)) {
+    for (const auto& e : fs::directory_iterator(arg))
+      if (e.path().extension() == ".json") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    if (files.empty()) throw std::runtime_error(arg + ": no .json track files in this folder");
+  } else {
+    files.emplace_back(arg);
+  }
+  return files;
+}
+
+struct RaceArgs {
+  std::string track = "host_sim/tracks/test/test-01-oval.json";
+  std::vector<std::string> pilots{"pid1"};
+  std::string condition = "grass";
+  std::string out = "out";
+  bool camera = false;
+  uint64_t seed = 1;
+};
+
+int fly(const RaceArgs& a, bool print_outputs) {
+  std::printf("%s\n", cfn::eval::result_header().c_str());
+  std::fflush(stdout);
+  std::vector<cfn::eval::RaceResult> results;
+  for (const auto& file : track_files(a.track)) {
+    for (const auto& pilot : a.pilots) {
+      cfn::eval::RaceOptions o;
+      o.track_file = file;
+      o.pilot = pilot;
+      o.condition = a.condition;
+      o.camera = a.camera;
+      o.out_dir = a.out;
+      o.seed = a.seed;
+      cfn::bridge::InProcessLink link;
+      const auto r = cfn::eval::run_race(o, link);
+      std::printf("%s\n", cfn::eval::result_row(r).c_str());
+      std::fflush(stdout);
+      results.push_back(r);
+    }
+  }
+  if (print_outputs) {
+    for (const auto& r : results) {
+      std::printf("\n%s with %s: %d crash(es), mean speed %.1f m/s, max %.1f m/s, on track %.0f %% of the time, %.0fx real time\n",
+                  r.track.c_str(), r.pilot.c_str(), r.crashes, r.mean_speed_m_s, r.max_speed_m_s,
+                  100.0 * r.on_track_fraction, r.wall_s > 0 ? r.time_s / r.wall_s : 0.0);
+      std::printf("  flight log: %s\n  trajectory: %s\n", r.flight_log.c_str(), r.plot.c_str());
+    }
+  }
+  return 0;
+}
+
+void register_race(CLI::App& app) {
+  auto args = std::make_shared<RaceArgs>();
+  auto* race = app.add_subcommand("race", "fly a race: firmware core + simulator, judged by the referee");
+  race->add_option("--track", args->track, "track file, or a folder of track files")->capture_default_str();
+  race->add_option("--pilot", args->pilots, "pilot(s): pid1, pid2")->delimiter(',')->capture_default_str();
+  race->add_option("--condition", args->condition, "camera condition (with --camera)")->capture_default_str();
+  race->add_flag("--camera", args->camera, "render the onboard camera at 60 Hz during the race");
+  race->add_option("--out", args->out, "folder for flight logs and plots")->capture_default_str();
+  race->add_option("--seed", args->seed, "seed for everything random")->capture_default_str();
+  race->callback([args] { fly(*args, true); });
+
+  auto eargs = std::make_shared<RaceArgs>();
+  eargs->track = "host_sim/tracks/test";
+  eargs->pilots = {"pid1", "pid2"};
+  eargs->out = "out/eval";
+  auto* eval = app.add_subcommand("eval", "every test track × both PID pilots: the result table");
+  eval->add_option("--tracks", eargs->track, "folder of track files")->capture_default_str();
+  eval->add_option("--pilot", eargs->pilots, "pilots")->delimiter(',')->capture_default_str();
+  eval->add_option("--out", eargs->out, "folder for flight logs and plots")->capture_default_str();
+  eval->callback([eargs] { fly(*eargs, false); });
+}
+
+const cfn::cli::Registrar registrar{&register_race};
+
+}  // namespace
