@@ -112,6 +112,8 @@ TEST(TrackLoader, RejectsWrongTypes) {
   expect_error(error_of([](json& j) { j["path"] = json::object(); }), "path", "must be an array");
   expect_error(error_of([](json& j) { j["path"][2]["pos"] = {1.0, 2.0}; }), "path[2].pos",
                "array of 3 numbers");
+  expect_error(error_of([](json& j) { j["path"][2]["pos"] = {1.0, 2.0, 3.0, 4.0}; }), "path[2].pos",
+               "array of 3 numbers");
   expect_error(error_of([](json& j) { j["path"][2]["pos"][0] = true; }), "path[2].pos[0]",
                "must be a number");
   expect_error(error_of([](json& j) { j["path"][1]["gate"] = 2.0; }), "path[1].gate",
