@@ -162,16 +162,24 @@ double Centerline::project(const Eigen::Vector3d& p, double s_hint, double windo
   const double window = std::min(window_m, 0.5 * length_);
   const std::ptrdiff_t k0 = static_cast<std::ptrdiff_t>(sample_of_s(wrap(s_hint)));
 
-  // Coarse: the nearest table sample in the window, walking both ways from the hint.
+  // Coarse: the nearest of every kProjectStride-th table sample in the window, walking both
+  // ways from the hint (about 0.2 m apart on our tracks, far below any turn radius, so the
+  // nearest coarse sample brackets the true nearest point).
+  const double length = length_;
+  const auto arc_between = [this, length, &wrap_k](std::ptrdiff_t from, std::ptrdiff_t to, int dir) {
+    double d = s_table_[static_cast<std::size_t>(wrap_k(to))] - s_table_[static_cast<std::size_t>(wrap_k(from))];
+    if (dir > 0 && d < 0.0) d += length;
+    if (dir < 0 && d > 0.0) d -= length;
+    return std::abs(d);
+  };
   std::ptrdiff_t best_k = k0;
   double best_d2 = (sample_point(k0) - p).squaredNorm();
   for (int dir = -1; dir <= 1; dir += 2) {
     double walked = 0.0;
     std::ptrdiff_t k = k0;
-    for (std::ptrdiff_t step = 0; step < samples && walked <= window; ++step) {
-      const std::ptrdiff_t next = k + dir;
-      const std::ptrdiff_t lo = wrap_k(std::min(k, next));
-      walked += s_table_[static_cast<std::size_t>(lo) + 1] - s_table_[static_cast<std::size_t>(lo)];
+    for (std::ptrdiff_t step = 0; step * kProjectStride < samples && walked <= window; ++step) {
+      const std::ptrdiff_t next = k + dir * kProjectStride;
+      walked += arc_between(k, next, dir);
       k = next;
       const double d2 = (sample_point(wrap_k(k)) - p).squaredNorm();
       if (d2 < best_d2) {
@@ -186,10 +194,10 @@ double Centerline::project(const Eigen::Vector3d& p, double s_hint, double windo
   const auto dist2 = [&](double x) {
     return (eval(wrap_g(x / kSamplesPerSegment)) - p).squaredNorm();
   };
-  double lo = static_cast<double>(best_k) - 1.0, hi = static_cast<double>(best_k) + 1.0;
+  double lo = static_cast<double>(best_k - kProjectStride), hi = static_cast<double>(best_k + kProjectStride);
   double x1 = hi - inv_phi * (hi - lo), x2 = lo + inv_phi * (hi - lo);
   double f1 = dist2(x1), f2 = dist2(x2);
-  for (int it = 0; it < 40; ++it) {
+  for (int it = 0; it < 48; ++it) {  // shrinks the bracket by 0.618^48 ~ 1e-10
     if (f1 < f2) {
       hi = x2; x2 = x1; f2 = f1;
       x1 = hi - inv_phi * (hi - lo); f1 = dist2(x1);

@@ -18,6 +18,8 @@ inline constexpr int kSamplesPerSegment = 256;
 // project() searches this far either side of the hint by default: far more than a racing quad
 // flies between two referee steps (30 m/s * 0.02 s), far less than any track's length.
 inline constexpr double kProjectWindow_m = 10.0;
+// project() compares every kProjectStride-th table sample, then refines between the neighbours.
+inline constexpr int kProjectStride = 16;
 
 class Centerline {
  public:
@@ -33,7 +35,8 @@ class Centerline {
   std::size_t point_count() const { return points_.size(); }
 
   // Arc length of the centerline point nearest to p among those within `window_m` of s_hint
-  // (measured along the track, wrapping across s = 0). Cost grows with the window, not with the
+  // (measured along the track, wrapping across s = 0; the window's edge is honoured to within
+  // one coarse stride, kProjectStride table samples). Cost grows with the window, not with the
   // track. Returns s in [0, length).
   double project(const Eigen::Vector3d& p, double s_hint, double window_m = kProjectWindow_m) const;
 

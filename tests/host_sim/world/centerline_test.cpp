@@ -183,7 +183,7 @@ TEST(Centerline, ProjectionOnlySearchesTheWindowAroundTheHint) {
   const Centerline c(track.points());
   const double s_top = c.point_s(24);  // top straight, x = 0
   const double s = c.project(Eigen::Vector3d(0.0, 0.0, 2.0), s_top, 5.0);
-  EXPECT_LE(circular_distance(s, s_top, c.length()), 5.0 + 0.1);
+  EXPECT_LE(circular_distance(s, s_top, c.length()), 5.0 + 0.5);  // + one coarse stride
   EXPECT_NEAR(c.project(Eigen::Vector3d(0.0, 0.0, 2.0), s_top, c.length()), c.point_s(6), 1e-3);
 }
 
