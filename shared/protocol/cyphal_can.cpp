@@ -261,7 +261,7 @@ RxResult ReassemblerBase::accept(const Frame& frame, std::uint64_t now_us, Trans
   s->toggle = !s->toggle;
 
   if (!tail.end) {
-    if (tail.start && tail.end == false && n == 0) {
+    if (tail.start && n == 0) {
       s->in_progress = false;  // a multi-frame transfer cannot start with no bytes
       return reject(RxResult::Malformed);
     }

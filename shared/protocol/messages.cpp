@@ -265,7 +265,6 @@ bool decode(const std::uint8_t* in, std::size_t size, ModeCommand& m) {
 namespace {
 
 void print_vec(FieldSink& s, const char* name, const std::int32_t* v, std::size_t n) {
-  (void)name;
   for (std::size_t i = 0; i < n; ++i) s.q16(name, v[i]);
 }
 

@@ -3,7 +3,6 @@ cfn_host_test(cfn_transport_test
   SOURCES mem_bus_test.cpp candump_test.cpp socketcan_test.cpp bus_spec_test.cpp can_tools_test.cpp
   LIBS cfn_transport)
 # bus_spec_test.cpp uses msgpack directly to inspect the datagrams.
-get_target_property(_cfn_transport_links cfn_transport LINK_LIBRARIES)
 foreach(lib msgpack-cxx msgpackc-cxx cfn_msgpack_headers)
   if(TARGET ${lib})
     target_link_libraries(cfn_transport_test PRIVATE ${lib})

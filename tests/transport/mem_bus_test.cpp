@@ -103,7 +103,8 @@ TEST(MemBus, DelayHoldsEachFrameForDelayFramesSends) {
 }
 
 TEST(MemBus, ReorderSwapsAFrameWithTheNextOne) {
-  // Find a seed whose first draws reorder frame 0 and not frame 1 (reorder probability 0.5).
+  // Reorder probability 0.5 over 50 frames: some frames arrive after their successor, none is
+  // lost once the held ones are flushed.
   MemBus tx(MemHub::named("reorder"), "reorder", FaultConfig{7, 0, 0, 0.5, 0, 0, 5});
   MemBus rx(MemHub::named("reorder"), "reorder");
   for (std::uint8_t i = 0; i < 50; ++i) tx.send(numbered(i));
