@@ -1,4 +1,4 @@
 # The flight controller's bus node: messages <-> core step (firmware rules).
-add_library(cfn_node STATIC fc_node.cpp)
+add_library(cfn_node STATIC fc_node.cpp fc_node_frames.cpp)
 target_link_libraries(cfn_node PUBLIC cfn_core cfn_protocol)
 cfn_firmware_target(cfn_node)

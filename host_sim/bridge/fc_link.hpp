@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <vector>
 
@@ -41,6 +42,9 @@ class FcLink {
  public:
   virtual ~FcLink() = default;
   virtual FcResponse step(const FcRequest& request) = 0;
+  // Called once before the first step of a race with the flight log's path (a bus link writes
+  // its candump recording beside it).
+  virtual void begin_run(const std::filesystem::path& flight_log) { (void)flight_log; }
 };
 
 }  // namespace cfn::bridge

@@ -70,6 +70,7 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   result.flight_log = opt.out_dir / (name + ".csv");
   result.plot = opt.out_dir / (name + ".png");
   FlightLog log(result.flight_log);
+  link.begin_run(result.flight_log);
 
   Progress progress("race " + name);
   const auto wall_start = std::chrono::steady_clock::now();
@@ -117,7 +118,12 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
       req.camera_frame = pending_frame ? &frame : nullptr;
       req.pilot = pilot;
       req.arm = true;
-      answer = link.step(req);
+      try {
+        answer = link.step(req);
+      } catch (const std::exception& e) {
+        log.close_incomplete(e.what());  // what was flown is kept, marked as cut short
+        throw;
+      }
       pending_waypoints.reset();
       pending_frame = false;
 

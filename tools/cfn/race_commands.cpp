@@ -1,12 +1,15 @@
 // `cfn race`: fly one track (or every track in a folder) with a pilot, print the score rows.
 // `cfn eval`: the standard table, every test track × both PID pilots.
+#include "host_sim/bridge/bus_link.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
 #include "tools/cfn/registry.hpp"
 
 #include <algorithm>
 #include <cstdio>
+#include <chrono>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,7 +37,35 @@ struct RaceArgs {
   std::string out = "out";
   bool camera = false;
   uint64_t seed = 1;
+  bool sil = false;          // start fc_sil as a child process and fly over the bus
+  bool sil_connect = false;  // fly over the bus with an fc_sil that is already running
+  std::string can = "udp://239.74.163.2:43113";
+  std::string fc_sil;        // path of fc_sil (default: next to cfn)
+  int answer_timeout_ms = 2000;
 };
+
+// The flight controller of one race: in-process, or over the bus (with its own fc_sil child).
+struct Firmware {
+  std::unique_ptr<cfn::bridge::FcSilProcess> process;
+  std::unique_ptr<cfn::bridge::FcLink> link;
+};
+
+Firmware open_firmware(const RaceArgs& a) {
+  Firmware fw;
+  if (!a.sil && !a.sil_connect) {
+    fw.link = std::make_unique<cfn::bridge::InProcessLink>();
+    return fw;
+  }
+  auto bus = cfn::transport::open_bus(a.can);  // before the child starts: no frame is missed
+  if (a.sil) {
+    const fs::path exe = a.fc_sil.empty() ? cfn::bridge::find_fc_sil_next_to_self() : fs::path(a.fc_sil);
+    fw.process = std::make_unique<cfn::bridge::FcSilProcess>(exe, a.can);
+  }
+  cfn::bridge::BusLinkOptions o;
+  o.answer_timeout = std::chrono::milliseconds(a.answer_timeout_ms);
+  fw.link = std::make_unique<cfn::bridge::BusLink>(std::move(bus), o);
+  return fw;
+}
 
 int fly(const RaceArgs& a, bool print_outputs) {
   std::printf("%s\n", cfn::eval::result_header().c_str());
@@ -49,8 +80,8 @@ int fly(const RaceArgs& a, bool print_outputs) {
       o.camera = a.camera;
       o.out_dir = a.out;
       o.seed = a.seed;
-      cfn::bridge::InProcessLink link;
-      const auto r = cfn::eval::run_race(o, link);
+      Firmware fw = open_firmware(a);
+      const auto r = cfn::eval::run_race(o, *fw.link);
       std::printf("%s\n", cfn::eval::result_row(r).c_str());
       std::fflush(stdout);
       results.push_back(r);
@@ -76,6 +107,13 @@ void register_race(CLI::App& app) {
   race->add_flag("--camera", args->camera, "render the onboard camera at 60 Hz during the race");
   race->add_option("--out", args->out, "folder for flight logs and plots")->capture_default_str();
   race->add_option("--seed", args->seed, "seed for everything random")->capture_default_str();
+  race->add_flag("--sil", args->sil, "fly over the CAN bus with fc_sil started as a child process");
+  race->add_flag("--sil-connect", args->sil_connect, "fly over the CAN bus with an fc_sil already running")
+      ->excludes("--sil");
+  race->add_option("--can", args->can, "bus for --sil / --sil-connect")->capture_default_str();
+  race->add_option("--fc-sil", args->fc_sil, "fc_sil executable for --sil (default: next to cfn)");
+  race->add_option("--answer-timeout-ms", args->answer_timeout_ms, "wall time fc_sil has to answer a step")
+      ->capture_default_str()->check(CLI::Range(1, 600000));
   race->callback([args] { fly(*args, true); });
 
   auto eargs = std::make_shared<RaceArgs>();

@@ -1,0 +1,83 @@
+// The flight controller node at frame level: CAN frames in (Cyphal/CAN, reassembled), one core
+// step per ClockTick, CAN frames out. This is everything the firmware does on the bus, so fc_sil,
+// the replay tool and a real board all run this same code (freestanding, firmware rules).
+//
+// Per ClockTick it answers, in this order (one bus, FIFO: telemetry is in before the motors):
+//   PilotTelemetry (2 frames, every kTelemetryDivider-th step), FirmwareStatus (1 frame, on the
+//   first step and whenever simulated time enters a new second: 1 Hz), MotorCommand (1 frame,
+//   every step, last: the host's lockstep waits for it).
+// Reception: every host subject is subscribed with a transfer-ID timeout of kTransferTimeoutUs of
+// simulated time (the reassembler's clock is the latest ClockTick's time_us). Frames the
+// reassembler drops (unknown subject, duplicate, bad toggle, bad CRC, ...) are counted in
+// FirmwareStatus::rx_errors; transfers that fail to decode in decode_errors, and a decode error
+// on a control input latches kFailsafeInvalidInput.
+// Units: time in simulated microseconds; frames are CAN FD (MTU 64).
+#pragma once
+
+#include "firmware/node/fc_node.hpp"
+#include "shared/protocol/cyphal_can.hpp"
+#include "shared/protocol/messages.hpp"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+namespace cfn::node {
+
+inline constexpr std::uint32_t kTransferTimeoutUs = 100000;  // 100 ms simulated
+inline constexpr std::uint64_t kStatusPeriodUs = 1000000;    // FirmwareStatus at 1 Hz
+
+// Frames produced by one accepted frame (only a ClockTick produces any).
+struct Outbox {
+  static constexpr std::size_t kCapacity = 4;  // telemetry 2 + status 1 + motors 1
+  std::array<proto::Frame, kCapacity> frames{};
+  std::size_t count = 0;
+};
+
+struct FrameCounters {
+  std::uint32_t frames = 0;          // frames offered
+  std::uint32_t transfers = 0;       // complete transfers on subscribed subjects
+  std::uint32_t rx_errors = 0;       // frames dropped by the reassembler (all kinds)
+  std::uint32_t not_subscribed = 0;  // of which: unknown identifiers (subjects nobody reads)
+  std::uint32_t decode_errors = 0;   // transfers whose payload did not decode
+};
+
+class FcNodeFrames {
+ public:
+  explicit FcNodeFrames(const fc::Config& config,
+                        std::uint8_t node_id = proto::kFlightControllerNodeId);
+  FcNodeFrames(const FcNodeFrames&) = delete;
+  FcNodeFrames& operator=(const FcNodeFrames&) = delete;
+
+  // Offers one received frame. The returned outbox (valid until the next call) holds the frames
+  // to send now; it is empty unless the frame completed a ClockTick.
+  const Outbox& on_frame(const proto::Frame& frame);
+
+  // The heartbeat as it would be sent now (node status plus the frame counters).
+  proto::FirmwareStatus status() const;
+  // Frames of a FirmwareStatus sent outside the lockstep (fc_sil's "I am here" while idle).
+  const Outbox& announce();
+
+  const FcNode& node() const { return node_; }
+  const FrameCounters& counters() const { return counters_; }
+  const proto::RxCounters& rx() const { return rx_.counters(); }
+
+ private:
+  void dispatch(const proto::Transfer& t);
+  void on_tick(const proto::ClockTick& tick);
+  template <typename Msg>
+  void publish(const Msg& msg, proto::TransferIdCounter& tid);
+
+  FcNode node_;
+  std::uint8_t node_id_;
+  proto::Reassembler<6, 6, proto::kMaxPayloadSize> rx_;
+  Outbox out_{};
+  FrameCounters counters_{};
+  std::uint64_t now_us_ = 0;
+  bool status_sent_ = false;
+  std::uint64_t last_status_second_ = 0;
+  bool invalid_input_ = false;
+  proto::TransferIdCounter tid_motors_, tid_telemetry_, tid_status_;
+};
+
+}  // namespace cfn::node

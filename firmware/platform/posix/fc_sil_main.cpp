@@ -1,0 +1,43 @@
+// fc_sil: the flight controller firmware as its own process on a CAN bus (software in the
+// loop). It steps only on the host's ClockTick frames; see docs/sil.md.
+#include "firmware/platform/posix/sil_loop.hpp"
+#include "transport/bus.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+
+int main(int argc, char** argv) {
+  CLI::App app{"fc_sil: flight controller firmware on a CAN bus, in lockstep with the host"};
+  std::string spec = "udp://239.74.163.2:43113";
+  int node_id = 10;
+  int idle_ms = 0;
+  int host_timeout_ms = 5000;
+  app.add_option("--can", spec, "bus: udp://GROUP:PORT, socketcan:IFACE")->capture_default_str();
+  app.add_option("--node-id", node_id, "Cyphal node-ID of the flight controller")
+      ->capture_default_str()->check(CLI::Range(1, 127));
+  app.add_option("--exit-after-idle-ms", idle_ms, "exit when no frame arrives for this long (0: never)")
+      ->capture_default_str()->check(CLI::Range(0, 86'400'000));
+  app.add_option("--host-timeout-ms", host_timeout_ms,
+                 "after the first ClockTick, exit when none arrives for this long (0: never)")
+      ->capture_default_str()->check(CLI::Range(0, 86'400'000));
+  CLI11_PARSE(app, argc, argv);
+  try {
+    auto bus = cfn::transport::open_bus(spec);
+    cfn::sil::SilOptions o;
+    o.node_id = static_cast<std::uint8_t>(node_id);
+    o.exit_after_idle = std::chrono::milliseconds(idle_ms);
+    o.host_timeout = std::chrono::milliseconds(host_timeout_ms);
+    std::fprintf(stderr, "fc_sil: node %d on %s\n", node_id, bus->spec().c_str());
+    const cfn::sil::SilResult r = cfn::sil::run_sil(*bus, o);
+    std::fprintf(stderr, "fc_sil: exiting (%s): %llu steps, %llu frames in, %llu out\n",
+                 r.reason.c_str(), static_cast<unsigned long long>(r.steps),
+                 static_cast<unsigned long long>(r.frames_in),
+                 static_cast<unsigned long long>(r.frames_out));
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fc_sil: %s\n", e.what());
+    return 1;
+  }
+}
