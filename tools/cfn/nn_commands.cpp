@@ -112,16 +112,21 @@ void register_nn_commands(CLI::App& app) {
   nn->require_subcommand(1);
   nn->add_subcommand("budget", "MACs, weight bytes and arena bytes per layer and in total")->callback(print_budget);
 
-  auto golden_out = std::make_shared<std::string>("tests/firmware/core/nn/golden/nn_golden.h");
-  auto* golden = nn->add_subcommand("golden", "write the firmware kernel tests' golden vectors");
-  golden->add_option("--out", *golden_out, "header to write");
-  golden->callback([golden_out] {
-    std::FILE* f = std::fopen(golden_out->c_str(), "wb");
-    if (!f) throw exporter::ExportError(*golden_out + ": cannot open for writing");
-    const std::string text = exporter::generate_golden_header();
-    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-    if (std::fclose(f) != 0 || !ok) throw exporter::ExportError(*golden_out + ": write failed");
-    std::printf("wrote %s\n", golden_out->c_str());
+  auto golden_dir = std::make_shared<std::string>("tests/firmware/core/nn/golden");
+  auto* golden = nn->add_subcommand("golden", "write the firmware kernel tests' golden vectors (run after cfn export)");
+  golden->add_option("--out-dir", *golden_dir, "folder of nn_golden.h and perception_golden.h");
+  golden->callback([golden_dir] {
+    const std::pair<const char*, std::string> files[] = {
+        {"nn_golden.h", exporter::generate_golden_header()},
+        {"perception_golden.h", exporter::generate_perception_golden_header()}};
+    for (const auto& [name, text] : files) {
+      const std::string path = *golden_dir + "/" + name;
+      std::FILE* f = std::fopen(path.c_str(), "wb");
+      if (!f) throw exporter::ExportError(path + ": cannot open for writing");
+      const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+      if (std::fclose(f) != 0 || !ok) throw exporter::ExportError(path + ": write failed");
+      std::printf("wrote %s\n", path.c_str());
+    }
   });
 
   auto cmp = std::make_shared<ExportOptions>();

@@ -5,6 +5,8 @@ add_library(cfn_export STATIC float_forward.cpp quantizer.cpp int8_reference.cpp
 target_include_directories(cfn_export PUBLIC ${CMAKE_SOURCE_DIR})
 # cfn_nn only for its constants (format version, shape types); the reference shares no code.
 target_link_libraries(cfn_export PUBLIC cfn_shared cfn_nn)
+# The perception golden vectors follow whatever weights are committed (golden.cpp).
+target_link_libraries(cfn_export PRIVATE cfn_weights)
 target_compile_options(cfn_export PRIVATE ${CFN_HOST_WARNINGS})
 # Trained model files are read with host_sim/learn's reader when that library is in the build
 # (the float forward and everything else here use only the hand-off struct).

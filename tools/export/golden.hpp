@@ -13,4 +13,10 @@ namespace cfn::exporter {
 constexpr uint64_t kGoldenSeed = 20190601;
 std::string generate_golden_header(uint64_t seed = kGoldenSeed);
 
+// Golden vectors of the committed perception weights (firmware/weights, whatever they are):
+// synthetic frames and the reference's outputs, with the weights' model hash so that the
+// firmware test reports a re-export instead of a wrong kernel
+// (tests/firmware/core/nn/golden/perception_golden.h).
+std::string generate_perception_golden_header(uint64_t seed = kGoldenSeed);
+
 }  // namespace cfn::exporter

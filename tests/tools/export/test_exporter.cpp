@@ -59,6 +59,8 @@ TEST(ExportedFiles, CommittedWeightsAreExactlyTheSeedOneExport) {
 TEST(ExportedFiles, GoldenHeaderIsCurrent) {
   const fs::path p = fs::path(CFN_SOURCE_DIR) / "tests/firmware/core/nn/golden/nn_golden.h";
   EXPECT_TRUE(read(p) == generate_golden_header()) << p << " is stale: run `cfn nn golden`";
+  const fs::path f = fs::path(CFN_SOURCE_DIR) / "tests/firmware/core/nn/golden/perception_golden.h";
+  EXPECT_TRUE(read(f) == generate_perception_golden_header()) << f << " is stale: run `cfn nn golden`";
 }
 
 TEST(ExportedFiles, HeaderSaysRandomInitAndHoldsNoFloatOutsideComments) {

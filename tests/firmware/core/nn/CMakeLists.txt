@@ -3,3 +3,7 @@
 # Cortex-M7 under QEMU.
 cfn_unit_test(nn_kernels_golden_test SOURCES test_kernels_golden.cpp LIBS cfn_nn)
 cfn_unit_test(nn_network_test SOURCES test_network.cpp LIBS cfn_nn)
+# The committed perception weights on golden frames (golden/perception_golden.h).
+if(TARGET cfn_weights)
+  cfn_unit_test(nn_perception_golden_test SOURCES test_perception_golden.cpp LIBS cfn_nn cfn_weights)
+endif()
