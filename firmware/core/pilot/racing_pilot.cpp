@@ -32,8 +32,8 @@ RacingPilotGains default_pid1_gains() {
 RacingPilotGains default_pid2_gains() {
   RacingPilotGains g = common_gains();
   g.target_waypoint = 3;
-  g.cruise_speed_m_s = Q16::from_int(14);
-  g.cruise_elevator = Q16::from_milli(830);  // ~46 deg: drag at 14 m/s
+  g.cruise_speed_m_s = Q16::from_int(12);
+  g.cruise_elevator = Q16::from_milli(690);  // ~38 deg: drag at 12 m/s
   return g;
 }
 
