@@ -94,11 +94,11 @@ void FcNodeFrames::dispatch(const proto::Transfer& t) {
 }
 
 template <typename Msg>
-void FcNodeFrames::publish(const Msg& msg, proto::TransferIdCounter& tid) {
+void FcNodeFrames::publish(const Msg& msg, std::uint8_t transfer_id) {
   std::array<std::uint8_t, Msg::kPayloadSize> payload{};
   const std::size_t size = proto::encode(msg, payload.data(), payload.size());
   proto::TransferSegmenter seg =
-      proto::make_segmenter<Msg>(tid.next(), payload.data(), size, proto::kCanFdMaxLength, node_id_);
+      proto::make_segmenter<Msg>(transfer_id, payload.data(), size, proto::kCanFdMaxLength, node_id_);
   proto::Frame f;
   while (out_.count < Outbox::kCapacity && seg.next(f)) out_.frames[out_.count++] = f;
 }
@@ -106,14 +106,14 @@ void FcNodeFrames::publish(const Msg& msg, proto::TransferIdCounter& tid) {
 void FcNodeFrames::on_tick(const proto::ClockTick& tick) {
   now_us_ = tick.time_us;
   const Answer& a = node_.on_clock(tick);
-  if (a.telemetry_due) publish(a.telemetry, tid_telemetry_);
+  if (a.telemetry_due) publish(a.telemetry, tid_telemetry_.next());
   const std::uint64_t second = tick.time_us / kStatusPeriodUs;
   if (!status_sent_ || second != last_status_second_) {
     status_sent_ = true;
     last_status_second_ = second;
-    publish(status(), tid_status_);
+    publish(status(), tid_status_.next());
   }
-  publish(a.motors, tid_motors_);
+  publish(a.motors, tid_motors_.next());
 }
 
 proto::FirmwareStatus FcNodeFrames::status() const {
@@ -126,7 +126,7 @@ proto::FirmwareStatus FcNodeFrames::status() const {
 
 const Outbox& FcNodeFrames::announce() {
   out_.count = 0;
-  publish(status(), tid_status_);
+  publish(status(), kAnnounceTransferId);
   return out_;
 }
 

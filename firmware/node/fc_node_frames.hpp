@@ -26,6 +26,11 @@ namespace cfn::node {
 
 inline constexpr std::uint32_t kTransferTimeoutUs = 100000;  // 100 ms simulated
 inline constexpr std::uint64_t kStatusPeriodUs = 1000000;    // FirmwareStatus at 1 Hz
+// Transfer-ID of every announce (FirmwareStatus sent outside the lockstep): fixed, so announcing
+// leaves the in-run heartbeat's counter (0, 1, ... from boot) alone and a replay of the run from a
+// fresh node matches; the in-run counter reaches 31 only after 31 s, long past any
+// transfer-ID timeout, so no receiver takes one for a duplicate of the other.
+inline constexpr std::uint8_t kAnnounceTransferId = 31;
 
 // Frames produced by one accepted frame (only a ClockTick produces any).
 struct Outbox {
@@ -66,7 +71,7 @@ class FcNodeFrames {
   void dispatch(const proto::Transfer& t);
   void on_tick(const proto::ClockTick& tick);
   template <typename Msg>
-  void publish(const Msg& msg, proto::TransferIdCounter& tid);
+  void publish(const Msg& msg, std::uint8_t transfer_id);
 
   FcNode node_;
   std::uint8_t node_id_;

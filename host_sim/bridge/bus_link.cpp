@@ -175,6 +175,8 @@ FcResponse BusLink::step(const FcRequest& request) {
     on_frame(*f);
     if (motors_ && motors_->step_echo == request.step) {
       apply(*motors_, last_);
+      // Whole steps on disk: a reader (replay, a test) sees the run even while the link lives.
+      if (recording_file_.is_open()) recording_file_.flush();
       return last_;
     }
   }

@@ -1,0 +1,180 @@
+// A real fc_sil process over the udp bus (run only inside tests/transport/netns_run.sh, a
+// private network namespace with nothing but loopback): the same race as in-process gives the
+// same flight log; its recording replays identically; a killed fc_sil ends the race with a clear
+// error; python-can records the SIL bus and reads the project's candump logs.
+#include "firmware/platform/posix/replay.hpp"
+#include "host_sim/bridge/bus_link.hpp"
+#include "host_sim/bridge/in_process_link.hpp"
+#include "host_sim/eval/race.hpp"
+#include "transport/can_tools.hpp"
+
+#include <gtest/gtest.h>
+
+#include <net/if.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace cfn::bridge {
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kSpec = "udp://239.74.163.2:43113";
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("cfn-sil-udp-" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+eval::RaceOptions short_race(const fs::path& out, const std::string& name) {
+  eval::RaceOptions o;
+  o.track_file = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/test/test-01-oval.json";
+  o.out_dir = out;
+  o.run_name = name;
+  o.time_limit_s = 1.5;
+  o.show_progress = false;
+  return o;
+}
+
+void fly_to_time_limit(const eval::RaceOptions& o, FcLink& link) {
+  try {
+    eval::run_race(o, link);
+    FAIL() << "expected the time limit to end the race";
+  } catch (const FcTimeout&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("time limit"), std::string::npos) << e.what();
+  }
+}
+
+// NETWORK SAFETY: only loopback may exist (netns_run.sh).
+bool only_loopback() {
+  struct if_nameindex* list = ::if_nameindex();
+  if (list == nullptr) return false;
+  bool ok = true;
+  for (struct if_nameindex* i = list; i->if_index != 0; ++i) ok = ok && std::string(i->if_name) == "lo";
+  ::if_freenameindex(list);
+  return ok;
+}
+#define refuse_outside_private_namespace() \
+  ASSERT_TRUE(only_loopback()) << "not in a private network namespace; run via netns_run.sh"
+
+TEST(SilUdp, FcSilProcessFliesTheInProcessFlightLogAndTheRecordingReplays) {
+  refuse_outside_private_namespace();
+  const fs::path dir = fresh_dir("race");
+  InProcessLink in_process;
+  fly_to_time_limit(short_race(dir, "inproc"), in_process);
+  {
+    auto bus = transport::open_bus(kSpec);
+    FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
+    BusLink link(std::move(bus));
+    fly_to_time_limit(short_race(dir, "sil"), link);
+  }
+  EXPECT_TRUE(slurp(dir / "inproc.csv") == slurp(dir / "sil.csv")) << "flight logs differ";
+  std::ifstream rec(dir / "sil.candump.log");
+  const sil::ReplayReport r = sil::replay(rec, "sil.candump.log");
+  EXPECT_TRUE(r.identical()) << sil::describe(r, "sil.candump.log");
+  EXPECT_EQ(r.steps, 750U);
+}
+
+TEST(SilUdp, KilledFcSilEndsTheRaceWithAClearErrorAndNoHang) {
+  refuse_outside_private_namespace();
+  const fs::path dir = fresh_dir("killed");
+  auto bus = transport::open_bus(kSpec);
+  FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
+  BusLinkOptions o;
+  o.answer_timeout = std::chrono::milliseconds(500);
+  BusLink link(std::move(bus), o);
+  struct Killer : FcLink {
+    FcLink* inner = nullptr;
+    FcSilProcess* process = nullptr;
+    void begin_run(const fs::path& log) override { inner->begin_run(log); }
+    FcResponse step(const FcRequest& r) override {
+      if (r.step == 100) process->stop();
+      return inner->step(r);
+    }
+  } killer;
+  killer.inner = &link;
+  killer.process = &fc_sil;
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    eval::run_race(short_race(dir, "killed"), killer);
+    FAIL() << "the race did not fail";
+  } catch (const FcTimeout& e) {
+    EXPECT_STREQ(e.what(), "fc_sil did not answer step 100 within 500 ms");
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  EXPECT_NE(slurp(dir / "killed.csv").find("# incomplete: fc_sil did not answer step 100"),
+            std::string::npos);
+  EXPECT_FALSE(slurp(dir / "killed.candump.log").empty());
+}
+
+std::string run_python(const std::string& cmd, FILE** keep = nullptr) {
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return "";
+  if (keep != nullptr) {  // read the first line only, leave it running
+    char line[256] = {};
+    if (std::fgets(line, sizeof line, p) == nullptr) line[0] = 0;
+    *keep = p;
+    return line;
+  }
+  std::string out;
+  char buf[256];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
+  ::pclose(p);
+  return out;
+}
+
+TEST(SilUdp, PythonCanRecordsTheSilBusAndTheDecoderReadsIt) {
+  refuse_outside_private_namespace();
+  const fs::path dir = fresh_dir("python");
+  const fs::path py_log = dir / "python-can.log";
+  FILE* recorder = nullptr;
+  const std::string ready = run_python(std::string("/usr/bin/python3 ") + CFN_SIL_TEST_DIR +
+                                           "/python_can_record.py 239.74.163.2 43113 " +
+                                           py_log.string() + " 1.0",
+                                       &recorder);
+  ASSERT_EQ(ready, "READY\n");
+  {
+    auto bus = transport::open_bus(kSpec);
+    FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
+    BusLink link(std::move(bus));
+    fly_to_time_limit(short_race(dir, "sil"), link);
+  }
+  char line[256] = {};
+  ASSERT_NE(std::fgets(line, sizeof line, recorder), nullptr);
+  EXPECT_EQ(::pclose(recorder), 0);
+  // python-can saw every frame of the race (plus fc_sil's announces before and after it).
+  const std::string recorded = slurp(dir / "sil.candump.log");
+  const std::size_t race_frames = static_cast<std::size_t>(std::count(recorded.begin(), recorded.end(), '\n'));
+  std::ifstream in(py_log);
+  std::ostringstream decoded;
+  const transport::DecodeSummary s = transport::decode_log(in, py_log.string(), decoded);
+  EXPECT_GE(s.frames, race_frames);
+  EXPECT_EQ(s.undecodable, 0U);
+  EXPECT_EQ(s.rx.crc_error, 0U);
+  EXPECT_NE(decoded.str().find("ClockTick subject=100 src=1 tid=0 step=0"), std::string::npos);
+  EXPECT_NE(decoded.str().find("MotorCommand subject=200 src=10"), std::string::npos);
+  EXPECT_NE(decoded.str().find("step_echo=749"), std::string::npos);
+
+  // And python-can reads the project's own recording, every line a CAN FD 29-bit frame.
+  const std::string out = run_python(std::string("/usr/bin/python3 ") + CFN_SIL_TEST_DIR +
+                                     "/python_can_read.py " + (dir / "sil.candump.log").string());
+  EXPECT_EQ(out, "FRAMES " + std::to_string(race_frames) + " " + std::to_string(race_frames) + "\n");
+}
+
+}  // namespace
+}  // namespace cfn::bridge
