@@ -12,6 +12,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -124,6 +125,19 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
         log.close_incomplete(e.what());  // what was flown is kept, marked as cut short
         throw;
       }
+      if (opt.on_camera_frame && pending_waypoints) {
+        CameraSample cs;
+        cs.time_us = t_us;
+        cs.frame = pending_frame ? &frame : nullptr;
+        cs.waypoints_body = *pending_waypoints;
+        const Eigen::Matrix3d r = s.attitude.toRotationMatrix();
+        cs.roll_rad = std::atan2(r(2, 1), r(2, 2));
+        cs.pitch_rad = -std::asin(std::clamp(r(2, 0), -1.0, 1.0));
+        cs.velocity_body_m_s = req.velocity_body_m_s;
+        cs.sticks = answer.sticks;
+        cs.on_track = referee.on_track(s.position_m, quad.crashed());
+        opt.on_camera_frame(cs);
+      }
       pending_waypoints.reset();
       pending_frame = false;
 
@@ -198,6 +212,11 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   result.on_track_fraction = steps ? double(on_track_steps) / double(steps) : 0.0;
   result.wall_s = seconds_since(wall_start);
 
+  if (!referee.finished() && opt.time_limit_ends_race) {
+    result.finished = false;
+    log.close_incomplete("time limit reached (time_limit_ends_race)");
+    return result;
+  }
   if (!referee.finished()) {
     log.close_incomplete("time limit reached before the race ended");
     throw std::runtime_error("race " + name + ": time limit of " +
@@ -213,14 +232,15 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
 }
 
 std::string result_header() {
-  return "| track | pilot | score | passed/total | time (s) | resets |\n"
-         "|---|---|---|---|---|---|";
+  return "| track | pilot | score | passed/total | time (s) | resets | mean speed (m/s) |\n"
+         "|---|---|---|---|---|---|---|";
 }
 
 std::string result_row(const RaceResult& r) {
   char line[200];
-  std::snprintf(line, sizeof line, "| %s | %s | %.3f | %d/%d | %.2f | %d |", r.track.c_str(),
-                r.pilot.c_str(), r.score(), r.gates_passed, r.gates_total, r.time_s, r.resets);
+  std::snprintf(line, sizeof line, "| %s | %s | %.3f | %d/%d | %.2f | %d | %.1f |", r.track.c_str(),
+                r.pilot.c_str(), r.score(), r.gates_passed, r.gates_total, r.time_s, r.resets,
+                r.mean_speed_m_s);
   return line;
 }
 

@@ -5,13 +5,29 @@
 
 #include "host_sim/bridge/fc_link.hpp"
 
+#include <Eigen/Core>
+
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace cfn::eval {
+
+// One camera-rate tick (60 Hz) as a dataset recorder sees it, after the firmware answered the
+// request that carried this tick's waypoints (and frame).
+struct CameraSample {
+  uint64_t time_us = 0;
+  const std::vector<uint8_t>* frame = nullptr;       // 64x48 gray, row-major; null: camera off
+  std::array<Eigen::Vector3d, 5> waypoints_body{};   // ground truth, body FLU, m
+  double roll_rad = 0.0, pitch_rad = 0.0;            // Z-Y-X Euler, FLU (pitch > 0 nose down)
+  Eigen::Vector3d velocity_body_m_s = Eigen::Vector3d::Zero();
+  std::array<double, 4> sticks{};                    // TAER the pilot answered with
+  bool on_track = false;                             // the referee's flag at that moment
+};
 
 struct RaceOptions {
   std::filesystem::path track_file;
@@ -23,6 +39,11 @@ struct RaceOptions {
   double time_limit_s = 600.0;        // safety net; the referee ends a race long before
   uint64_t seed = 1;
   bool show_progress = true;          // only ever drawn on a terminal
+  // Optional: called at every camera tick (also when the camera is off; then frame is null).
+  std::function<void(const CameraSample&)> on_camera_frame;
+  // true: reaching time_limit_s ends the race normally (RaceResult::finished = false) instead
+  // of throwing; for recording a few seconds of flight.
+  bool time_limit_ends_race = false;
 };
 
 struct RaceResult {
@@ -34,6 +55,7 @@ struct RaceResult {
   double on_track_fraction = 0.0;
   std::filesystem::path flight_log, plot;
   double wall_s = 0.0;  // for the real-time factor only; never part of the result rows
+  bool finished = true;  // false only when time_limit_ends_race stopped it
 };
 
 // Flies the race; `link` is the flight controller (in-process or over the bus).

@@ -1,0 +1,115 @@
+#include "host_sim/eval/dataset_recorder.hpp"
+
+#include <cstdio>
+#include <fstream>
+
+#include "shared/nn/network_spec.hpp"
+
+namespace cfn::eval {
+
+namespace {
+constexpr std::size_t kFrameBytes = static_cast<std::size_t>(spec::kFrameWidth * spec::kFrameHeight * spec::kFrameChannels);
+
+// Evenly spread indices: i * n / count, so the calibration set covers the whole recording.
+std::vector<std::size_t> spread(std::size_t n, std::size_t count) {
+  std::vector<std::size_t> idx;
+  const std::size_t k = std::min(n, count);
+  for (std::size_t i = 0; i < k; ++i) idx.push_back(i * n / k);
+  return idx;
+}
+}  // namespace
+
+DatasetRecorder::DatasetRecorder(RecorderOptions options)
+    : opt_(options),
+      perception_(spec::perception::kLayers.front().in_size(), spec::kWaypointValues),
+      cfn_(spec::cfn_net::kInputs, spec::kStickValues) {
+  if (!(opt_.filter_on_track_s >= 0.0)) throw RecorderError("recorder option filter_on_track_s must be >= 0");
+  if (opt_.frame_stride < 1) throw RecorderError("recorder option frame_stride must be >= 1");
+}
+
+std::vector<float> DatasetRecorder::waypoint_values(const CameraSample& s) {
+  std::vector<float> v;
+  v.reserve(spec::kWaypointValues);
+  for (const auto& w : s.waypoints_body)
+    for (int i = 0; i < 3; ++i) v.push_back(static_cast<float>(w[i]));
+  return v;
+}
+
+std::vector<float> DatasetRecorder::cfn_input(const CameraSample& s) {
+  std::vector<float> v = waypoint_values(s);
+  v.push_back(static_cast<float>(s.roll_rad));
+  v.push_back(static_cast<float>(s.pitch_rad));
+  for (int i = 0; i < 3; ++i) v.push_back(static_cast<float>(s.velocity_body_m_s[i]));
+  return v;
+}
+
+void DatasetRecorder::add(const CameraSample& s) {
+  if (s.frame) {
+    if (s.frame->size() != kFrameBytes) {
+      throw RecorderError("camera sample at t=" + std::to_string(s.time_us) + " us: field 'frame' has " +
+                          std::to_string(s.frame->size()) + " bytes, expected " + std::to_string(kFrameBytes));
+    }
+    if (frame_count_++ % static_cast<uint64_t>(opt_.frame_stride) == 0) {
+      std::vector<float> pixels(kFrameBytes);
+      for (std::size_t i = 0; i < kFrameBytes; ++i) pixels[i] = static_cast<float>((*s.frame)[i]) / 255.0f;
+      perception_.append(pixels, waypoint_values(s));
+      frames_.push_back(*s.frame);
+    }
+  }
+  std::vector<float> sticks(s.sticks.begin(), s.sticks.end());
+  if (opt_.filter_on_track_s <= 0.0) {
+    cfn_.append(cfn_input(s), sticks);
+    return;
+  }
+  if (!s.on_track) {
+    close_stretch();
+    return;
+  }
+  if (stretch_inputs_.empty()) stretch_start_us_ = s.time_us;
+  stretch_last_us_ = s.time_us;
+  stretch_inputs_.push_back(cfn_input(s));
+  stretch_targets_.push_back(std::move(sticks));
+}
+
+void DatasetRecorder::close_stretch() {
+  if (stretch_inputs_.empty()) return;
+  const double length_s = static_cast<double>(stretch_last_us_ - stretch_start_us_) * 1e-6;
+  if (length_s >= opt_.filter_on_track_s) {
+    for (std::size_t i = 0; i < stretch_inputs_.size(); ++i) cfn_.append(stretch_inputs_[i], stretch_targets_[i]);
+  } else {
+    dropped_ += stretch_inputs_.size();
+  }
+  stretch_inputs_.clear();
+  stretch_targets_.clear();
+}
+
+void DatasetRecorder::end_run() { close_stretch(); }
+
+void write_calibration_frames(const std::vector<std::vector<uint8_t>>& frames, std::size_t count,
+                              const std::filesystem::path& file) {
+  if (frames.empty()) throw RecorderError(file.string() + ": no camera frames to write (was the camera on?)");
+  std::ofstream out(file, std::ios::binary);
+  if (!out) throw RecorderError(file.string() + ": cannot open for writing");
+  for (std::size_t i : spread(frames.size(), count))
+    out.write(reinterpret_cast<const char*>(frames[i].data()), static_cast<std::streamsize>(frames[i].size()));
+  if (!out.flush()) throw RecorderError(file.string() + ": write failed");
+}
+
+void write_calibration_inputs(const learn::Dataset& cfn, std::size_t count, const std::filesystem::path& file) {
+  if (cfn.empty()) throw RecorderError(file.string() + ": no CFN samples to write");
+  std::ofstream out(file);
+  if (!out) throw RecorderError(file.string() + ": cannot open for writing");
+  out << "# CFN calibration inputs: 15 waypoint values (m), roll, pitch (rad), body velocity x y z (m/s)\n";
+  char num[32];
+  for (std::size_t i : spread(cfn.size(), count)) {
+    const float* row = cfn.input_row(i);
+    for (int j = 0; j < cfn.input_size(); ++j) {
+      std::snprintf(num, sizeof num, "%s%.9g", j ? " " : "", static_cast<double>(row[j]));
+      out << num;
+    }
+    out << '\n';
+  }
+  if (!out.flush()) throw RecorderError(file.string() + ": write failed");
+}
+
+}  // namespace cfn::eval

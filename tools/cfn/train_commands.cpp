@@ -1,0 +1,205 @@
+// `cfn dataset`: fly races with the camera on and record training sets (docs/training.md).
+// `cfn train`: train the perception network or the CFN on such a set and save a model file.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "host_sim/bridge/in_process_link.hpp"
+#include "host_sim/eval/dataset_recorder.hpp"
+#include "host_sim/eval/race.hpp"
+#include "host_sim/learn/dataset.hpp"
+#include "host_sim/learn/model_file.hpp"
+#include "host_sim/learn/trainer.hpp"
+#include "shared/nn/network_spec.hpp"
+#include "tools/cfn/registry.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace cfn;
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+std::vector<fs::path> track_files(const std::string& arg) {
+  std::vector<fs::path> files;
+  if (fs::is_directory(arg)) {
+    for (const auto& e : fs::directory_iterator(arg))
+      if (e.path().extension() == ".json") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    if (files.empty()) throw std::runtime_error(arg + ": no .json track files in this folder");
+  } else {
+    if (!fs::exists(arg)) throw std::runtime_error("--tracks " + arg + ": no such file or folder");
+    files.emplace_back(arg);
+  }
+  return files;
+}
+
+struct DatasetArgs {
+  std::string tracks = "host_sim/tracks/train";
+  std::string pilots = "pid1,pid2";
+  std::string conditions = "grass";
+  std::string out = "data/perception.ds";
+  std::string cfn_out;           // optional CFN dataset
+  std::string calib_out;         // optional raw-frame calibration file (cfn export --calib)
+  std::string cfn_calib_out;     // optional CFN calibration text file
+  int calib_count = 256;
+  double time_limit_s = 600.0;
+  double filter_on_track_s = 0.0;
+  int frame_stride = 1;
+  std::string log_dir = "out/dataset";
+  uint64_t seed = 1;
+};
+
+void run_dataset(const DatasetArgs& a) {
+  eval::DatasetRecorder rec({a.filter_on_track_s, a.frame_stride});
+  const auto pilots = split_list(a.pilots), conditions = split_list(a.conditions);
+  if (pilots.empty()) throw std::runtime_error("--pilot: no pilot given");
+  if (conditions.empty()) throw std::runtime_error("--conditions: no condition given");
+  fs::create_directories(a.log_dir);
+  for (const auto& track : track_files(a.tracks))
+    for (const auto& pilot : pilots)
+      for (const auto& condition : conditions) {
+        bridge::InProcessLink link;
+        eval::RaceOptions o;
+        o.track_file = track;
+        o.pilot = pilot;
+        o.condition = condition;
+        o.camera = true;
+        o.out_dir = a.log_dir;
+        o.run_name = track.stem().string() + "-" + pilot + "-" + condition;
+        o.time_limit_s = a.time_limit_s;
+        o.time_limit_ends_race = true;
+        o.seed = a.seed;
+        o.show_progress = isatty(STDERR_FILENO) != 0;
+        o.on_camera_frame = [&rec](const eval::CameraSample& s) { rec.add(s); };
+        const eval::RaceResult r = run_race(o, link);
+        rec.end_run();
+        std::printf("%-40s %5.1f s sim, %5.1f s wall, %d/%d gates%s; totals: %zu frames, %zu cfn samples\n",
+                    o.run_name.c_str(), r.finished ? r.time_s : a.time_limit_s, r.wall_s, r.gates_passed,
+                    r.gates_total, r.finished ? "" : " (time limit)", rec.perception().size(), rec.cfn().size());
+        std::fflush(stdout);
+      }
+  if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
+  learn::save_dataset(rec.perception(), a.out);
+  std::printf("wrote %s (%zu perception samples: %d inputs, %d targets)\n", a.out.c_str(), rec.perception().size(),
+              rec.perception().input_size(), rec.perception().target_size());
+  if (!a.cfn_out.empty()) {
+    learn::save_dataset(rec.cfn(), a.cfn_out);
+    std::printf("wrote %s (%zu CFN samples, %zu dropped by the on-track filter)\n", a.cfn_out.c_str(),
+                rec.cfn().size(), rec.dropped_cfn_samples());
+  }
+  if (!a.calib_out.empty()) {
+    eval::write_calibration_frames(rec.frames(), static_cast<std::size_t>(a.calib_count), a.calib_out);
+    std::printf("wrote %s (perception calibration frames)\n", a.calib_out.c_str());
+  }
+  if (!a.cfn_calib_out.empty()) {
+    eval::write_calibration_inputs(rec.cfn(), static_cast<std::size_t>(a.calib_count), a.cfn_calib_out);
+    std::printf("wrote %s (CFN calibration inputs)\n", a.cfn_calib_out.c_str());
+  }
+}
+
+struct TrainArgs {
+  std::string net;
+  std::string data;
+  std::string out;
+  int epochs = 10;
+  int batch = 32;
+  float lr = 1e-3f;
+  uint64_t seed = 1;
+  double val_fraction = 0.1;
+};
+
+// Splits a dataset by a seeded shuffle: the first (1 - fraction) go to training.
+void split(const learn::Dataset& all, double fraction, uint64_t seed, learn::Dataset& train, learn::Dataset& val) {
+  const auto order = learn::shuffled_order(all.size(), seed);
+  const std::size_t n_val = static_cast<std::size_t>(std::floor(fraction * static_cast<double>(all.size())));
+  const std::vector<std::size_t> tr(order.begin(), order.end() - static_cast<long>(n_val));
+  const std::vector<std::size_t> va(order.end() - static_cast<long>(n_val), order.end());
+  train = learn::Dataset(all.input_size(), all.target_size());
+  val = learn::Dataset(all.input_size(), all.target_size());
+  if (!tr.empty()) train.append_rows(all.gather_inputs(tr), all.gather_targets(tr));
+  if (!va.empty()) val.append_rows(all.gather_inputs(va), all.gather_targets(va));
+}
+
+void run_train(const TrainArgs& a) {
+  if (a.net != "perception" && a.net != "cfn") throw std::runtime_error("--net '" + a.net + "': expected perception or cfn");
+  if (!(a.val_fraction >= 0.0 && a.val_fraction < 1.0)) throw std::runtime_error("--val-fraction must be in [0, 1)");
+  const learn::Dataset all = learn::load_dataset(a.data);
+  learn::Model model = a.net == "perception" ? learn::make_model(spec::perception::kLayers, a.seed, "perception")
+                                             : learn::make_model(spec::cfn_net::kLayers, a.seed, "cfn");
+  if (all.input_size() != model.input_size() || all.target_size() != model.output_size()) {
+    throw std::runtime_error(a.data + ": samples have " + std::to_string(all.input_size()) + " inputs and " +
+                             std::to_string(all.target_size()) + " targets, the " + a.net + " network takes " +
+                             std::to_string(model.input_size()) + " and gives " + std::to_string(model.output_size()));
+  }
+  learn::Dataset train, val;
+  split(all, a.val_fraction, a.seed, train, val);
+  if (train.empty()) throw std::runtime_error(a.data + ": no training samples left after the validation split");
+  learn::TrainOptions o;
+  o.epochs = a.epochs;
+  o.batch = a.batch;
+  o.lr = a.lr;
+  o.seed = a.seed;
+  std::printf("%s: %zu training, %zu validation samples; %d epochs, batch %d, lr %g, seed %llu\n", a.net.c_str(),
+              train.size(), val.size(), a.epochs, a.batch, static_cast<double>(a.lr),
+              static_cast<unsigned long long>(a.seed));
+  std::fflush(stdout);
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  learn::train_regression(model, train, val, o, [&](const learn::EpochReport& r) {
+    if (tty) std::fprintf(stderr, "\r\033[K");
+    std::printf("epoch %3d  train loss %.6f  val loss %.6f\n", r.epoch + 1, static_cast<double>(r.train_loss),
+                static_cast<double>(r.val_loss));
+    std::fflush(stdout);
+  });
+  if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
+  learn::save_model(model, a.out);
+  std::printf("wrote %s\n", a.out.c_str());
+}
+
+void register_train_commands(CLI::App& app) {
+  auto d = std::make_shared<DatasetArgs>();
+  auto* ds = app.add_subcommand("dataset", "fly races with the camera on and record training sets");
+  ds->add_option("--tracks", d->tracks, "track file or folder of .json tracks");
+  ds->add_option("--pilot", d->pilots, "comma-separated pilots (pid1,pid2)");
+  ds->add_option("--conditions", d->conditions, "comma-separated camera conditions");
+  ds->add_option("--out", d->out, "perception dataset (frame/255 -> 15 waypoint values)");
+  ds->add_option("--cfn-out", d->cfn_out, "also write the CFN dataset (15 waypoints + 5 state -> TAER)");
+  ds->add_option("--calib-out", d->calib_out, "also write raw frames for `cfn export --net perception --calib`");
+  ds->add_option("--cfn-calib-out", d->cfn_calib_out, "also write CFN inputs for `cfn export --net cfn --calib`");
+  ds->add_option("--calib-count", d->calib_count, "calibration inputs to write (evenly spread)")->check(CLI::PositiveNumber);
+  ds->add_option("--time-limit", d->time_limit_s, "seconds of flight per race at most")->check(CLI::PositiveNumber);
+  ds->add_option("--filter-on-track", d->filter_on_track_s, "keep only CFN stretches that stayed on track this long (s)");
+  ds->add_option("--frame-stride", d->frame_stride, "keep every n-th camera frame")->check(CLI::PositiveNumber);
+  ds->add_option("--log-dir", d->log_dir, "flight logs of the recorded races");
+  ds->add_option("--seed", d->seed, "race seed (camera noise)");
+  ds->callback([d] { run_dataset(*d); });
+
+  auto t = std::make_shared<TrainArgs>();
+  auto* tr = app.add_subcommand("train", "train the perception network or the CFN and save a model file");
+  tr->add_option("--net", t->net, "perception | cfn")->required();
+  tr->add_option("--data", t->data, "dataset file (cfn dataset)")->required();
+  tr->add_option("--out", t->out, "model file to write (.cfnm)")->required();
+  tr->add_option("--epochs", t->epochs)->check(CLI::PositiveNumber);
+  tr->add_option("--batch", t->batch)->check(CLI::PositiveNumber);
+  tr->add_option("--lr", t->lr, "Adam learning rate")->check(CLI::PositiveNumber);
+  tr->add_option("--seed", t->seed, "weight init, batch order and dropout seed");
+  tr->add_option("--val-fraction", t->val_fraction, "share of samples held out for validation");
+  tr->callback([t] { run_train(*t); });
+}
+
+const cfn::cli::Registrar registrar{&register_train_commands};
+
+}  // namespace
