@@ -5,8 +5,16 @@
 
 #include <CLI/CLI.hpp>
 
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <exception>
+
+namespace {
+// Set by SIGTERM / SIGINT (`cfn race --sil` stops its child with SIGTERM): the loop ends cleanly.
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop_signal(int) { g_stop = true; }
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"fc_sil: flight controller firmware on a CAN bus, in lockstep with the host"};
@@ -30,7 +38,9 @@ int main(int argc, char** argv) {
     o.exit_after_idle = std::chrono::milliseconds(idle_ms);
     o.host_timeout = std::chrono::milliseconds(host_timeout_ms);
     std::fprintf(stderr, "fc_sil: node %d on %s\n", node_id, bus->spec().c_str());
-    const cfn::sil::SilResult r = cfn::sil::run_sil(*bus, o);
+    std::signal(SIGTERM, on_stop_signal);
+    std::signal(SIGINT, on_stop_signal);
+    const cfn::sil::SilResult r = cfn::sil::run_sil(*bus, o, &g_stop);
     std::fprintf(stderr, "fc_sil: exiting (%s): %llu steps, %llu frames in, %llu out\n",
                  r.reason.c_str(), static_cast<unsigned long long>(r.steps),
                  static_cast<unsigned long long>(r.frames_in),
