@@ -30,8 +30,9 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-eval::RaceOptions short_race(const fs::path& out, const std::string& name) {
+eval::RaceOptions short_race(const fs::path& out, const std::string& name, bool camera = false) {
   eval::RaceOptions o;
+  o.camera = camera;  // 60 Hz CameraFrame: 49-frame transfers in the lockstep
   o.track_file = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/test/test-01-oval.json";
   o.out_dir = out;
   o.run_name = name;
@@ -80,12 +81,13 @@ class FirmwareThread {
 TEST(BusLink, RaceOverMemBusGivesTheInProcessFlightLogAndReplaysIdentically) {
   const fs::path dir = fresh_dir("mem");
   InProcessLink in_process;
-  const std::string why_in = fly(short_race(dir, "inproc"), in_process);
+  const std::string why_in = fly(short_race(dir, "inproc", true), in_process);
 
   FirmwareThread firmware("mem:bus-link-race");
   BusLink bus_link(transport::open_bus("mem:bus-link-race"));
-  const std::string why_bus = fly(short_race(dir, "bus"), bus_link);
-  EXPECT_EQ(why_bus.find("inproc"), std::string::npos);
+  const std::string why_bus = fly(short_race(dir, "bus", true), bus_link);
+  EXPECT_EQ(why_in, "race inproc: time limit of 1.500000 s reached before the race ended");
+  EXPECT_EQ(why_bus, "race bus: time limit of 1.500000 s reached before the race ended");
 
   const std::string log_in = slurp(dir / "inproc.csv"), log_bus = slurp(dir / "bus.csv");
   ASSERT_GT(log_in.size(), 10000U);
@@ -100,6 +102,8 @@ TEST(BusLink, RaceOverMemBusGivesTheInProcessFlightLogAndReplaysIdentically) {
   EXPECT_EQ(r.steps, 750U);  // 1.5 s at 500 Hz
   EXPECT_EQ(r.expected_frames, r.replayed_frames);
   EXPECT_EQ(r.host_frames + r.expected_frames, bus_link.frames_sent() + bus_link.frames_received());
+  // 90 camera frames of 49 CAN frames each went over the bus.
+  EXPECT_GE(r.host_frames, 90U * 49U + 750U * 3U);
 }
 
 TEST(BusLink, ReplayNamesTheFirstDivergingFrameOfAnEditedRecording) {
