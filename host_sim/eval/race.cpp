@@ -46,6 +46,12 @@ std::string format_event(const world::Referee::Event& e) {
 
 }  // namespace
 
+std::array<double, 2> roll_pitch_rad(const Eigen::Quaterniond& attitude) {
+  const Eigen::Matrix3d r = attitude.normalized().toRotationMatrix();
+  // Row 2 of R = Rz(yaw) Ry(pitch) Rx(roll): (-sin p, sin r cos p, cos r cos p).
+  return {std::atan2(r(2, 1), r(2, 2)), -std::asin(std::clamp(r(2, 0), -1.0, 1.0))};
+}
+
 RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   const world::Track track = world::load_track(opt.track_file);
   const world::Centerline centerline(track.points());
@@ -130,9 +136,9 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
         cs.time_us = t_us;
         cs.frame = pending_frame ? &frame : nullptr;
         cs.waypoints_body = *pending_waypoints;
-        const Eigen::Matrix3d r = s.attitude.toRotationMatrix();
-        cs.roll_rad = std::atan2(r(2, 1), r(2, 2));
-        cs.pitch_rad = -std::asin(std::clamp(r(2, 0), -1.0, 1.0));
+        const auto rp = roll_pitch_rad(s.attitude);
+        cs.roll_rad = rp[0];
+        cs.pitch_rad = rp[1];
         cs.velocity_body_m_s = req.velocity_body_m_s;
         cs.sticks = answer.sticks;
         cs.on_track = referee.on_track(s.position_m, quad.crashed());

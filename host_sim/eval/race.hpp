@@ -5,7 +5,7 @@
 
 #include "host_sim/bridge/fc_link.hpp"
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <array>
 #include <cstdint>
@@ -57,6 +57,10 @@ struct RaceResult {
   double wall_s = 0.0;  // for the real-time factor only; never part of the result rows
   bool finished = true;  // false only when time_limit_ends_race stopped it
 };
+
+// Roll and pitch (rad) of a body->world attitude, Z-Y-X Euler in FLU as firmware/core/math/quat.hpp
+// defines them: roll > 0 left side up, pitch > 0 nose down.
+std::array<double, 2> roll_pitch_rad(const Eigen::Quaterniond& attitude);
 
 // Flies the race; `link` is the flight controller (in-process or over the bus).
 RaceResult run_race(const RaceOptions& options, bridge::FcLink& link);
