@@ -93,6 +93,10 @@ int fly(const RaceArgs& a, bool print_outputs) {
                   r.track.c_str(), r.pilot.c_str(), r.crashes, r.mean_speed_m_s, r.max_speed_m_s,
                   100.0 * r.on_track_fraction, r.wall_s > 0 ? r.time_s / r.wall_s : 0.0);
       std::printf("  flight log: %s\n  trajectory: %s\n", r.flight_log.c_str(), r.plot.c_str());
+      if (a.sil || a.sil_connect) {
+        fs::path bus_log = r.flight_log;
+        std::printf("  bus recording: %s (cfn can replay it)\n", bus_log.replace_extension(".candump.log").c_str());
+      }
     }
   }
   return 0;
