@@ -1,6 +1,7 @@
 # The front door. Every target first bootstraps the Debian packages it needs (quick when present).
 # CMake presets do the real work: host (optimised + tests), host-asan, cortex-m7 (QEMU).
 SHELL := /bin/bash
+.SHELLFLAGS := -o pipefail -c
 JOBS  ?= $(shell nproc)
 OUT   ?= out
 TRACK ?= host_sim/tracks/test/test-01-oval.json
@@ -8,7 +9,8 @@ PILOT ?= pid1
 
 CONFIGURE = @mkdir -p build && cmake --preset $(1) -Wno-dev > build/$(1).configure.log 2>&1 \
               || { cat build/$(1).configure.log; exit 1; }
-BUILD     = @cmake --build --preset $(1) -j $(JOBS) $(if $(2),--target $(2)) | grep -vE '^\[[0-9]+/[0-9]+\] ' || test $${PIPESTATUS[0]} -eq 0
+# Ninja's per-file progress lines are dropped; warnings and errors stay visible.
+BUILD     = @cmake --build --preset $(1) -j $(JOBS) $(if $(2),--target $(2)) 2>&1 | { grep -vE '^\[[0-9]+/[0-9]+\] ' || true; }
 
 .PHONY: help bootstrap build race test test-host test-asan test-arm firmware-arm bench clean
 

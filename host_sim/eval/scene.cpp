@@ -38,6 +38,7 @@ render::Scene scene_of(const world::Track& track, const world::Centerline& cente
     scene.left_markers.push_back(p + off);
     scene.right_markers.push_back(p - off);
   }
+  render::fit_field_to_content(scene);  // the stadium must stand around the whole course
   return scene;
 }
 
