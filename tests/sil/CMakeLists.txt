@@ -16,3 +16,8 @@ if(TARGET fc_sil AND TARGET cfn_eval)
            --gtest_filter=SilUdp.PythonCan*)
   set_tests_properties(sil_udp_race sil_udp_python_can PROPERTIES LABELS "host;netns;sil" TIMEOUT 120)
 endif()
+
+# fc_sil's loop (announce, watchdogs, fresh node per run) on the mem bus.
+if(TARGET cfn_sil)
+  cfn_host_test(cfn_sil_loop_test SOURCES sil_loop_test.cpp LIBS cfn_sil)
+endif()

@@ -17,7 +17,9 @@ SilResult run_sil(transport::Bus& bus, const SilOptions& opt, const std::atomic<
   bool stepped = false;            // the current node has seen a ClockTick
   bool ever_ticked = false;
   const auto start = Clock::now();
-  auto last_frame = start, last_tick = start, last_announce = start - kAnnounceAfterIdle;
+  auto last_frame = start, last_tick = start;
+  // Announce at boot, then every kAnnounceAfterIdle while no frame arrives.
+  auto quiet_since = start - kAnnounceAfterIdle, last_announce = quiet_since;
 
   auto send_all = [&](const node::Outbox& out) {
     for (std::size_t i = 0; i < out.count; ++i) {
@@ -41,7 +43,7 @@ SilResult run_sil(transport::Bus& bus, const SilOptions& opt, const std::atomic<
                       std::to_string(opt.host_timeout.count()) + " ms";
       break;
     }
-    if (now - last_frame >= kAnnounceAfterIdle && now - last_announce >= kAnnounceAfterIdle) {
+    if (now - quiet_since >= kAnnounceAfterIdle && now - last_announce >= kAnnounceAfterIdle) {
       if (stepped) {  // the host finished (or abandoned) its run: the next one starts from boot
         node = std::make_unique<node::FcNodeFrames>(opt.config, opt.node_id);
         stepped = false;
@@ -53,7 +55,7 @@ SilResult run_sil(transport::Bus& bus, const SilOptions& opt, const std::atomic<
 
     const std::optional<transport::CanFrame> f = bus.receive(kPoll);
     if (!f) continue;
-    last_frame = Clock::now();
+    last_frame = quiet_since = Clock::now();
     ++result.frames_in;
     proto::Frame pf;
     try {
