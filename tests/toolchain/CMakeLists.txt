@@ -58,9 +58,11 @@ function(cfn_collect_freestanding_libraries dir out)
   set(${out} ${found} PARENT_SCOPE)
 endfunction()
 
-# link_check_core: the core's libraries (cfn_core, cfn_nn, any other under firmware/core) and
-# the linked fc_image, whose flash/RAM figures it prints.
+# link_check_core: the core's libraries (cfn_core, cfn_nn, any other under firmware/core), the
+# firmware's bus node (firmware/node) and the linked fc_image, whose flash/RAM figures it prints.
 cfn_collect_freestanding_libraries(${CMAKE_SOURCE_DIR}/firmware/core core_inputs)
+cfn_collect_freestanding_libraries(${CMAKE_SOURCE_DIR}/firmware/node node_inputs)
+list(APPEND core_inputs ${node_inputs})
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/link_check_core_inputs.txt
      CONTENT "$<JOIN:${core_inputs},\n>\n")
 add_test(NAME link_check_core
