@@ -18,6 +18,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 
 namespace cfn::bridge {
 namespace {
@@ -152,7 +153,18 @@ TEST(SilUdp, PythonCanRecordsTheSilBusAndTheDecoderReadsIt) {
     auto bus = transport::open_bus(kSpec);
     FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
     BusLink link(std::move(bus));
-    fly_to_time_limit(short_race(dir, "sil"), link);
+    // python-can reads every datagram in Python; at full lockstep speed (~15 000 frames/s) its
+    // socket buffer overflows on a loaded machine, so this race is held to real time.
+    struct RealTime : FcLink {
+      FcLink* inner = nullptr;
+      void begin_run(const fs::path& log) override { inner->begin_run(log); }
+      FcResponse step(const FcRequest& r) override {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        return inner->step(r);
+      }
+    } real_time;
+    real_time.inner = &link;
+    fly_to_time_limit(short_race(dir, "sil"), real_time);
   }
   char line[256] = {};
   ASSERT_NE(std::fgets(line, sizeof line, recorder), nullptr);
