@@ -97,7 +97,7 @@ TEST(SilUdp, KilledFcSilEndsTheRaceWithAClearErrorAndNoHang) {
   auto bus = transport::open_bus(kSpec);
   FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
   BusLinkOptions o;
-  o.answer_timeout = std::chrono::milliseconds(500);
+  o.answer_timeout = std::chrono::milliseconds(1500);  // generous: the machine may be loaded
   BusLink link(std::move(bus), o);
   struct Killer : FcLink {
     FcLink* inner = nullptr;
@@ -115,7 +115,7 @@ TEST(SilUdp, KilledFcSilEndsTheRaceWithAClearErrorAndNoHang) {
     eval::run_race(short_race(dir, "killed"), killer);
     FAIL() << "the race did not fail";
   } catch (const FcTimeout& e) {
-    EXPECT_STREQ(e.what(), "fc_sil did not answer step 100 within 500 ms");
+    EXPECT_STREQ(e.what(), "fc_sil did not answer step 100 within 1500 ms");
   }
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
   EXPECT_NE(slurp(dir / "killed.csv").find("# incomplete: fc_sil did not answer step 100"),

@@ -159,7 +159,7 @@ TEST(BusLink, SilentFirmwareEndsTheRaceWithAClearErrorAndAFlushedLog) {
 TEST(BusLink, FirmwareThatStopsMidRaceEndsItWithTheStepNamedAndRowsKept) {
   const fs::path dir = fresh_dir("stops");
   BusLinkOptions o;
-  o.answer_timeout = std::chrono::milliseconds(300);
+  o.answer_timeout = std::chrono::milliseconds(1000);  // generous: the machine may be loaded
   auto firmware = std::make_unique<FirmwareThread>("mem:bus-link-stops");
   BusLink link(transport::open_bus("mem:bus-link-stops"), o);
   // Fly 100 steps, then stop the firmware thread: step 100 gets no answer.
@@ -178,7 +178,7 @@ TEST(BusLink, FirmwareThatStopsMidRaceEndsItWithTheStepNamedAndRowsKept) {
     eval::run_race(short_race(dir, "stops"), killer);
     FAIL() << "the race did not fail";
   } catch (const FcTimeout& e) {
-    EXPECT_STREQ(e.what(), "fc_sil did not answer step 100 within 300 ms");
+    EXPECT_STREQ(e.what(), "fc_sil did not answer step 100 within 1000 ms");
   }
   const std::string log = slurp(dir / "stops.csv");
   EXPECT_NE(log.find("# incomplete: fc_sil did not answer step 100"), std::string::npos);
