@@ -1,5 +1,6 @@
 // `cfn dataset`: fly races with the camera on and record training sets (docs/training.md).
 // `cfn train`: train the perception network or the CFN on such a set and save a model file.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -157,9 +158,8 @@ void run_train(const TrainArgs& a) {
               train.size(), val.size(), a.epochs, a.batch, static_cast<double>(a.lr),
               static_cast<unsigned long long>(a.seed));
   std::fflush(stdout);
-  const bool tty = isatty(STDERR_FILENO) != 0;
+  // One plain line per epoch (train_regression reports per epoch only), so logs stay readable.
   learn::train_regression(model, train, val, o, [&](const learn::EpochReport& r) {
-    if (tty) std::fprintf(stderr, "\r\033[K");
     std::printf("epoch %3d  train loss %.6f  val loss %.6f\n", r.epoch + 1, static_cast<double>(r.train_loss),
                 static_cast<double>(r.val_loss));
     std::fflush(stdout);
