@@ -12,16 +12,18 @@ CONFIGURE = @mkdir -p build && cmake --preset $(1) -Wno-dev > build/$(1).configu
 # Ninja's per-file progress lines are dropped; warnings and errors stay visible.
 BUILD     = @cmake --build --preset $(1) -j $(JOBS) $(if $(2),--target $(2)) 2>&1 | { grep -vE '^\[[0-9]+/[0-9]+\] ' || true; }
 
-.PHONY: help bootstrap build race test test-host test-asan test-arm firmware-arm bench clean
+.PHONY: help bootstrap build race race-in-process train test test-host test-asan test-arm firmware-arm bench clean
 
 help:
-	@echo "make race          fly a race with the firmware core (TRACK=..., PILOT=pid1|pid2)"
+	@echo "make race          fly a race: fc_sil over the udp CAN bus (TRACK=..., PILOT=pid1|pid2)"
+	@echo "make race-in-process  the same race with the firmware core linked into the simulator"
 	@echo "make test          every test: host, host under ASan+UBSan, Cortex-M7 under QEMU"
 	@echo "make test-host     host tests only (fast)"
 	@echo "make test-asan     host tests under AddressSanitizer + UBSan"
 	@echo "make test-arm      firmware core tests on an emulated Cortex-M7, and the link check"
 	@echo "make firmware-arm  cross-build the firmware core for Cortex-M7"
-	@echo "make bench         benchmarks (ns per firmware step, simulator real-time factors)"
+	@echo "make bench         benchmarks (firmware step, physics, camera, int8 vs float, SIL real-time factor)"
+	@echo "make train         record datasets, train the CFN and perception nets, export int8 C arrays"
 
 bootstrap:
 	@bash tools/bootstrap.sh
@@ -30,7 +32,12 @@ build: bootstrap
 	$(call CONFIGURE,host)
 	$(call BUILD,host)
 
+# The race flies over the udp CAN bus with fc_sil as its own process. The bus stays on this
+# machine: the race runs in a private network namespace with only a multicast-enabled loopback.
 race: build
+	@tests/transport/netns_run.sh build/host/tools/cfn race --sil --track $(TRACK) --pilot $(PILOT) --out $(OUT)
+
+race-in-process: build
 	@build/host/tools/cfn race --track $(TRACK) --pilot $(PILOT) --out $(OUT)
 
 test: test-host test-asan test-arm
@@ -51,7 +58,27 @@ test-arm: firmware-arm
 	@ctest --preset cortex-m7
 
 bench: build
-	@build/host/tools/cfn bench
+	@build/host/tests/firmware/core/bench_core_step
+	@build/host/tests/host_sim/physics/bench_physics
+	@build/host/tests/host_sim/render/bench_render
+	@build/host/tools/export/bench_nn
+	@build/host/host_sim/learn/bench_learn
+	@tests/transport/netns_run.sh build/host/tools/bench_sil
+
+# The training pipeline (docs/training.md): fly the training tracks with the PID pilots and the
+# camera, record datasets, train the CFN and the perception network, quantize and export them.
+DATA ?= data
+train: build
+	@mkdir -p $(DATA)
+	@build/host/tools/cfn dataset --tracks host_sim/tracks/train --pilot pid1,pid2 \
+	  --conditions grass,mud,snow,fog,rain,sunrise,night --frame-stride 2 --filter-on-track 1 \
+	  --out $(DATA)/perception.ds --cfn-out $(DATA)/cfn.ds \
+	  --calib-out $(DATA)/perception.frames --cfn-calib-out $(DATA)/cfn_calib.txt
+	@build/host/tools/cfn train --net cfn --data $(DATA)/cfn.ds --out $(DATA)/cfn.cfnm --epochs 100 --batch 64 --lr 2e-3
+	@build/host/tools/cfn train --net perception --data $(DATA)/perception.ds --out $(DATA)/perception.cfnm --epochs 30
+	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights
+	@build/host/tools/cfn export --net perception --model $(DATA)/perception.cfnm --calib $(DATA)/perception.frames --out $(DATA)/weights
+	@echo "trained weights exported to $(DATA)/weights (copy into firmware/weights/ and run cfn nn golden to adopt them)"
 
 clean:
 	rm -rf build

@@ -164,4 +164,15 @@ std::vector<std::filesystem::path> list_track_files(const std::filesystem::path&
   return files;
 }
 
+std::vector<std::filesystem::path> resolve_track_files(const std::filesystem::path& file_or_dir) {
+  if (std::filesystem::is_directory(file_or_dir)) {
+    auto files = list_track_files(file_or_dir);
+    if (files.empty()) throw TrackError(file_or_dir.string() + ": no .json track files in this folder");
+    return files;
+  }
+  if (!std::filesystem::exists(file_or_dir))
+    throw TrackError(file_or_dir.string() + ": no such track file or folder");
+  return {file_or_dir};
+}
+
 }  // namespace cfn::world

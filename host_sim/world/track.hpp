@@ -56,4 +56,8 @@ Track load_track(const std::filesystem::path& file);
 // All `*.json` files directly in `dir`, sorted by file name.
 std::vector<std::filesystem::path> list_track_files(const std::filesystem::path& dir);
 
+// What a command's --track argument names: that file, or every track file of that folder
+// (sorted). Throws TrackError if it does not exist or the folder holds no track file.
+std::vector<std::filesystem::path> resolve_track_files(const std::filesystem::path& file_or_dir);
+
 }  // namespace cfn::world

@@ -7,4 +7,7 @@ if [ "$#" -lt 1 ]; then
   echo "usage: $0 <command> [args...]" >&2
   exit 2
 fi
-exec unshare -n -- bash -c 'ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec "$@"' _ "$@"
+# Root gets a plain network namespace; anyone else a user namespace mapped to root inside it
+# (needs unprivileged user namespaces, the default on Debian 12).
+if [ "$(id -u)" -eq 0 ]; then NS=(-n); else NS=(-r -n); fi
+exec unshare "${NS[@]}" -- bash -c 'ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec "$@"' _ "$@"

@@ -3,6 +3,7 @@
 #include "host_sim/bridge/bus_link.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
+#include "host_sim/world/track.hpp"
 #include "tools/cfn/registry.hpp"
 
 #include <algorithm>
@@ -16,19 +17,6 @@
 namespace {
 
 namespace fs = std::filesystem;
-
-std::vector<fs::path> track_files(const std::string& arg) {
-  std::vector<fs::path> files;
-  if (fs::is_directory(arg)) {
-    for (const auto& e : fs::directory_iterator(arg))
-      if (e.path().extension() == ".json") files.push_back(e.path());
-    std::sort(files.begin(), files.end());
-    if (files.empty()) throw std::runtime_error(arg + ": no .json track files in this folder");
-  } else {
-    files.emplace_back(arg);
-  }
-  return files;
-}
 
 struct RaceArgs {
   std::string track = "host_sim/tracks/test/test-01-oval.json";
@@ -71,7 +59,7 @@ int fly(const RaceArgs& a, bool print_outputs) {
   std::printf("%s\n", cfn::eval::result_header().c_str());
   std::fflush(stdout);
   std::vector<cfn::eval::RaceResult> results;
-  for (const auto& file : track_files(a.track)) {
+  for (const auto& file : cfn::world::resolve_track_files(a.track)) {
     for (const auto& pilot : a.pilots) {
       cfn::eval::RaceOptions o;
       o.track_file = file;

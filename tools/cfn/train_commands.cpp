@@ -18,6 +18,7 @@
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/learn/trainer.hpp"
 #include "shared/nn/network_spec.hpp"
+#include "host_sim/world/track.hpp"
 #include "tools/cfn/registry.hpp"
 
 namespace {
@@ -32,20 +33,6 @@ std::vector<std::string> split_list(const std::string& s) {
   while (std::getline(in, item, ','))
     if (!item.empty()) out.push_back(item);
   return out;
-}
-
-std::vector<fs::path> track_files(const std::string& arg) {
-  std::vector<fs::path> files;
-  if (fs::is_directory(arg)) {
-    for (const auto& e : fs::directory_iterator(arg))
-      if (e.path().extension() == ".json") files.push_back(e.path());
-    std::sort(files.begin(), files.end());
-    if (files.empty()) throw std::runtime_error(arg + ": no .json track files in this folder");
-  } else {
-    if (!fs::exists(arg)) throw std::runtime_error("--tracks " + arg + ": no such file or folder");
-    files.emplace_back(arg);
-  }
-  return files;
 }
 
 struct DatasetArgs {
@@ -70,7 +57,7 @@ void run_dataset(const DatasetArgs& a) {
   if (pilots.empty()) throw std::runtime_error("--pilot: no pilot given");
   if (conditions.empty()) throw std::runtime_error("--conditions: no condition given");
   fs::create_directories(a.log_dir);
-  for (const auto& track : track_files(a.tracks))
+  for (const auto& track : cfn::world::resolve_track_files(a.tracks))
     for (const auto& pilot : pilots)
       for (const auto& condition : conditions) {
         bridge::InProcessLink link;

@@ -93,3 +93,28 @@ TEST(TrackDesign, EveryTrackMeetsTheConstraints) {
 }
 
 }  // namespace
+
+TEST(TrackFiles, AFolderResolvesToItsSortedTracksAndAFileToItself) {
+  const fs::path test_dir = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/test";
+  const auto all = cfn::world::resolve_track_files(test_dir);
+  ASSERT_EQ(all.size(), 7u);
+  EXPECT_EQ(all.front().filename(), "test-01-oval.json");
+  EXPECT_TRUE(std::is_sorted(all.begin(), all.end()));
+  const auto one = cfn::world::resolve_track_files(test_dir / "test-03-hairpin.json");
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one.front().filename(), "test-03-hairpin.json");
+}
+
+TEST(TrackFiles, AMissingPathOrAnEmptyFolderIsAnErrorNamingIt) {
+  const fs::path missing = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/no-such-track.json";
+  try {
+    cfn::world::resolve_track_files(missing);
+    FAIL() << "expected TrackError";
+  } catch (const cfn::world::TrackError& e) {
+    EXPECT_NE(std::string(e.what()).find("no-such-track.json"), std::string::npos) << e.what();
+  }
+  const fs::path empty = fs::temp_directory_path() / "cfn-empty-track-folder";
+  fs::create_directories(empty);
+  EXPECT_THROW(cfn::world::resolve_track_files(empty), cfn::world::TrackError);
+  fs::remove_all(empty);
+}
