@@ -94,6 +94,25 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   double speed_sum = 0.0;
   uint64_t on_track_steps = 0, steps = 0;
 
+  // One flight-log row: the state at t_us, the firmware's latest answer, and the referee's
+  // events since the previous row.
+  auto write_row = [&](uint64_t row_time_us) {
+    const physics::RigidState& st = quad.state();
+    FlightLogRow row;
+    row.time_us = row_time_us;
+    row.position_m = st.position_m;
+    row.attitude = st.attitude;
+    row.velocity_world_m_s = st.velocity_world_m_s;
+    row.sticks = answer.sticks;
+    row.motors = answer.motors;
+    row.mode = answer.mode;
+    row.on_track = referee.on_track(st.position_m, quad.crashed());
+    row.event = pending_event;
+    pending_event.clear();
+    log.write(row);
+    samples.push_back({st.position_m, st.velocity_world_m_s.norm(), row.on_track});
+  };
+
   const uint64_t limit_us = static_cast<uint64_t>(opt.time_limit_s * 1e6);
   uint64_t t_us = 0;
   for (; t_us < limit_us && !referee.finished(); t_us += kPhysicsStepUs) {
@@ -147,19 +166,7 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
       pending_waypoints.reset();
       pending_frame = false;
 
-      FlightLogRow row;
-      row.time_us = t_us;
-      row.position_m = s.position_m;
-      row.attitude = s.attitude;
-      row.velocity_world_m_s = s.velocity_world_m_s;
-      row.sticks = answer.sticks;
-      row.motors = answer.motors;
-      row.mode = answer.mode;
-      row.on_track = referee.on_track(s.position_m, quad.crashed());
-      row.event = pending_event;
-      pending_event.clear();
-      log.write(row);
-      samples.push_back({s.position_m, s.velocity_world_m_s.norm(), row.on_track});
+      write_row(t_us);
     }
 
     const Eigen::Vector3d before = quad.state().position_m;
@@ -208,6 +215,8 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
     }
   }
   progress.finish();
+  // The step that ended the race (its last gate) has not been logged yet.
+  if (!pending_event.empty()) write_row(t_us);
 
   const auto sc = referee.score();
   result.gates_passed = sc.passed;

@@ -6,3 +6,8 @@ if(TARGET cfn_eval AND TARGET cfn_learn AND TARGET cfn_export AND TARGET cfn_nn)
                 LIBS cfn_eval cfn_learn cfn_export cfn_nn)
   target_compile_definitions(eval_training_pipeline_test PRIVATE CFN_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
 endif()
+
+# The race runner end to end: determinism, its outputs, the pilots' character.
+if(TARGET cfn_eval)
+  cfn_host_test(eval_race_test SOURCES test_race.cpp LIBS cfn_eval)
+endif()

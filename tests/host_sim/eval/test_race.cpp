@@ -1,0 +1,148 @@
+// The race runner end to end (in-process firmware): determinism, the outputs a race writes,
+// and the character of the two PID pilots.
+#include "host_sim/bridge/in_process_link.hpp"
+#include "host_sim/eval/race.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+using cfn::eval::RaceOptions;
+using cfn::eval::RaceResult;
+
+namespace {
+
+const fs::path kOval = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/test/test-01-oval.json";
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string last_line(const std::string& text) {
+  const auto end = text.find_last_not_of('\n');
+  const auto start = text.rfind('\n', end);
+  return text.substr(start == std::string::npos ? 0 : start + 1, end - (start == std::string::npos ? 0 : start + 1) + 1);
+}
+
+// A small one-lap loop (about 70 m, two gates) that PID1 flies in well under 20 s.
+fs::path write_small_track(const fs::path& dir) {
+  fs::create_directories(dir);
+  const fs::path file = dir / "small-loop.json";
+  std::ofstream(file) << R"({
+    "format": "cfn-track-1", "name": "small-loop", "laps": 1, "corridor_half_width_m": 3.0,
+    "path": [
+      {"pos": [0.0, 0.0, 2.5]},
+      {"pos": [12.0, 0.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
+      {"pos": [22.0, 8.0, 2.5]},
+      {"pos": [12.0, 16.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
+      {"pos": [0.0, 16.0, 2.5]},
+      {"pos": [-10.0, 8.0, 2.5]}
+    ]})";
+  return file;
+}
+
+RaceResult fly(RaceOptions o) {
+  cfn::bridge::InProcessLink link;
+  return cfn::eval::run_race(o, link);
+}
+
+}  // namespace
+
+TEST(Race, SameRaceTwiceGivesByteIdenticalFlightLogs) {
+  const fs::path out = fs::temp_directory_path() / "cfn-race-determinism";
+  fs::remove_all(out);
+  RaceOptions o;
+  o.track_file = kOval;
+  o.pilot = "pid2";
+  o.camera = true;  // rendering runs alongside and must not disturb the flight
+  o.time_limit_s = 4.0;
+  o.time_limit_ends_race = true;
+  o.show_progress = false;
+  o.out_dir = out;
+  o.run_name = "first";
+  const RaceResult a = fly(o);
+  o.run_name = "second";
+  const RaceResult b = fly(o);
+  const std::string log_a = read_file(a.flight_log);
+  ASSERT_GT(log_a.size(), 1000u);
+  EXPECT_EQ(log_a, read_file(b.flight_log));
+  EXPECT_EQ(read_file(a.plot), read_file(b.plot));
+  fs::remove_all(out);
+}
+
+TEST(Race, AFinishedRaceWritesACompleteLogAPlotAndItsScoreRow) {
+  const fs::path dir = fs::temp_directory_path() / "cfn-race-outputs";
+  fs::remove_all(dir);
+  RaceOptions o;
+  o.track_file = write_small_track(dir);
+  o.pilot = "pid1";
+  o.show_progress = false;
+  o.out_dir = dir / "out";
+  const RaceResult r = fly(o);
+
+  EXPECT_TRUE(r.finished);
+  EXPECT_EQ(r.gates_total, 2);
+  EXPECT_EQ(r.gates_passed, 2) << "PID1 passes both gates of an easy loop";
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_GT(r.time_s, 5.0);
+  EXPECT_LT(r.time_s, 30.0);
+
+  const std::string log = read_file(r.flight_log);
+  EXPECT_EQ(log.rfind("time_s,x_m,y_m,z_m,", 0), 0u) << "the CSV starts with its header";
+  EXPECT_EQ(log.find("# incomplete"), std::string::npos) << last_line(log);
+  EXPECT_NE(log.find(",pass:0"), std::string::npos);
+  EXPECT_NE(log.find(",finish"), std::string::npos) << "the last gate of the last lap ends the race";
+  // One row per firmware step (500 Hz) plus the header.
+  const auto rows = static_cast<double>(std::count(log.begin(), log.end(), '\n') - 1);
+  EXPECT_NEAR(rows, r.time_s * 500.0, 2.0);
+
+  const cv::Mat plot = cv::imread(r.plot.string());
+  ASSERT_FALSE(plot.empty()) << r.plot;
+  EXPECT_GT(plot.cols, 200);
+  EXPECT_NE(cfn::eval::result_row(r).find("| small-loop | pid1 | 1.000 | 2/2 |"), std::string::npos)
+      << cfn::eval::result_row(r);
+  fs::remove_all(dir);
+}
+
+TEST(Race, Pid2FliesFarFasterThanPid1) {
+  // The paper's character: the aggressive pilot's mean speed is well above twice the
+  // conservative one's (it may miss gates doing so; that is the point of the CFN).
+  const fs::path dir = fs::temp_directory_path() / "cfn-race-character";
+  fs::remove_all(dir);
+  RaceOptions o;
+  o.track_file = kOval;
+  o.show_progress = false;
+  o.out_dir = dir;
+  o.time_limit_s = 12.0;
+  o.time_limit_ends_race = true;
+  o.pilot = "pid1";
+  const RaceResult slow = fly(o);
+  o.pilot = "pid2";
+  const RaceResult fast = fly(o);
+  EXPECT_GT(fast.mean_speed_m_s, 2.0 * slow.mean_speed_m_s)
+      << "pid1 " << slow.mean_speed_m_s << " m/s, pid2 " << fast.mean_speed_m_s << " m/s";
+  fs::remove_all(dir);
+}
+
+TEST(Race, AnUnknownPilotIsAnErrorNamingIt) {
+  RaceOptions o;
+  o.track_file = kOval;
+  o.pilot = "pid3";
+  o.show_progress = false;
+  o.out_dir = fs::temp_directory_path() / "cfn-race-bad-pilot";
+  try {
+    fly(o);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("pid3"), std::string::npos) << e.what();
+  }
+}
