@@ -103,6 +103,14 @@ LogRecord parse_candump_line(const std::string& line, const std::string& where) 
   }
   std::size_t end = line.size();
   while (end > pos && (line[end - 1] == '\r' || line[end - 1] == ' ')) --end;
+  // python-can's canutils writer appends the direction, " R" (received) or " T" (sent);
+  // candump -l does not. Accept exactly that, nothing else.
+  const std::size_t data_end = line.find(' ', pos);
+  if (data_end != std::string::npos && data_end < end) {
+    const std::string rest = line.substr(data_end + 1, end - data_end - 1);
+    if (rest != "R" && rest != "T") bad(where, "unexpected text after the data", line);
+    end = data_end;
+  }
   const std::string hex = line.substr(pos, end - pos);
   if (hex.size() % 2 != 0) bad(where, "data has an odd number of hex digits", line);
   if (hex.size() / 2 > r.frame.data.size()) bad(where, "more than 64 data bytes", line);

@@ -110,6 +110,7 @@ TEST(CandumpFormat, BadLinesNameTheFileLineAndProblem) {
       {"(0.000001) can0 12345678##1" "000102030405060708", "not a valid CAN FD length"},
       {"(0.000001) can0 123#R", "remote frames"},
       {"(0.000001) can0 123", "missing '#'"},
+      {"(0.000001) can0 123#00 X", "unexpected text after the data"},
   };
   for (const auto& [line, reason] : cases) {
     std::stringstream log;
@@ -125,6 +126,25 @@ TEST(CandumpFormat, BadLinesNameTheFileLineAndProblem) {
       EXPECT_NE(what.find(reason), std::string::npos) << what;
     }
   }
+}
+
+TEST(CandumpFormat, ReadsPythonCanLinesWithTheirDirectionSuffix) {
+  // python-can's canutils writer (can.Logger to a .log file) appends " R" or " T".
+  std::stringstream log;
+  log << "(1700000000.000001) can0 0C00640A##1" "0102030405060708090A0B8C R\n"
+      << "(1700000000.000002) can0 123#DEAD T\n";
+  CandumpReader reader(log, "python-can.log");
+  const auto fd = reader.next();
+  ASSERT_TRUE(fd.has_value());
+  EXPECT_TRUE(fd->frame.fd);
+  EXPECT_EQ(fd->frame.id, 0x0C00640AU);
+  EXPECT_EQ(fd->frame.len, 12);
+  EXPECT_EQ(fd->frame.data[11], 0x8C);
+  const auto classic = reader.next();
+  ASSERT_TRUE(classic.has_value());
+  EXPECT_EQ(classic->frame.len, 2);
+  EXPECT_EQ(classic->frame.data[0], 0xDE);
+  EXPECT_FALSE(reader.next().has_value());
 }
 
 TEST(CandumpInterop, PythonCanLogReaderReadsOurLog) {
