@@ -61,6 +61,7 @@ bench: build
 	@build/host/tests/firmware/core/bench_core_step
 	@build/host/tests/host_sim/physics/bench_physics
 	@build/host/tests/host_sim/render/bench_render
+	@build/host/host_sim/eval/bench_race
 	@build/host/tools/export/bench_nn
 	@build/host/host_sim/learn/bench_learn
 	@tests/transport/netns_run.sh build/host/tools/bench_sil

@@ -5,3 +5,8 @@ target_include_directories(cfn_eval PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(cfn_eval PUBLIC cfn_bridge cfn_world cfn_physics cfn_render cfn_learn
                       Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_options(cfn_eval PRIVATE ${CFN_HOST_WARNINGS})
+
+# bench_race: simulator real-time factors (a benchmark, not a test).
+add_executable(bench_race bench_race.cpp)
+target_link_libraries(bench_race PRIVATE cfn_eval benchmark::benchmark)
+target_compile_definitions(bench_race PRIVATE CFN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
