@@ -1,5 +1,8 @@
 #include "firmware/node/fc_node.hpp"
 
+#include "firmware/weights/cfn_weights.h"
+#include "firmware/weights/perception_weights.h"
+
 namespace cfn::node {
 namespace {
 
@@ -26,7 +29,15 @@ proto::FlightMode flight_mode_of(const fc::Telemetry& t) {
 
 }  // namespace
 
-FcNode::FcNode(const fc::Config& config) : fc_(config) {}
+fc::Config FcNode::with_networks(fc::Config config, CfnPilotState& cfn) {
+  if (config.pilots.cfn.step == nullptr) config.pilots.cfn = cfn_pilot_link(cfn);
+  return config;
+}
+
+FcNode::FcNode(const fc::Config& config)
+    : cfn_pilot_(weights::cfn_net::kModel),
+      perception_(weights::perception::kModel),
+      fc_(with_networks(config, cfn_pilot_)) {}
 
 void FcNode::on_message(const proto::Imu& msg) {
   input_.imu_fresh = true;
@@ -69,6 +80,18 @@ const Answer& FcNode::on_clock(const proto::ClockTick& tick) {
   has_clock_ = true;
   last_tick_ = tick;
   uptime_us_ = tick.time_us;
+
+  if (camera_fresh_ && mode_.waypoint_source == proto::WaypointSource::Perception) {
+    std::int32_t w[spec::kWaypointValues];
+    if (perception_.infer(camera_.pixels.data(), w) == nn::Status::Ok) {
+      for (std::size_t i = 0; i < proto::kWaypointCount; ++i)
+        input_.waypoints.body_m[i] = {fx::Q16::from_raw(w[3 * i]), fx::Q16::from_raw(w[3 * i + 1]),
+                                      fx::Q16::from_raw(w[3 * i + 2])};
+      input_.waypoints_fresh = true;
+    } else {
+      ++perception_errors_;  // the waypoints go stale and the core's waypoint failsafe acts
+    }
+  }
 
   input_.time_us = static_cast<std::uint32_t>(tick.time_us);  // the core's counter wraps safely
   input_.mode = mode_of(mode_);

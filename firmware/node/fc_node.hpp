@@ -13,9 +13,16 @@
 //    kFailsafeClockLost in the status (latched until the next ModeCommand re-arms); the core's
 //    own stale-input failsafe then levels, descends and disarms (firmware/core/fc).
 //  - Mode: ModeCommand{arm, pilot} maps to fc::Mode Pid1 / Pid2 / Cfn; unarmed is Disarmed.
+//    The Cfn slot flies the int8 CFN compiled into firmware/weights (unless the given config
+//    already links another network).
+//  - Waypoints: with WaypointSource::GroundTruth they come from GroundTruthWaypoints; with
+//    WaypointSource::Perception the int8 perception CNN infers them from each new CameraFrame
+//    (and GroundTruthWaypoints are ignored).
 #pragma once
 
 #include "firmware/core/fc/flight_controller.hpp"
+#include "firmware/core/nn/network.hpp"
+#include "firmware/node/network_pilots.hpp"
 #include "shared/protocol/messages.hpp"
 
 #include <cstdint>
@@ -35,6 +42,8 @@ struct Answer {
 class FcNode {
  public:
   explicit FcNode(const fc::Config& config);
+  FcNode(const FcNode&) = delete;             // the Cfn slot points into this node
+  FcNode& operator=(const FcNode&) = delete;
 
   void on_message(const proto::Imu& msg);
   void on_message(const proto::StateEstimate& msg);
@@ -53,6 +62,11 @@ class FcNode {
   bool camera_fresh() const { return camera_fresh_; }
 
  private:
+  static fc::Config with_networks(fc::Config config, CfnPilotState& cfn);
+
+  CfnPilotState cfn_pilot_;       // declared before fc_: fc_'s Cfn slot points at it
+  nn::Perception perception_;
+  std::uint32_t perception_errors_ = 0;
   fc::FlightController fc_;
   fc::Input input_{};
   proto::ModeCommand mode_{};
