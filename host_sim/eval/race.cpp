@@ -64,7 +64,7 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   quad.reset(start, world::heading_yaw_rad(centerline.tangent(0.0)));
 
   std::unique_ptr<render::Camera> camera;
-  if (opt.camera) {
+  if (opt.camera || opt.perception) {
     camera = std::make_unique<render::Camera>(scene_of(track, centerline, gates),
                                               render::CameraParams{},
                                               render::parse_condition(opt.condition), opt.seed);
@@ -143,6 +143,8 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
       req.waypoints_body = pending_waypoints;
       req.camera_frame = pending_frame ? &frame : nullptr;
       req.pilot = pilot;
+      req.waypoint_source =
+          opt.perception ? proto::WaypointSource::Perception : proto::WaypointSource::GroundTruth;
       req.arm = true;
       try {
         answer = link.step(req);

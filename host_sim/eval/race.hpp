@@ -34,6 +34,8 @@ struct RaceOptions {
   std::string pilot = "pid1";         // pid1 | pid2 | cfn
   std::string condition = "grass";    // camera condition (used when the camera runs)
   bool camera = false;                // render the onboard camera at 60 Hz
+  bool perception = false;            // the firmware's perception CNN finds the waypoints in
+                                      // the camera frames (implies camera); else ground truth
   std::filesystem::path out_dir = "out";
   std::string run_name;               // default: <track>-<pilot>
   double time_limit_s = 600.0;        // safety net; the referee ends a race long before

@@ -24,6 +24,7 @@ struct RaceArgs {
   std::string condition = "grass";
   std::string out = "out";
   bool camera = false;
+  bool perception = false;
   uint64_t seed = 1;
   bool sil = false;          // start fc_sil as a child process and fly over the bus
   bool sil_connect = false;  // fly over the bus with an fc_sil that is already running
@@ -66,6 +67,7 @@ int fly(const RaceArgs& a, bool print_outputs) {
       o.pilot = pilot;
       o.condition = a.condition;
       o.camera = a.camera;
+      o.perception = a.perception;
       o.out_dir = a.out;
       o.seed = a.seed;
       Firmware fw = open_firmware(a);
@@ -94,9 +96,11 @@ void register_race(CLI::App& app) {
   auto args = std::make_shared<RaceArgs>();
   auto* race = app.add_subcommand("race", "fly a race: firmware core + simulator, judged by the referee");
   race->add_option("--track", args->track, "track file, or a folder of track files")->capture_default_str();
-  race->add_option("--pilot", args->pilots, "pilot(s): pid1, pid2")->delimiter(',')->capture_default_str();
+  race->add_option("--pilot", args->pilots, "pilot(s): pid1, pid2, cfn")->delimiter(',')->capture_default_str();
   race->add_option("--condition", args->condition, "camera condition (with --camera)")->capture_default_str();
   race->add_flag("--camera", args->camera, "render the onboard camera at 60 Hz during the race");
+  race->add_flag("--perception", args->perception,
+                 "fly on the firmware's perception CNN (camera frames -> waypoints), not ground truth");
   race->add_option("--out", args->out, "folder for flight logs and plots")->capture_default_str();
   race->add_option("--seed", args->seed, "seed for everything random")->capture_default_str();
   race->add_flag("--sil", args->sil, "fly over the CAN bus with fc_sil started as a child process");
