@@ -44,6 +44,20 @@ bool same_shape(const spec::Layer& a, const spec::Layer& b) {
          a.relu == b.relu && a.dropout_after == b.dropout_after;
 }
 
+LayerWeights layer_weights_shape(const spec::Layer& l) {
+  LayerWeights lw;
+  lw.kind = l.op == spec::Op::Conv2d ? LayerKind::Conv2d : LayerKind::Dense;
+  lw.in_h = l.in_h;
+  lw.in_w = l.in_w;
+  lw.in_c = l.in_c;
+  lw.out_c = l.out_c;
+  lw.kernel = l.kernel;
+  lw.stride = l.stride;
+  lw.pad = l.pad;
+  lw.relu = l.relu;
+  return lw;
+}
+
 namespace {
 
 std::string where(const std::string& name, std::size_t i) {
@@ -288,16 +302,7 @@ NetworkWeights BasicModel<S>::weights() const {
   nw.name = name_;
   for (const Stage& st : stages_) {
     const spec::Layer& l = st.shape;
-    LayerWeights lw;
-    lw.kind = l.op == spec::Op::Conv2d ? LayerKind::Conv2d : LayerKind::Dense;
-    lw.in_h = l.in_h;
-    lw.in_w = l.in_w;
-    lw.in_c = l.in_c;
-    lw.out_c = l.out_c;
-    lw.kernel = l.kernel;
-    lw.stride = l.stride;
-    lw.pad = l.pad;
-    lw.relu = l.relu;
+    LayerWeights lw = layer_weights_shape(l);
     // Row o of `weight` is already in OHWI ([ky][kx][c]) or [in] order.
     lw.weights.resize(static_cast<std::size_t>(st.weight.size()));
     for (Eigen::Index o = 0; o < st.weight.rows(); ++o)

@@ -193,6 +193,9 @@ BasicEnd2EndModel<S> make_end2end(const std::array<spec::Layer, T>& trunk,
 // Field-by-field equality of two layer shapes (op, sizes, kernel, stride, pad, relu, dropout).
 bool same_shape(const spec::Layer& a, const spec::Layer& b);
 
+// A LayerWeights with the shape fields of `layer` filled in and no weights yet.
+LayerWeights layer_weights_shape(const spec::Layer& layer);
+
 extern template class BasicModel<float>;
 extern template class BasicModel<double>;
 extern template class BasicEnd2EndModel<float>;

@@ -146,16 +146,7 @@ NetworkWeights read_model_file(const std::filesystem::path& file, const std::vec
     if (computed != stored)
       throw ModelFileError(file, ModelFileProblem::ChecksumMismatch, "FNV-1a-64 of the contents does not match the stored checksum");
     for (const spec::Layer& l : layers) {
-      LayerWeights lw;
-      lw.kind = l.op == spec::Op::Conv2d ? LayerKind::Conv2d : LayerKind::Dense;
-      lw.in_h = l.in_h;
-      lw.in_w = l.in_w;
-      lw.in_c = l.in_c;
-      lw.out_c = l.out_c;
-      lw.kernel = l.kernel;
-      lw.stride = l.stride;
-      lw.pad = l.pad;
-      lw.relu = l.relu;
+      LayerWeights lw = layer_weights_shape(l);
       lw.weights.resize(static_cast<std::size_t>(l.out_c) * l.kernel * l.kernel * l.in_c);
       for (float& v : lw.weights) v = r.f32("weights");
       lw.bias.resize(static_cast<std::size_t>(l.out_c));

@@ -15,24 +15,6 @@ using fx::detail::saturate_i32;
 constexpr std::int64_t p(Q16 a, Q16 b) { return static_cast<std::int64_t>(a.raw()) * b.raw(); }
 constexpr Q16 q16_from_q32(std::int64_t acc) { return Q16::from_raw(saturate_i32(round_shift(acc, 16))); }
 
-// Integer square root of a non-negative 64-bit value, rounded to nearest.
-std::uint64_t isqrt_round(std::uint64_t op) {
-  std::uint64_t res = 0;
-  std::uint64_t bit = std::uint64_t{1} << 62;
-  while (bit > op) bit >>= 2;
-  while (bit != 0) {
-    if (op >= res + bit) {
-      op -= res + bit;
-      res = (res >> 1) + bit;
-    } else {
-      res >>= 1;
-    }
-    bit >>= 2;
-  }
-  if (op > res) ++res;
-  return res;
-}
-
 }  // namespace
 
 Quat multiply(const Quat& a, const Quat& b) {

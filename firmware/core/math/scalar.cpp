@@ -46,10 +46,7 @@ constexpr std::int64_t reduce_pi_q32(std::int64_t a) {
 
 }  // namespace
 
-fx::Q16 sqrt(fx::Q16 x) {
-  if (x.raw() <= 0) return fx::Q16::zero();
-  // sqrt(raw / 2^16) * 2^16 = sqrt(raw * 2^16).
-  std::uint64_t op = static_cast<std::uint64_t>(x.raw()) << 16;
+std::uint64_t isqrt_round(std::uint64_t op) {
   std::uint64_t res = 0;
   std::uint64_t bit = std::uint64_t{1} << 62;
   while (bit > op) bit >>= 2;  // at most 32 steps
@@ -65,6 +62,13 @@ fx::Q16 sqrt(fx::Q16 x) {
   // Round to nearest: remainder op = N - res^2; round up when N > res^2 + res (ties impossible:
   // N - res^2 = res + 0.5 has no integer solution).
   if (op > res) ++res;
+  return res;
+}
+
+fx::Q16 sqrt(fx::Q16 x) {
+  if (x.raw() <= 0) return fx::Q16::zero();
+  // sqrt(raw / 2^16) * 2^16 = sqrt(raw * 2^16).
+  const std::uint64_t res = isqrt_round(static_cast<std::uint64_t>(x.raw()) << 16);
   return fx::Q16::from_raw(saturate_i32(static_cast<std::int64_t>(res)));
 }
 

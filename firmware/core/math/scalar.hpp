@@ -27,6 +27,10 @@ inline constexpr fx::Q16 kTwoPi = fx::Q16::from_raw(411775);
 // Square root; negative input returns 0 (there is no error channel in the core).
 fx::Q16 sqrt(fx::Q16 x);
 
+// Integer square root of a 64-bit value, rounded to nearest (the kernel of sqrt; also used for
+// quaternion norms). Bit by bit, at most 32 iterations.
+std::uint64_t isqrt_round(std::uint64_t op);
+
 struct SinCos {
   fx::Q16 sin;
   fx::Q16 cos;
