@@ -277,4 +277,16 @@ std::optional<CanFrame> UdpMulticastBus::receive(std::chrono::microseconds timeo
   }
 }
 
+bool only_loopback_interfaces(std::string* names) {
+  struct if_nameindex* list = ::if_nameindex();
+  if (list == nullptr) return false;
+  bool ok = true;
+  for (struct if_nameindex* i = list; i->if_index != 0; ++i) {
+    if (names != nullptr) *names += std::string(i->if_name) + " ";
+    ok = ok && std::string(i->if_name) == "lo";
+  }
+  ::if_freenameindex(list);
+  return ok;
+}
+
 }  // namespace cfn::transport

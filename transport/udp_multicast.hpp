@@ -61,4 +61,9 @@ class UdpMulticastBus final : public Bus {
   BusStats stats_;
 };
 
+// Network safety guard for tests and benchmarks of the udp bus: true when the only network
+// interface is loopback, i.e. we run inside the private namespace of tests/transport/netns_run.sh.
+// `names` (optional) receives every interface name, space-separated, for the refusal message.
+bool only_loopback_interfaces(std::string* names = nullptr);
+
 }  // namespace cfn::transport

@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include <net/if.h>
+#include "transport/udp_multicast.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -61,17 +61,8 @@ void fly_to_time_limit(const eval::RaceOptions& o, FcLink& link) {
   }
 }
 
-// NETWORK SAFETY: only loopback may exist (netns_run.sh).
-bool only_loopback() {
-  struct if_nameindex* list = ::if_nameindex();
-  if (list == nullptr) return false;
-  bool ok = true;
-  for (struct if_nameindex* i = list; i->if_index != 0; ++i) ok = ok && std::string(i->if_name) == "lo";
-  ::if_freenameindex(list);
-  return ok;
-}
 #define refuse_outside_private_namespace() \
-  ASSERT_TRUE(only_loopback()) << "not in a private network namespace; run via netns_run.sh"
+  ASSERT_TRUE(cfn::transport::only_loopback_interfaces()) << "not in a private network namespace; run via netns_run.sh"
 
 TEST(SilUdp, FcSilProcessFliesTheInProcessFlightLogAndTheRecordingReplays) {
   refuse_outside_private_namespace();

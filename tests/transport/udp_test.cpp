@@ -25,23 +25,11 @@ using namespace std::chrono_literals;
 
 constexpr const char* kDefaultSpec = "udp://239.74.163.2:43113";
 
-// Only loopback may exist: proof that we are in the private namespace of netns_run.sh.
-bool only_loopback(std::string& interfaces) {
-  struct if_nameindex* list = if_nameindex();
-  bool ok = list != nullptr;
-  for (struct if_nameindex* i = list; ok && i->if_index != 0; ++i) {
-    interfaces += std::string(i->if_name) + " ";
-    ok = std::string(i->if_name) == "lo";
-  }
-  if (list) if_freenameindex(list);
-  return ok;
-}
-
 class UdpMulticast : public ::testing::Test {
  protected:
   void SetUp() override {
     std::string interfaces;
-    if (!only_loopback(interfaces)) {
+    if (!cfn::transport::only_loopback_interfaces(&interfaces)) {  // netns_run.sh proof
       GTEST_FAIL() << "refusing to run: interfaces besides lo exist (" << interfaces
                    << "); run through tests/transport/netns_run.sh";
     }

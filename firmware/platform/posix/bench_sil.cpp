@@ -8,7 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include <net/if.h>
+#include "transport/udp_multicast.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -17,14 +17,6 @@
 
 namespace {
 
-bool only_loopback() {
-  struct if_nameindex* list = ::if_nameindex();
-  if (list == nullptr) return false;
-  bool ok = true;
-  for (struct if_nameindex* i = list; i->if_index != 0; ++i) ok = ok && std::string(i->if_name) == "lo";
-  ::if_freenameindex(list);
-  return ok;
-}
 
 struct Run {
   double sim_s = 0, wall_s = 0;
@@ -60,7 +52,7 @@ int main(int argc, char** argv) {
   app.add_option("--time-limit", time_limit_s, "simulated seconds at most")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
-    if (spec.rfind("udp", 0) == 0 && !only_loopback())
+    if (spec.rfind("udp", 0) == 0 && !cfn::transport::only_loopback_interfaces())
       throw std::runtime_error("refusing the udp bus outside a private network namespace; run via "
                                "tests/transport/netns_run.sh");
     std::filesystem::create_directories(out);
