@@ -1,6 +1,8 @@
 // One race: a track flown by the firmware (through an FcLink) in the Simbody simulator, judged
 // by the referee, in lockstep on simulated time: physics at 1 kHz, firmware at 500 Hz, camera
-// at 60 Hz. Writes the flight log (CSV) and the top-down trajectory plot (PNG).
+// at 60 Hz. Writes the flight log (CSV) and the top-down trajectory plot (PNG). run_race is a
+// thin driver over the steppable Episode (host_sim/eval/episode.hpp) with the flight log, the
+// plot and on_camera_frame as its observers.
 #pragma once
 
 #include "host_sim/bridge/fc_link.hpp"

@@ -1,0 +1,185 @@
+#include "host_sim/eval/episode.hpp"
+
+#include "host_sim/eval/scene.hpp"
+#include "host_sim/render/camera.hpp"
+#include "host_sim/world/gate.hpp"
+#include "host_sim/world/waypoints.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace cfn::eval {
+namespace {
+
+uint64_t camera_frame_time_us(uint64_t k) { return k * 1000000ull / kCameraHz; }
+
+proto::PilotKind pilot_kind(const std::string& name) {
+  if (name == "pid1") return proto::PilotKind::Pid1;
+  if (name == "pid2") return proto::PilotKind::Pid2;
+  if (name == "cfn") return proto::PilotKind::Cfn;
+  throw std::runtime_error("unknown pilot '" + name + "' (expected pid1, pid2 or cfn)");
+}
+
+// The move a -> b crosses the gate's plane forwards near the gate but outside its opening.
+bool crosses_plane_outside_opening(const world::Gate& g, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                   double near_m) {
+  const double da = (a - g.center).dot(g.normal), db = (b - g.center).dot(g.normal);
+  if (!(da < 0.0 && db >= 0.0)) return false;
+  const Eigen::Vector3d p = a + (b - a) * (da / (da - db));
+  const Eigen::Vector3d off = p - g.center;
+  if (off.norm() > near_m) return false;
+  return std::abs(off.dot(g.right)) > 0.5 * g.width_m || std::abs(off.dot(g.up)) > 0.5 * g.height_m;
+}
+
+}  // namespace
+
+const char* leave_reason_name(LeaveReason r) {
+  switch (r) {
+    case LeaveReason::None: return "none";
+    case LeaveReason::Crashed: return "crashed";
+    case LeaveReason::Ground: return "ground";
+    case LeaveReason::Corridor: return "corridor";
+    case LeaveReason::GatePlaneMiss: return "gate-plane-miss";
+    case LeaveReason::GateTimeout: return "gate-timeout";
+  }
+  return "?";
+}
+
+Episode::Episode(bridge::FcLink& link) : link_(link) {}
+Episode::~Episode() = default;
+
+void Episode::reset(const world::Track& track, const RaceOptions& opt) {
+  pilot_ = pilot_kind(opt.pilot);
+  perception_ = opt.perception;
+  referee_.reset();
+  track_ = track;
+  centerline_ = std::make_unique<world::Centerline>(track_.points());
+  referee_ = std::make_unique<world::Referee>(track_, *centerline_);
+  quad_ = std::make_unique<physics::Quadrotor>();
+  quad_->reset(track_.path.front().pos, world::heading_yaw_rad(centerline_->tangent(0.0)));
+  camera_.reset();
+  if (opt.camera || opt.perception) {
+    camera_ = std::make_unique<render::Camera>(scene_of(track_, *centerline_, referee_->gates()),
+                                               render::CameraParams{},
+                                               render::parse_condition(opt.condition), opt.seed);
+  }
+  t_us_ = 0;
+  next_camera_k_ = 0;
+  fc_step_ = 0;
+  answer_ = bridge::FcResponse{};
+  pending_waypoints_.reset();
+  frame_.clear();
+  pending_frame_ = false;
+  last_ = StepEvents{};
+  crashes_ = 0;
+  speed_sum_ = max_speed_ = 0.0;
+  on_track_steps_ = steps_ = 0;
+}
+
+bool Episode::on_track() const { return referee_->on_track(quad_->state().position_m, quad_->crashed()); }
+
+Observation Episode::observation() const {
+  Observation o;
+  o.time_us = t_us_;
+  o.state = &quad_->state();
+  o.crashed = quad_->crashed();
+  o.on_track = on_track();
+  o.last = last_;
+  o.finished = finished();
+  return o;
+}
+
+LeaveReason Episode::leave_reason(const Eigen::Vector3d& before, const Eigen::Vector3d& after, int next_gate,
+                                  const StepEvents& ev) const {
+  if (ev.referee.kind == world::Referee::Event::GateMissed) return LeaveReason::GateTimeout;
+  if (ev.referee.kind == world::Referee::Event::Finished && !ev.referee.passed) return LeaveReason::GateTimeout;
+  if (quad_->crashed()) return LeaveReason::Crashed;
+  if (after.z() <= 0.0) return LeaveReason::Ground;
+  if (!referee_->on_track(after, false)) return LeaveReason::Corridor;
+  const bool passed = ev.referee.kind == world::Referee::Event::GatePassed ||
+                      (ev.referee.kind == world::Referee::Event::Finished && ev.referee.passed);
+  if (!passed && next_gate >= 0) {
+    const world::Gate& g = referee_->gates()[static_cast<size_t>(next_gate)];
+    const double near_m = track_.corridor_half_width_m + std::max(g.width_m, g.height_m);
+    if (crosses_plane_outside_opening(g, before, after, near_m)) return LeaveReason::GatePlaneMiss;
+  }
+  return LeaveReason::None;
+}
+
+const StepEvents& Episode::step() {
+  last_ = StepEvents{};
+  const physics::RigidState& s = quad_->state();
+
+  // Camera rate: ground-truth waypoints (and the frame, when the camera runs).
+  if (t_us_ >= camera_frame_time_us(next_camera_k_)) {
+    ++next_camera_k_;
+    pending_waypoints_ =
+        world::ground_truth_waypoints(*centerline_, referee_->progress_s(), s.position_m, s.attitude);
+    if (camera_) {
+      const cv::Mat gray = camera_->render_gray(s.position_m, s.attitude, t_us_ * 1e-6);
+      frame_.assign(gray.datastart, gray.dataend);
+      pending_frame_ = true;
+    }
+  }
+
+  // Firmware rate: one lockstep exchange.
+  if (t_us_ % kFirmwareStepUs == 0) {
+    const physics::ImuReading imu = quad_->imu();
+    bridge::FcRequest req;
+    req.time_us = t_us_;
+    req.step = fc_step_++;
+    req.gyro_body_rad_s = imu.gyro_rad_s;
+    req.accel_body_m_s2 = imu.accel_m_s2;
+    req.attitude = s.attitude;
+    req.velocity_body_m_s = s.attitude.conjugate() * s.velocity_world_m_s;
+    req.waypoints_body = pending_waypoints_;
+    req.camera_frame = pending_frame_ ? &frame_ : nullptr;
+    req.pilot = pilot_;
+    req.waypoint_source = perception_ ? proto::WaypointSource::Perception : proto::WaypointSource::GroundTruth;
+    req.arm = true;
+    answer_ = link_.step(req);
+    for (EpisodeObserver* o : observers_) o->on_exchange(*this, req, answer_);
+    pending_waypoints_.reset();
+    pending_frame_ = false;
+  }
+
+  const int next_gate = referee_->finished() ? -1 : referee_->next_gate();
+  const Eigen::Vector3d before = quad_->state().position_m;
+  const bool was_crashed = quad_->crashed();
+  quad_->step(answer_.motors, kPhysicsStepUs * 1e-6);
+  const Eigen::Vector3d after = quad_->state().position_m;
+  if (!quad_->crashed()) {
+    for (const auto& g : referee_->gates()) {
+      if (world::segment_hits_gate_frame(g, before, after, quad_->params().body_radius_m)) {
+        quad_->crash();
+        break;
+      }
+    }
+  }
+  if (quad_->crashed() && !was_crashed) {
+    ++crashes_;
+    last_.crashed_now = true;
+    last_.crash_position = after;
+  }
+
+  const double t_s = (t_us_ + kPhysicsStepUs) * 1e-6;
+  last_.referee = referee_->step(t_s, before, after);
+  last_.left_track = leave_reason(before, after, next_gate, last_);
+  if (last_.referee.kind == world::Referee::Event::GateMissed) {
+    quad_->reset(last_.referee.reset_position, last_.referee.reset_yaw_rad);
+  }
+
+  const double speed = quad_->state().velocity_world_m_s.norm();
+  speed_sum_ += speed;
+  max_speed_ = std::max(max_speed_, speed);
+  on_track_steps_ += on_track() ? 1 : 0;
+  ++steps_;
+  t_us_ += kPhysicsStepUs;
+  for (EpisodeObserver* o : observers_) o->on_step(*this, last_);
+  return last_;
+}
+
+}  // namespace cfn::eval
