@@ -92,6 +92,19 @@ Observation Episode::observation() const {
   return o;
 }
 
+void Episode::put_back_on_track() {
+  const double length = centerline_->length();
+  double s = std::fmod(referee_->progress_s(), length);
+  if (s < 0) s += length;
+  if (!referee_->finished()) {
+    const double gate_s = referee_->gates()[static_cast<size_t>(referee_->next_gate())].s;
+    double ahead = std::fmod(gate_s - s, length);  // how far the gate still is, along the track
+    if (ahead < 0) ahead += length;
+    if (ahead < kPutBackBeforeGate_m || ahead > length - kPutBackBeforeGate_m) s = gate_s - kPutBackBeforeGate_m;
+  }
+  quad_->reset(centerline_->position(s), world::heading_yaw_rad(centerline_->tangent(s)));
+}
+
 LeaveReason Episode::leave_reason(const Eigen::Vector3d& before, const Eigen::Vector3d& after, int next_gate,
                                   const StepEvents& ev) const {
   if (ev.referee.kind == world::Referee::Event::GateMissed) return LeaveReason::GateTimeout;

@@ -94,6 +94,13 @@ class Episode {
   const StepEvents& step();
   Observation observation() const;
 
+  // After leaving the track (a learner's choice; races never call it): the vehicle at rest on
+  // the centerline at the referee's progress, but at least kPutBackBeforeGate_m before the
+  // expected gate, heading along the track. The referee and the clock carry on (its 10 s gate
+  // timeout still applies, so an episode always advances).
+  static constexpr double kPutBackBeforeGate_m = 3.0;
+  void put_back_on_track();
+
   uint64_t time_us() const { return t_us_; }
   bool finished() const { return referee_->finished(); }
   const world::Track& track() const { return track_; }

@@ -220,14 +220,20 @@ typename BasicModel<S>::Matrix BasicModel<S>::stage_forward(Stage& st, const Mat
   if (l.relu) y = y.cwiseMax(S(0));
   if (training) st.output_cache = y;
   if (training && l.dropout_after) {
-    // Inverted dropout, p = 0.5: one random bit per activation, kept values doubled.
     st.dropout_mask.resize(y.rows(), y.cols());
     S* m = st.dropout_mask.data();
     const Eigen::Index total = st.dropout_mask.size();
-    for (Eigen::Index i = 0; i < total; i += 64) {
-      uint64_t bits = dropout_rng_.next();
-      const Eigen::Index end = std::min<Eigen::Index>(total, i + 64);
-      for (Eigen::Index j = i; j < end; ++j, bits >>= 1) m[j] = (bits & 1U) ? S(2) : S(0);
+    if (dropout_rate_ == 0.5) {
+      // Inverted dropout, p = 0.5: one random bit per activation, kept values doubled.
+      for (Eigen::Index i = 0; i < total; i += 64) {
+        uint64_t bits = dropout_rng_.next();
+        const Eigen::Index end = std::min<Eigen::Index>(total, i + 64);
+        for (Eigen::Index j = i; j < end; ++j, bits >>= 1) m[j] = (bits & 1U) ? S(2) : S(0);
+      }
+    } else {
+      // Any other rate p: one uniform per activation, kept values scaled by 1 / (1 - p).
+      const S keep_scale = S(1.0 / (1.0 - dropout_rate_));
+      for (Eigen::Index j = 0; j < total; ++j) m[j] = dropout_rng_.uniform() < dropout_rate_ ? S(0) : keep_scale;
     }
     y = y.cwiseProduct(st.dropout_mask);
   } else if (training) {
@@ -275,6 +281,12 @@ typename BasicModel<S>::Matrix BasicModel<S>::stage_backward(Stage& st, Matrix g
   st.bias_grad.col(0) += grad.rowwise().sum();
   if (!need_input_grad) return Matrix();
   return st.weight.transpose() * grad;
+}
+
+template <typename S>
+void BasicModel<S>::set_dropout_rate(double p) {
+  if (!(p >= 0.0 && p < 1.0)) throw std::invalid_argument("dropout rate must be in [0, 1)");
+  dropout_rate_ = p;
 }
 
 template <typename S>

@@ -95,6 +95,10 @@ class BasicModel {
   // flags are taken from it, so the model can be trained further.
   static BasicModel from_weights(const NetworkWeights& weights, const std::vector<spec::Layer>& spec);
 
+  // The dropout rate p of the layers with dropout_after, in [0, 1) (std::invalid_argument
+  // otherwise); default 0.5, the spec's. p = 0 keeps every activation.
+  void set_dropout_rate(double p);
+  double dropout_rate() const { return dropout_rate_; }
   // Reseeds the dropout mask generator (training reproducible regardless of history).
   void set_dropout_seed(uint64_t seed) { dropout_rng_ = Rng(seed); }
 
@@ -126,6 +130,7 @@ class BasicModel {
   std::vector<spec::Layer> spec_;
   std::vector<Stage> stages_;
   Rng dropout_rng_{0};
+  double dropout_rate_ = 0.5;
   bool have_training_forward_ = false;
 };
 
