@@ -105,18 +105,18 @@ void Episode::put_back_on_track() {
   quad_->reset(centerline_->position(s), world::heading_yaw_rad(centerline_->tangent(s)));
 }
 
-LeaveReason Episode::leave_reason(const Eigen::Vector3d& before, const Eigen::Vector3d& after, int next_gate,
-                                  const StepEvents& ev) const {
-  if (ev.referee.kind == world::Referee::Event::GateMissed) return LeaveReason::GateTimeout;
-  if (ev.referee.kind == world::Referee::Event::Finished && !ev.referee.passed) return LeaveReason::GateTimeout;
-  if (quad_->crashed()) return LeaveReason::Crashed;
+LeaveReason classify_leave(const world::Referee& referee, double corridor_half_width_m,
+                           const Eigen::Vector3d& before, const Eigen::Vector3d& after, bool crashed,
+                           int next_gate, const world::Referee::Event& ev) {
+  using E = world::Referee::Event;
+  if (ev.kind == E::GateMissed || (ev.kind == E::Finished && !ev.passed)) return LeaveReason::GateTimeout;
+  if (crashed) return LeaveReason::Crashed;
   if (after.z() <= 0.0) return LeaveReason::Ground;
-  if (!referee_->on_track(after, false)) return LeaveReason::Corridor;
-  const bool passed = ev.referee.kind == world::Referee::Event::GatePassed ||
-                      (ev.referee.kind == world::Referee::Event::Finished && ev.referee.passed);
+  if (!referee.on_track(after, false)) return LeaveReason::Corridor;
+  const bool passed = ev.kind == E::GatePassed || (ev.kind == E::Finished && ev.passed);
   if (!passed && next_gate >= 0) {
-    const world::Gate& g = referee_->gates()[static_cast<size_t>(next_gate)];
-    const double near_m = track_.corridor_half_width_m + std::max(g.width_m, g.height_m);
+    const world::Gate& g = referee.gates()[static_cast<size_t>(next_gate)];
+    const double near_m = corridor_half_width_m + std::max(g.width_m, g.height_m);
     if (crosses_plane_outside_opening(g, before, after, near_m)) return LeaveReason::GatePlaneMiss;
   }
   return LeaveReason::None;
@@ -180,7 +180,8 @@ const StepEvents& Episode::step() {
 
   const double t_s = (t_us_ + kPhysicsStepUs) * 1e-6;
   last_.referee = referee_->step(t_s, before, after);
-  last_.left_track = leave_reason(before, after, next_gate, last_);
+  last_.left_track = classify_leave(*referee_, track_.corridor_half_width_m, before, after, quad_->crashed(),
+                                    next_gate, last_.referee);
   if (last_.referee.kind == world::Referee::Event::GateMissed) {
     quad_->reset(last_.referee.reset_position, last_.referee.reset_yaw_rad);
   }

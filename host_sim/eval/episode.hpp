@@ -47,6 +47,14 @@ inline constexpr uint64_t kCameraHz = 60;
 enum class LeaveReason : uint8_t { None, Crashed, Ground, Corridor, GatePlaneMiss, GateTimeout };
 const char* leave_reason_name(LeaveReason r);
 
+// How the move before -> after of one physics step left the track, if it did (the rules in the
+// header comment, in this order of precedence: gate timeout, crashed, ground, corridor, gate
+// plane). next_gate: the gate the referee expected before the step (-1 once finished);
+// event: the referee's event of the step; crashed: the vehicle's crash flag after it.
+LeaveReason classify_leave(const world::Referee& referee, double corridor_half_width_m,
+                           const Eigen::Vector3d& before, const Eigen::Vector3d& after, bool crashed,
+                           int next_gate, const world::Referee::Event& event);
+
 // What one physics step did.
 struct StepEvents {
   bool crashed_now = false;                   // the vehicle crashed during this step
@@ -117,9 +125,6 @@ class Episode {
   double on_track_fraction() const { return steps_ ? double(on_track_steps_) / double(steps_) : 0.0; }
 
  private:
-  LeaveReason leave_reason(const Eigen::Vector3d& before, const Eigen::Vector3d& after, int next_gate,
-                           const StepEvents& ev) const;
-
   bridge::FcLink& link_;
   std::vector<EpisodeObserver*> observers_;
   world::Track track_;

@@ -11,3 +11,9 @@ endif()
 if(TARGET cfn_eval)
   cfn_host_test(eval_race_test SOURCES test_race.cpp LIBS cfn_eval)
 endif()
+
+# The episode's leave-the-track rules; the online CFN learner (determinism, loss, int8 flight).
+if(TARGET cfn_eval AND TARGET cfn_export)
+  cfn_host_test(eval_episode_test SOURCES test_episode.cpp LIBS cfn_eval)
+  cfn_host_test(eval_cfn_learner_test SOURCES test_cfn_learner.cpp LIBS cfn_eval cfn_export cfn_nn)
+endif()
