@@ -67,15 +67,20 @@ bench: build
 	@tests/transport/netns_run.sh build/host/tools/bench_sil
 
 # The training pipeline (docs/training.md): fly the training tracks with the PID pilots and the
-# camera, record datasets, train the CFN and the perception network, quantize and export them.
+# camera, record datasets, train the perception network, learn the CFN online (Algorithm 1),
+# quantize and export them.
 DATA ?= data
+# The CFN is learned online (cfn learn, docs/training.md "Online learning"); its calibration
+# inputs come from its database D and replace those of the recorded dataset.
+LEARN_DROPOUT ?= 0.5
 train: build
 	@mkdir -p $(DATA)
 	@build/host/tools/cfn dataset --tracks host_sim/tracks/train --pilot pid1,pid2 \
 	  --conditions grass,mud,snow,fog,rain,sunrise,night --frame-stride 2 --filter-on-track 1 \
 	  --out $(DATA)/perception.ds --cfn-out $(DATA)/cfn.ds \
 	  --calib-out $(DATA)/perception.frames --cfn-calib-out $(DATA)/cfn_calib.txt
-	@build/host/tools/cfn train --net cfn --data $(DATA)/cfn.ds --out $(DATA)/cfn.cfnm --epochs 100 --batch 64 --lr 2e-3
+	@build/host/tools/cfn learn --tracks host_sim/tracks/train --dropout $(LEARN_DROPOUT) \
+	  --out $(DATA)/cfn.cfnm --calib-out $(DATA)/cfn_calib.txt --checkpoint-dir $(DATA)/cfn-checkpoints --checkpoint-every 7
 	@build/host/tools/cfn train --net perception --data $(DATA)/perception.ds --out $(DATA)/perception.cfnm --epochs 30
 	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights
 	@build/host/tools/cfn export --net perception --model $(DATA)/perception.cfnm --calib $(DATA)/perception.frames --out $(DATA)/weights
