@@ -15,6 +15,7 @@
 #include "tools/export/exporter.hpp"
 #include "tools/export/int8_reference.hpp"
 #include "tools/export/random_model.hpp"
+#include "tests/tools/export/committed_weights.hpp"
 
 namespace {
 
@@ -116,14 +117,11 @@ TEST(BitExactDense, RandomSizesAndSaturatingValuesMatchReference) {
   }
 }
 
-QuantizedNetwork committed_seed_network(NetId id) {
-  return quantize_for_firmware(id, random_model(id, kCommittedSeed),
-                               random_calibration(id, kCommittedSeed, kDefaultCalibrationCount));
-}
+QuantizedNetwork committed_network(NetId id) { return cfn::exporter::committed::network(id); }
 
-TEST(CommittedWeights, AreTheSeedOneExportAndHashTheirArrays) {
-  EXPECT_EQ(model_hash(committed_seed_network(NetId::Perception)), cfn::weights::perception::kModelHash);
-  EXPECT_EQ(model_hash(committed_seed_network(NetId::Cfn)), cfn::weights::cfn_net::kModelHash);
+TEST(CommittedWeights, AreTheirRecordedExportsAndHashTheirArrays) {
+  EXPECT_EQ(model_hash(committed_network(NetId::Perception)), cfn::weights::perception::kModelHash);
+  EXPECT_EQ(model_hash(committed_network(NetId::Cfn)), cfn::weights::cfn_net::kModelHash);
   // The firmware recomputes the same hash from the linked arrays (a hand edit would show).
   EXPECT_EQ(nn::compute_model_hash(cfn::spec::perception::kLayers, cfn::weights::perception::kModel),
             cfn::weights::perception::kModelHash);
@@ -133,7 +131,7 @@ TEST(CommittedWeights, AreTheSeedOneExportAndHashTheirArrays) {
 }
 
 TEST(PerceptionInfer, MatchesReferenceOnSyntheticAndNoiseFrames) {
-  const QuantizedNetwork ref = committed_seed_network(NetId::Perception);
+  const QuantizedNetwork ref = committed_network(NetId::Perception);
   auto perception = std::make_unique<nn::Perception>(cfn::weights::perception::kModel);
   auto frames = synthetic_frames(77, 12);
   SeededRandom rng(78);
@@ -158,7 +156,7 @@ TEST(PerceptionInfer, MatchesReferenceOnSyntheticAndNoiseFrames) {
 }
 
 TEST(CfnInfer, MatchesReferenceIncludingOutOfRangeInputs) {
-  const QuantizedNetwork ref = committed_seed_network(NetId::Cfn);
+  const QuantizedNetwork ref = committed_network(NetId::Cfn);
   nn::CfnNet cfn_net(cfn::weights::cfn_net::kModel);
   SeededRandom rng(79);
   for (int t = 0; t < 200; ++t) {

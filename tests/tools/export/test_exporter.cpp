@@ -15,6 +15,7 @@
 #include "tools/export/exporter.hpp"
 #include "tools/export/golden.hpp"
 #include "tools/export/random_model.hpp"
+#include "tests/tools/export/committed_weights.hpp"
 
 namespace {
 
@@ -47,9 +48,10 @@ class ScratchDir : public ::testing::Test {
   fs::path dir_;
 };
 
-TEST(ExportedFiles, CommittedWeightsAreExactlyTheSeedOneExport) {
+TEST(ExportedFiles, CommittedWeightsAreExactlyTheirRecordedExports) {
+  // Perception: the seed-1 random export; CFN: the export of the learned model file.
   for (NetId id : {NetId::Perception, NetId::Cfn}) {
-    const GeneratedFiles f = seed_one(id);
+    const GeneratedFiles f = cfn::exporter::committed::files(id);
     const fs::path dir = fs::path(CFN_SOURCE_DIR) / "firmware" / "weights";
     EXPECT_TRUE(read(dir / f.header_name) == f.header) << f.header_name << " differs: re-run cfn export";
     EXPECT_TRUE(read(dir / f.source_name) == f.source) << f.source_name << " differs: re-run cfn export";

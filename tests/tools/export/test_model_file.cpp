@@ -36,7 +36,9 @@ TEST_F(ModelFile, ExportFromFileEqualsTheInMemoryWeights) {
   cfn::learn::write_model_file(random_model(NetId::Cfn, 1), cfn_layers(), file);
   const auto loaded = load_model_weights(NetId::Cfn, file.string());
   const auto q = quantize_for_firmware(NetId::Cfn, loaded, random_calibration(NetId::Cfn, 1, kDefaultCalibrationCount));
-  EXPECT_EQ(model_hash(q), cfn::weights::cfn_net::kModelHash);  // committed = seed 1 in memory
+  const auto in_memory = quantize_for_firmware(NetId::Cfn, random_model(NetId::Cfn, 1),
+                                               random_calibration(NetId::Cfn, 1, kDefaultCalibrationCount));
+  EXPECT_EQ(model_hash(q), model_hash(in_memory));
 }
 
 TEST_F(ModelFile, PerceptionFileAsCfnAndCorruptFileAreErrorsNamingTheFile) {
