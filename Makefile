@@ -72,7 +72,7 @@ bench: build
 DATA ?= data
 # The CFN is learned online (cfn learn, docs/training.md "Online learning"); its calibration
 # inputs come from its database D and replace those of the recorded dataset.
-LEARN_DROPOUT ?= 0.5
+LEARN_DROPOUT ?= 0.1
 train: build
 	@mkdir -p $(DATA)
 	@build/host/tools/cfn dataset --tracks host_sim/tracks/train --pilot pid1,pid2 \

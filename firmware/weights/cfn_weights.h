@@ -3,13 +3,13 @@
 // Trained model firmware/weights/models/cfn.cfnm, calibrated on 256 inputs from firmware/weights/models/cfn_calib.txt.
 //
 // Float scales, for reference only (the firmware uses the integers in the .cpp):
-//   input:    scale 0.0896929573, zero point -21
-//   layer 0: output scale 0.0263202667, zero point -128
-//   layer 1: output scale 0.0189835418, zero point -128
-//   layer 2: output scale 0.0166573711, zero point -128
-//   layer 3: output scale 0.00552834109, zero point -39
-//   Q16.16 -> input int8: multiplier 1496413231 shift -12 (= 1 / (65536 * 0.0896929573))
-//   output int8 -> Q16.16: multiplier 1519618827 shift 9 (= 0.00552834109 * 65536)
+//   input:    scale 0.0972851323, zero point -9
+//   layer 0: output scale 0.0280561485, zero point -128
+//   layer 1: output scale 0.027933476, zero point -128
+//   layer 2: output scale 0.0154809596, zero point -128
+//   layer 3: output scale 0.00726731198, zero point -1
+//   Q16.16 -> input int8: multiplier 1379632476 shift -12 (= 1 / (65536 * 0.0972851323))
+//   output int8 -> Q16.16: multiplier 1997623505 shift 9 (= 0.00726731198 * 65536)
 #pragma once
 
 #include <array>
@@ -24,7 +24,7 @@ namespace cfn::weights::cfn_net {
 constexpr uint32_t kFormatVersion = 1;
 static_assert(kFormatVersion == cfn::nn::kWeightsFormatVersion,
               "firmware/weights/cfn_weights.h has another format version than firmware/core/nn: re-run cfn export");
-constexpr uint64_t kModelHash = 0xB47164DD6A0ECFA3ULL;  // FNV-1a 64, docs/nn-int8.md
+constexpr uint64_t kModelHash = 0x5BD9988A9AAB278CULL;  // FNV-1a 64, docs/nn-int8.md
 constexpr std::size_t kLayerCount = 4;
 
 constexpr std::array<cfn::nn::LayerShape, kLayerCount> kShapes{{

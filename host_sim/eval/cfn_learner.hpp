@@ -74,7 +74,7 @@ struct LearnOptions {
   WaypointInput waypoints = kDefaultLearnWaypoints;
   float lr = 1e-3f;
   int batch = 64;
-  double dropout = 0.5;                       // on the spec's dropout_after layer (layer 2)
+  double dropout = 0.1;  // on the spec's dropout_after layer (layer 2); 0.1 measured best (docs/training.md)
   // Weighted L1 per stick (T, A, E, R): T spans [0, 1], the others [-1, 1]; weight 2 on T
   // gives each stick's full range the same say.
   std::array<float, 4> loss_weights{2.0f, 1.0f, 1.0f, 1.0f};

@@ -83,11 +83,7 @@ TEST(Int8VsFloat, CfnSticksAgreeWithinOnePercentRmsOfRange) {
   });
   EXPECT_GT(a.range, 1.0);
   EXPECT_LE(a.rms, kRmsBoundOfRange * a.range) << "rms " << a.rms << " range " << a.range;
-  // Measured 6.5 % for the learned CFN: its one input scale spans the velocities (about 20 m/s)
-  // and so quantizes roll and pitch in 5 degree steps. Per-input scales (issue 9) bring it back
-  // under kMaxBoundOfRange; until then this is the learned network's bound.
-  constexpr double kLearnedCfnMaxBoundOfRange = 0.08;
-  EXPECT_LE(a.max, kLearnedCfnMaxBoundOfRange * a.range) << "max " << a.max << " range " << a.range;
+  EXPECT_LE(a.max, kMaxBoundOfRange * a.range) << "max " << a.max << " range " << a.range;
 }
 
 // The same bound for what the quantizer produces now (the committed weights above only change
