@@ -4,12 +4,32 @@
 // (He-uniform weights from seed 1, calibrated on 64 random CFN inputs from the same seed).
 //
 // Float scales, for reference only (the firmware uses the integers in the .cpp):
-//   input:    scale 0.0743163333, zero point -74
+//   input:    scale 1, zero point 0
 //   layer 0: output scale 0.128601044, zero point -128
 //   layer 1: output scale 0.0960840263, zero point -128
 //   layer 2: output scale 0.072764939, zero point -128
 //   layer 3: output scale 0.104752462, zero point 18
-//   Q16.16 -> input int8: multiplier 1806032698 shift -12 (= 1 / (65536 * 0.0743163333))
+//   per-input scales (folded into layer 0; kInputQuantization holds the Q16.16 -> int8 conversions):
+//     input 0: scale 0.0563885857, zero point -128
+//     input 1: scale 0.0309229972, zero point -1
+//     input 2: scale 0.0303146344, zero point -2
+//     input 3: scale 0.0586483974, zero point -128
+//     input 4: scale 0.0309185776, zero point -1
+//     input 5: scale 0.0304443696, zero point 2
+//     input 6: scale 0.0582596835, zero point -128
+//     input 7: scale 0.0307916931, zero point 1
+//     input 8: scale 0.0304083385, zero point 0
+//     input 9: scale 0.0583205279, zero point -128
+//     input 10: scale 0.0312552602, zero point 0
+//     input 11: scale 0.0286890273, zero point -1
+//     input 12: scale 0.058419467, zero point -128
+//     input 13: scale 0.0309409684, zero point -1
+//     input 14: scale 0.0295377516, zero point 6
+//     input 15: scale 0.00469316992, zero point -1
+//     input 16: scale 0.00442735307, zero point -4
+//     input 17: scale 0.0465686574, zero point -128
+//     input 18: scale 0.0230794271, zero point 2
+//     input 19: scale 0.0225811528, zero point -1
 //   output int8 -> Q16.16: multiplier 1799633595 shift 13 (= 0.104752462 * 65536)
 #pragma once
 
@@ -22,10 +42,10 @@
 
 namespace cfn::weights::cfn_net {
 
-constexpr uint32_t kFormatVersion = 1;
+constexpr uint32_t kFormatVersion = 2;
 static_assert(kFormatVersion == cfn::nn::kWeightsFormatVersion,
               "firmware/weights/cfn_weights.h has another format version than firmware/core/nn: re-run cfn export");
-constexpr uint64_t kModelHash = 0xCAF7D51B3C7989C8ULL;  // FNV-1a 64, docs/nn-int8.md
+constexpr uint64_t kModelHash = 0xD3642D81D54E21F8ULL;  // FNV-1a 64, docs/nn-int8.md
 constexpr std::size_t kLayerCount = 4;
 
 constexpr std::array<cfn::nn::LayerShape, kLayerCount> kShapes{{

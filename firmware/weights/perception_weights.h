@@ -27,7 +27,7 @@
 
 namespace cfn::weights::perception {
 
-constexpr uint32_t kFormatVersion = 1;
+constexpr uint32_t kFormatVersion = 2;
 static_assert(kFormatVersion == cfn::nn::kWeightsFormatVersion,
               "firmware/weights/perception_weights.h has another format version than firmware/core/nn: re-run cfn export");
 constexpr uint64_t kModelHash = 0xAB2E9388436685D1ULL;  // FNV-1a 64, docs/nn-int8.md

@@ -1,5 +1,6 @@
 // `cfn nn budget`, `cfn nn golden`, `cfn nn compare` and `cfn export`: the int8 inference
 // path from the command line (docs/nn-int8.md).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -107,6 +108,77 @@ void run_compare(const std::string& net_name, long long seed, int count) {
               "(%.2f %% of range), max %.5f\n", net_name.c_str(), seed, count, lo, hi, rms, 100 * rms / (hi - lo), worst);
 }
 
+// Per-input quantization error of the CFN inputs: the single tensor scale (format 1) against
+// one scale per input (format 2), on `validation` (default: the calibration inputs). With a
+// model, also the float output error caused by the input quantization alone, and the whole
+// int8 network against float.
+void run_input_error(const std::string& calib_path, const std::string& validation_path, const std::string& model_path) {
+  using namespace exporter;
+  const auto calib = load_calibration(NetId::Cfn, calib_path);
+  const auto validation = validation_path.empty() ? calib : load_calibration(NetId::Cfn, validation_path);
+  const std::size_t n_in = static_cast<std::size_t>(spec::cfn_net::kInputs);
+  double lo = 0, hi = 0;
+  std::vector<double> in_lo(n_in, 0.0), in_hi(n_in, 0.0);
+  for (const auto& x : calib)
+    for (std::size_t j = 0; j < n_in; ++j) {
+      lo = std::min(lo, double{x[j]}), hi = std::max(hi, double{x[j]});
+      in_lo[j] = std::min(in_lo[j], double{x[j]}), in_hi[j] = std::max(in_hi[j], double{x[j]});
+    }
+  const TensorQuantization one = activation_quantization(lo, hi);
+  std::vector<TensorQuantization> per(n_in);
+  for (std::size_t j = 0; j < n_in; ++j) per[j] = activation_quantization(in_lo[j], in_hi[j]);
+  auto round_trip = [](double v, const TensorQuantization& t) {
+    const double q = std::clamp(std::round(v / t.scale) + t.zero_point, -128.0, 127.0);
+    return t.scale * (q - t.zero_point);
+  };
+  const char* names[] = {"wp1.x", "wp1.y", "wp1.z", "wp2.x", "wp2.y", "wp2.z", "wp3.x", "wp3.y", "wp3.z", "wp4.x",
+                         "wp4.y", "wp4.z", "wp5.x", "wp5.y", "wp5.z", "roll",  "pitch", "vx",    "vy",    "vz"};
+  std::printf("CFN input quantization, calibration %s (%zu inputs), validation %zu inputs\n", calib_path.c_str(),
+              calib.size(), validation.size());
+  std::printf("| input | one scale: step | RMS | max | per input: step | RMS | max |\n|---|---|---|---|---|---|---|\n");
+  for (std::size_t j = 0; j < n_in; ++j) {
+    double sq1 = 0, mx1 = 0, sq2 = 0, mx2 = 0;
+    for (const auto& x : validation) {
+      const double e1 = round_trip(x[j], one) - x[j], e2 = round_trip(x[j], per[j]) - x[j];
+      sq1 += e1 * e1, sq2 += e2 * e2;
+      mx1 = std::max(mx1, std::fabs(e1)), mx2 = std::max(mx2, std::fabs(e2));
+    }
+    const double n = static_cast<double>(validation.size());
+    const bool angle = j == 15 || j == 16;  // rad, shown in degrees
+    const double k = angle ? 180.0 / M_PI : 1.0;
+    std::printf("| %s (%s) | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f |\n", names[j], angle ? "deg" : (j < 15 ? "m" : "m/s"),
+                k * one.scale, k * std::sqrt(sq1 / n), k * mx1, k * per[j].scale, k * std::sqrt(sq2 / n), k * mx2);
+  }
+  if (model_path.empty()) return;
+  const auto net = load_model_weights(NetId::Cfn, model_path);
+  const auto q = quantize_for_firmware(NetId::Cfn, net, calib);
+  double sq_one = 0, sq_per = 0, sq_int8 = 0, mx_one = 0, mx_per = 0, mx_int8 = 0;
+  std::size_t count = 0;
+  for (const auto& x : validation) {
+    std::vector<float> x1 = x, x2 = x;
+    for (std::size_t j = 0; j < n_in; ++j) {
+      x1[j] = static_cast<float>(round_trip(x[j], one));
+      x2[j] = static_cast<float>(round_trip(x[j], per[j]));
+    }
+    const auto f = forward(net, x), f1 = forward(net, x1), f2 = forward(net, x2);
+    const auto y = dequantize_output(q, reference_network(q, quantize_input(q, x)));
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const double e1 = f1[i] - f[i], e2 = f2[i] - f[i], e3 = y[i] - f[i];
+      sq_one += e1 * e1, sq_per += e2 * e2, sq_int8 += e3 * e3;
+      mx_one = std::max(mx_one, std::fabs(e1)), mx_per = std::max(mx_per, std::fabs(e2)),
+      mx_int8 = std::max(mx_int8, std::fabs(e3));
+      ++count;
+    }
+  }
+  const double n = static_cast<double>(count);
+  std::printf("\nmodel %s, TAER sticks (normalised units), error against the float network:\n"
+              "  float net on one-scale-quantized inputs: RMS %.5f, max %.5f\n"
+              "  float net on per-input-quantized inputs: RMS %.5f, max %.5f\n"
+              "  int8 network (per-input, integer reference = firmware): RMS %.5f, max %.5f\n",
+              model_path.c_str(), std::sqrt(sq_one / n), mx_one, std::sqrt(sq_per / n), mx_per, std::sqrt(sq_int8 / n),
+              mx_int8);
+}
+
 void register_nn_commands(CLI::App& app) {
   auto* nn = app.add_subcommand("nn", "int8 inference: embedded budget, golden vectors, float-vs-int8");
   nn->require_subcommand(1);
@@ -137,6 +209,14 @@ void register_nn_commands(CLI::App& app) {
   compare->add_option("--random-seed", cmp->seed, "seed of the random-init model");
   compare->add_option("--count", cmp->count, "validation inputs");
   compare->callback([cmp] { run_compare(cmp->net, cmp->seed, cmp->count); });
+
+  auto ie = std::make_shared<ExportOptions>();
+  auto validation = std::make_shared<std::string>();
+  auto* input_error = nn->add_subcommand("input-error", "CFN input quantization error: one scale vs one per input");
+  input_error->add_option("--calib", ie->calib, "CFN calibration inputs (20 numbers a line)")->required();
+  input_error->add_option("--validation", *validation, "inputs to measure on (default: the calibration inputs)");
+  input_error->add_option("--model", ie->model, "trained CFN model file: also the effect on the sticks");
+  input_error->callback([ie, validation] { run_input_error(ie->calib, *validation, ie->model); });
 
   auto opt = std::make_shared<ExportOptions>();
   auto* ex = app.add_subcommand("export", "quantize a network to int8 and write firmware/weights/<net>_weights.{h,cpp}");

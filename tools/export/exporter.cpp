@@ -71,8 +71,17 @@ GeneratedFiles generate_c_arrays(const QuantizedNetwork& q, NetId id, const std:
     h << "//   layer " << i << ": output scale " << g(q.layers[i].output.scale) << ", zero point "
       << q.layers[i].output.zero_point << "\n";
   }
-  h << "//   Q16.16 -> input int8: multiplier " << q.input_from_q16.multiplier << " shift " << q.input_from_q16.shift
-    << " (= 1 / (65536 * " << g(q.input.scale) << "))\n"
+  if (q.inputs.empty()) {
+    h << "//   Q16.16 -> input int8: multiplier " << q.input_from_q16.multiplier << " shift " << q.input_from_q16.shift
+      << " (= 1 / (65536 * " << g(q.input.scale) << "))\n";
+  } else {
+    h << "//   per-input scales (folded into layer 0; kInputQuantization holds the Q16.16 -> int8 conversions):\n";
+    for (std::size_t j = 0; j < q.inputs.size(); ++j) {
+      h << "//     input " << j << ": scale " << g(q.inputs[j].quant.scale) << ", zero point " << q.inputs[j].quant.zero_point
+        << "\n";
+    }
+  }
+  h
     << "//   output int8 -> Q16.16: multiplier " << q.output_to_q16.multiplier << " shift " << q.output_to_q16.shift
     << " (= " << g(q.output.scale) << " * 65536)\n"
     << "#pragma once\n\n#include <array>\n#include <cstddef>\n#include <cstdint>\n\n"
@@ -114,6 +123,14 @@ GeneratedFiles generate_c_arrays(const QuantizedNetwork& q, NetId id, const std:
     write_array(c, "int32_t", "kShift" + n, l.shift);
     c << "\n";
   }
+  if (!q.inputs.empty()) {
+    c << "// per-input Q16.16 -> int8: {zero point, multiplier, shift}\n"
+      << "const cfn::nn::InputQuantization kInputQuantization[" << q.inputs.size() << "] = {\n";
+    for (const auto& in : q.inputs) {
+      c << "    {" << in.quant.zero_point << ", " << in.from_q16.multiplier << ", " << in.from_q16.shift << "},\n";
+    }
+    c << "};\n\n";
+  }
   c << "}  // namespace\n\nconst cfn::nn::QuantizedModel<kLayerCount> kModel = {\n    {{\n";
   for (std::size_t i = 0; i < q.layers.size(); ++i) {
     const std::string n = std::to_string(i);
@@ -122,6 +139,8 @@ GeneratedFiles generate_c_arrays(const QuantizedNetwork& q, NetId id, const std:
   }
   c << "    }},\n    {" << q.input.zero_point << ", " << q.input_from_q16.multiplier << ", " << q.input_from_q16.shift
     << ", " << q.output.zero_point << ", " << q.output_to_q16.multiplier << ", " << q.output_to_q16.shift << "},\n"
+    << (q.inputs.empty() ? std::string("    nullptr,\n    0,\n")
+                         : "    kInputQuantization,\n    " + std::to_string(q.inputs.size()) + ",\n")
     << "    kModelHash,\n    kFormatVersion,\n};\n\n}  // namespace cfn::weights::" << ns << "\n";
   f.source = c.str();
   return f;

@@ -166,6 +166,13 @@ std::string generate_golden_header(uint64_t seed) {
     << "constexpr int32_t kIo[6] = {" << q.input.zero_point << ", " << q.input_from_q16.multiplier << ", "
     << q.input_from_q16.shift << ", " << q.output.zero_point << ", " << q.output_to_q16.multiplier << ", "
     << q.output_to_q16.shift << "};  // IoQuantization fields in order\n";
+  std::vector<int32_t> per_input;  // InputQuantization {zero point, multiplier, shift} per input
+  for (const auto& in : q.inputs) {
+    per_input.push_back(in.quant.zero_point);
+    per_input.push_back(in.from_q16.multiplier);
+    per_input.push_back(in.from_q16.shift);
+  }
+  array(o, "int32_t", "kInputQuantization", per_input);
   const int kCases = 4;
   const auto inputs = random_cfn_inputs(seed + 1, kCases);
   std::vector<int32_t> in_q16;
@@ -173,10 +180,10 @@ std::string generate_golden_header(uint64_t seed) {
   std::vector<int32_t> out_q16;
   for (const auto& x : inputs) {
     std::vector<int8_t> qin;
-    for (float v : x) {
-      const int32_t raw = static_cast<int32_t>(std::lround(double{v} * 65536.0));
+    for (std::size_t j = 0; j < x.size(); ++j) {
+      const int32_t raw = static_cast<int32_t>(std::lround(double{x[j]} * 65536.0));
       in_q16.push_back(raw);
-      qin.push_back(reference_quantize_q16(q, raw));
+      qin.push_back(reference_quantize_q16(q, static_cast<int>(j), raw));
     }
     const auto y = reference_network(q, qin);
     in_q.insert(in_q.end(), qin.begin(), qin.end());

@@ -83,9 +83,14 @@ std::vector<int8_t> reference_network(const QuantizedNetwork& net, const std::ve
   return x;
 }
 
-int8_t reference_quantize_q16(const QuantizedNetwork& net, int32_t raw_q16) {
-  const int64_t v = int64_t{reference_requantize(raw_q16, net.input_from_q16.multiplier, net.input_from_q16.shift)} +
-                    net.input.zero_point;
+int8_t reference_quantize_q16(const QuantizedNetwork& net, int index, int32_t raw_q16) {
+  if (index < 0 || static_cast<std::size_t>(index) >= net.inputs.size()) {
+    throw ModelError("reference_quantize_q16: network '" + net.name + "' has " + std::to_string(net.inputs.size()) +
+                     " per-input quantizations, asked for input " + std::to_string(index));
+  }
+  const InputChannel& ch = net.inputs[static_cast<std::size_t>(index)];
+  const int64_t v = int64_t{reference_requantize(raw_q16, ch.from_q16.multiplier, ch.from_q16.shift)} +
+                    ch.quant.zero_point;
   return static_cast<int8_t>(clamp64(v, -128, 127));
 }
 

@@ -24,8 +24,10 @@ int32_t reference_requantize(int32_t acc, int32_t multiplier, int32_t shift);
 std::vector<int8_t> reference_layer(const QuantizedLayerData& layer, const std::vector<int8_t>& input);
 std::vector<int8_t> reference_network(const QuantizedNetwork& net, const std::vector<int8_t>& input);
 
-// Q16.16 raw <-> int8 at the network boundary, as CfnNet / Perception do it.
-int8_t reference_quantize_q16(const QuantizedNetwork& net, int32_t raw_q16);
+// Q16.16 raw <-> int8 at the network boundary, as CfnNet / Perception do it. The input is
+// network input number `index` (its own InputChannel; throws ModelError when the network has
+// no per-input quantization or no such input).
+int8_t reference_quantize_q16(const QuantizedNetwork& net, int index, int32_t raw_q16);
 int32_t reference_dequantize_q16(const QuantizedNetwork& net, int8_t q);
 
 }  // namespace cfn::exporter

@@ -50,12 +50,13 @@ QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<st
 
   const std::size_t n_layers = net.layers.size();
   std::vector<double> lo(n_layers, 0.0), hi(n_layers, 0.0);
-  double in_lo = 0.0, in_hi = 0.0;
+  const std::size_t n_in = calibration.front().size();
+  std::vector<double> in_lo(n_in, 0.0), in_hi(n_in, 0.0);
   for (const auto& x : calibration) {
     const auto outs = forward_all(net, x);
-    for (float v : x) {
-      in_lo = std::min(in_lo, double{v});
-      in_hi = std::max(in_hi, double{v});
+    for (std::size_t j = 0; j < x.size() && j < n_in; ++j) {
+      in_lo[j] = std::min(in_lo[j], double{x[j]});
+      in_hi[j] = std::max(in_hi[j], double{x[j]});
     }
     for (std::size_t i = 0; i < n_layers; ++i)
       for (float v : outs[i]) {
@@ -67,10 +68,22 @@ QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<st
   QuantizedNetwork q;
   q.name = net.name;
   q.calibration_count = static_cast<int>(calibration.size());
+  // Per-input scales s_j (Calibrated), folded into layer 0's weights.
+  std::vector<double> fold(n_in, 1.0);
   if (input_kind == InputKind::CameraFrame) {
     q.input = {1.0 / 255.0, -128};
   } else {
-    q.input = activation_quantization(in_lo, in_hi);
+    if (net.layers.front().kind != learn::LayerKind::Dense) {
+      throw ModelError("network '" + net.name + "': per-input quantization needs a dense first layer");
+    }
+    q.input = {1.0, 0};
+    for (std::size_t j = 0; j < n_in; ++j) {
+      InputChannel ch;
+      ch.quant = activation_quantization(in_lo[j], in_hi[j]);
+      ch.from_q16 = quantize_multiplier(1.0 / (65536.0 * ch.quant.scale));
+      fold[j] = ch.quant.scale;
+      q.inputs.push_back(ch);
+    }
   }
 
   TensorQuantization in_t = q.input;
@@ -87,17 +100,27 @@ QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<st
     // products + bias never leave int32 (the firmware also saturates the addition).
     const double acc_bound = static_cast<double>(per_channel) * 127.0 * 255.0;
     const double bias_limit = 2147483647.0 - acc_bound;
+    const bool folded = i == 0 && !q.inputs.empty();
+    if (folded && per_channel != q.inputs.size()) {
+      throw ModelError("network '" + net.name + "': layer 0 reads " + std::to_string(per_channel) +
+                       " inputs, the calibration inputs have " + std::to_string(q.inputs.size()));
+    }
     for (int c = 0; c < out_c; ++c) {
+      // Layer 0 with per-input scales: the weight on input j is w * s_j (the int8 input is x_j / s_j).
+      auto weight = [&](std::size_t j) { return double{l.weights[c * per_channel + j]} * (folded ? fold[j] : 1.0); };
       double max_abs = 0;
-      for (std::size_t j = 0; j < per_channel; ++j) max_abs = std::max(max_abs, std::fabs(double{l.weights[c * per_channel + j]}));
+      for (std::size_t j = 0; j < per_channel; ++j) max_abs = std::max(max_abs, std::fabs(weight(j)));
       const double ws = max_abs > 0 ? max_abs / 127.0 : 1.0;
       d.weight_scale.push_back(ws);
+      long long zero_point_sum = 0;  // sum_j wq[c][j] * zp_j, taken off the bias (exact, integer)
       for (std::size_t j = 0; j < per_channel; ++j) {
-        const long long w = std::llround(double{l.weights[c * per_channel + j]} / ws);
-        d.weights[c * per_channel + j] = static_cast<int8_t>(std::clamp<long long>(w, -127, 127));
+        const long long w = std::clamp<long long>(std::llround(weight(j) / ws), -127, 127);
+        d.weights[c * per_channel + j] = static_cast<int8_t>(w);
+        if (folded) zero_point_sum += w * q.inputs[j].quant.zero_point;
       }
       const double bias_scale = in_t.scale * ws;
-      const double b = std::clamp(std::round(double{l.bias[c]} / bias_scale), -bias_limit, bias_limit);
+      const double b = std::clamp(std::round(double{l.bias[c]} / bias_scale) - static_cast<double>(zero_point_sum),
+                                  -bias_limit, bias_limit);
       d.bias.push_back(static_cast<int32_t>(b));
       const QuantizedMultiplier m = quantize_multiplier(bias_scale / d.output.scale);
       d.multiplier.push_back(m.multiplier);
@@ -107,7 +130,8 @@ QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<st
     q.layers.push_back(std::move(d));
   }
   q.output = in_t;
-  q.input_from_q16 = quantize_multiplier(1.0 / (65536.0 * q.input.scale));
+  // With per-input scales the conversion is per input (q.inputs); the tensor-wide one is unused.
+  if (q.inputs.empty()) q.input_from_q16 = quantize_multiplier(1.0 / (65536.0 * q.input.scale));
   q.output_to_q16 = quantize_multiplier(q.output.scale * 65536.0);
   return q;
 }
@@ -115,7 +139,9 @@ QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<st
 std::vector<int8_t> quantize_input(const QuantizedNetwork& q, const std::vector<float>& input) {
   std::vector<int8_t> out;
   out.reserve(input.size());
-  for (float v : input) out.push_back(quantize_value(v, q.input));
+  for (std::size_t j = 0; j < input.size(); ++j) {
+    out.push_back(quantize_value(input[j], j < q.inputs.size() ? q.inputs[j].quant : q.input));
+  }
   return out;
 }
 
@@ -156,6 +182,11 @@ uint64_t model_hash(const QuantizedNetwork& q) {
   f.i32(q.output.zero_point);
   f.i32(q.output_to_q16.multiplier);
   f.i32(q.output_to_q16.shift);
+  for (const auto& in : q.inputs) {
+    f.i32(in.quant.zero_point);
+    f.i32(in.from_q16.multiplier);
+    f.i32(in.from_q16.shift);
+  }
   return f.h;
 }
 

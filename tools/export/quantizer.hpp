@@ -45,13 +45,25 @@ struct QuantizedLayerData {
 // How the network input is quantized.
 enum class InputKind {
   CameraFrame,  // uint8 gray p; the float net sees p / 255, int8 is p - 128 (scale 1/255, zp -128)
-  Calibrated,   // float inputs, min/max over the calibration set (the CFN's Q16.16 inputs)
+  Calibrated,   // float inputs, min/max per input over the calibration set (the CFN's Q16.16
+                // inputs): each input its own scale and zero point, folded into layer 0
+};
+
+// One input's quantization (InputKind::Calibrated): q = clamp(round(x / quant.scale) +
+// quant.zero_point), from Q16.16 with from_q16 = 1 / (65536 * quant.scale).
+struct InputChannel {
+  TensorQuantization quant;
+  QuantizedMultiplier from_q16;
 };
 
 struct QuantizedNetwork {
   std::string name;
   std::vector<QuantizedLayerData> layers;
+  // The tensor layer 0 reads. CameraFrame: 1/255, -128. Calibrated: scale 1, zero point 0 (the
+  // per-input scales are folded into layer 0: w'[c][j] = w[c][j] * s_j, and the bias absorbs
+  // -sum_j w'q[c][j] * zp_j, so layer 0 computes sum_j w[c][j] * s_j * (q_j - zp_j) + b[c]).
   TensorQuantization input;
+  std::vector<InputChannel> inputs;  // Calibrated: one per input; CameraFrame: empty
   TensorQuantization output;
   // Q16.16 <-> int8 at the network boundary (see firmware/core/nn/network.hpp IoQuantization).
   QuantizedMultiplier input_from_q16;   // 1 / (65536 * input.scale)
@@ -64,7 +76,8 @@ struct QuantizedNetwork {
 QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<std::vector<float>>& calibration,
                           InputKind input_kind);
 
-// Float input -> int8 the way the firmware does it (CameraFrame: value * 255 - 128, rounded).
+// Float input -> int8 the way the firmware does it (CameraFrame: value * 255 - 128, rounded;
+// Calibrated: each value with its own InputChannel).
 std::vector<int8_t> quantize_input(const QuantizedNetwork& q, const std::vector<float>& input);
 // int8 output -> real.
 std::vector<double> dequantize_output(const QuantizedNetwork& q, const std::vector<int8_t>& output);

@@ -21,11 +21,11 @@ uint64_t fnv1a64_int32(uint64_t h, const int32_t* data, int32_t count) {
   return h;
 }
 
-int8_t quantize_q16(int32_t raw_q16, const IoQuantization& io) {
-  int32_t v = requantize(raw_q16, io.input_multiplier, io.input_shift);
+int8_t quantize_q16(int32_t raw_q16, const InputQuantization& input) {
+  int32_t v = requantize(raw_q16, input.multiplier, input.shift);
   if (v > 1024) v = 1024;  // keeps the zero-point addition exact; saturates below anyway
   if (v < -1024) v = -1024;
-  v += io.input_zero_point;
+  v += input.zero_point;
   if (v < -128) v = -128;
   if (v > 127) v = 127;
   return static_cast<int8_t>(v);
@@ -54,8 +54,11 @@ Status Perception::infer(const uint8_t frame[kFrameBytes],
 Status CfnNet::infer(const int32_t inputs_q16[spec::cfn_net::kInputs],
                      int32_t taer_q16[spec::kStickValues]) {
   if (inputs_q16 == nullptr || taer_q16 == nullptr) return Status::NullPointer;
+  if (model_.inputs == nullptr || model_.input_count != spec::cfn_net::kInputs) {
+    return Status::BadQuantization;
+  }
   for (int32_t i = 0; i < spec::cfn_net::kInputs; ++i) {
-    input_[static_cast<std::size_t>(i)] = quantize_q16(inputs_q16[i], model_.io);
+    input_[static_cast<std::size_t>(i)] = quantize_q16(inputs_q16[i], model_.inputs[i]);
   }
   const Status s = run_network(spec::cfn_net::kLayers, model_.layers.data(), input_.data(),
                                output_.data(), arena_);

@@ -15,7 +15,7 @@ namespace cfn::nn {
 
 // Version of the layout of firmware/weights/<net>_weights.{h,cpp}; the exporter writes it and
 // the generated header static_asserts it equals this.
-constexpr uint32_t kWeightsFormatVersion = 1;
+constexpr uint32_t kWeightsFormatVersion = 2;  // 2: per-input CFN quantization (InputQuantization)
 
 // Two ping-pong buffers of BufferBytes each (CMSIS-NN style: the caller owns the memory).
 // Layer i < N-1 writes buffer i % 2; the network input may live in `second`, never in `first`.
@@ -61,10 +61,24 @@ struct IoQuantization {
   int32_t output_shift;
 };
 
+// One network input's own Q16.16 -> int8 conversion (a network with per-input scales, the
+// CFN): q_i = clamp(requantize(raw_q16, multiplier, shift) + zero_point), i.e. raw * (1 / (65536
+// * scale_i)). The exporter folds each scale_i into layer 0 (weights and bias), so layer 0 reads
+// the int8 vector as one tensor of scale 1 and zero point 0.
+struct InputQuantization {
+  int32_t zero_point;
+  int32_t multiplier;
+  int32_t shift;
+};
+
 template <std::size_t N>
 struct QuantizedModel {
   std::array<QuantizedLayer, N> layers;
-  IoQuantization io;
+  IoQuantization io;  // with per-input scales the io.input_* fields are unused (0)
+  // Per-input conversions (input_count of them), or nullptr / 0 when the network has none
+  // (the perception network: its input is the camera frame).
+  const InputQuantization* inputs;
+  int32_t input_count;
   uint64_t model_hash;  // FNV-1a 64 over the arrays, see docs/nn-int8.md
   uint32_t format_version;
 };
@@ -118,7 +132,13 @@ uint64_t compute_model_hash(const std::array<spec::Layer, N>& layers, const Quan
   }
   const int32_t io[6] = {m.io.input_zero_point,  m.io.input_multiplier,  m.io.input_shift,
                          m.io.output_zero_point, m.io.output_multiplier, m.io.output_shift};
-  return fnv1a64_int32(h, io, 6);
+  h = fnv1a64_int32(h, io, 6);
+  if (m.inputs == nullptr) return h;
+  for (int32_t i = 0; i < m.input_count; ++i) {
+    const int32_t v[3] = {m.inputs[i].zero_point, m.inputs[i].multiplier, m.inputs[i].shift};
+    h = fnv1a64_int32(h, v, 3);
+  }
+  return h;
 }
 
 // Sizes of the two networks' arenas, from the spec.
@@ -153,7 +173,9 @@ class Perception {
   std::array<int8_t, spec::kWaypointValues> output_{};
 };
 
-// Waypoints (15) + state (5: roll, pitch rad, body velocity x, y, z m/s) -> TAER sticks.
+// Waypoints (15) + state (5: roll, pitch rad, body velocity x, y, z m/s) -> TAER sticks. Each
+// input has its own scale (model.inputs, kInputs of them; infer() answers BadQuantization
+// otherwise).
 class CfnNet {
  public:
   explicit CfnNet(const CfnModel& model) : model_(model) {}
@@ -169,7 +191,7 @@ class CfnNet {
 };
 
 // The int8 <-> Q16.16 conversions used by infer() (exposed for the tests).
-int8_t quantize_q16(int32_t raw_q16, const IoQuantization& io);
+int8_t quantize_q16(int32_t raw_q16, const InputQuantization& input);
 int32_t dequantize_q16(int8_t q, const IoQuantization& io);
 
 }  // namespace cfn::nn

@@ -53,6 +53,11 @@ nn::QuantizedModel<N> firmware_model(const ex::QuantizedNetwork& q) {
   }
   m.io = {q.input.zero_point,  q.input_from_q16.multiplier,  q.input_from_q16.shift,
           q.output.zero_point, q.output_to_q16.multiplier, q.output_to_q16.shift};
+  static std::vector<nn::InputQuantization> inputs;  // the view points into it (one model at a time)
+  inputs.clear();
+  for (const auto& in : q.inputs) inputs.push_back({in.quant.zero_point, in.from_q16.multiplier, in.from_q16.shift});
+  m.inputs = inputs.empty() ? nullptr : inputs.data();
+  m.input_count = static_cast<int32_t>(inputs.size());
   m.model_hash = ex::model_hash(q);
   m.format_version = nn::kWeightsFormatVersion;
   return m;
@@ -167,7 +172,7 @@ TEST_F(TrainingPipeline, CfnTrainsSavesLoadsAndRunsBitExactInTheFirmwareKernels)
     std::vector<int8_t> in;
     for (int j = 0; j < spec::cfn_net::kInputs; ++j) {
       in_q16[j] = static_cast<int32_t>(std::lround(static_cast<double>(d.input_row(i)[j]) * 65536.0));
-      in.push_back(ex::reference_quantize_q16(q, in_q16[j]));
+      in.push_back(ex::reference_quantize_q16(q, j, in_q16[j]));
     }
     const auto expected = ex::reference_network(q, in);
     int32_t taer[spec::kStickValues];

@@ -168,7 +168,7 @@ TEST(CfnInfer, MatchesReferenceIncludingOutOfRangeInputs) {
       // Mostly inside the calibrated range, every 5th case far outside (saturates to int8).
       const double v = t % 5 == 0 ? rng.uniform(-30000, 30000) : rng.uniform(-5, 15);
       in_q16[i] = static_cast<int32_t>(std::lround(v * 65536));
-      in.push_back(reference_quantize_q16(ref, in_q16[i]));
+      in.push_back(reference_quantize_q16(ref, i, in_q16[i]));
     }
     const auto expected = reference_network(ref, in);
     int32_t taer[cfn::spec::kStickValues] = {};

@@ -84,27 +84,60 @@ cfn::learn::NetworkWeights tiny_dense() {
   return net;
 }
 
-TEST(Quantize, WeightsArePerChannelSymmetricWithZeroPointZero) {
-  const auto q = quantize(tiny_dense(), {{1.0f, -1.0f}, {0.5f, 2.0f}}, InputKind::Calibrated);
-  const auto& l = q.layers[0];
-  EXPECT_EQ(l.weights[0], 127);   // the largest |w| of each channel maps to 127
-  EXPECT_EQ(l.weights[1], -51);   // -0.2 / (0.5 / 127) = -50.8
-  EXPECT_EQ(l.weights[2], 83);    // 0.013 / (0.02 / 127) = 82.55
-  EXPECT_EQ(l.weights[3], 127);
-  EXPECT_DOUBLE_EQ(l.weight_scale[0], 0.5 / 127);
-  EXPECT_DOUBLE_EQ(l.weight_scale[1], double{0.02f} / 127);  // from the float weight
+// Calibration of tiny_dense: input 0 in [0.5, 1] (widened to [0, 1]), input 1 in [-1, 2].
+const std::vector<std::vector<float>> kTinyCalibration{{1.0f, -1.0f}, {0.5f, 2.0f}};
+
+TEST(Quantize, EachCalibratedInputGetsItsOwnScaleAndZeroPoint) {
+  const auto q = quantize(tiny_dense(), kTinyCalibration, InputKind::Calibrated);
+  ASSERT_EQ(q.inputs.size(), 2u);
+  EXPECT_DOUBLE_EQ(q.inputs[0].quant.scale, 1.0 / 255.0);
+  EXPECT_EQ(q.inputs[0].quant.zero_point, -128);
+  EXPECT_DOUBLE_EQ(q.inputs[1].quant.scale, 3.0 / 255.0);
+  EXPECT_EQ(q.inputs[1].quant.zero_point, -43);  // round(-128 + 1 / (3 / 255))
+  // Layer 0 reads the int8 vector as one tensor of scale 1, zero point 0 (scales folded in).
+  EXPECT_DOUBLE_EQ(q.layers[0].input.scale, 1.0);
+  EXPECT_EQ(q.layers[0].input.zero_point, 0);
+  const auto m = quantize_multiplier(1.0 / (65536.0 * (3.0 / 255.0)));
+  EXPECT_EQ(q.inputs[1].from_q16.multiplier, m.multiplier);
+  EXPECT_EQ(q.inputs[1].from_q16.shift, m.shift);
 }
 
-TEST(Quantize, BiasUsesInputScaleTimesWeightScale) {
-  const auto q = quantize(tiny_dense(), {{1.0f, -1.0f}, {0.5f, 2.0f}}, InputKind::Calibrated);
+TEST(Quantize, LayerZeroFoldsInputScalesIntoPerChannelSymmetricWeights) {
+  const auto q = quantize(tiny_dense(), kTinyCalibration, InputKind::Calibrated);
   const auto& l = q.layers[0];
-  const double s_in = l.input.scale;  // input range [-1, 2]
-  EXPECT_DOUBLE_EQ(s_in, 3.0 / 255.0);
-  EXPECT_EQ(l.bias[0], static_cast<int32_t>(std::lround(0.1 / (s_in * 0.5 / 127))));
-  EXPECT_EQ(l.bias[1], static_cast<int32_t>(std::lround(-0.3 / (s_in * 0.02 / 127))));
-  const auto m = quantize_multiplier(s_in * l.weight_scale[1] / l.output.scale);
+  // channel 0: w * s = 0.5 / 255, -0.6 / 255 -> the largest |w * s| maps to -127
+  EXPECT_EQ(l.weights[0], 106);   // 0.5 / 0.6 * 127 = 105.8
+  EXPECT_EQ(l.weights[1], -127);
+  // channel 1: 0.013 / 255, 0.06 / 255
+  EXPECT_EQ(l.weights[2], 28);    // 0.013 / 0.06 * 127 = 27.5
+  EXPECT_EQ(l.weights[3], 127);
+  EXPECT_NEAR(l.weight_scale[0], 0.2 * (3.0 / 255.0) / 127, 1e-12);
+  // The bias absorbs the input zero points: round(b / ws) - sum_j wq[j] * zp_j (exact integers).
+  EXPECT_EQ(l.bias[0], static_cast<int32_t>(std::lround(double{0.1f} / l.weight_scale[0])) - (106 * -128 + -127 * -43));
+  EXPECT_EQ(l.bias[1], static_cast<int32_t>(std::lround(double{-0.3f} / l.weight_scale[1])) - (28 * -128 + 127 * -43));
+  const auto m = quantize_multiplier(l.weight_scale[1] / l.output.scale);
   EXPECT_EQ(l.multiplier[1], m.multiplier);
   EXPECT_EQ(l.shift[1], m.shift);
+}
+
+TEST(Quantize, PerInputRoundTripIsWithinHalfAStepOfEachInput) {
+  const auto net = random_network("cfn", cfn::spec::cfn_net::kLayers, 5);
+  const auto calib = random_cfn_inputs(5, 64);
+  const auto q = quantize(net, calib, InputKind::Calibrated);
+  ASSERT_EQ(q.inputs.size(), static_cast<std::size_t>(cfn::spec::cfn_net::kInputs));
+  // Roll and pitch (inputs 15, 16; calibrated over about +-0.6 rad): steps well below 0.5 deg,
+  // where one scale for all 20 inputs gave (15 m + 4 m) / 255 = 0.075 rad = 4.3 deg.
+  EXPECT_LT(q.inputs[15].quant.scale, 0.5 * M_PI / 180);
+  EXPECT_LT(q.inputs[16].quant.scale, 0.5 * M_PI / 180);
+  for (const auto& x : random_cfn_inputs(6, 32)) {
+    const auto qx = quantize_input(q, x);
+    for (std::size_t j = 0; j < x.size(); ++j) {
+      const auto& t = q.inputs[j].quant;
+      const double back = t.scale * (int{qx[j]} - t.zero_point);
+      if (qx[j] == -128 || qx[j] == 127) continue;  // outside the calibrated range: clamped
+      EXPECT_LE(std::fabs(back - x[j]), 0.5 * t.scale + 1e-6) << "input " << j;
+    }
+  }
 }
 
 TEST(Quantize, CameraFrameInputIsPixelMinus128) {
@@ -128,6 +161,7 @@ TEST(Quantize, ReluLayersCalibrateToZeroPointMinus128) {
 
 TEST(Quantize, EmptyCalibrationAndBadModelAreErrors) {
   EXPECT_THROW(quantize(tiny_dense(), {}, InputKind::Calibrated), ModelError);
+  EXPECT_THROW(quantize(tiny_dense(), {{1.0f, 1.0f, 1.0f}}, InputKind::Calibrated), ModelError);  // 3 inputs, layer reads 2
   auto bad = tiny_dense();
   bad.layers[0].bias.pop_back();
   try {

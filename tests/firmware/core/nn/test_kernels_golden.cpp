@@ -102,6 +102,20 @@ TEST(NnDense, PlainLayerWithoutReluMatchesReference) {
 
 namespace net = cfn::golden::cfn_network;
 
+constexpr int32_t kIn = cfn::spec::cfn_net::kInputs;
+constexpr int32_t kOut = cfn::spec::kStickValues;
+static_assert(sizeof(net::kInputQuantization) / sizeof(int32_t) == 3 * kIn, "one {zp, multiplier, shift} per input");
+
+constexpr std::array<cfn::nn::InputQuantization, kIn> make_golden_inputs() {
+  std::array<cfn::nn::InputQuantization, kIn> a{};
+  for (int32_t i = 0; i < kIn; ++i) {
+    a[static_cast<std::size_t>(i)] = {net::kInputQuantization[3 * i], net::kInputQuantization[3 * i + 1],
+                                      net::kInputQuantization[3 * i + 2]};
+  }
+  return a;
+}
+constexpr std::array<cfn::nn::InputQuantization, kIn> kGoldenInputs = make_golden_inputs();
+
 cfn::nn::CfnModel golden_cfn_model() {
   return cfn::nn::CfnModel{
       {{
@@ -111,12 +125,11 @@ cfn::nn::CfnModel golden_cfn_model() {
           {net::kWeights3, net::kBias3, net::kMultiplier3, net::kShift3, net::kZeroPoints[3], net::kZeroPoints[4]},
       }},
       {net::kIo[0], net::kIo[1], net::kIo[2], net::kIo[3], net::kIo[4], net::kIo[5]},
+      kGoldenInputs.data(),
+      kIn,
       0,
       cfn::nn::kWeightsFormatVersion};
 }
-
-constexpr int32_t kIn = cfn::spec::cfn_net::kInputs;
-constexpr int32_t kOut = cfn::spec::kStickValues;
 
 TEST(NnRunNetwork, CfnLayersThroughArenaMatchReference) {
   static_assert(net::kLayerCount == 4, "golden CFN has the spec's 4 layers");
@@ -136,7 +149,7 @@ TEST(NnCfnNet, InferQuantizesQ16InputsAndDequantizesSticksLikeReference) {
   cfn::nn::CfnNet cfn_net(model);
   for (int32_t c = 0; c < net::kCaseCount; ++c) {
     for (int32_t i = 0; i < kIn; ++i) {
-      EXPECT_EQ(cfn::nn::quantize_q16(net::kInputQ16[c * kIn + i], model.io), net::kInputInt8[c * kIn + i])
+      EXPECT_EQ(cfn::nn::quantize_q16(net::kInputQ16[c * kIn + i], model.inputs[i]), net::kInputInt8[c * kIn + i])
           << "case " << c << " input " << i;
     }
     int32_t taer[kOut] = {0, 0, 0, 0};
