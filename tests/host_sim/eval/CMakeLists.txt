@@ -11,3 +11,8 @@ endif()
 if(TARGET cfn_eval)
   cfn_host_test(eval_race_test SOURCES test_race.cpp LIBS cfn_eval)
 endif()
+
+# The reference lap (time-optimal speed profile) on analytic cases.
+if(TARGET cfn_eval)
+  cfn_host_test(eval_reference_lap_test SOURCES test_reference_lap.cpp LIBS cfn_eval)
+endif()
