@@ -46,6 +46,8 @@ struct RaceOptions {
   // true: reaching time_limit_s ends the race normally (RaceResult::finished = false) instead
   // of throwing; for recording a few seconds of flight.
   bool time_limit_ends_race = false;
+  // Top of the plot's speed colour scale (m/s); 0: the race's own max speed rounded up to 5.
+  double plot_speed_scale_m_s = 0.0;
 };
 
 struct RaceResult {

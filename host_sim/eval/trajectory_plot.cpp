@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -22,13 +23,26 @@ struct View {
   }
 };
 
+// The JET colour map (blue slow -> red fast), once, in kSpeedBins bins: the trajectory is drawn
+// as one polyline per run of samples in the same bin.
+const std::array<cv::Scalar, kSpeedBins>& speed_palette() {
+  static const std::array<cv::Scalar, kSpeedBins> palette = [] {
+    cv::Mat ramp(1, kSpeedBins, CV_8UC1);
+    for (int i = 0; i < kSpeedBins; ++i) ramp.at<uint8_t>(0, i) = static_cast<uint8_t>(std::lround(255.0 * i / (kSpeedBins - 1)));
+    cv::Mat rgb;
+    cv::applyColorMap(ramp, rgb, cv::COLORMAP_JET);
+    std::array<cv::Scalar, kSpeedBins> p;
+    for (int i = 0; i < kSpeedBins; ++i) {
+      const auto c = rgb.at<cv::Vec3b>(0, i);
+      p[static_cast<size_t>(i)] = {static_cast<double>(c[0]), static_cast<double>(c[1]), static_cast<double>(c[2])};
+    }
+    return p;
+  }();
+  return palette;
+}
+
 cv::Scalar speed_colour(double speed, double v_max) {
-  const double f = std::clamp(speed / v_max, 0.0, 1.0);
-  cv::Mat one(1, 1, CV_8UC1, cv::Scalar(static_cast<int>(std::lround(f * 255.0))));
-  cv::Mat rgb;
-  cv::applyColorMap(one, rgb, cv::COLORMAP_JET);  // JET: blue (slow) → red (fast)
-  const auto c = rgb.at<cv::Vec3b>(0, 0);
-  return {static_cast<double>(c[0]), static_cast<double>(c[1]), static_cast<double>(c[2])};
+  return speed_palette()[static_cast<size_t>(speed_bin(speed, v_max))];
 }
 
 Eigen::Vector3d lateral(const std::vector<Eigen::Vector3d>& line, size_t i) {
@@ -43,9 +57,19 @@ Eigen::Vector3d lateral(const std::vector<Eigen::Vector3d>& line, size_t i) {
 
 }  // namespace
 
+int speed_bin(double speed_m_s, double scale_m_s) {
+  const double f = std::clamp(speed_m_s / scale_m_s, 0.0, 1.0);
+  return std::min(kSpeedBins - 1, static_cast<int>(f * kSpeedBins));
+}
+
+std::array<uint8_t, 3> speed_colour_bgr(double speed_m_s, double scale_m_s) {
+  const cv::Scalar c = speed_colour(speed_m_s, scale_m_s);
+  return {static_cast<uint8_t>(c[0]), static_cast<uint8_t>(c[1]), static_cast<uint8_t>(c[2])};
+}
+
 void write_trajectory_png(const std::filesystem::path& path, const PlotTrack& track,
                           const std::vector<PlotSample>& samples, const PlotMarks& marks,
-                          const std::string& title) {
+                          const std::string& title, double speed_scale_m_s) {
   double x_min = 1e9, x_max = -1e9, y_min = 1e9, y_max = -1e9;
   auto extend = [&](const Eigen::Vector3d& p, double pad) {
     x_min = std::min(x_min, p.x() - pad);
@@ -76,17 +100,42 @@ void write_trajectory_png(const std::filesystem::path& path, const PlotTrack& tr
   cv::polylines(img, right, true, cv::Scalar(170, 170, 170), 1, cv::LINE_AA);
   cv::polylines(img, centre, true, cv::Scalar(215, 215, 215), 1, cv::LINE_AA);
 
-  // Trajectory, coloured by speed; off-track stretches thinner.
-  double v_max = 5.0;
-  for (const auto& s : samples) v_max = std::max(v_max, s.speed_m_s);
-  v_max = 5.0 * std::ceil(v_max / 5.0);
+  // Trajectory, coloured by speed (binned: one polyline per run of samples in the same bin and
+  // on-track state); off-track stretches thinner; a reset breaks the line.
+  double v_max = speed_scale_m_s;
+  if (v_max <= 0) {
+    v_max = 5.0;
+    for (const auto& s : samples) v_max = std::max(v_max, s.speed_m_s);
+    v_max = 5.0 * std::ceil(v_max / 5.0);
+  }
+  std::vector<cv::Point> run;
+  int run_bin = -1;
+  bool run_on_track = true;
+  auto flush = [&] {
+    if (run.size() >= 2) {
+      cv::polylines(img, run, false, speed_palette()[static_cast<size_t>(run_bin)], run_on_track ? 2 : 1, cv::LINE_AA);
+    }
+    run.clear();
+  };
   for (size_t i = 1; i < samples.size(); ++i) {
     const auto& a = samples[i - 1];
     const auto& b = samples[i];
-    if ((a.position_m - b.position_m).norm() > 3.0) continue;  // a reset: no connecting line
-    cv::line(img, view.to_px(a.position_m), view.to_px(b.position_m),
-             speed_colour(b.speed_m_s, v_max), b.on_track ? 2 : 1, cv::LINE_AA);
+    if ((a.position_m - b.position_m).norm() > 3.0) {  // a reset: no connecting line
+      flush();
+      continue;
+    }
+    const int bin = speed_bin(b.speed_m_s, v_max);
+    if (bin != run_bin || b.on_track != run_on_track) {
+      flush();
+      run_bin = bin;
+      run_on_track = b.on_track;
+    }
+    if (run.empty()) run.push_back(view.to_px(a.position_m));
+    const cv::Point p = view.to_px(b.position_m);
+    if (p != run.back()) run.push_back(p);
+    else if (run.size() == 1) run.push_back(p);
   }
+  flush();
 
   // Gates: the opening as a thick dark bar with its number.
   for (const auto& g : track.gates) {

@@ -1,5 +1,5 @@
 // `cfn race`: fly one track (or every track in a folder) with a pilot, print the score rows.
-// `cfn eval`: the standard table, every test track × both PID pilots.
+// (`cfn eval`, the results table, is in eval_commands.cpp.)
 #include "host_sim/bridge/bus_link.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
@@ -112,15 +112,6 @@ void register_race(CLI::App& app) {
       ->capture_default_str()->check(CLI::Range(1, 600000));
   race->callback([args] { fly(*args, true); });
 
-  auto eargs = std::make_shared<RaceArgs>();
-  eargs->track = "host_sim/tracks/test";
-  eargs->pilots = {"pid1", "pid2"};
-  eargs->out = "out/eval";
-  auto* eval = app.add_subcommand("eval", "every test track × both PID pilots: the result table");
-  eval->add_option("--tracks", eargs->track, "folder of track files")->capture_default_str();
-  eval->add_option("--pilot", eargs->pilots, "pilots")->delimiter(',')->capture_default_str();
-  eval->add_option("--out", eargs->out, "folder for flight logs and plots")->capture_default_str();
-  eval->callback([eargs] { fly(*eargs, false); });
 }
 
 const cfn::cli::Registrar registrar{&register_race};

@@ -1,0 +1,46 @@
+// The results table of `cfn eval` in the paper's Table 2 shape: one row per policy, one column
+// per track (score · time · resets) and the averages, with the reference row (the time-optimal
+// flight along the centerline, host_sim/eval/reference_lap.hpp) on top. A policy that could not
+// fly (model absent, ...) keeps its row, which says why.
+#pragma once
+
+#include "host_sim/eval/race.hpp"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace cfn::eval {
+
+struct EvalEntry {
+  bool flown = false;
+  std::string why_not;  // when not flown
+  RaceResult result;
+};
+
+struct EvalRow {
+  std::string policy;
+  std::string why_not;            // non-empty: the policy did not load (no cell was flown)
+  std::vector<EvalEntry> tracks;  // one per EvalTable::tracks when loaded
+};
+
+struct EvalTable {
+  std::vector<std::string> tracks;
+  std::vector<double> reference_time_s;      // per track
+  std::vector<double> reference_max_speed;   // per track, m/s
+  std::vector<EvalRow> rows;
+};
+
+// Markdown: header, the reference row, one row per policy, the average columns (score and time
+// over the flown tracks, resets summed; "n/a" unless every track was flown).
+std::string eval_markdown(const EvalTable& table);
+
+// Position difference of two flights of the same track at equal simulated times, from their
+// flight logs (the firmware-step rows): RMS and max over the common time span (m).
+struct TrajectoryDeviation {
+  double rms_m = 0.0, max_m = 0.0, common_s = 0.0;
+  double apart_1m_s = -1.0;  // first time they are more than 1 m apart; -1: never
+};
+TrajectoryDeviation trajectory_deviation(const std::filesystem::path& log_a, const std::filesystem::path& log_b);
+
+}  // namespace cfn::eval

@@ -1,0 +1,68 @@
+// The policies `cfn eval` compares, as names and model files (experiments are data): each one
+// gives a fresh flight controller per race, the firmware node linked in process, with the
+// policy's network in the Cfn slot of the pilot table (firmware/core/pilot/pilot_table.hpp).
+//
+//   pid1, pid2          the firmware's PID pilots (no model)
+//   cfn*=FILE.cfnm      a trained CFN model file, quantized at load time with the calibration
+//                       inputs (`cfn export`'s scheme, per-input scales) and flown through the
+//                       firmware's int8 kernels on a run-time view of those constants
+//                       (e.g. `cfn=...`, `cfn-no-buffer=...`)
+//   cfn-float=FILE.cfnm the same model file flown in float on the host: the firmware's own
+//                       pilot inputs (node::cfn_inputs, Q16.16 -> float) through the float
+//                       forward pass, sticks back to Q16.16 — the int8/float comparison differs
+//                       in the network arithmetic only
+//   end2end=FILE        the End2End baseline (image + state -> TAER)
+//
+// A policy whose model file is absent, unreadable or of the wrong shape is refused with a
+// PolicyError naming the policy and the file; `cfn eval` reports it in the table.
+#pragma once
+
+#include "host_sim/bridge/fc_link.hpp"
+
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace cfn::eval {
+
+class PolicyError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class PolicyKind { Pid1, Pid2, CfnInt8, CfnFloat, End2End };
+
+struct PolicySpec {
+  std::string name;  // the table's label
+  PolicyKind kind = PolicyKind::Pid1;
+  std::filesystem::path model;  // empty for the PID pilots
+  std::filesystem::path calib;  // CFN calibration inputs (int8 CFN)
+};
+
+// "pid1", "pid2", "NAME=FILE" with NAME cfn-float, end2end or starting with cfn (int8).
+// Throws PolicyError on an unknown name or a missing "=FILE".
+PolicySpec parse_policy(const std::string& text, const std::filesystem::path& cfn_calib);
+
+class Policy {
+ public:
+  // Loads the model (checks the file: present, readable, the spec's shapes). Throws PolicyError.
+  static std::shared_ptr<const Policy> load(const PolicySpec& spec);
+  virtual ~Policy() = default;
+  const PolicySpec& spec() const { return spec_; }
+  // The firmware pilot RaceOptions::pilot names: pid1 | pid2 | cfn.
+  virtual std::string pilot() const = 0;
+  // A fresh flight controller for one race.
+  virtual std::unique_ptr<bridge::FcLink> firmware() const = 0;
+  // Whether the race needs the camera (End2End reads frames).
+  virtual bool needs_camera() const { return false; }
+
+ protected:
+  explicit Policy(PolicySpec spec) : spec_(std::move(spec)) {}
+
+ private:
+  PolicySpec spec_;
+};
+
+}  // namespace cfn::eval

@@ -1,0 +1,81 @@
+// `cfn eval`'s policies and table: a policy whose model is absent or broken is refused with an
+// error naming the policy and the file, and its row says so instead of disappearing.
+#include <gtest/gtest.h>
+
+#include "host_sim/eval/eval_table.hpp"
+#include "host_sim/eval/policy.hpp"
+
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+namespace {
+
+using namespace cfn::eval;
+namespace fs = std::filesystem;
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+std::string load_error(const PolicySpec& spec) {
+  try {
+    Policy::load(spec);
+  } catch (const PolicyError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(EvalPolicy, AbsentModelIsRefusedNamingPolicyAndFile) {
+  const auto spec = parse_policy("cfn=/nonexistent/cfn.cfnm", "/nonexistent/calib.txt");
+  EXPECT_EQ(spec.kind, PolicyKind::CfnInt8);
+  const std::string e = load_error(spec);
+  EXPECT_TRUE(contains(e, "policy cfn")) << e;
+  EXPECT_TRUE(contains(e, "/nonexistent/cfn.cfnm")) << e;
+  EXPECT_TRUE(contains(e, "absent")) << e;
+  EXPECT_TRUE(contains(load_error(parse_policy("cfn-float=/nonexistent/x.cfnm", "")), "absent"));
+  EXPECT_TRUE(contains(load_error(parse_policy("end2end=/nonexistent/e.cfnm", "")), "absent"));
+}
+
+TEST(EvalPolicy, BrokenModelFileIsRefusedNamingTheFile) {
+  const fs::path file = fs::temp_directory_path() / ("cfn_eval_broken_" + std::to_string(::getpid()) + ".cfnm");
+  std::ofstream(file) << "not a model";
+  const std::string e = load_error(parse_policy("cfn-float=" + file.string(), ""));
+  fs::remove(file);
+  EXPECT_TRUE(contains(e, "policy cfn-float")) << e;
+  EXPECT_TRUE(contains(e, file.string())) << e;
+}
+
+TEST(EvalPolicy, PidNeedsNoModelAndUnknownNamesAreErrors) {
+  EXPECT_EQ(Policy::load(parse_policy("pid2", ""))->pilot(), "pid2");
+  EXPECT_THROW(parse_policy("pid3", ""), PolicyError);
+  EXPECT_THROW(parse_policy("cfn", ""), PolicyError);  // no =FILE
+}
+
+TEST(EvalTable, RowOfARefusedPolicyStaysAndSaysWhy) {
+  EvalTable t;
+  t.tracks = {"a", "b"};
+  t.reference_time_s = {10.0, 20.0};
+  t.reference_max_speed = {15.0, 16.0};
+  EvalRow pid;
+  pid.policy = "pid1";
+  for (double time : {30.0, 50.0}) {
+    EvalEntry e;
+    e.flown = true;
+    e.result.gates_passed = 3;
+    e.result.gates_total = 4;
+    e.result.resets = 1;
+    e.result.time_s = time;
+    pid.tracks.push_back(e);
+  }
+  EvalRow absent;
+  absent.policy = "cfn";
+  absent.why_not = "policy cfn: model file data/cfn.cfnm is absent";
+  t.rows = {pid, absent};
+  const std::string md = eval_markdown(t);
+  EXPECT_TRUE(contains(md, "| reference (time-optimal, centerline) | 100 % · 10.00 s · 0 | 100 % · 20.00 s · 0 | 100 % | 15.00 | 0 |")) << md;
+  EXPECT_TRUE(contains(md, "| pid1 | 75 % · 30.00 s · 1 | 75 % · 50.00 s · 1 | 75.0 % | 40.00 | 2 |")) << md;
+  EXPECT_TRUE(contains(md, "| cfn | not flown: policy cfn: model file data/cfn.cfnm is absent |")) << md;
+}
+
+}  // namespace
