@@ -3,6 +3,8 @@
 #include "firmware/core/nn/network.hpp"
 #include "firmware/node/network_pilots.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
+#include "host_sim/learn/dataset.hpp"
+#include "host_sim/learn/model_file.hpp"
 #include "tools/export/exporter.hpp"
 #include "tools/export/float_forward.hpp"
 
@@ -126,9 +128,145 @@ class FloatCfnPolicy final : public Policy {
   learn::NetworkWeights weights_;
 };
 
+template <std::size_t N>
+void view_layers(const exporter::QuantizedNetwork& q, std::array<nn::QuantizedLayer, N>& out) {
+  for (std::size_t i = 0; i < N; ++i) {
+    const auto& d = q.layers[i];
+    out[i] = nn::QuantizedLayer{d.weights.data(), d.bias.data(), d.multiplier.data(), d.shift.data(),
+                                d.input.zero_point, d.output.zero_point};
+  }
+}
+
 }  // namespace
 
-PolicySpec parse_policy(const std::string& text, const fs::path& cfn_calib) {
+struct End2EndInt8::Data {
+  exporter::QuantizedEnd2End q;
+  std::array<nn::QuantizedLayer, spec::end2end::kTrunk.size()> trunk{};
+  std::array<nn::QuantizedLayer, spec::end2end::kHead.size()> head{};
+  std::vector<nn::InputQuantization> head_inputs;  // per head input (the trunk part is unused)
+  nn::IoQuantization head_io{};
+};
+
+struct End2EndInt8::Buffers {
+  nn::ActivationArena<nn::kPerceptionBufferBytes> arena{};
+  std::array<int8_t, nn::kFrameBytes> frame{};
+  std::array<int8_t, spec::end2end::kJoined> joined{};
+  std::array<int8_t, spec::kStickValues> out{};
+};
+
+End2EndInt8::End2EndInt8(exporter::QuantizedEnd2End q) : data_(std::make_shared<Data>()) {
+  auto& d = *data_;
+  d.q = std::move(q);
+  view_layers(d.q.trunk, d.trunk);
+  view_layers(d.q.head, d.head);
+  for (const auto& in : d.q.head.inputs) d.head_inputs.push_back({in.quant.zero_point, in.from_q16.multiplier, in.from_q16.shift});
+  if (d.head_inputs.size() != static_cast<std::size_t>(spec::end2end::kJoined)) {
+    throw PolicyError("End2End: the head has " + std::to_string(d.head_inputs.size()) + " input quantizations, not " +
+                      std::to_string(spec::end2end::kJoined));
+  }
+  d.head_io = {0, 0, 0, d.q.head.output.zero_point, d.q.head.output_to_q16.multiplier, d.q.head.output_to_q16.shift};
+}
+
+End2EndInt8::End2EndInt8(const End2EndInt8& other) : data_(other.data_) {}
+End2EndInt8::~End2EndInt8() = default;
+
+const exporter::QuantizedEnd2End& End2EndInt8::quantized() const { return data_->q; }
+const std::array<int8_t, spec::kStickValues>& End2EndInt8::raw_output() const { return buf_->out; }
+
+nn::Status End2EndInt8::infer(const uint8_t* frame, const int32_t state_q16[spec::kStateValues],
+                              int32_t taer_q16[spec::kStickValues]) {
+  if (!buf_) buf_ = std::make_unique<Buffers>();
+  auto& b = *buf_;
+  const auto& d = *data_;
+  for (std::size_t i = 0; i < nn::kFrameBytes; ++i) b.frame[i] = static_cast<int8_t>(int32_t{frame[i]} - 128);
+  constexpr std::size_t kTrunkOut = static_cast<std::size_t>(spec::perception::kTrunkOut);
+  nn::Status st = nn::run_network(spec::end2end::kTrunk, d.trunk.data(), b.frame.data(), b.joined.data(), b.arena);
+  if (st != nn::Status::Ok) return st;
+  for (std::size_t j = 0; j < static_cast<std::size_t>(spec::kStateValues); ++j) {
+    b.joined[kTrunkOut + j] = nn::quantize_q16(state_q16[j], d.head_inputs[kTrunkOut + j]);
+  }
+  st = nn::run_network(spec::end2end::kHead, d.head.data(), b.joined.data(), b.out.data(), b.arena);
+  if (st != nn::Status::Ok) return st;
+  for (std::size_t i = 0; i < b.out.size(); ++i) taer_q16[i] = nn::dequantize_q16(b.out[i], d.head_io);
+  return nn::Status::Ok;
+}
+
+namespace {
+
+struct End2EndState {
+  explicit End2EndState(const End2EndInt8& n) : net(n) {}
+  End2EndInt8 net;
+  const node::FcNode* node = nullptr;
+  std::uint32_t errors = 0;
+};
+
+pilot::PilotStatus step_end2end(void* state, const pilot::PilotInput& input, ctl::Sticks& sticks) {
+  auto& s = *static_cast<End2EndState*>(state);
+  std::int32_t raw[spec::cfn_net::kInputs];
+  node::cfn_inputs(input, raw);  // its last 5 values are the state
+  std::int32_t taer[spec::kStickValues];
+  if (s.net.infer(s.node->last_camera_frame().pixels.data(), raw + spec::kWaypointValues, taer) != nn::Status::Ok) {
+    ++s.errors;
+    return pilot::PilotStatus::Unavailable;
+  }
+  auto q16 = [&](std::size_t i) { return fx::Q16::from_raw(taer[i]); };
+  sticks = ctl::clamp_sticks(ctl::Sticks{q16(0), q16(1), q16(2), q16(3)});
+  return pilot::PilotStatus::Ok;
+}
+
+class End2EndLink final : public bridge::FcLink {
+ public:
+  explicit End2EndLink(const End2EndInt8& n) : state_(std::make_unique<End2EndState>(n)) {
+    fc::Config config;
+    config.pilots.cfn = pilot::NetworkLink{&step_end2end, state_.get()};
+    link_ = std::make_unique<bridge::InProcessLink>(config);
+    state_->node = &link_->node();
+  }
+  bridge::FcResponse step(const bridge::FcRequest& r) override { return link_->step(r); }
+  void begin_run(const fs::path& log) override { link_->begin_run(log); }
+
+ private:
+  std::unique_ptr<End2EndState> state_;
+  std::unique_ptr<bridge::InProcessLink> link_;
+};
+
+exporter::QuantizedEnd2End load_end2end_int8(const PolicySpec& s) {
+  require_file(s, s.model, "model file");
+  require_file(s, s.calib, "calibration file");
+  try {
+    const std::vector<spec::Layer> trunk(spec::end2end::kTrunk.begin(), spec::end2end::kTrunk.end());
+    const std::vector<spec::Layer> head(spec::end2end::kHead.begin(), spec::end2end::kHead.end());
+    const learn::NetworkWeights w = learn::load_end2end(s.model, trunk, head).weights();
+    const learn::Dataset calib = learn::load_dataset(s.calib);
+    std::vector<std::vector<float>> rows;
+    const std::size_t count = std::min<std::size_t>(calib.size(), 64);
+    for (std::size_t k = 0; k < count; ++k) {
+      const float* in = calib.input_row(k * calib.size() / count);
+      rows.emplace_back(in, in + calib.input_size());
+    }
+    if (rows.empty()) throw PolicyError("policy " + s.name + ": " + s.calib.string() + " has no calibration rows");
+    return exporter::quantize_end2end(w, trunk.size(), rows);
+  } catch (const PolicyError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw PolicyError("policy " + s.name + ": " + e.what());
+  }
+}
+
+class End2EndPolicy final : public Policy {
+ public:
+  explicit End2EndPolicy(PolicySpec s) : Policy(std::move(s)), net_(load_end2end_int8(spec())) {}
+  std::string pilot() const override { return "cfn"; }
+  bool needs_camera() const override { return true; }
+  std::unique_ptr<bridge::FcLink> firmware() const override { return std::make_unique<End2EndLink>(net_); }
+
+ private:
+  End2EndInt8 net_;
+};
+
+}  // namespace
+
+PolicySpec parse_policy(const std::string& text, const fs::path& cfn_calib, const fs::path& end2end_calib) {
   PolicySpec s;
   const auto eq = text.find('=');
   s.name = text.substr(0, eq);
@@ -140,7 +278,10 @@ PolicySpec parse_policy(const std::string& text, const fs::path& cfn_calib) {
     return s;
   }
   if (s.name == "cfn-float") s.kind = PolicyKind::CfnFloat;
-  else if (s.name == "end2end") s.kind = PolicyKind::End2End;
+  else if (s.name == "end2end") {
+    s.kind = PolicyKind::End2End;
+    s.calib = end2end_calib;
+  }
   else if (s.name.rfind("cfn", 0) == 0) s.kind = PolicyKind::CfnInt8;
   else throw PolicyError("unknown policy '" + s.name + "' (expected pid1, pid2, cfn*=FILE, cfn-float=FILE, end2end=FILE)");
   if (eq == std::string::npos || s.model.empty()) throw PolicyError("policy " + s.name + ": give its model as " + s.name + "=FILE");
@@ -153,9 +294,7 @@ std::shared_ptr<const Policy> Policy::load(const PolicySpec& spec) {
     case PolicyKind::Pid2: return std::make_shared<PidPolicy>(spec);
     case PolicyKind::CfnInt8: return std::make_shared<Int8CfnPolicy>(spec);
     case PolicyKind::CfnFloat: return std::make_shared<FloatCfnPolicy>(spec);
-    case PolicyKind::End2End:
-      require_file(spec, spec.model, "model file");
-      throw PolicyError("policy " + spec.name + ": the End2End baseline is not built in this version");
+    case PolicyKind::End2End: return std::make_shared<End2EndPolicy>(spec);
   }
   throw PolicyError("policy " + spec.name + ": unknown kind");
 }

@@ -11,14 +11,23 @@
 //                       pilot inputs (node::cfn_inputs, Q16.16 -> float) through the float
 //                       forward pass, sticks back to Q16.16 — the int8/float comparison differs
 //                       in the network arithmetic only
-//   end2end=FILE        the End2End baseline (image + state -> TAER)
+//   end2end=FILE.cfnm   the End2End baseline (image + state -> TAER, learn's End2EndModel file),
+//                       quantized at load time (trunk as perception, the state joined with its
+//                       own scales, exporter::quantize_end2end) on calibration rows from a
+//                       dataset file, flown through the firmware kernels (nn::run_network)
+//                       on the node's latest camera frame
 //
 // A policy whose model file is absent, unreadable or of the wrong shape is refused with a
 // PolicyError naming the policy and the file; `cfn eval` reports it in the table.
 #pragma once
 
+#include "firmware/core/nn/kernels.hpp"
 #include "host_sim/bridge/fc_link.hpp"
+#include "shared/nn/network_spec.hpp"
+#include "tools/export/quantizer.hpp"
 
+#include <array>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -38,12 +47,13 @@ struct PolicySpec {
   std::string name;  // the table's label
   PolicyKind kind = PolicyKind::Pid1;
   std::filesystem::path model;  // empty for the PID pilots
-  std::filesystem::path calib;  // CFN calibration inputs (int8 CFN)
+  std::filesystem::path calib;  // int8 CFN: calibration text; End2End: a dataset file
 };
 
 // "pid1", "pid2", "NAME=FILE" with NAME cfn-float, end2end or starting with cfn (int8).
 // Throws PolicyError on an unknown name or a missing "=FILE".
-PolicySpec parse_policy(const std::string& text, const std::filesystem::path& cfn_calib);
+PolicySpec parse_policy(const std::string& text, const std::filesystem::path& cfn_calib,
+                        const std::filesystem::path& end2end_calib = {});
 
 class Policy {
  public:
@@ -63,6 +73,28 @@ class Policy {
 
  private:
   PolicySpec spec_;
+};
+
+// The End2End network in int8 on the firmware kernels (nn::run_network): the frame's pixels
+// p - 128 through the trunk, the trunk's int8 output joined with the state (each value its own
+// InputQuantization), the head, the sticks back to Q16.16. Copies share the constants and get
+// their own arena.
+class End2EndInt8 {
+ public:
+  explicit End2EndInt8(exporter::QuantizedEnd2End q);
+  End2EndInt8(const End2EndInt8& other);
+  ~End2EndInt8();
+  // frame: 64 x 48 gray; state: roll, pitch, body velocity x, y, z (Q16.16).
+  nn::Status infer(const uint8_t* frame, const int32_t state_q16[spec::kStateValues],
+                   int32_t taer_q16[spec::kStickValues]);
+  const std::array<int8_t, spec::kStickValues>& raw_output() const;
+  const exporter::QuantizedEnd2End& quantized() const;
+
+ private:
+  struct Data;
+  struct Buffers;
+  std::shared_ptr<Data> data_;
+  std::unique_ptr<Buffers> buf_;
 };
 
 }  // namespace cfn::eval

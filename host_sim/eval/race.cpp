@@ -163,6 +163,10 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
         cs.velocity_body_m_s = req.velocity_body_m_s;
         cs.sticks = answer.sticks;
         cs.on_track = referee.on_track(s.position_m, quad.crashed());
+        cs.position_m = s.position_m;
+        cs.attitude = s.attitude;
+        cs.velocity_world_m_s = s.velocity_world_m_s;
+        cs.progress_s = referee.progress_s();
         opt.on_camera_frame(cs);
       }
       pending_waypoints.reset();

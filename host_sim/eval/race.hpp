@@ -27,6 +27,11 @@ struct CameraSample {
   Eigen::Vector3d velocity_body_m_s = Eigen::Vector3d::Zero();
   std::array<double, 4> sticks{};                    // TAER the pilot answered with
   bool on_track = false;                             // the referee's flag at that moment
+  // The pose and the referee's progress at that tick (for recorders that render other views).
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  // body -> world
+  Eigen::Vector3d velocity_world_m_s = Eigen::Vector3d::Zero();
+  double progress_s = 0.0;                           // referee progress along the centerline, m
 };
 
 struct RaceOptions {

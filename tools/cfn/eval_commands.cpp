@@ -28,6 +28,7 @@ struct EvalArgs {
   std::vector<std::string> policies{"pid1", "pid2", "cfn-no-buffer=data/cfn_no_buffer.cfnm", "cfn=data/cfn.cfnm",
                                     "end2end=data/end2end.cfnm"};
   std::string cfn_calib = "data/cfn_calib.txt";
+  std::string end2end_calib = "data/end2end_calib.ds";
   std::string out = "out/eval";
   std::string markdown;
   std::vector<std::string> compare;
@@ -58,7 +59,7 @@ void run_eval(const EvalArgs& a) {
     ev::EvalRow row;
     std::shared_ptr<const ev::Policy> policy;
     try {
-      const ev::PolicySpec spec = ev::parse_policy(text, a.cfn_calib);
+      const ev::PolicySpec spec = ev::parse_policy(text, a.cfn_calib, a.end2end_calib);
       row.policy = spec.name;
       policy = ev::Policy::load(spec);
     } catch (const ev::PolicyError& e) {
@@ -143,6 +144,8 @@ void register_eval(CLI::App& app) {
       ->delimiter(',')
       ->capture_default_str();
   eval->add_option("--cfn-calib", args->cfn_calib, "CFN calibration inputs for the int8 CFN policies")
+      ->capture_default_str();
+  eval->add_option("--end2end-calib", args->end2end_calib, "End2End calibration rows (cfn end2end record --calib-out)")
       ->capture_default_str();
   eval->add_option("--out", args->out, "folder for flight logs and plots")->capture_default_str();
   eval->add_option("--markdown", args->markdown, "also write the table to this file");

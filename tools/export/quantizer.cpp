@@ -44,7 +44,7 @@ int8_t quantize_value(double real, const TensorQuantization& t) {
 }  // namespace
 
 QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<std::vector<float>>& calibration,
-                          InputKind input_kind) {
+                          InputKind input_kind, const std::vector<TensorQuantization>& fixed_inputs) {
   validate(net);
   if (calibration.empty()) throw ModelError("network '" + net.name + "': the calibration set is empty");
 
@@ -79,7 +79,7 @@ QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<st
     q.input = {1.0, 0};
     for (std::size_t j = 0; j < n_in; ++j) {
       InputChannel ch;
-      ch.quant = activation_quantization(in_lo[j], in_hi[j]);
+      ch.quant = j < fixed_inputs.size() ? fixed_inputs[j] : activation_quantization(in_lo[j], in_hi[j]);
       ch.from_q16 = quantize_multiplier(1.0 / (65536.0 * ch.quant.scale));
       fold[j] = ch.quant.scale;
       q.inputs.push_back(ch);
@@ -133,6 +133,38 @@ QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<st
   // With per-input scales the conversion is per input (q.inputs); the tensor-wide one is unused.
   if (q.inputs.empty()) q.input_from_q16 = quantize_multiplier(1.0 / (65536.0 * q.input.scale));
   q.output_to_q16 = quantize_multiplier(q.output.scale * 65536.0);
+  return q;
+}
+
+QuantizedEnd2End quantize_end2end(const learn::NetworkWeights& net, std::size_t trunk_layers,
+                                  const std::vector<std::vector<float>>& calibration) {
+  if (trunk_layers == 0 || trunk_layers >= net.layers.size()) {
+    throw ModelError("network '" + net.name + "': " + std::to_string(trunk_layers) + " trunk layers of " +
+                     std::to_string(net.layers.size()));
+  }
+  if (calibration.empty()) throw ModelError("network '" + net.name + "': the calibration set is empty");
+  learn::NetworkWeights trunk, head;
+  trunk.name = net.name + ".trunk";
+  head.name = net.name + ".head";
+  trunk.layers.assign(net.layers.begin(), net.layers.begin() + static_cast<long>(trunk_layers));
+  head.layers.assign(net.layers.begin() + static_cast<long>(trunk_layers), net.layers.end());
+  validate(trunk);
+  const std::size_t frame = static_cast<std::size_t>(to_spec(trunk.layers.front()).in_size());
+  std::vector<std::vector<float>> frames, joined;
+  for (const auto& row : calibration) {
+    if (row.size() <= frame) {
+      throw ModelError("network '" + net.name + "': a calibration row has " + std::to_string(row.size()) +
+                       " values, the trunk alone reads " + std::to_string(frame));
+    }
+    frames.emplace_back(row.begin(), row.begin() + static_cast<long>(frame));
+    std::vector<float> j = forward(trunk, frames.back());
+    j.insert(j.end(), row.begin() + static_cast<long>(frame), row.end());
+    joined.push_back(std::move(j));
+  }
+  QuantizedEnd2End q;
+  q.trunk = quantize(trunk, frames, InputKind::CameraFrame);
+  const std::size_t trunk_out = static_cast<std::size_t>(q.trunk.layers.back().shape.out_size());
+  q.head = quantize(head, joined, InputKind::Calibrated, std::vector<TensorQuantization>(trunk_out, q.trunk.output));
   return q;
 }
 

@@ -73,8 +73,21 @@ struct QuantizedNetwork {
 
 // Quantizes `net` using its activations on `calibration` (each one network input as the float
 // net reads it). Throws ModelError on an inconsistent network or an empty calibration set.
+// fixed_inputs (Calibrated only): the first fixed_inputs.size() inputs take these
+// quantizations instead of calibrated ones (an int8 tensor joined from another network).
 QuantizedNetwork quantize(const learn::NetworkWeights& net, const std::vector<std::vector<float>>& calibration,
-                          InputKind input_kind);
+                          InputKind input_kind, const std::vector<TensorQuantization>& fixed_inputs = {});
+
+// The End2End baseline (shared/nn/network_spec.hpp end2end): the trunk reads the camera frame
+// (CameraFrame input), the head reads [trunk output | state]: the trunk's int8 output is passed
+// on as it is (its values keep the trunk's output quantization), the state values get their
+// own calibrated scales; all folded into the head's layer 0. net: the trunk's layers then the
+// head's (learn's End2EndModel::weights()); calibration rows [frame / 255 | state].
+struct QuantizedEnd2End {
+  QuantizedNetwork trunk, head;
+};
+QuantizedEnd2End quantize_end2end(const learn::NetworkWeights& net, std::size_t trunk_layers,
+                                  const std::vector<std::vector<float>>& calibration);
 
 // Float input -> int8 the way the firmware does it (CameraFrame: value * 255 - 128, rounded;
 // Calibrated: each value with its own InputChannel).
