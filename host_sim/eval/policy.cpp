@@ -174,14 +174,18 @@ const exporter::QuantizedEnd2End& End2EndInt8::quantized() const { return data_-
 const std::array<int8_t, spec::kStickValues>& End2EndInt8::raw_output() const { return buf_->out; }
 
 nn::Status End2EndInt8::infer(const uint8_t* frame, const int32_t state_q16[spec::kStateValues],
-                              int32_t taer_q16[spec::kStickValues]) {
+                              int32_t taer_q16[spec::kStickValues], bool new_frame) {
   if (!buf_) buf_ = std::make_unique<Buffers>();
   auto& b = *buf_;
   const auto& d = *data_;
-  for (std::size_t i = 0; i < nn::kFrameBytes; ++i) b.frame[i] = static_cast<int8_t>(int32_t{frame[i]} - 128);
   constexpr std::size_t kTrunkOut = static_cast<std::size_t>(spec::perception::kTrunkOut);
-  nn::Status st = nn::run_network(spec::end2end::kTrunk, d.trunk.data(), b.frame.data(), b.joined.data(), b.arena);
-  if (st != nn::Status::Ok) return st;
+  nn::Status st = nn::Status::Ok;
+  if (new_frame || !have_trunk_) {  // the trunk's output stays in joined[0, kTrunkOut) for later steps
+    for (std::size_t i = 0; i < nn::kFrameBytes; ++i) b.frame[i] = static_cast<int8_t>(int32_t{frame[i]} - 128);
+    st = nn::run_network(spec::end2end::kTrunk, d.trunk.data(), b.frame.data(), b.joined.data(), b.arena);
+    have_trunk_ = st == nn::Status::Ok;
+    if (st != nn::Status::Ok) return st;
+  }
   for (std::size_t j = 0; j < static_cast<std::size_t>(spec::kStateValues); ++j) {
     b.joined[kTrunkOut + j] = nn::quantize_q16(state_q16[j], d.head_inputs[kTrunkOut + j]);
   }
@@ -197,6 +201,8 @@ struct End2EndState {
   explicit End2EndState(const End2EndInt8& n) : net(n) {}
   End2EndInt8 net;
   const node::FcNode* node = nullptr;
+  bool seen_frame = false;
+  std::uint32_t last_frame_index = 0;
   std::uint32_t errors = 0;
 };
 
@@ -205,7 +211,11 @@ pilot::PilotStatus step_end2end(void* state, const pilot::PilotInput& input, ctl
   std::int32_t raw[spec::cfn_net::kInputs];
   node::cfn_inputs(input, raw);  // its last 5 values are the state
   std::int32_t taer[spec::kStickValues];
-  if (s.net.infer(s.node->last_camera_frame().pixels.data(), raw + spec::kWaypointValues, taer) != nn::Status::Ok) {
+  const auto& frame = s.node->last_camera_frame();
+  const bool new_frame = !s.seen_frame || frame.frame_index != s.last_frame_index;  // the trunk runs once per frame
+  s.seen_frame = true;
+  s.last_frame_index = frame.frame_index;
+  if (s.net.infer(frame.pixels.data(), raw + spec::kWaypointValues, taer, new_frame) != nn::Status::Ok) {
     ++s.errors;
     return pilot::PilotStatus::Unavailable;
   }

@@ -84,9 +84,10 @@ class End2EndInt8 {
   explicit End2EndInt8(exporter::QuantizedEnd2End q);
   End2EndInt8(const End2EndInt8& other);
   ~End2EndInt8();
-  // frame: 64 x 48 gray; state: roll, pitch, body velocity x, y, z (Q16.16).
+  // frame: 64 x 48 gray; state: roll, pitch, body velocity x, y, z (Q16.16). new_frame = false
+  // reuses the trunk's output of the previous frame (the head runs on the fresh state).
   nn::Status infer(const uint8_t* frame, const int32_t state_q16[spec::kStateValues],
-                   int32_t taer_q16[spec::kStickValues]);
+                   int32_t taer_q16[spec::kStickValues], bool new_frame = true);
   const std::array<int8_t, spec::kStickValues>& raw_output() const;
   const exporter::QuantizedEnd2End& quantized() const;
 
@@ -95,6 +96,7 @@ class End2EndInt8 {
   struct Buffers;
   std::shared_ptr<Data> data_;
   std::unique_ptr<Buffers> buf_;
+  bool have_trunk_ = false;
 };
 
 }  // namespace cfn::eval

@@ -58,6 +58,16 @@ TEST(End2EndInt8, FirmwareKernelsMatchTheIntegerReference) {
       EXPECT_EQ(taer[i], ex::reference_dequantize_q16(q.head, expected[i])) << "frame " << f << " stick " << i;
     }
   }
+  // Between frames the trunk's output is reused: the head alone runs on the fresh state, with
+  // the same answer as a full inference of that frame and state.
+  int32_t s0[spec::kStateValues] = {6554, -13107, 524288, 32768, -19661};
+  int32_t s1[spec::kStateValues] = {-26214, 19661, 131072, -65536, 52429};
+  int32_t reused[spec::kStickValues], full[spec::kStickValues];
+  cfn::eval::End2EndInt8 a(q), b(q);
+  ASSERT_EQ(static_cast<int>(a.infer(frames[0].data(), s0, reused, true)), 0);
+  ASSERT_EQ(static_cast<int>(a.infer(frames[1].data(), s1, reused, false)), 0);  // frame ignored: the trunk of frame 0
+  ASSERT_EQ(static_cast<int>(b.infer(frames[0].data(), s1, full, true)), 0);
+  for (int i = 0; i < spec::kStickValues; ++i) EXPECT_EQ(reused[i], full[i]) << "stick " << i;
 }
 
 }  // namespace
