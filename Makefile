@@ -12,7 +12,7 @@ CONFIGURE = @mkdir -p build && cmake --preset $(1) -Wno-dev > build/$(1).configu
 # Ninja's per-file progress lines are dropped; warnings and errors stay visible.
 BUILD     = @cmake --build --preset $(1) -j $(JOBS) $(if $(2),--target $(2)) 2>&1 | { grep -vE '^\[[0-9]+/[0-9]+\] ' || true; }
 
-.PHONY: help bootstrap build race race-in-process train test test-host test-asan test-arm firmware-arm bench clean
+.PHONY: help bootstrap build race race-in-process train train-end2end eval test test-host test-asan test-arm firmware-arm bench clean
 
 help:
 	@echo "make race          fly a race: fc_sil over the udp CAN bus (TRACK=..., PILOT=pid1|pid2)"
@@ -24,6 +24,8 @@ help:
 	@echo "make firmware-arm  cross-build the firmware core for Cortex-M7"
 	@echo "make bench         benchmarks (firmware step, physics, camera, int8 vs float, SIL real-time factor)"
 	@echo "make train         record datasets, train the CFN and perception nets, export int8 C arrays"
+	@echo "make train-end2end record and train the End2End baseline (data/end2end.cfnm)"
+	@echo "make eval          the results table (docs/results.md): every test track x policy, plots in out/eval"
 
 bootstrap:
 	@bash tools/bootstrap.sh
@@ -80,6 +82,20 @@ train: build
 	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights
 	@build/host/tools/cfn export --net perception --model $(DATA)/perception.cfnm --calib $(DATA)/perception.frames --out $(DATA)/weights
 	@echo "trained weights exported to $(DATA)/weights (copy into firmware/weights/ and run cfn nn golden to adopt them)"
+
+# The End2End baseline (docs/training.md): PID races with perturbed views, imitation training.
+train-end2end: build
+	@mkdir -p $(DATA)
+	@build/host/tools/cfn end2end record --tracks host_sim/tracks/train --pilot pid1,pid2 --time-limit 20 \
+	  --frame-stride 6 --perturbed 1 --out $(DATA)/end2end.ds --calib-out $(DATA)/end2end_calib.ds
+	@build/host/tools/cfn end2end train --data $(DATA)/end2end.ds --out $(DATA)/end2end.cfnm --epochs 5 --batch 32
+
+# The results table (docs/results.md): policies whose model file is absent get a row saying so.
+eval: build
+	@build/host/tools/cfn eval --tracks host_sim/tracks/test \
+	  --policy pid1,pid2,cfn-no-buffer=$(DATA)/cfn_no_buffer.cfnm,cfn=$(DATA)/cfn.cfnm,cfn-float=$(DATA)/cfn.cfnm,end2end=$(DATA)/end2end.cfnm \
+	  --cfn-calib $(DATA)/cfn_calib.txt --end2end-calib $(DATA)/end2end_calib.ds \
+	  --compare cfn,cfn-float --out out/eval --markdown out/eval/table.md
 
 clean:
 	rm -rf build
