@@ -246,8 +246,8 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   log.close_complete();
 
   char title[200];
-  std::snprintf(title, sizeof title, "%s  %s   score %d/%d   time %.2f s   resets %d",
-                track.name.c_str(), opt.pilot.c_str(), sc.passed, sc.total, sc.time_s, sc.resets);
+  std::snprintf(title, sizeof title, "%s   score %d/%d   time %.2f s   resets %d",  // name: <track>-<policy>
+                name.c_str(), sc.passed, sc.total, sc.time_s, sc.resets);
   write_trajectory_png(result.plot, plot_track_of(track, centerline, gates), samples, marks, title,
                        opt.plot_speed_scale_m_s);
   return result;
