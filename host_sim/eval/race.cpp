@@ -103,6 +103,11 @@ class CameraSampleObserver : public EpisodeObserver {
     cs.velocity_body_m_s = req.velocity_body_m_s;
     cs.sticks = answer.sticks;
     cs.on_track = ep.on_track();
+    const physics::RigidState& st = ep.quad().state();  // the exchange comes before the physics step
+    cs.position_m = st.position_m;
+    cs.attitude = st.attitude;
+    cs.velocity_world_m_s = st.velocity_world_m_s;
+    cs.progress_s = ep.referee().progress_s();
     fn_(cs);
   }
 
@@ -190,10 +195,10 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   log.close_complete();
 
   char title[200];
-  std::snprintf(title, sizeof title, "%s  %s   score %d/%d   time %.2f s   resets %d",
-                track.name.c_str(), opt.pilot.c_str(), sc.passed, sc.total, sc.time_s, sc.resets);
+  std::snprintf(title, sizeof title, "%s   score %d/%d   time %.2f s   resets %d",  // name: <track>-<policy>
+                name.c_str(), sc.passed, sc.total, sc.time_s, sc.resets);
   write_trajectory_png(result.plot, plot_track_of(track, episode.centerline(), episode.referee().gates()),
-                       samples, plot_marks.marks, title);
+                       samples, plot_marks.marks, title, opt.plot_speed_scale_m_s);
   return result;
 }
 
