@@ -219,7 +219,7 @@ struct CfnLearner::Impl : EpisodeObserver {
         ++rep.leaves[static_cast<size_t>(left)];
         ep.put_back_on_track();
       }
-      if (progress.enabled() && ep.time_us() % 100000 == 0) {
+      if (o.show_progress && progress.enabled() && ep.time_us() % 100000 == 0) {
         const auto sc = ep.referee().score();
         char line[200];
         std::snprintf(line, sizeof line,
@@ -269,8 +269,7 @@ void CfnLearner::run(const std::function<void(const EpisodeReport&)>& on_episode
   std::vector<world::Track> tracks;
   for (const auto& f : opt_.tracks) tracks.push_back(world::load_track(f));
   Impl impl(*this);
-  Progress progress("learn");
-  if (!opt_.show_progress) progress.finish();
+  Progress progress("learn");  // drawn on a terminal only, and only with show_progress
   for (int n = 0; n < opt_.episodes; ++n) {
     const size_t t = static_cast<size_t>(n) % tracks.size();
     const EpisodeReport rep = impl.run_episode(n, tracks[t], progress);
