@@ -185,7 +185,7 @@ TEST_F(FcNodeFramesTest, UndecodableModeCommandCountsAndFlagsInvalidInput) {
 
 TEST_F(FcNodeFramesTest, SensorFramesMissingLevelDescendThenDisarm) {
   // Documented limits: fc::Config::stale_limit_us (100 ms) to failsafe, then
-  // failsafe_disarm_after_us (3 s) to disarm.
+  // failsafe_disarm_after_us (12 s) to disarm.
   std::uint32_t k = 0;
   for (; k < 250; ++k) feed(*node, host.step(k));  // 0.5 s armed
   EXPECT_EQ(node->status().mode, proto::FlightMode::Armed);
@@ -196,7 +196,9 @@ TEST_F(FcNodeFramesTest, SensorFramesMissingLevelDescendThenDisarm) {
   EXPECT_EQ(node->status().mode, proto::FlightMode::Failsafe);
   EXPECT_NE(node->status().failsafe_flags & proto::kFailsafeEstimateLost, 0U);
   Sent last;
-  for (; k < lost_at + 60 + 1600; ++k) last = feed(*node, host.step(k, false));  // +3.2 s
+  for (; k < lost_at + 60 + 5950; ++k) last = feed(*node, host.step(k, false));  // +11.9 s
+  EXPECT_EQ(node->status().mode, proto::FlightMode::Failsafe);
+  for (; k < lost_at + 60 + 6100; ++k) last = feed(*node, host.step(k, false));  // +12.2 s
   EXPECT_EQ(node->status().mode, proto::FlightMode::Disarmed);
   proto::MotorCommand m;
   ASSERT_TRUE(proto::decode(last.frames.back().data.data(), proto::MotorCommand::kPayloadSize, m));

@@ -4,6 +4,38 @@ namespace cfn::fc {
 
 using fx::Q16;
 
+namespace {
+
+// raw * num / den, rounded to nearest (den > 0), saturated to int32.
+std::int32_t scale_raw(std::int32_t raw, std::int64_t num, std::int64_t den) {
+  const std::int64_t p = static_cast<std::int64_t>(raw) * num;
+  const std::int64_t q = (p >= 0 ? p + den / 2 : p - den / 2) / den;
+  return fx::detail::saturate_i32(q);
+}
+
+// Body rates that turn attitude a into b in gap_us: 2 vec(conj(a) (x) b) / dt (small angles).
+math::Vec3 rates_between(const math::Quat& a, const math::Quat& b, std::uint32_t gap_us) {
+  math::Quat d = math::multiply(math::conjugate(a), b);
+  if (d.w < Q16::zero()) d = math::Quat{-d.w, -d.x, -d.y, -d.z};  // the short way round
+  const std::int64_t num = 2000000;
+  return math::Vec3{Q16::from_raw(scale_raw(d.x.raw(), num, gap_us)), Q16::from_raw(scale_raw(d.y.raw(), num, gap_us)),
+                    Q16::from_raw(scale_raw(d.z.raw(), num, gap_us))};
+}
+
+// q (x) [1, w dt / 2], normalised: one gyro step of dead reckoning (w in body axes).
+math::Quat propagate(const math::Quat& q, const math::Vec3& w, std::uint32_t step_us) {
+  const math::Quat half{Q16::one(), Q16::from_raw(scale_raw(w.x.raw(), step_us, 2000000)),
+                        Q16::from_raw(scale_raw(w.y.raw(), step_us, 2000000)),
+                        Q16::from_raw(scale_raw(w.z.raw(), step_us, 2000000))};
+  return math::normalized(math::multiply(q, half));
+}
+
+}  // namespace
+
+Q16 failsafe_collective(const Config& config) {
+  return fx::clamp(config.pilots.pid1.hover_throttle * config.failsafe_descent_ratio, Q16::zero(), Q16::one());
+}
+
 FlightController::FlightController(const Config& config) : config_(config), attitude_(config.attitude) {}
 
 Output FlightController::disarmed_output(Telemetry telemetry) {
@@ -43,6 +75,19 @@ Sticks FlightController::pilot_sticks(Mode mode, Telemetry& telemetry) {
   return sticks;
 }
 
+void FlightController::update_attitude(const Input& input, std::uint32_t estimate_gap_us, std::uint32_t step_us) {
+  if (input.estimate_fresh) {
+    if (estimate_gap_us != kNeverUs && estimate_gap_us > 0 && estimate_gap_us <= config_.max_step_us) {
+      estimate_rate_ = rates_between(attitude_estimate_, input.estimate.attitude, estimate_gap_us);
+    } else {
+      estimate_rate_ = math::Vec3{};
+    }
+    attitude_estimate_ = input.estimate.attitude;
+  } else if (input.imu_fresh) {
+    attitude_estimate_ = propagate(attitude_estimate_, input.imu.gyro_rad_s, step_us);
+  }
+}
+
 Output FlightController::step(const Input& input) {
   const std::uint32_t now = input.time_us;
   std::uint32_t step_us = config_.nominal_step_us;
@@ -58,10 +103,12 @@ Output FlightController::step(const Input& input) {
     imu_ = input.imu;
     imu_age_ = Freshness{true, now};
   }
+  const std::uint32_t estimate_gap_us = estimate_age_.age(now);
   if (input.estimate_fresh) {
     estimate_ = input.estimate;
     estimate_age_ = Freshness{true, now};
   }
+  update_attitude(input, estimate_gap_us, step_us);
   if (input.waypoints_fresh) {
     waypoints_ = input.waypoints;
     waypoints_age_ = Freshness{true, now};
@@ -94,6 +141,8 @@ Output FlightController::step(const Input& input) {
   }
 
   Sticks sticks{};
+  const bool imu_usable = !imu_stale;
+  const bool attitude_usable = !estimate_stale || imu_usable;  // estimate, or dead reckoning
   if (imu_stale || estimate_stale) {
     if (!in_failsafe_) {
       in_failsafe_ = true;
@@ -108,7 +157,19 @@ Output FlightController::step(const Input& input) {
     }
     telemetry.failsafe_flags |= kFlagFailsafe;
     telemetry.mode_active = input.mode;
-    sticks = Sticks{config_.failsafe_collective, Q16::zero(), Q16::zero(), Q16::zero()};
+    sticks = Sticks{failsafe_collective(config_), Q16::zero(), Q16::zero(), Q16::zero()};
+    if (!attitude_usable) {
+      // Neither gyro nor estimate: no feedback to close any loop on. Equal motors, no torque.
+      attitude_.reset();
+      telemetry.armed = true;
+      telemetry.sticks = sticks;
+      telemetry.collective_applied = sticks.throttle;
+      finish_counters(telemetry);
+      Output out{};
+      out.motors = ctl::mix_quad_x(sticks.throttle, ctl::TorqueDemand{}).motors;
+      out.telemetry = telemetry;
+      return out;
+    }
   } else {
     in_failsafe_ = false;
     telemetry.mode_active = input.mode;
@@ -127,7 +188,8 @@ Output FlightController::step(const Input& input) {
   }
 
   const Q16 dt_s = Q16::from_ratio(static_cast<std::int32_t>(step_us), 1000000);
-  const ctl::AttitudeOutput control = attitude_.update(sticks, estimate_.attitude, imu_.gyro_rad_s, dt_s);
+  const math::Vec3 rates = imu_usable ? imu_.gyro_rad_s : estimate_rate_;
+  const ctl::AttitudeOutput control = attitude_.update(sticks, attitude_estimate_, rates, dt_s);
   if (control.mix.torque_saturated) telemetry.failsafe_flags |= kFlagMixerSaturated;
   telemetry.armed = true;
   telemetry.sticks = ctl::clamp_sticks(sticks);

@@ -19,11 +19,19 @@
 // In a pilot mode, waypoints older than waypoint_stale_limit_us are not flown: the sticks
 // become level hover (T = PID1 hover throttle) and kFlagWaypointsStale is set.
 //
+// Attitude and body rates the controllers fly on: the state estimate's attitude when it is fresh,
+// else the last one propagated with the gyro (dead reckoning, q <- q (x) [1, w dt/2]); the gyro's
+// rates when the IMU is fresh, else the rates between the last two estimates. So losing one of
+// the two sources never freezes the loop that needs it.
+//
 // Failsafe (armed, any mode but Disarmed): if the IMU sample or the state estimate is older than
-// stale_limit_us (default 100 ms), sticks become level attitude at failsafe_collective (a gentle
-// descent) and kFlagFailsafe is set. Fresh inputs again before failsafe_disarm_after_us (default
-// 3 s) -> normal flight resumes (recovery). Otherwise the controller disarms (motors 0) and
-// latches kFlagFailsafeDisarmed until the arm switch is released (Input::arm == false).
+// stale_limit_us (default 100 ms), sticks become level attitude (A = E = R = 0) at
+// failsafe_collective(config) = hover_throttle * failsafe_descent_ratio (below hover: a descent)
+// and kFlagFailsafe is set. With both sources stale no attitude control is possible: the rate
+// loops are reset and the four motors get the descent collective alone (no torque).
+// Fresh inputs again before failsafe_disarm_after_us (default 12 s, a descent from about 25 m)
+// -> normal flight resumes (recovery). Otherwise the controller disarms (motors 0) and latches
+// kFlagFailsafeDisarmed until the arm switch is released (Input::arm == false).
 #pragma once
 
 #include <array>
@@ -111,9 +119,14 @@ struct Config {
   std::uint32_t max_step_us = 20000;               // longer gaps count as one nominal step
   std::uint32_t stale_limit_us = 100000;           // IMU / estimate age that triggers failsafe
   std::uint32_t waypoint_stale_limit_us = 200000;  // waypoint age that stops the pilots
-  fx::Q16 failsafe_collective = fx::Q16::from_milli(350);  // below hover: descend
-  std::uint32_t failsafe_disarm_after_us = 3000000;  // failsafe time before disarming
+  // Failsafe collective / the configured hover throttle (pilots.pid1.hover_throttle); < 1:
+  // the vehicle weighs more than the thrust and descends (drag bounds the rate).
+  fx::Q16 failsafe_descent_ratio = fx::Q16::from_milli(920);
+  std::uint32_t failsafe_disarm_after_us = 12000000;  // failsafe time before disarming
 };
+
+// The failsafe descent collective: hover throttle * failsafe_descent_ratio, within [0, 1].
+fx::Q16 failsafe_collective(const Config& config);
 
 class FlightController {
  public:
@@ -138,8 +151,12 @@ class FlightController {
   Freshness imu_age_;
   Freshness estimate_age_;
   Freshness waypoints_age_;
+  void update_attitude(const Input& input, std::uint32_t estimate_gap_us, std::uint32_t step_us);
+
   ImuSample imu_{};
   StateEstimate estimate_{};
+  math::Quat attitude_estimate_{};  // flown attitude: estimate, or dead-reckoned from the gyro
+  math::Vec3 estimate_rate_{};  // body rates between the last two estimates
   Waypoints waypoints_{};
   bool in_failsafe_ = false;
   std::uint32_t failsafe_since_us_ = 0;

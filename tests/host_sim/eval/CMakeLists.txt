@@ -11,3 +11,9 @@ endif()
 if(TARGET cfn_eval)
   cfn_host_test(eval_race_test SOURCES test_race.cpp LIBS cfn_eval)
 endif()
+
+# The core's failsafe in closed loop with the simulated quad (IMU / estimate lost in flight).
+if(TARGET cfn_physics AND TARGET cfn_bridge)
+  cfn_host_test(eval_failsafe_closed_loop_test SOURCES test_failsafe_closed_loop.cpp
+                LIBS cfn_core cfn_physics cfn_bridge)
+endif()

@@ -152,7 +152,8 @@ TEST_F(FlightControllerTest, FailsafeStartsWhenImuIsOlderThanTheLimit) {
   EXPECT_NE(o.telemetry.failsafe_flags & cfn::fc::kFlagImuStale, 0);
   EXPECT_EQ(o.telemetry.failsafe_flags & cfn::fc::kFlagEstimateStale, 0);
   EXPECT_NE(o.telemetry.failsafe_flags & cfn::fc::kFlagFailsafe, 0);
-  EXPECT_EQ(o.telemetry.sticks.throttle, config_.failsafe_collective);
+  EXPECT_EQ(o.telemetry.sticks.throttle, cfn::fc::failsafe_collective(config_));
+  EXPECT_LT(o.telemetry.sticks.throttle, config_.pilots.pid1.hover_throttle);  // descends
   EXPECT_EQ(o.telemetry.sticks.aileron, Q16::zero());
   EXPECT_EQ(o.telemetry.failsafe_count, 1u);
   EXPECT_TRUE(o.telemetry.armed);
