@@ -112,6 +112,7 @@ const Answer& FcNode::on_clock(const proto::ClockTick& tick) {
   t.mode = flight_mode_of(out.telemetry);
   t.pilot = mode_.pilot;
   t.waypoint_source = mode_.waypoint_source;
+  t.core_flags = static_cast<std::uint8_t>(out.telemetry.failsafe_flags & 0xFFU);
   t.taer_q16 = {out.telemetry.sticks.throttle.raw(), out.telemetry.sticks.aileron.raw(),
                 out.telemetry.sticks.elevator.raw(), out.telemetry.sticks.rudder.raw()};
   for (std::size_t i = 0; i < proto::kWaypointCount; ++i)

@@ -137,7 +137,6 @@ void BusLink::on_frame(const transport::CanFrame& frame) {
       proto::FirmwareStatus m;
       if (proto::decode(t.payload, t.payload_size, m)) {
         status_ = m;
-        last_.failsafe_flags = m.failsafe_flags;
       }
       break;
     }
@@ -155,8 +154,8 @@ FcResponse BusLink::step(const FcRequest& request) {
     publish(m.mode);
     last_mode_ = m.mode;
   }
-  publish(m.imu);
-  publish(m.estimate);
+  if (m.imu) publish(*m.imu);
+  if (m.estimate) publish(*m.estimate);
   if (m.waypoints) publish(*m.waypoints);
   if (m.camera) {
     publish(*m.camera);

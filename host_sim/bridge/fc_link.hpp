@@ -20,6 +20,8 @@ namespace cfn::bridge {
 struct FcRequest {
   uint64_t time_us = 0;
   uint32_t step = 0;  // firmware step counter, echoed in the answer
+  bool imu = true;       // false: no Imu message this step (a fault, see fault_injection.hpp)
+  bool estimate = true;  // false: no StateEstimate message this step
   Eigen::Vector3d gyro_body_rad_s = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_body_m_s2 = Eigen::Vector3d::Zero();
   Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  // body → world
@@ -35,7 +37,7 @@ struct FcResponse {
   std::array<double, 4> motors{};  // [0, 1]
   std::array<double, 4> sticks{};  // T, A, E, R as the pilot commanded them
   int mode = 0;                  // proto::FlightMode of the latest telemetry
-  uint32_t failsafe_flags = 0;   // the core's failsafe flags (firmware/core/fc)
+  uint32_t failsafe_flags = 0;   // the core's failsafe flags (firmware/core/fc) of that telemetry
 };
 
 class FcLink {

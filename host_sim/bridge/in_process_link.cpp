@@ -10,8 +10,8 @@ InProcessLink::InProcessLink(const fc::Config& config)
 FcResponse InProcessLink::step(const FcRequest& request) {
   const HostMessages m = messages_of(request, camera_frames_);
   node_->on_message(m.mode);
-  node_->on_message(m.imu);
-  node_->on_message(m.estimate);
+  if (m.imu) node_->on_message(*m.imu);
+  if (m.estimate) node_->on_message(*m.estimate);
   if (m.waypoints) node_->on_message(*m.waypoints);
   if (m.camera) {
     node_->on_message(*m.camera);
@@ -20,7 +20,6 @@ FcResponse InProcessLink::step(const FcRequest& request) {
   const node::Answer& a = node_->on_clock(m.clock);
   apply(a.motors, last_);
   if (a.telemetry_due) apply(a.telemetry, last_);
-  last_.failsafe_flags = a.core.failsafe_flags;
   return last_;
 }
 

@@ -23,13 +23,21 @@ HostMessages messages_of(const FcRequest& r, uint32_t camera_frame_index) {
   m.mode.arm = r.arm;
   m.mode.pilot = r.pilot;
   m.mode.waypoint_source = r.waypoint_source;
-  m.imu.step = r.step;
-  m.imu.gyro_q16 = q16(r.gyro_body_rad_s);
-  m.imu.accel_q16 = q16(r.accel_body_m_s2);
-  m.estimate.step = r.step;
-  const Eigen::Quaterniond q = r.attitude.normalized();
-  m.estimate.attitude_q16 = {to_q16(q.w()), to_q16(q.x()), to_q16(q.y()), to_q16(q.z())};
-  m.estimate.velocity_body_q16 = q16(r.velocity_body_m_s);
+  if (r.imu) {
+    proto::Imu imu;
+    imu.step = r.step;
+    imu.gyro_q16 = q16(r.gyro_body_rad_s);
+    imu.accel_q16 = q16(r.accel_body_m_s2);
+    m.imu = imu;
+  }
+  if (r.estimate) {
+    proto::StateEstimate e;
+    e.step = r.step;
+    const Eigen::Quaterniond q = r.attitude.normalized();
+    e.attitude_q16 = {to_q16(q.w()), to_q16(q.x()), to_q16(q.y()), to_q16(q.z())};
+    e.velocity_body_q16 = q16(r.velocity_body_m_s);
+    m.estimate = e;
+  }
   if (r.waypoints_body) {
     proto::GroundTruthWaypoints w;
     w.step = r.step;
@@ -55,6 +63,7 @@ void apply(const proto::MotorCommand& motors, FcResponse& response) {
 void apply(const proto::PilotTelemetry& t, FcResponse& response) {
   for (size_t i = 0; i < 4; ++i) response.sticks[i] = from_q16(t.taer_q16[i]);
   response.mode = static_cast<int>(t.mode);
+  response.failsafe_flags = t.core_flags;
 }
 
 }  // namespace cfn::bridge

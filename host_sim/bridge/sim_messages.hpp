@@ -16,8 +16,8 @@ double from_q16(std::int32_t raw);
 
 struct HostMessages {
   proto::ModeCommand mode;
-  proto::Imu imu;
-  proto::StateEstimate estimate;
+  std::optional<proto::Imu> imu;             // only when the request has it (FcRequest::imu)
+  std::optional<proto::StateEstimate> estimate;
   std::optional<proto::GroundTruthWaypoints> waypoints;
   std::optional<proto::CameraFrame> camera;  // only when the request has a frame
   proto::ClockTick clock;                    // sent last: it triggers the firmware step

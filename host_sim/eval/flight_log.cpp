@@ -10,7 +10,7 @@ FlightLog::FlightLog(const std::filesystem::path& path) : path_(path) {
   out_.open(path, std::ios::out | std::ios::trunc);
   if (!out_) throw std::runtime_error(path.string() + ": cannot open the flight log for writing");
   out_ << "time_s,x_m,y_m,z_m,qw,qx,qy,qz,vx_m_s,vy_m_s,vz_m_s,speed_m_s,"
-          "T,A,E,R,m0,m1,m2,m3,mode,on_track,event\n";
+          "T,A,E,R,m0,m1,m2,m3,mode,flags,on_track,event\n";
 }
 
 FlightLog::~FlightLog() {
@@ -26,10 +26,10 @@ void FlightLog::write(const FlightLogRow& r) {
   // while staying readable.
   std::snprintf(line, sizeof line,
                 "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,"
-                "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d,",
+                "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%u,%d,",
                 static_cast<double>(r.time_us) * 1e-6, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(),
                 q.z(), v.x(), v.y(), v.z(), v.norm(), r.sticks[0], r.sticks[1], r.sticks[2],
-                r.sticks[3], r.motors[0], r.motors[1], r.motors[2], r.motors[3], r.mode,
+                r.sticks[3], r.motors[0], r.motors[1], r.motors[2], r.motors[3], r.mode, r.failsafe_flags,
                 r.on_track ? 1 : 0);
   out_ << line << r.event << '\n';
 }

@@ -1,5 +1,6 @@
 // The flight log of one race: a CSV row per firmware step (time, pose, velocity, sticks,
-// motor commands, the referee's gate events, the on-track flag).
+// motor commands, the firmware's mode and failsafe flags, the referee's gate events, the
+// on-track flag).
 //
 // Rows are written as they come and the file is flushed when the log closes, also when the
 // race ends with an error, so what was flown is never lost. A log that did not reach the end
@@ -27,6 +28,7 @@ struct FlightLogRow {
   std::string event;  // "" or e.g. "pass:3", "miss:4", "crash", "finish"
   bool on_track = true;
   int mode = 0;  // firmware mode as reported in telemetry
+  uint32_t failsafe_flags = 0;  // the core's failsafe flags in that telemetry (fc::kFlag* bits)
 };
 
 class FlightLog {

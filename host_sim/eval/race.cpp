@@ -53,6 +53,12 @@ std::array<double, 2> roll_pitch_rad(const Eigen::Quaterniond& attitude) {
 }
 
 RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
+  if (!opt.faults.empty()) {  // fly the same race through the fault-injecting decorator
+    bridge::FaultInjectingLink injected(link, opt.faults);
+    RaceOptions plain = opt;
+    plain.faults.clear();
+    return run_race(plain, injected);
+  }
   const world::Track track = world::load_track(opt.track_file);
   const world::Centerline centerline(track.points());
   world::Referee referee(track, centerline);
@@ -106,6 +112,7 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
     row.sticks = answer.sticks;
     row.motors = answer.motors;
     row.mode = answer.mode;
+    row.failsafe_flags = answer.failsafe_flags;
     row.on_track = referee.on_track(st.position_m, quad.crashed());
     row.event = pending_event;
     pending_event.clear();

@@ -3,6 +3,7 @@
 // at 60 Hz. Writes the flight log (CSV) and the top-down trajectory plot (PNG).
 #pragma once
 
+#include "host_sim/bridge/fault_injection.hpp"
 #include "host_sim/bridge/fc_link.hpp"
 
 #include <Eigen/Geometry>
@@ -46,6 +47,8 @@ struct RaceOptions {
   // true: reaching time_limit_s ends the race normally (RaceResult::finished = false) instead
   // of throwing; for recording a few seconds of flight.
   bool time_limit_ends_race = false;
+  // Faults injected into the flight (bridge::FaultInjectingLink around the given link).
+  std::vector<bridge::Fault> faults;
 };
 
 struct RaceResult {

@@ -200,7 +200,7 @@ std::size_t encode(const PilotTelemetry& m, std::uint8_t* out, std::size_t cap) 
   w.u8(static_cast<std::uint8_t>(m.mode));
   w.u8(static_cast<std::uint8_t>(m.pilot));
   w.u8(static_cast<std::uint8_t>(m.waypoint_source));
-  w.u8(0);  // reserved
+  w.u8(m.core_flags);
   w.i32s(m.taer_q16);
   w.points(m.predicted_waypoints_q16);
   return w.size();
@@ -212,7 +212,7 @@ bool decode(const std::uint8_t* in, std::size_t size, PilotTelemetry& m) {
   if (!to_mode(r.u8(), m.mode) || !to_pilot(r.u8(), m.pilot) || !to_source(r.u8(), m.waypoint_source)) {
     return false;
   }
-  (void)r.u8();  // reserved, ignored for forward compatibility
+  m.core_flags = r.u8();
   r.i32s(m.taer_q16);
   r.points(m.predicted_waypoints_q16);
   return true;

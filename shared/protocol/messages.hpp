@@ -116,6 +116,7 @@ struct PilotTelemetry {
   FlightMode mode = FlightMode::Disarmed;
   PilotKind pilot = PilotKind::Pid1;
   WaypointSource waypoint_source = WaypointSource::Perception;
+  std::uint8_t core_flags = 0;             // the core's failsafe flags (firmware/core/fc bits 0-7)
   std::array<std::int32_t, 4> taer_q16{};  // T in [0,1]; A, E, R in [-1,1]
   WaypointsQ16 predicted_waypoints_q16{};  // metres, body frame (from perception or ground truth)
 };

@@ -1,6 +1,7 @@
 // `cfn race`: fly one track (or every track in a folder) with a pilot, print the score rows.
 // `cfn eval`: the standard table, every test track × both PID pilots.
 #include "host_sim/bridge/bus_link.hpp"
+#include "host_sim/bridge/fault_injection.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/world/track.hpp"
@@ -11,6 +12,7 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -31,6 +33,8 @@ struct RaceArgs {
   std::string can = "udp://239.74.163.2:43113";
   std::string fc_sil;        // path of fc_sil (default: next to cfn)
   int answer_timeout_ms = 2000;
+  std::string inject;        // faults, e.g. "imu-loss@3,camera-loss@5" (bridge::parse_faults)
+  double time_limit_s = 600.0;
 };
 
 // The flight controller of one race: in-process, or over the bus (with its own fc_sil child).
@@ -70,6 +74,11 @@ int fly(const RaceArgs& a, bool print_outputs) {
       o.perception = a.perception;
       o.out_dir = a.out;
       o.seed = a.seed;
+      o.time_limit_s = a.time_limit_s;
+      if (!a.inject.empty()) {
+        o.faults = cfn::bridge::parse_faults(a.inject);
+        o.time_limit_ends_race = true;  // a vehicle that lost its inputs lands: no finish expected
+      }
       Firmware fw = open_firmware(a);
       const auto r = cfn::eval::run_race(o, *fw.link);
       std::printf("%s\n", cfn::eval::result_row(r).c_str());
@@ -108,6 +117,20 @@ void register_race(CLI::App& app) {
       ->excludes("--sil");
   race->add_option("--can", args->can, "bus for --sil / --sil-connect")->capture_default_str();
   race->add_option("--fc-sil", args->fc_sil, "fc_sil executable for --sil (default: next to cfn)");
+  race->add_option("--inject", args->inject,
+                   "faults from simulated time T on: imu-loss@T, estimate-loss@T, camera-loss@T, "
+                   "waypoints-loss@T (comma-separated; the race then ends at --time-limit)")
+      ->check([](const std::string& text) {
+        try {
+          cfn::bridge::parse_faults(text);
+          return std::string();
+        } catch (const std::invalid_argument& e) {
+          return std::string(e.what());
+        }
+      });
+  race->add_option("--time-limit", args->time_limit_s, "simulated seconds before the race is stopped")
+      ->check(CLI::Range(0.1, 1.0e6))
+      ->capture_default_str();
   race->add_option("--answer-timeout-ms", args->answer_timeout_ms, "wall time fc_sil has to answer a step")
       ->capture_default_str()->check(CLI::Range(1, 600000));
   race->callback([args] { fly(*args, true); });

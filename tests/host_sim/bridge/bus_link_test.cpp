@@ -106,6 +106,22 @@ TEST(BusLink, RaceOverMemBusGivesTheInProcessFlightLogAndReplaysIdentically) {
   EXPECT_GE(r.host_frames, 90U * 49U + 750U * 3U);
 }
 
+TEST(BusLink, InjectedFaultsFlyTheSameInProcessAndOverTheBus) {
+  const fs::path dir = fresh_dir("faults");
+  eval::RaceOptions in_o = short_race(dir, "inproc", true), bus_o = short_race(dir, "bus", true);
+  in_o.faults = bus_o.faults = parse_faults("imu-loss@0.6,camera-loss@0.4,waypoints-loss@0.5");
+  InProcessLink in_process;
+  fly(in_o, in_process);
+  FirmwareThread firmware("mem:bus-link-faults");
+  BusLink bus_link(transport::open_bus("mem:bus-link-faults"));
+  fly(bus_o, bus_link);
+  const std::string log_in = slurp(dir / "inproc.csv"), log_bus = slurp(dir / "bus.csv");
+  ASSERT_GT(log_in.size(), 10000U);
+  EXPECT_TRUE(log_in == log_bus) << "flight logs differ";
+  EXPECT_NE(log_in.find(",1,4,"), std::string::npos);  // Armed, waypoints stale (hover)
+  EXPECT_NE(log_in.find(",2,9,"), std::string::npos);  // Failsafe, flags IMU stale + failsafe
+}
+
 TEST(BusLink, ReplayNamesTheFirstDivergingFrameOfAnEditedRecording) {
   const fs::path dir = fresh_dir("edit");
   {
