@@ -9,3 +9,9 @@ cfn_firmware_target(cfn_nn)
 if(EXISTS ${CMAKE_SOURCE_DIR}/firmware/weights/CMakeLists.txt)
   add_subdirectory(${CMAKE_SOURCE_DIR}/firmware/weights ${CMAKE_BINARY_DIR}/firmware/weights)
 endif()
+
+# The kernels are the hot loop of the flight image: on the target they are built at -O2 (the
+# level a flight image uses for them) whatever the build type (MinSizeRel elsewhere).
+if(CFN_TARGET STREQUAL "cortex-m7")
+  set_source_files_properties(kernels.cpp PROPERTIES COMPILE_OPTIONS "-O2")
+endif()

@@ -19,16 +19,32 @@ int32_t add_saturating(int32_t a, int32_t b) {
   return static_cast<int32_t>(s);
 }
 
-int8_t to_output(int32_t acc, const QuantizedLayer& q, int32_t channel, int32_t activation_min) {
-  int32_t v = requantize(acc, q.multiplier[channel], q.shift[channel]);
-  // Adding the zero point cannot overflow: |v| <= 2^31 - 1 only when acc is huge, so clamp
-  // v first to a range where the sum is exact.
-  if (v > 1024) v = 1024;
-  if (v < -1024) v = -1024;
-  v += q.output_zero_point;
-  if (v < activation_min) v = activation_min;
-  if (v > kInt8Max) v = kInt8Max;
-  return static_cast<int8_t>(v);
+// The output stage of one layer: bias, requantization, zero point, ReLU floor, int8 clamp. A
+// local copy of the constants' pointers (a store through int8_t* may alias any object, so
+// fields read through QuantizedLayer& would be reloaded after every output byte).
+struct OutputStage {
+  const int32_t* bias;
+  const int32_t* multiplier;
+  const int32_t* shift;
+  int32_t zero_point;
+  int32_t activation_min;
+
+  __attribute__((always_inline)) int8_t operator()(int32_t acc, int32_t channel) const {
+    int32_t v = requantize(add_saturating(acc, bias[channel]), multiplier[channel], shift[channel]);
+    // Adding the zero point cannot overflow: |v| <= 2^31 - 1 only when acc is huge, so clamp
+    // v first to a range where the sum is exact.
+    if (v > 1024) v = 1024;
+    if (v < -1024) v = -1024;
+    v += zero_point;
+    if (v < activation_min) v = activation_min;
+    if (v > kInt8Max) v = kInt8Max;
+    return static_cast<int8_t>(v);
+  }
+};
+
+OutputStage output_stage(const spec::Layer& layer, const QuantizedLayer& q) {
+  return OutputStage{q.bias, q.multiplier, q.shift, q.output_zero_point,
+                     layer.relu ? q.output_zero_point : kInt8Min};
 }
 
 }  // namespace
@@ -58,6 +74,240 @@ Status check_layer(const spec::Layer& layer, const QuantizedLayer& q) {
   return Status::Ok;
 }
 
+namespace {
+
+// The inner loops. Both targets compute exactly the integer sum the reference defines,
+// acc = sum (x + input_offset) * w over the taps inside the image (padded taps contribute 0);
+// int32 addition is associative, so the order of the products does not change a bit.
+//
+// Cortex-M7 (DSP extension): no scratch. Four output channels (or dense rows) per pass: each
+// word of four inputs is loaded once, split into two int16 pairs (SXTB16, SXTB16 ROR #8: lanes
+// 0,2 and 1,3), offset with SADD16 and multiplied with the matching pairs of each channel's
+// weight word by two SMLAD (dual 16-bit multiply-accumulate): per 16 MACs 4 + 4 * 5 = 24
+// instructions plus the loop. Weights stream once, in their int8 row-major layout.
+//
+// Host (no DSP): the input is first widened once to int16 with the offset added (the im2col
+// column of one output pixel, or the dense input), then each channel is one contiguous
+// int16 x int8 -> int32 dot product, a loop shape GCC vectorises (pmaddwd on x86-64).
+#if defined(__ARM_FEATURE_DSP)
+
+inline uint32_t load_word(const int8_t* p) {
+  uint32_t v;
+  __builtin_memcpy(&v, p, sizeof v);  // one LDR: the M7 allows unaligned word loads
+  return v;
+}
+inline uint32_t sxtb16(uint32_t v) {
+  uint32_t r;
+  __asm__("sxtb16 %0, %1" : "=r"(r) : "r"(v));
+  return r;
+}
+inline uint32_t sxtb16_ror8(uint32_t v) {
+  uint32_t r;
+  __asm__("sxtb16 %0, %1, ror #8" : "=r"(r) : "r"(v));
+  return r;
+}
+inline uint32_t sadd16(uint32_t a, uint32_t b) {
+  uint32_t r;
+  __asm__("sadd16 %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+  return r;
+}
+inline int32_t smlad(uint32_t a, uint32_t b, int32_t acc) {
+  int32_t r;
+  __asm__("smlad %0, %1, %2, %3" : "=r"(r) : "r"(a), "r"(b), "r"(acc));
+  return r;
+}
+
+// acc[r] += sum_i (x[i] + offset) * w[r * stride + i], i < n, r < 4.
+__attribute__((always_inline)) inline void dot4(const int8_t* x, const int8_t* w, int32_t stride, int32_t n,
+                                                int32_t offset, int32_t* acc) {
+  const uint32_t off16 = static_cast<uint32_t>(offset) & 0xFFFFU;
+  const uint32_t off2 = off16 | (off16 << 16);
+  const int8_t* w0 = w;
+  const int8_t* w1 = w0 + stride;
+  const int8_t* w2 = w1 + stride;
+  const int8_t* w3 = w2 + stride;
+  int32_t a0 = acc[0], a1 = acc[1], a2 = acc[2], a3 = acc[3];
+  int32_t blocks = n >> 2;
+  while (blocks-- > 0) {
+    const uint32_t xv = load_word(x);
+    x += 4;
+    const uint32_t xe = sadd16(sxtb16(xv), off2);       // x0 + o, x2 + o
+    const uint32_t xo = sadd16(sxtb16_ror8(xv), off2);  // x1 + o, x3 + o
+    uint32_t wv = load_word(w0);
+    w0 += 4;
+    a0 = smlad(sxtb16(wv), xe, a0);
+    a0 = smlad(sxtb16_ror8(wv), xo, a0);
+    wv = load_word(w1);
+    w1 += 4;
+    a1 = smlad(sxtb16(wv), xe, a1);
+    a1 = smlad(sxtb16_ror8(wv), xo, a1);
+    wv = load_word(w2);
+    w2 += 4;
+    a2 = smlad(sxtb16(wv), xe, a2);
+    a2 = smlad(sxtb16_ror8(wv), xo, a2);
+    wv = load_word(w3);
+    w3 += 4;
+    a3 = smlad(sxtb16(wv), xe, a3);
+    a3 = smlad(sxtb16_ror8(wv), xo, a3);
+  }
+  for (int32_t i = 0; i < (n & 3); ++i) {
+    const int32_t xi = int32_t{x[i]} + offset;
+    a0 += xi * int32_t{w0[i]};
+    a1 += xi * int32_t{w1[i]};
+    a2 += xi * int32_t{w2[i]};
+    a3 += xi * int32_t{w3[i]};
+  }
+  acc[0] = a0;
+  acc[1] = a1;
+  acc[2] = a2;
+  acc[3] = a3;
+}
+
+__attribute__((always_inline)) inline int32_t dot1(const int8_t* x, const int8_t* w, int32_t n, int32_t offset,
+                                                   int32_t acc) {
+  const uint32_t off16 = static_cast<uint32_t>(offset) & 0xFFFFU;
+  const uint32_t off2 = off16 | (off16 << 16);
+  int32_t blocks = n >> 2;
+  while (blocks-- > 0) {
+    const uint32_t xv = load_word(x);
+    const uint32_t wv = load_word(w);
+    x += 4;
+    w += 4;
+    acc = smlad(sxtb16(wv), sadd16(sxtb16(xv), off2), acc);
+    acc = smlad(sxtb16_ror8(wv), sadd16(sxtb16_ror8(xv), off2), acc);
+  }
+  for (int32_t i = 0; i < (n & 3); ++i) acc += (int32_t{x[i]} + offset) * int32_t{w[i]};
+  return acc;
+}
+
+// Widened inputs: groups of four values stored as int16 in the order x0 x2 x1 x3 (the lanes
+// SXTB16 and SXTB16 ROR #8 give a weight word), so the inner loop reads two ready pairs per
+// group; the n % 4 tail is stored in natural order.
+constexpr int32_t kMaxWidened = 4096;
+
+void widen_reordered(const int8_t* x, int32_t n, int32_t offset, int16_t* out) {
+  const uint32_t off16 = static_cast<uint32_t>(offset) & 0xFFFFU;
+  const uint32_t off2 = off16 | (off16 << 16);
+  int32_t blocks = n >> 2;
+  uint32_t* dst = reinterpret_cast<uint32_t*>(__builtin_assume_aligned(out, 4));
+  while (blocks-- > 0) {
+    const uint32_t xv = load_word(x);
+    x += 4;
+    dst[0] = sadd16(sxtb16(xv), off2);
+    dst[1] = sadd16(sxtb16_ror8(xv), off2);
+    dst += 2;
+  }
+  int16_t* tail = reinterpret_cast<int16_t*>(dst);
+  for (int32_t i = 0; i < (n & 3); ++i) tail[i] = static_cast<int16_t>(int32_t{x[i]} + offset);
+}
+
+// acc[r] = sum_i xw[i] * w[r * stride + i], i < n, r < 2: eight inputs per pass (two LDRD of
+// ready pairs), two weight words per row; fits the registers without spilling.
+__attribute__((always_inline)) inline void dot2_widened(const int16_t* xw, const int8_t* w, int32_t stride,
+                                                        int32_t n, int32_t* acc) {
+  const uint32_t* x = reinterpret_cast<const uint32_t*>(__builtin_assume_aligned(xw, 8));
+  const int8_t* w0 = w;
+  const int8_t* w1 = w0 + stride;
+  int32_t a0 = 0, a1 = 0;
+  const uint32_t* end = x + 4 * (n >> 3);
+  while (x != end) {
+    const uint32_t xe0 = x[0], xo0 = x[1], xe1 = x[2], xo1 = x[3];
+    x += 4;
+    uint32_t wv = load_word(w0);
+    a0 = smlad(sxtb16(wv), xe0, a0);
+    a0 = smlad(sxtb16_ror8(wv), xo0, a0);
+    wv = load_word(w0 + 4);
+    w0 += 8;
+    a0 = smlad(sxtb16(wv), xe1, a0);
+    a0 = smlad(sxtb16_ror8(wv), xo1, a0);
+    wv = load_word(w1);
+    a1 = smlad(sxtb16(wv), xe0, a1);
+    a1 = smlad(sxtb16_ror8(wv), xo0, a1);
+    wv = load_word(w1 + 4);
+    w1 += 8;
+    a1 = smlad(sxtb16(wv), xe1, a1);
+    a1 = smlad(sxtb16_ror8(wv), xo1, a1);
+  }
+  if ((n & 4) != 0) {
+    const uint32_t xe = x[0], xo = x[1];
+    x += 2;
+    uint32_t wv = load_word(w0);
+    w0 += 4;
+    a0 = smlad(sxtb16(wv), xe, a0);
+    a0 = smlad(sxtb16_ror8(wv), xo, a0);
+    wv = load_word(w1);
+    w1 += 4;
+    a1 = smlad(sxtb16(wv), xe, a1);
+    a1 = smlad(sxtb16_ror8(wv), xo, a1);
+  }
+  const int16_t* tail = reinterpret_cast<const int16_t*>(x);
+  for (int32_t i = 0; i < (n & 3); ++i) {
+    const int32_t xi = tail[i];
+    a0 += xi * int32_t{w0[i]};
+    a1 += xi * int32_t{w1[i]};
+  }
+  acc[0] = a0;
+  acc[1] = a1;
+}
+
+__attribute__((always_inline)) inline int32_t dot1_widened(const int16_t* xw, const int8_t* w, int32_t n) {
+  const uint32_t* x = reinterpret_cast<const uint32_t*>(__builtin_assume_aligned(xw, 4));
+  int32_t acc = 0;
+  int32_t blocks = n >> 2;
+  while (blocks-- > 0) {
+    const uint32_t wv = load_word(w);
+    w += 4;
+    acc = smlad(sxtb16(wv), x[0], acc);
+    acc = smlad(sxtb16_ror8(wv), x[1], acc);
+    x += 2;
+  }
+  const int16_t* tail = reinterpret_cast<const int16_t*>(x);
+  for (int32_t i = 0; i < (n & 3); ++i) acc += int32_t{tail[i]} * int32_t{w[i]};
+  return acc;
+}
+
+#else  // host: widen once, then vectorisable int16 x int8 dot products
+
+// Longest im2col column / dense input widened on the stack; longer ones take the direct loop.
+constexpr int32_t kMaxWidened = 4096;
+constexpr int32_t kWidenBlock = 16;  // int16 lanes of one vectorised step (two 128-bit pmaddwd)
+
+int32_t dot_widened(const int16_t* x, const int8_t* w, int32_t n) {
+  int32_t acc = 0;
+  for (int32_t i = 0; i < n; ++i) acc += int32_t{x[i]} * int32_t{w[i]};
+  return acc;
+}
+
+// Four filters at a stride against one column: the column is loaded once for all four.
+void dot_widened4(const int16_t* x, const int8_t* w, int32_t stride, int32_t n, int32_t* acc) {
+  const int8_t* w0 = w;
+  const int8_t* w1 = w0 + stride;
+  const int8_t* w2 = w1 + stride;
+  const int8_t* w3 = w2 + stride;
+  int32_t a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+  for (int32_t i = 0; i < n; ++i) {
+    const int32_t xi = x[i];
+    a0 += xi * int32_t{w0[i]};
+    a1 += xi * int32_t{w1[i]};
+    a2 += xi * int32_t{w2[i]};
+    a3 += xi * int32_t{w3[i]};
+  }
+  acc[0] = a0;
+  acc[1] = a1;
+  acc[2] = a2;
+  acc[3] = a3;
+}
+
+int32_t dot_direct(const int8_t* x, const int8_t* w, int32_t n, int32_t offset) {
+  int32_t acc = 0;
+  for (int32_t i = 0; i < n; ++i) acc += (int32_t{x[i]} + offset) * int32_t{w[i]};
+  return acc;
+}
+
+#endif
+
+}  // namespace
+
 Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* in, int8_t* out) {
   if (in == nullptr || out == nullptr) return Status::NullPointer;
   if (layer.op != spec::Op::Conv2d) return Status::BadShape;
@@ -68,8 +318,24 @@ Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* i
   const int32_t out_w = layer.out_w();
   const int32_t k = layer.kernel;
   const int32_t in_c = layer.in_c;
+  const int32_t out_c = layer.out_c;
+  const int32_t filter_size = k * k * in_c;
   const int32_t input_offset = -q.input_zero_point;
-  const int32_t activation_min = layer.relu ? q.output_zero_point : kInt8Min;
+  const OutputStage emit = output_stage(layer, q);
+#if defined(__ARM_FEATURE_DSP)
+  alignas(8) int16_t column[kMaxWidened];
+  int8_t column8[kMaxWidened];
+  const bool widen = filter_size <= kMaxWidened;
+  const int8_t pad_value = static_cast<int8_t>(q.input_zero_point);
+#else
+  int16_t column[kMaxWidened + kWidenBlock];
+  const bool widen = filter_size <= kMaxWidened;
+  // filter_size rounded up to the vector block; the column is 0 beyond filter_size.
+  const int32_t padded_size = (filter_size + kWidenBlock - 1) / kWidenBlock * kWidenBlock;
+  if (widen) {
+    for (int32_t i = filter_size; i < padded_size; ++i) column[i] = 0;
+  }
+#endif
   int8_t* dst = out;
   for (int32_t oy = 0; oy < out_h; ++oy) {
     const int32_t y0 = oy * layer.stride - layer.pad;
@@ -81,19 +347,106 @@ Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* i
       const int32_t ky_end = (y0 + k > layer.in_h) ? layer.in_h - y0 : k;
       const int32_t kx_begin = x0 < 0 ? -x0 : 0;
       const int32_t kx_end = (x0 + k > layer.in_w) ? layer.in_w - x0 : k;
-      for (int32_t oc = 0; oc < layer.out_c; ++oc) {
-        const int8_t* filter = q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(k * k * in_c);
-        int32_t acc = 0;
-        for (int32_t ky = ky_begin; ky < ky_end; ++ky) {
-          // base may be negative (x0 < 0); base + i is not, for i from kx_begin * in_c.
-          const int32_t base = ((y0 + ky) * layer.in_w + x0) * in_c;
-          const int8_t* wrow = filter + static_cast<std::size_t>(ky * k * in_c);
-          for (int32_t i = kx_begin * in_c; i < kx_end * in_c; ++i) {
-            acc += (int32_t{in[base + i]} + input_offset) * int32_t{wrow[i]};
+      // One kernel row inside the image: seg_len contiguous values in the input (HWC) and in
+      // every filter (OHWI), starting at tap (ky, kx_begin).
+      const int32_t seg_begin = kx_begin * in_c;
+      const int32_t seg_len = (kx_end - kx_begin) * in_c;
+#if defined(__ARM_FEATURE_DSP)
+      int32_t oc = 0;
+      if (widen) {
+        // im2col: the window as int8 (the input zero point at padded taps, so that x + offset
+        // is 0 there), then widened once to int16 for all output channels.
+        const int32_t row_len = k * in_c;
+        for (int32_t ky = 0; ky < k; ++ky) {
+          int8_t* col = column8 + ky * row_len;
+          if (ky < ky_begin || ky >= ky_end) {
+            for (int32_t i = 0; i < row_len; ++i) col[i] = pad_value;
+            continue;
+          }
+          const int8_t* src = in + ((y0 + ky) * layer.in_w + x0) * in_c + seg_begin;
+          for (int32_t i = 0; i < seg_begin; ++i) col[i] = pad_value;
+          for (int32_t i = 0; i < seg_len; ++i) col[seg_begin + i] = src[i];
+          for (int32_t i = seg_begin + seg_len; i < row_len; ++i) col[i] = pad_value;
+        }
+        widen_reordered(column8, filter_size, input_offset, column);
+        for (; oc + 2 <= out_c; oc += 2) {
+          int32_t acc[2];
+          dot2_widened(column, q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size),
+                       filter_size, filter_size, acc);
+          for (int32_t r = 0; r < 2; ++r) {
+            *dst++ = emit(acc[r], oc + r);
           }
         }
-        *dst++ = to_output(add_saturating(acc, q.bias[oc]), q, oc, activation_min);
+        for (; oc < out_c; ++oc) {
+          const int32_t acc = dot1_widened(
+              column, q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size), filter_size);
+          *dst++ = emit(acc, oc);
+        }
+        continue;
       }
+      for (; oc + 4 <= out_c; oc += 4) {
+        int32_t acc[4] = {0, 0, 0, 0};
+        const int8_t* filter = q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size);
+        for (int32_t ky = ky_begin; ky < ky_end; ++ky) {
+          const int32_t base = ((y0 + ky) * layer.in_w + x0) * in_c + seg_begin;
+          dot4(in + base, filter + ky * k * in_c + seg_begin, filter_size, seg_len, input_offset, acc);
+        }
+        for (int32_t r = 0; r < 4; ++r) {
+          *dst++ = emit(acc[r], oc + r);
+        }
+      }
+      for (; oc < out_c; ++oc) {
+        int32_t acc = 0;
+        const int8_t* filter = q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size);
+        for (int32_t ky = ky_begin; ky < ky_end; ++ky) {
+          const int32_t base = ((y0 + ky) * layer.in_w + x0) * in_c + seg_begin;
+          acc = dot1(in + base, filter + ky * k * in_c + seg_begin, seg_len, input_offset, acc);
+        }
+        *dst++ = emit(acc, oc);
+      }
+#else
+      if (widen) {
+        // im2col: the whole window as int16 (x + offset), 0 for padded taps, in OHWI order.
+        const int32_t row_len = k * in_c;
+        for (int32_t ky = 0; ky < k; ++ky) {
+          int16_t* col = column + ky * row_len;
+          if (ky < ky_begin || ky >= ky_end) {
+            for (int32_t i = 0; i < row_len; ++i) col[i] = 0;
+            continue;
+          }
+          const int8_t* src = in + ((y0 + ky) * layer.in_w + x0) * in_c + seg_begin;
+          for (int32_t i = 0; i < seg_begin; ++i) col[i] = 0;
+          for (int32_t i = 0; i < seg_len; ++i) col[seg_begin + i] = static_cast<int16_t>(int32_t{src[i]} + input_offset);
+          for (int32_t i = seg_begin + seg_len; i < row_len; ++i) col[i] = 0;
+        }
+        // Every filter but the last is followed by the next one in memory, so its dot product
+        // may run on to the padded length (the column is 0 there): no scalar tail.
+        int32_t oc = 0;
+        for (; oc + 4 < out_c; oc += 4) {  // not the last filter: the padded length is safe
+          const int8_t* filter = q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size);
+          int32_t acc[4];
+          dot_widened4(column, filter, filter_size, padded_size, acc);
+          for (int32_t r = 0; r < 4; ++r) {
+            *dst++ = emit(acc[r], oc + r);
+          }
+        }
+        for (; oc < out_c; ++oc) {
+          const int8_t* filter = q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size);
+          const int32_t n = oc + 1 < out_c ? padded_size : filter_size;
+          *dst++ = emit(dot_widened(column, filter, n), oc);
+        }
+      } else {
+        for (int32_t oc = 0; oc < out_c; ++oc) {
+          const int8_t* filter = q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size);
+          int32_t acc = 0;
+          for (int32_t ky = ky_begin; ky < ky_end; ++ky) {
+            const int32_t base = ((y0 + ky) * layer.in_w + x0) * in_c + seg_begin;
+            acc += dot_direct(in + base, filter + ky * k * in_c + seg_begin, seg_len, input_offset);
+          }
+          *dst++ = emit(acc, oc);
+        }
+      }
+#endif
     }
   }
   return Status::Ok;
@@ -107,14 +460,55 @@ Status dense(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* in
 
   const int32_t n = layer.in_c;
   const int32_t input_offset = -q.input_zero_point;
-  const int32_t activation_min = layer.relu ? q.output_zero_point : kInt8Min;
+  const OutputStage emit = output_stage(layer, q);
   const int8_t* w = q.weights;
-  for (int32_t o = 0; o < layer.out_c; ++o) {
-    int32_t acc = 0;
-    for (int32_t i = 0; i < n; ++i) acc += (int32_t{in[i]} + input_offset) * int32_t{w[i]};
-    w += n;
-    out[o] = to_output(add_saturating(acc, q.bias[o]), q, o, activation_min);
+  int32_t o = 0;
+#if defined(__ARM_FEATURE_DSP)
+  if (n <= kMaxWidened) {
+    alignas(8) int16_t widened[kMaxWidened];
+    widen_reordered(in, n, input_offset, widened);
+    for (; o + 2 <= layer.out_c; o += 2) {
+      int32_t acc[2];
+      dot2_widened(widened, w, n, n, acc);
+      w += 2 * n;
+      out[o] = emit(acc[0], o);
+      out[o + 1] = emit(acc[1], o + 1);
+    }
+    for (; o < layer.out_c; ++o) {
+      out[o] = emit(dot1_widened(widened, w, n), o);
+      w += n;
+    }
+    return Status::Ok;
   }
+  for (; o + 4 <= layer.out_c; o += 4) {
+    int32_t acc[4] = {0, 0, 0, 0};
+    dot4(in, w, n, n, input_offset, acc);
+    w += 4 * n;
+    for (int32_t r = 0; r < 4; ++r) out[o + r] = emit(acc[r], o + r);
+  }
+  for (; o < layer.out_c; ++o) {
+    out[o] = emit(dot1(in, w, n, input_offset, 0), o);
+    w += n;
+  }
+#else
+  int16_t widened[kMaxWidened + kWidenBlock];
+  const int32_t padded_n = (n + kWidenBlock - 1) / kWidenBlock * kWidenBlock;
+  if (n <= kMaxWidened) {
+    for (int32_t i = 0; i < n; ++i) widened[i] = static_cast<int16_t>(int32_t{in[i]} + input_offset);
+    for (int32_t i = n; i < padded_n; ++i) widened[i] = 0;
+    for (; o + 4 < layer.out_c; o += 4) {  // not the last row: the padded length is safe
+      int32_t acc[4];
+      dot_widened4(widened, w, n, padded_n, acc);
+      w += 4 * n;
+      for (int32_t r = 0; r < 4; ++r) out[o + r] = emit(acc[r], o + r);
+    }
+  }
+  for (; o < layer.out_c; ++o) {
+    const int32_t acc = n <= kMaxWidened ? dot_widened(widened, w, n) : dot_direct(in, w, n, input_offset);
+    out[o] = emit(acc, o);
+    w += n;
+  }
+#endif
   return Status::Ok;
 }
 

@@ -51,18 +51,18 @@ constexpr int32_t saturating_rounding_doubling_high_mul(int32_t a, int32_t b) {
   if (a == std::numeric_limits<int32_t>::min() && b == std::numeric_limits<int32_t>::min()) {
     return std::numeric_limits<int32_t>::max();
   }
-  const int64_t ab = int64_t{a} * int64_t{b};
-  const int64_t nudge = ab >= 0 ? (int64_t{1} << 30) : (int64_t{1} - (int64_t{1} << 30));
-  // Division truncates toward zero; with the sign-dependent nudge that rounds ties up.
-  return static_cast<int32_t>((ab + nudge) / (int64_t{1} << 31));
+  const int64_t ab = int64_t{a} * int64_t{b};  // one SMULL on the M7
+  const int64_t v = ab + (ab >= 0 ? (int64_t{1} << 30) : (int64_t{1} - (int64_t{1} << 30)));
+  // v / 2^31 truncated toward zero, as shifts (a negative v is biased to round up).
+  return static_cast<int32_t>(v >= 0 ? (v >> 31) : ((v + ((int64_t{1} << 31) - 1)) >> 31));
 }
 
 // gemmlowp's RoundingDivideByPOT: x / 2^exponent rounded to nearest, ties away from zero.
-// exponent in [0, 31].
+// exponent in [0, 31]. 32-bit arithmetic only.
 constexpr int32_t rounding_divide_by_pot(int32_t x, int32_t exponent) {
-  const int32_t mask = static_cast<int32_t>((int64_t{1} << exponent) - 1);
-  const int32_t remainder = x & mask;
-  const int32_t threshold = (mask >> 1) + (x < 0 ? 1 : 0);
+  const uint32_t mask = (uint32_t{1} << static_cast<uint32_t>(exponent)) - 1U;
+  const uint32_t remainder = static_cast<uint32_t>(x) & mask;
+  const uint32_t threshold = (mask >> 1) + (x < 0 ? 1U : 0U);
   return (x >> exponent) + (remainder > threshold ? 1 : 0);
 }
 
@@ -70,13 +70,19 @@ constexpr int32_t rounding_divide_by_pot(int32_t x, int32_t exponent) {
 // left shift (shift > 0), then the rounding high multiply, then the rounding right shift
 // (shift < 0). The left shift saturates at the int32 range instead of overflowing.
 constexpr int32_t requantize(int32_t acc, int32_t multiplier, int32_t shift) {
-  const int32_t left = shift > 0 ? shift : 0;
-  const int32_t right = shift > 0 ? 0 : -shift;
-  int64_t shifted = int64_t{acc} * (int64_t{1} << left);
-  if (shifted > std::numeric_limits<int32_t>::max()) shifted = std::numeric_limits<int32_t>::max();
-  if (shifted < std::numeric_limits<int32_t>::min()) shifted = std::numeric_limits<int32_t>::min();
-  return rounding_divide_by_pot(
-      saturating_rounding_doubling_high_mul(static_cast<int32_t>(shifted), multiplier), right);
+  int32_t x = acc;
+  if (shift > 0) {
+    const int32_t hi = std::numeric_limits<int32_t>::max() >> shift;
+    const int32_t lo = std::numeric_limits<int32_t>::min() >> shift;
+    if (x > hi) {
+      x = std::numeric_limits<int32_t>::max();
+    } else if (x < lo) {
+      x = std::numeric_limits<int32_t>::min();
+    } else {
+      x = static_cast<int32_t>(static_cast<uint32_t>(x) << static_cast<uint32_t>(shift));
+    }
+  }
+  return rounding_divide_by_pot(saturating_rounding_doubling_high_mul(x, multiplier), shift > 0 ? 0 : -shift);
 }
 
 // Checks a layer's shape and quantization constants (the "Prepare" step).
