@@ -94,3 +94,18 @@ add_test(NAME link_check_detects_float
           $<TARGET_FILE:link_check_clean> $<TARGET_FILE:link_check_bad_float_new>
           $<TARGET_FILE:link_check_bad_fpu> ${link_check_tools})
 set_tests_properties(link_check_detects_float PROPERTIES LABELS "link" TIMEOUT 120)
+
+# link_check_node_stm32h743: the complete node image (core, node, both networks) linked against
+# the STM32H743 map (toolchain/stm32h743.ld) must fit its 2 MiB flash and, for .data + .bss, the
+# 512 KiB AXI SRAM (the stack has the 128 KiB DTCM; the linker fails on any region overflow).
+set(stm32h743_limits --flash-limit 2097152 --ram-limit 524288)
+add_test(NAME link_check_node_stm32h743
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/link_check.sh ${link_check_tools}
+          --image $<TARGET_FILE:node_image_stm32h743> ${stm32h743_limits})
+set_tests_properties(link_check_node_stm32h743 PROPERTIES LABELS "link" TIMEOUT 120)
+# ... and the limit check can fail: the same image against a 1 MiB part must be rejected.
+add_test(NAME link_check_detects_oversize
+  COMMAND bash -c "out=$(bash \"$0\" \"$@\"); rc=$?; echo \"$out\"; [ $rc -eq 1 ] && grep -q 'flash [0-9]* bytes exceeds the limit of 1048576 bytes' <<<\"$out\""
+          ${CMAKE_CURRENT_SOURCE_DIR}/link_check.sh ${link_check_tools}
+          --image $<TARGET_FILE:node_image_stm32h743> --flash-limit 1048576 --ram-limit 524288)
+set_tests_properties(link_check_detects_oversize PROPERTIES LABELS "link" TIMEOUT 120)

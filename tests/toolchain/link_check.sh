@@ -6,10 +6,12 @@
 # instructions. With -mfloat-abi=soft, any float/double arithmetic in the core turns into an
 # __aeabi_f*/__aeabi_d* call, so the symbol scan is what catches floating point; the disassembly
 # scan catches FPU code from inline asm or per-function target attributes.
-# With --image, also prints the flash and RAM bytes of that linked image.
+# With --image, also prints the flash and RAM bytes of that linked image, and with
+# --flash-limit / --ram-limit (bytes) fails when the image exceeds them (e.g. the STM32H743's
+# 2 MiB flash and the 512 KiB AXI SRAM that holds .data + .bss).
 #
 # Usage: link_check.sh [--nm NM] [--objdump OBJDUMP] [--size SIZE] [--image ELF]
-#                      [--inputs-file LIST] [FILE...]
+#                      [--flash-limit BYTES] [--ram-limit BYTES] [--inputs-file LIST] [FILE...]
 #   LIST holds one path per line (blank lines ignored); FILE are .a, .o or .elf files.
 # Exit status: 0 clean, 1 violations found, 2 bad usage or a missing/unreadable input.
 set -u -o pipefail
@@ -18,6 +20,8 @@ nm_tool=arm-none-eabi-nm
 objdump_tool=arm-none-eabi-objdump
 size_tool=arm-none-eabi-size
 image=""
+flash_limit=""
+ram_limit=""
 inputs=()
 
 usage_error() {
@@ -31,6 +35,8 @@ while [[ $# -gt 0 ]]; do
     --objdump) objdump_tool="${2:?--objdump needs a program}"; shift 2 ;;
     --size) size_tool="${2:?--size needs a program}"; shift 2 ;;
     --image) image="${2:?--image needs an ELF file}"; shift 2 ;;
+    --flash-limit) flash_limit="${2:?--flash-limit needs a byte count}"; shift 2 ;;
+    --ram-limit) ram_limit="${2:?--ram-limit needs a byte count}"; shift 2 ;;
     --inputs-file)
       list="${2:?--inputs-file needs a file}"
       [[ -r "$list" ]] || usage_error "inputs file '$list' is not readable"
@@ -38,7 +44,7 @@ while [[ $# -gt 0 ]]; do
         [[ -n "${line//[[:space:]]/}" ]] && inputs+=("$line")
       done <"$list"
       shift 2 ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
     -*) usage_error "unknown option '$1'" ;;
     *) inputs+=("$1"); shift ;;
   esac
@@ -123,14 +129,35 @@ echo "link_check: scanned ${#scanned[@]} file(s): ${scanned[*]}"
 # 3. Size of the linked image: flash holds code, read-only data, tables and the .data image;
 #    RAM holds .data and .bss (the stack reserve is a linker symbol, not counted here).
 if [[ -n "$image" ]]; then
-  "$size_tool" -A "$image" | awk -v image="$image" '
+  for limit in "$flash_limit" "$ram_limit"; do
+    [[ -z "$limit" || "$limit" =~ ^[0-9]+$ ]] || usage_error "limit '$limit' is not a byte count"
+  done
+  sizes=$("$size_tool" -A "$image" | awk '
     $1 ~ /^\.(vectors|text|rodata|ARM\.extab|ARM\.exidx|init_array|preinit_array|fini_array)$/ { code += $2 }
     $1 == ".data" { data = $2 }
     $1 == ".bss" { bss = $2 }
-    END {
-      printf "link_check: %s flash %d bytes (text+rodata+tables %d, .data image %d)\n", image, code + data, code, data
-      printf "link_check: %s RAM %d bytes (.data %d, .bss %d)\n", image, data + bss, data, bss
-    }'
+    END { printf "%d %d %d\n", code, data + 0, bss + 0 }') || usage_error "cannot read the sizes of '$image'"
+  read -r code data bss <<<"$sizes"
+  flash=$((code + data))
+  ram=$((data + bss))
+  echo "link_check: $image flash $flash bytes (text+rodata+tables $code, .data image $data)"
+  echo "link_check: $image RAM $ram bytes (.data $data, .bss $bss)"
+  if [[ -n "$flash_limit" ]]; then
+    if ((flash > flash_limit)); then
+      echo "link_check: $image flash $flash bytes exceeds the limit of $flash_limit bytes"
+      violations=$((violations + 1))
+    else
+      echo "link_check: $image flash fits: $flash of $flash_limit bytes ($((100 * flash / flash_limit)) %)"
+    fi
+  fi
+  if [[ -n "$ram_limit" ]]; then
+    if ((ram > ram_limit)); then
+      echo "link_check: $image RAM $ram bytes exceeds the limit of $ram_limit bytes"
+      violations=$((violations + 1))
+    else
+      echo "link_check: $image RAM fits: $ram of $ram_limit bytes ($((100 * ram / ram_limit)) %)"
+    fi
+  fi
 fi
 
 if [[ $violations -ne 0 ]]; then

@@ -46,3 +46,14 @@ endif()
 # fc_image must boot, step and exit 0 under QEMU too.
 add_test(NAME fc_image_boots COMMAND ${CFN_QEMU_RUN_IMAGE} $<TARGET_FILE:fc_image>)
 set_tests_properties(fc_image_boots PROPERTIES TIMEOUT ${CFN_TARGET_TEST_TIMEOUT} LABELS "qemu")
+
+# The whole node (core, node, both networks) on the STM32H743's real memory map: the link check
+# prints its flash and RAM (tests/toolchain: link_check_node_stm32h743) and the link itself
+# fails when a region overflows. Linked only: QEMU has no STM32H7 machine.
+set(CFN_STM32H743_LINKER_SCRIPT ${CMAKE_SOURCE_DIR}/toolchain/stm32h743.ld)
+add_executable(node_image_stm32h743 node_image_main.cpp)
+cfn_firmware_target(node_image_stm32h743)
+target_link_libraries(node_image_stm32h743 PRIVATE cfn_cortex_m_startup cfn_node)
+target_link_options(node_image_stm32h743 PRIVATE
+  -T${CFN_STM32H743_LINKER_SCRIPT} -Wl,-Map=$<TARGET_FILE:node_image_stm32h743>.map)
+set_target_properties(node_image_stm32h743 PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${CFN_STM32H743_LINKER_SCRIPT})
