@@ -2,7 +2,7 @@
 # freestanding C++17, no exceptions, no RTTI, no heap, no floating point, warnings are errors.
 set(CFN_FIRMWARE_WARNINGS
   -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow -Wdouble-promotion
-  -Wcast-align -Wswitch-enum -Wundef -Werror)
+  -Wcast-align -Wswitch-enum -Wundef -Wmissing-declarations -Werror)
 set(CFN_FIRMWARE_FLAGS -fno-exceptions -fno-rtti -fno-threadsafe-statics)
 
 # cfn_firmware_target(<target>): apply the firmware rules to a library of the core.

@@ -10,8 +10,7 @@ bool dimension_ok(int32_t d) { return d > 0 && d <= kMaxDimension; }
 bool zero_point_ok(int32_t zp) { return zp >= kInt8Min && zp <= kInt8Max; }
 
 // Adds the bias after the products so that a huge bias saturates instead of wrapping; the
-// products alone stay far from overflow (|sum| <= in_c * k * k * 127 * 255 < 2^31 for every
-// layer within kMaxDimension of the spec).
+// products alone cannot overflow: check_layer rejects shapes whose bound exceeds int32.
 int32_t add_saturating(int32_t a, int32_t b) {
   const int64_t s = int64_t{a} + int64_t{b};
   if (s > std::numeric_limits<int32_t>::max()) return std::numeric_limits<int32_t>::max();
@@ -68,6 +67,13 @@ Status check_layer(const spec::Layer& layer, const QuantizedLayer& q) {
   if (!zero_point_ok(q.input_zero_point) || !zero_point_ok(q.output_zero_point)) {
     return Status::BadQuantization;
   }
+  // The int32 accumulator must hold every sum of products: taps * max|x + offset| * 128
+  // (x in [-128, 127], offset = -input zero point; |w| <= 128 for any int8 weight). The bias
+  // is added afterwards with saturation, so it cannot overflow. Too many taps: BadShape.
+  const int64_t taps = int64_t{layer.kernel} * layer.kernel * layer.in_c;
+  const int64_t max_input = q.input_zero_point < 0 ? int64_t{kInt8Max} - q.input_zero_point
+                                                   : q.input_zero_point - int64_t{kInt8Min};
+  if (taps * max_input * 128 > std::numeric_limits<int32_t>::max()) return Status::BadShape;
   for (int32_t c = 0; c < layer.out_c; ++c) {
     if (q.shift[c] < kMinShift || q.shift[c] > kMaxShift) return Status::BadQuantization;
   }

@@ -23,7 +23,8 @@ namespace cfn::nn {
 enum class Status : uint8_t {
   Ok,
   NullPointer,        // a tensor or parameter pointer is null
-  BadShape,           // a dimension is not positive or exceeds kMaxDimension
+  BadShape,           // a dimension is not positive or exceeds kMaxDimension, or the int32
+                      // accumulator could overflow (taps * max|x - zp| * 128 > INT32_MAX)
   ShapeMismatch,      // layer i does not read what layer i-1 wrote
   ArenaTooSmall,      // an activation does not fit one arena buffer
   BadQuantization,    // a shift outside [kMinShift, kMaxShift] or a zero point outside int8

@@ -21,6 +21,8 @@ extern "C" std::uint32_t __stack_top;
 
 // Firmware never returns from main into a C library exit, so destructors of statics are never
 // registered: this keeps newlib's atexit machinery (and its malloc) out of the image.
+extern "C" int __aeabi_atexit(void*, void (*)(void*), void*);  // the ABI's, declared for -Wmissing-declarations
+int main();
 extern "C" int __aeabi_atexit(void*, void (*)(void*), void*) { return 0; }
 
 namespace {

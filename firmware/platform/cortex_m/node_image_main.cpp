@@ -7,6 +7,8 @@
 
 #include "firmware/node/fc_node.hpp"
 
+extern "C" int __aeabi_atexit(void*, void (*)(void*), void*);  // the ABI's, declared for -Wmissing-declarations
+int main();
 extern "C" int __aeabi_atexit(void*, void (*)(void*), void*) { return 0; }  // firmware never exits
 
 namespace {

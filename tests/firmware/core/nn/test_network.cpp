@@ -100,6 +100,22 @@ TEST(NnCheckLayer, RejectsNullShapeAndQuantizationErrors) {
   EXPECT_EQ(st(cfn::nn::check_layer(good, bad_zp)), st(Status::BadQuantization));
 }
 
+TEST(NnCheckLayer, RejectsShapesWhoseAccumulatorCouldOverflow) {
+  // Bound: taps * max|x - zp| * 128 <= INT32_MAX; with zp = -128, max|x - zp| = 255, so at
+  // most 65793 taps. 5 x 5 x 2631 = 65775 taps fit, 5 x 5 x 2632 = 65800 do not.
+  QuantizedLayer q = kSignLayer;
+  q.input_zero_point = -128;
+  const Layer fits{Op::Conv2d, 5, 5, 2631, 2, 5, 1, 0, true, false};
+  const Layer too_wide{Op::Conv2d, 5, 5, 2632, 2, 5, 1, 0, true, false};
+  EXPECT_EQ(st(cfn::nn::check_layer(fits, q)), st(Status::Ok));
+  EXPECT_EQ(st(cfn::nn::check_layer(too_wide, q)), st(Status::BadShape));
+  // A zero point of 0 halves the input range (max |x| = 128): twice the taps fit.
+  q.input_zero_point = 0;
+  EXPECT_EQ(st(cfn::nn::check_layer(too_wide, q)), st(Status::Ok));
+  const Layer huge{Op::Conv2d, 64, 64, 4096, 2, 64, 1, 0, true, false};
+  EXPECT_EQ(st(cfn::nn::check_layer(huge, q)), st(Status::BadShape));
+}
+
 constexpr std::array<Layer, 2> kTwoLayers{Layer{Op::Dense, 1, 1, 2, 2, 1, 1, 0, true, false},
                                           Layer{Op::Dense, 1, 1, 2, 2, 1, 1, 0, false, false}};
 
