@@ -7,3 +7,5 @@ cfn_unit_test(nn_network_test SOURCES test_network.cpp LIBS cfn_nn)
 if(TARGET cfn_weights)
   cfn_unit_test(nn_perception_golden_test SOURCES test_perception_golden.cpp LIBS cfn_nn cfn_weights)
 endif()
+# Random bit-exact sweeps at a CI-budget size, on the host and under QEMU.
+cfn_unit_test(nn_random_sweep_test SOURCES test_random_sweep.cpp LIBS cfn_nn)
