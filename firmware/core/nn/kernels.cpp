@@ -11,7 +11,7 @@ bool zero_point_ok(int32_t zp) { return zp >= kInt8Min && zp <= kInt8Max; }
 
 // Adds the bias after the products so that a huge bias saturates instead of wrapping; the
 // products alone cannot overflow: check_layer rejects shapes whose bound exceeds int32.
-int32_t add_saturating(int32_t a, int32_t b) {
+[[maybe_unused]] int32_t add_saturating(int32_t a, int32_t b) {  // QADD on the M7
   const int64_t s = int64_t{a} + int64_t{b};
   if (s > std::numeric_limits<int32_t>::max()) return std::numeric_limits<int32_t>::max();
   if (s < std::numeric_limits<int32_t>::min()) return std::numeric_limits<int32_t>::min();
@@ -29,6 +29,30 @@ struct OutputStage {
   int32_t activation_min;
 
   __attribute__((always_inline)) int8_t operator()(int32_t acc, int32_t channel) const {
+#if defined(__ARM_FEATURE_DSP)
+    // The same arithmetic in M7 instructions: QADD for the saturating bias, one SMULL for the
+    // high multiply (round(a b / 2^31), ties up, is floor((a b + 2^30) / 2^31)), SSAT clamps.
+    int32_t sum;
+    __asm__("qadd %0, %1, %2" : "=r"(sum) : "r"(acc), "r"(bias[channel]));
+    const int32_t sh = shift[channel];
+    const int32_t m = multiplier[channel];
+    int32_t v;
+    if (sh > 0) {
+      v = requantize(sum, m, sh);
+    } else {
+      const int32_t high = (sum == std::numeric_limits<int32_t>::min() && m == std::numeric_limits<int32_t>::min())
+                               ? std::numeric_limits<int32_t>::max()
+                               : static_cast<int32_t>((int64_t{sum} * m + (int64_t{1} << 30)) >> 31);
+      v = rounding_divide_by_pot(high, -sh);
+    }
+    // ssat #11 ([-1024, 1023]) gives the same final int8 as the +-1024 clamp below: any v past
+    // +-1023 ends at the int8 limit after adding a zero point in [-128, 127].
+    __asm__("ssat %0, #11, %1" : "=r"(v) : "r"(v));
+    v += zero_point;
+    if (v < activation_min) v = activation_min;
+    __asm__("ssat %0, #8, %1" : "=r"(v) : "r"(v));
+    return static_cast<int8_t>(v);
+#else
     int32_t v = requantize(add_saturating(acc, bias[channel]), multiplier[channel], shift[channel]);
     // Adding the zero point cannot overflow: |v| <= 2^31 - 1 only when acc is huge, so clamp
     // v first to a range where the sum is exact.
@@ -38,6 +62,7 @@ struct OutputStage {
     if (v < activation_min) v = activation_min;
     if (v > kInt8Max) v = kInt8Max;
     return static_cast<int8_t>(v);
+#endif
   }
 };
 
@@ -215,24 +240,41 @@ __attribute__((always_inline)) inline void dot2_widened(const int16_t* xw, const
   const int8_t* w0 = w;
   const int8_t* w1 = w0 + stride;
   int32_t a0 = 0, a1 = 0;
-  const uint32_t* end = x + 4 * (n >> 3);
-  while (x != end) {
-    const uint32_t xe0 = x[0], xo0 = x[1], xe1 = x[2], xo1 = x[3];
-    x += 4;
-    uint32_t wv = load_word(w0);
-    a0 = smlad(sxtb16(wv), xe0, a0);
-    a0 = smlad(sxtb16_ror8(wv), xo0, a0);
-    wv = load_word(w0 + 4);
-    w0 += 8;
-    a0 = smlad(sxtb16(wv), xe1, a0);
-    a0 = smlad(sxtb16_ror8(wv), xo1, a0);
-    wv = load_word(w1);
-    a1 = smlad(sxtb16(wv), xe0, a1);
-    a1 = smlad(sxtb16_ror8(wv), xo0, a1);
-    wv = load_word(w1 + 4);
-    w1 += 8;
-    a1 = smlad(sxtb16(wv), xe1, a1);
-    a1 = smlad(sxtb16_ror8(wv), xo1, a1);
+  if ((n >> 3) > 0) {
+    // Hand-scheduled: 2 LDRD + per row 2 x (LDR, SXTB16, SMLAD, SXTB16 ROR, SMLAD) + loop = 24
+    // instructions per 16 MACs in 12 registers (the compiler's version spilled).
+    const uint32_t* end = x + 4 * (n >> 3);
+    uint32_t xe0, xo0, xe1, xo1, t, u;
+    __asm__ volatile(
+        "1:\n\t"
+        "ldrd %[xe0], %[xo0], [%[x]], #8\n\t"
+        "ldrd %[xe1], %[xo1], [%[x]], #8\n\t"
+        "ldr %[t], [%[w0]], #4\n\t"
+        "sxtb16 %[u], %[t]\n\t"
+        "smlad %[a0], %[u], %[xe0], %[a0]\n\t"
+        "sxtb16 %[t], %[t], ror #8\n\t"
+        "smlad %[a0], %[t], %[xo0], %[a0]\n\t"
+        "ldr %[t], [%[w0]], #4\n\t"
+        "sxtb16 %[u], %[t]\n\t"
+        "smlad %[a0], %[u], %[xe1], %[a0]\n\t"
+        "sxtb16 %[t], %[t], ror #8\n\t"
+        "smlad %[a0], %[t], %[xo1], %[a0]\n\t"
+        "ldr %[t], [%[w1]], #4\n\t"
+        "sxtb16 %[u], %[t]\n\t"
+        "smlad %[a1], %[u], %[xe0], %[a1]\n\t"
+        "sxtb16 %[t], %[t], ror #8\n\t"
+        "smlad %[a1], %[t], %[xo0], %[a1]\n\t"
+        "ldr %[t], [%[w1]], #4\n\t"
+        "sxtb16 %[u], %[t]\n\t"
+        "smlad %[a1], %[u], %[xe1], %[a1]\n\t"
+        "sxtb16 %[t], %[t], ror #8\n\t"
+        "smlad %[a1], %[t], %[xo1], %[a1]\n\t"
+        "cmp %[x], %[end]\n\t"
+        "bne 1b"
+        : [x] "+r"(x), [w0] "+r"(w0), [w1] "+r"(w1), [a0] "+r"(a0), [a1] "+r"(a1), [xe0] "=&r"(xe0),
+          [xo0] "=&r"(xo0), [xe1] "=&r"(xe1), [xo1] "=&r"(xo1), [t] "=&r"(t), [u] "=&r"(u)
+        : [end] "r"(end)
+        : "cc", "memory");
   }
   if ((n & 4) != 0) {
     const uint32_t xe = x[0], xo = x[1];
