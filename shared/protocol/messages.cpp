@@ -320,6 +320,7 @@ bool print_telemetry(const std::uint8_t* p, std::size_t n, FieldSink& s) {
   s.integer("mode", static_cast<std::int64_t>(m.mode));
   s.integer("pilot", static_cast<std::int64_t>(m.pilot));
   s.integer("waypoint_source", static_cast<std::int64_t>(m.waypoint_source));
+  s.integer("core_flags", m.core_flags);
   print_vec(s, "taer", m.taer_q16.data(), 4);
   for (const Vec3Q16& v : m.predicted_waypoints_q16) print_vec(s, "predicted_waypoints", v.data(), 3);
   return true;
