@@ -467,20 +467,23 @@ Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* i
           for (int32_t i = 0; i < seg_len; ++i) col[seg_begin + i] = static_cast<int16_t>(int32_t{src[i]} + input_offset);
           for (int32_t i = seg_begin + seg_len; i < row_len; ++i) col[i] = 0;
         }
-        // Every filter but the last is followed by the next one in memory, so its dot product
-        // may run on to the padded length (the column is 0 there): no scalar tail.
+        // A dot product may run on to the padded length (the column is 0 there: no scalar
+        // tail) while the bytes it reads past its filter still lie inside the weights array
+        // (the next filters); otherwise it takes the exact length.
+        const int64_t weights_end = int64_t{out_c} * filter_size;
         int32_t oc = 0;
-        for (; oc + 4 < out_c; oc += 4) {  // not the last filter: the padded length is safe
+        for (; oc + 4 <= out_c; oc += 4) {
           const int8_t* filter = q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size);
+          const bool pad_ok = int64_t{oc + 3} * filter_size + padded_size <= weights_end;
           int32_t acc[4];
-          dot_widened4(column, filter, filter_size, padded_size, acc);
+          dot_widened4(column, filter, filter_size, pad_ok ? padded_size : filter_size, acc);
           for (int32_t r = 0; r < 4; ++r) {
             *dst++ = emit(acc[r], oc + r);
           }
         }
         for (; oc < out_c; ++oc) {
           const int8_t* filter = q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size);
-          const int32_t n = oc + 1 < out_c ? padded_size : filter_size;
+          const int32_t n = int64_t{oc} * filter_size + padded_size <= weights_end ? padded_size : filter_size;
           *dst++ = emit(dot_widened(column, filter, n), oc);
         }
       } else {
@@ -544,9 +547,12 @@ Status dense(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* in
   if (n <= kMaxWidened) {
     for (int32_t i = 0; i < n; ++i) widened[i] = static_cast<int16_t>(int32_t{in[i]} + input_offset);
     for (int32_t i = n; i < padded_n; ++i) widened[i] = 0;
-    for (; o + 4 < layer.out_c; o += 4) {  // not the last row: the padded length is safe
+    // The padded length only while the bytes read past a row lie inside the weights array.
+    const int64_t weights_end = int64_t{layer.out_c} * n;
+    for (; o + 4 <= layer.out_c; o += 4) {
+      const bool pad_ok = int64_t{o + 3} * n + padded_n <= weights_end;
       int32_t acc[4];
-      dot_widened4(widened, w, n, padded_n, acc);
+      dot_widened4(widened, w, n, pad_ok ? padded_n : n, acc);
       w += 4 * n;
       for (int32_t r = 0; r < 4; ++r) out[o + r] = emit(acc[r], o + r);
     }
