@@ -63,6 +63,7 @@ class FlightLogObserver : public EpisodeObserver {
     row.sticks = ep.answer().sticks;
     row.motors = ep.answer().motors;
     row.mode = ep.answer().mode;
+    row.failsafe_flags = ep.answer().failsafe_flags;
     row.on_track = ep.on_track();
     row.event = pending_event_;
     pending_event_.clear();
@@ -124,6 +125,12 @@ std::array<double, 2> roll_pitch_rad(const Eigen::Quaterniond& attitude) {
 }
 
 RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
+  if (!opt.faults.empty()) {  // fly the same race through the fault-injecting decorator
+    bridge::FaultInjectingLink injected(link, opt.faults);
+    RaceOptions plain = opt;
+    plain.faults.clear();
+    return run_race(plain, injected);
+  }
   const world::Track track = world::load_track(opt.track_file);
   Episode episode(link);
   episode.reset(track, opt);

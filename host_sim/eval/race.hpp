@@ -5,6 +5,7 @@
 // plot and on_camera_frame as its observers.
 #pragma once
 
+#include "host_sim/bridge/fault_injection.hpp"
 #include "host_sim/bridge/fc_link.hpp"
 
 #include <Eigen/Geometry>
@@ -55,6 +56,8 @@ struct RaceOptions {
   bool time_limit_ends_race = false;
   // Top of the plot's speed colour scale (m/s); 0: the race's own max speed rounded up to 5.
   double plot_speed_scale_m_s = 0.0;
+  // Faults injected into the flight (bridge::FaultInjectingLink around the given link).
+  std::vector<bridge::Fault> faults;
 };
 
 struct RaceResult {

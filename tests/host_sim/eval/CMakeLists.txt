@@ -30,3 +30,8 @@ endif()
 if(TARGET cfn_eval AND TARGET cfn_export)
   cfn_host_test(eval_end2end_test SOURCES test_end2end.cpp LIBS cfn_eval cfn_export cfn_learn)
 endif()
+# The core's failsafe in closed loop with the simulated quad (IMU / estimate lost in flight).
+if(TARGET cfn_physics AND TARGET cfn_bridge)
+  cfn_host_test(eval_failsafe_closed_loop_test SOURCES test_failsafe_closed_loop.cpp
+                LIBS cfn_core cfn_physics cfn_bridge)
+endif()
