@@ -49,6 +49,7 @@ struct BusStats {
   std::uint64_t received = 0;
   std::uint64_t dropped_own = 0;        // our own frames looped back (udp)
   std::uint64_t dropped_foreign = 0;    // datagrams from a non-local sender (udp)
+  std::uint64_t dropped_other_group = 0;  // datagrams sent to another multicast group (udp)
   std::uint64_t dropped_malformed = 0;  // undecodable datagrams or frames
 };
 

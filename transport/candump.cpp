@@ -136,13 +136,33 @@ void CandumpWriter::write(std::uint64_t timestamp_us, const CanFrame& frame) {
 }
 
 std::optional<LogRecord> CandumpReader::next() {
-  std::string line;
-  while (std::getline(in_, line)) {
+  // Bounded: a line is read up to kMaxCandumpLineBytes, never more, so a file without line
+  // breaks cannot make the reader allocate without limit.
+  for (;;) {
+    std::string line;
+    bool terminated = false;
+    int c = 0;
+    while ((c = in_.get()) != std::char_traits<char>::eof()) {
+      if (c == '\n') {
+        terminated = true;
+        break;
+      }
+      if (line.size() >= kMaxCandumpLineBytes) {
+        throw CandumpError(source_ + ":" + std::to_string(line_number_ + 1) + ": line longer than " +
+                           std::to_string(kMaxCandumpLineBytes) + " bytes");
+      }
+      line += static_cast<char>(c);
+    }
+    if (!terminated && line.empty()) return std::nullopt;  // clean end of file
     ++line_number_;
+    const std::string where = source_ + ":" + std::to_string(line_number_);
+    // Every writer (candump -l, python-can, ours) ends each record with a newline; a last line
+    // without one is a file cut mid-record, which can still look like a shorter valid frame.
+    if (!terminated) throw CandumpError(where + ": last line has no newline (the file was cut?)");
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    return parse_candump_line(line, source_ + ":" + std::to_string(line_number_));
+    ++records_;
+    return parse_candump_line(line, where);
   }
-  return std::nullopt;
 }
 
 }  // namespace cfn::transport

@@ -33,6 +33,9 @@ std::string format_candump_line(const LogRecord& record);
 // Parses one line; `where` (e.g. "run.log:12") prefixes the error message.
 LogRecord parse_candump_line(const std::string& line, const std::string& where);
 
+// No candump line is this long (64 data bytes make ~160 characters); longer ones are refused.
+constexpr std::size_t kMaxCandumpLineBytes = 512;
+
 class CandumpWriter {
  public:
   explicit CandumpWriter(std::ostream& out, std::string interface_name = "can0")
@@ -51,13 +54,19 @@ class CandumpReader {
   // `source_name` names the input in errors (a file path or "<stdin>").
   CandumpReader(std::istream& in, std::string source_name) : in_(in), source_(std::move(source_name)) {}
   // The next record, nullopt at the end; blank lines are skipped; anything else that does not
-  // parse throws CandumpError naming source:line.
+  // parse throws CandumpError naming source:line, and so do a last line without its newline
+  // (a cut file) and a line over kMaxCandumpLineBytes.
   std::optional<LogRecord> next();
+  // Records returned so far.
+  std::uint64_t records() const { return records_; }
+  // The file line of the record last returned (blank lines count, as in an editor).
+  std::uint64_t line_number() const { return line_number_; }
 
  private:
   std::istream& in_;
   std::string source_;
   std::uint64_t line_number_ = 0;
+  std::uint64_t records_ = 0;
 };
 
 }  // namespace cfn::transport

@@ -89,12 +89,23 @@ std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t 
     if (why) *why = reason;
     return std::nullopt;
   };
+  // Bounded decoding: msgpack containers announce their element counts up front and the
+  // decoder reserves memory for them, so a short hostile datagram could ask for gigabytes.
+  // The limits are python-can's frame map with room to spare (11 keys, 64 data bytes).
+  if (size > kMaxDatagramBytes) {
+    return reject("datagram of " + std::to_string(size) + " bytes (at most " +
+                  std::to_string(kMaxDatagramBytes) + ")");
+  }
+  const msgpack::unpack_limit limit(/*array=*/16, /*map=*/32, /*str=*/64, /*bin=*/64, /*ext=*/16,
+                                    /*depth=*/4);
   msgpack::object_handle handle;
+  std::size_t used = 0;
   try {
-    handle = msgpack::unpack(reinterpret_cast<const char*>(data), size);
+    handle = msgpack::unpack(reinterpret_cast<const char*>(data), size, used, nullptr, nullptr, limit);
   } catch (const std::exception& e) {
     return reject(std::string("not msgpack: ") + e.what());
   }
+  if (used != size) return reject("trailing bytes after the msgpack map");
   const msgpack::object& root = handle.get();
   if (root.type != msgpack::type::MAP) return reject("datagram is not a msgpack map");
   CanFrame f;
@@ -170,6 +181,16 @@ UdpMulticastBus::UdpMulticastBus(const UdpConfig& config) : config_(config) {
   if (loopback_index_ == 0) {
     ::close(rx_fd_);
     fail(config_, "no loopback interface 'lo'");
+  }
+  // Linux delivers to a socket bound to INADDR_ANY every group any socket of the host joined
+  // on that port (IP_MULTICAST_ALL defaults to 1), so two races on different groups but one
+  // port would hear each other. Off: only our own membership counts. The destination check in
+  // receive() stays as a second line (and counts what it drops).
+  const int zero = 0;
+  if (setsockopt(rx_fd_, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero) != 0) {
+    const std::string e = errno_text();
+    ::close(rx_fd_);
+    fail(config_, "IP_MULTICAST_ALL: " + e);
   }
   if (setsockopt(rx_fd_, IPPROTO_IP, IP_PKTINFO, &one, sizeof one) != 0 ||
       ::bind(rx_fd_, reinterpret_cast<sockaddr*>(&bind_addr), sizeof bind_addr) != 0 ||
@@ -249,11 +270,13 @@ std::optional<CanFrame> UdpMulticastBus::receive(std::chrono::microseconds timeo
       if (n >= 0) {
         const std::uint32_t source = ntohl(from.sin_addr.s_addr);
         int arrived_on = -1;
+        std::uint32_t sent_to_be = 0;  // the datagram's destination address (the group)
         for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
           if (c->cmsg_level == IPPROTO_IP && c->cmsg_type == IP_PKTINFO) {
             in_pktinfo info{};
             std::memcpy(&info, CMSG_DATA(c), sizeof info);
             arrived_on = info.ipi_ifindex;
+            sent_to_be = info.ipi_addr.s_addr;
           }
         }
         // Local: arrived on loopback, from 127.0.0.0/8 or from 0.0.0.0 (what a sender that
@@ -262,6 +285,8 @@ std::optional<CanFrame> UdpMulticastBus::receive(std::chrono::microseconds timeo
         const bool local = arrived_on == loopback_index_ && ((source >> 24) == 127U || source == 0U);
         if (!local) {
           ++stats_.dropped_foreign;
+        } else if (sent_to_be != group_be_) {
+          ++stats_.dropped_other_group;
         } else if (from.sin_port == tx_port_be_ && source == kLoopbackBe) {
           ++stats_.dropped_own;
         } else if (auto frame = unpack_python_can(buffer.data(), static_cast<std::size_t>(n))) {

@@ -33,9 +33,14 @@ struct UdpConfig {
 // Parses "udp", "udp://", "udp://GROUP", "udp://GROUP:PORT"; throws TransportError.
 UdpConfig parse_udp_spec(const std::string& spec);
 
+// Largest datagram decoded: a python-can FD frame packs to about 180 bytes.
+constexpr std::size_t kMaxDatagramBytes = 512;
+
 // python-can msgpack encoding of one frame.
 std::vector<std::uint8_t> pack_python_can(const CanFrame& frame);
-// Decodes one datagram; nullopt (with `why` set) if it is not a valid data frame.
+// Decodes one datagram; nullopt (with `why` set) if it is not a valid data frame. Bounded:
+// datagrams over kMaxDatagramBytes, containers or strings beyond python-can's frame map and
+// trailing bytes are refused before any large allocation.
 std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t size,
                                           std::string* why = nullptr);
 

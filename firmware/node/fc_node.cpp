@@ -39,14 +39,24 @@ FcNode::FcNode(const fc::Config& config)
       perception_(weights::perception::kModel),
       fc_(with_networks(config, cfn_pilot_)) {}
 
+bool FcNode::hold(Held& held, std::uint32_t step) {
+  if (has_clock_ && step <= last_tick_.step) {  // for a step already flown: a late copy
+    ++stale_inputs_;
+    return false;
+  }
+  held.have = true;
+  held.step = step;
+  return true;
+}
+
 void FcNode::on_message(const proto::Imu& msg) {
-  input_.imu_fresh = true;
+  if (!hold(imu_, msg.step)) return;
   input_.imu.gyro_rad_s = vec_of(msg.gyro_q16);
   input_.imu.accel_m_s2 = vec_of(msg.accel_q16);
 }
 
 void FcNode::on_message(const proto::StateEstimate& msg) {
-  input_.estimate_fresh = true;
+  if (!hold(estimate_, msg.step)) return;
   input_.estimate.attitude = {fx::Q16::from_raw(msg.attitude_q16[0]),
                               fx::Q16::from_raw(msg.attitude_q16[1]),
                               fx::Q16::from_raw(msg.attitude_q16[2]),
@@ -55,31 +65,67 @@ void FcNode::on_message(const proto::StateEstimate& msg) {
 }
 
 void FcNode::on_message(const proto::GroundTruthWaypoints& msg) {
-  if (mode_.waypoint_source != proto::WaypointSource::GroundTruth) return;
-  input_.waypoints_fresh = true;
-  for (std::size_t i = 0; i < proto::kWaypointCount; ++i)
-    input_.waypoints.body_m[i] = vec_of(msg.points_q16[i]);
+  // Held whatever the waypoint source: the mode in force at the tick decides whether it is used.
+  if (!hold(waypoints_, msg.step)) return;
+  for (std::size_t i = 0; i < proto::kWaypointCount; ++i) ground_truth_[i] = vec_of(msg.points_q16[i]);
 }
 
 void FcNode::on_message(const proto::CameraFrame& msg) {
+  if (!hold(camera_held_, msg.step)) return;
   camera_ = msg;
-  camera_fresh_ = true;
 }
 
 void FcNode::on_message(const proto::ModeCommand& msg) {
-  if (msg.arm && !mode_.arm) node_flags_ = 0;  // re-arming clears the latched clock-loss flag
-  mode_ = msg;
+  if (msg.end_of_run) {  // takes effect at once: no tick follows the end of a run
+    run_ended_ = true;
+    return;
+  }
+  if (!hold(mode_held_, msg.step)) return;
+  next_mode_ = msg;
 }
 
-const Answer& FcNode::on_clock(const proto::ClockTick& tick) {
+const Answer* FcNode::on_clock(const proto::ClockTick& tick) {
+  if (has_clock_ && tick.step == last_tick_.step) {
+    ++repeated_steps_;
+    answer_.repeat = true;
+    return &answer_;
+  }
+  if (has_clock_ && tick.step < last_tick_.step) {
+    ++stale_steps_;
+    return nullptr;
+  }
+  const auto missing = [&](std::uint8_t bit, const Held& h) {
+    return (tick.inputs & bit) != 0U && !h.for_step(tick.step);
+  };
+  if (missing(proto::kTickHasImu, imu_) || missing(proto::kTickHasEstimate, estimate_) ||
+      missing(proto::kTickHasWaypoints, waypoints_) || missing(proto::kTickHasCamera, camera_held_) ||
+      missing(proto::kTickHasMode, mode_held_)) {
+    ++incomplete_steps_;
+    return nullptr;
+  }
+
   if (has_clock_) {
     if (tick.time_us > last_tick_.time_us + kClockLossLimitUs) node_flags_ |= proto::kFailsafeClockLost;
     const std::uint32_t expected = last_tick_.step + 1U;
-    if (tick.step != expected) missed_steps_ += tick.step - expected;
+    if (tick.step != expected) missed_steps_ += tick.step - expected;  // tick.step > last here
   }
   has_clock_ = true;
   last_tick_ = tick;
   uptime_us_ = tick.time_us;
+
+  if (mode_held_.have && mode_held_.step <= tick.step) {
+    if (next_mode_.arm && !mode_.arm) node_flags_ = 0;  // re-arming clears the latched clock-loss flag
+    mode_ = next_mode_;
+    mode_held_.have = false;
+  }
+  input_.imu_fresh = imu_.for_step(tick.step);
+  input_.estimate_fresh = estimate_.for_step(tick.step);
+  input_.waypoints_fresh = false;
+  camera_fresh_ = camera_held_.for_step(tick.step);
+  if (mode_.waypoint_source == proto::WaypointSource::GroundTruth && waypoints_.for_step(tick.step)) {
+    input_.waypoints.body_m = ground_truth_;
+    input_.waypoints_fresh = true;
+  }
 
   if (camera_fresh_ && mode_.waypoint_source == proto::WaypointSource::Perception) {
     std::int32_t w[spec::kWaypointValues];
@@ -97,16 +143,14 @@ const Answer& FcNode::on_clock(const proto::ClockTick& tick) {
   input_.mode = mode_of(mode_);
   input_.arm = mode_.arm;
   const fc::Output out = fc_.step(input_);
-  input_.imu_fresh = false;
-  input_.estimate_fresh = false;
-  input_.waypoints_fresh = false;
-  camera_fresh_ = false;
 
   answer_.core = out.telemetry;
   answer_.motors.step_echo = tick.step;
   for (std::size_t i = 0; i < out.motors.size(); ++i) answer_.motors.motor_q16[i] = out.motors[i].raw();
 
-  answer_.telemetry_due = (steps_ % kTelemetryDivider) == 0U;
+  answer_.repeat = false;
+  // By step number, so the host can tell which answers must carry telemetry.
+  answer_.telemetry_due = (tick.step % kTelemetryDivider) == 0U;
   proto::PilotTelemetry& t = answer_.telemetry;
   t.step = tick.step;
   t.mode = flight_mode_of(out.telemetry);
@@ -117,7 +161,7 @@ const Answer& FcNode::on_clock(const proto::ClockTick& tick) {
   for (std::size_t i = 0; i < proto::kWaypointCount; ++i)
     t.predicted_waypoints_q16[i] = raw_of(input_.waypoints.body_m[i]);
   ++steps_;
-  return answer_;
+  return &answer_;
 }
 
 proto::FirmwareStatus FcNode::status() const {
@@ -130,6 +174,9 @@ proto::FirmwareStatus FcNode::status() const {
     flags = static_cast<std::uint16_t>(flags | proto::kFailsafeEstimateLost);
   s.failsafe_flags = flags;
   s.missed_steps = missed_steps_;
+  s.stale_steps = stale_steps_;
+  s.repeated_steps = repeated_steps_;
+  s.incomplete_steps = incomplete_steps_;
   return s;
 }
 

@@ -4,11 +4,21 @@
 // node runs linked into the host (InProcessLink), inside fc_sil over CAN, under replay of a
 // recorded bus log, and on a real flight controller.
 //
-// Semantics:
-//  - Imu, StateEstimate, GroundTruthWaypoints, CameraFrame and ModeCommand are stored as they
-//    arrive; each counts as fresh for the next clock tick only.
-//  - on_clock() steps the FlightController once at the tick's time and returns the answer:
-//    the MotorCommand (echoing the tick's step) and, at PilotTelemetry's rate, the telemetry.
+// Semantics (a lockstep that survives a lossy bus: steps are identified by their number):
+//  - Imu, StateEstimate, GroundTruthWaypoints, CameraFrame and ModeCommand carry the step they
+//    belong to. An input for a step already flown is stale and ignored (counted); otherwise it is
+//    stored and counts as fresh for the tick of its own step only.
+//  - on_clock(tick):
+//      * tick.step == the last step flown: a repeat (the host lost part of the answer and asked
+//        again). The same answer is returned again, nothing is stepped (repeated_steps).
+//      * tick.step < the last step flown: stale or replayed; refused, nullptr (stale_steps).
+//      * an input named in tick.inputs is not held for this step: refused, nullptr, nothing
+//        changes (incomplete_steps); the host re-sends the step.
+//      * otherwise the FlightController steps once at the tick's time and the answer is returned:
+//        the MotorCommand (echoing the step) and, every kTelemetryDivider-th step number, the
+//        telemetry.
+//    So a dropped, duplicated, reordered or delayed frame never changes the flight: the step is
+//    flown once, with exactly the inputs the host sent for it.
 //  - Clock loss: a tick whose time jumps more than kClockLossLimitUs past the previous one sets
 //    kFailsafeClockLost in the status (latched until the next ModeCommand re-arms); the core's
 //    own stale-input failsafe then levels, descends and disarms (firmware/core/fc).
@@ -25,6 +35,7 @@
 #include "firmware/node/network_pilots.hpp"
 #include "shared/protocol/messages.hpp"
 
+#include <array>
 #include <cstdint>
 
 namespace cfn::node {
@@ -34,6 +45,7 @@ inline constexpr std::uint32_t kTelemetryDivider = 5;       // 500 Hz steps -> 1
 
 struct Answer {
   proto::MotorCommand motors;
+  bool repeat = false;          // the answer of a step flown before, returned again
   bool telemetry_due = false;
   proto::PilotTelemetry telemetry;
   fc::Telemetry core;  // the core's full telemetry of this step (not on the wire)
@@ -51,8 +63,10 @@ class FcNode {
   void on_message(const proto::CameraFrame& msg);
   void on_message(const proto::ModeCommand& msg);
 
-  // One firmware step.
-  const Answer& on_clock(const proto::ClockTick& tick);
+  // One firmware step; nullptr when the tick is refused (stale, or its inputs incomplete).
+  const Answer* on_clock(const proto::ClockTick& tick);
+  // The host said its run is over (ModeCommand::end_of_run).
+  bool run_ended() const { return run_ended_; }
 
   // The heartbeat; rx_errors / decode_errors are filled in by the transport layer that owns
   // the reassembler (see FcNodeFrames in firmware/node/fc_node_frames.hpp).
@@ -60,6 +74,7 @@ class FcNode {
   std::uint32_t steps() const { return steps_; }
   const proto::CameraFrame& last_camera_frame() const { return camera_; }
   bool camera_fresh() const { return camera_fresh_; }
+  std::uint32_t stale_inputs() const { return stale_inputs_; }
 
  private:
   static fc::Config with_networks(fc::Config config, CfnPilotState& cfn);
@@ -68,10 +83,27 @@ class FcNode {
   nn::Perception perception_;
   std::uint32_t perception_errors_ = 0;
   fc::FlightController fc_;
+  // Whether an input of this kind is held for `step` (stored, and tagged with that step).
+  struct Held {
+    bool have = false;
+    std::uint32_t step = 0;
+    bool for_step(std::uint32_t s) const { return have && step == s; }
+  };
+  // Stores an input's step tag; false (and counted) when the step was already flown.
+  bool hold(Held& held, std::uint32_t step);
+
   fc::Input input_{};
-  proto::ModeCommand mode_{};
+  proto::ModeCommand mode_{};      // the mode in force
+  proto::ModeCommand next_mode_{}; // the latest ModeCommand received, applied at its step
+  Held imu_, estimate_, waypoints_, camera_held_, mode_held_;
   proto::CameraFrame camera_{};
+  std::array<math::Vec3, proto::kWaypointCount> ground_truth_{};  // of waypoints_' step
   bool camera_fresh_ = false;
+  bool run_ended_ = false;
+  std::uint32_t stale_inputs_ = 0;
+  std::uint32_t stale_steps_ = 0;
+  std::uint32_t repeated_steps_ = 0;
+  std::uint32_t incomplete_steps_ = 0;
   Answer answer_{};
   bool has_clock_ = false;
   proto::ClockTick last_tick_{};

@@ -104,22 +104,32 @@ void FcNodeFrames::publish(const Msg& msg, std::uint8_t transfer_id) {
 }
 
 void FcNodeFrames::on_tick(const proto::ClockTick& tick) {
-  now_us_ = tick.time_us;
-  const Answer& a = node_.on_clock(tick);
-  if (a.telemetry_due) publish(a.telemetry, tid_telemetry_.next());
-  const std::uint64_t second = tick.time_us / kStatusPeriodUs;
-  if (!status_sent_ || second != last_status_second_) {
-    status_sent_ = true;
-    last_status_second_ = second;
-    publish(status(), tid_status_.next());
+  const Answer* a = node_.on_clock(tick);
+  if (a == nullptr) return;  // stale or incomplete: no answer; the host asks again
+  if (!a->repeat) {
+    now_us_ = tick.time_us;  // the reassembler's clock: only ever the time of a step flown
+    const std::uint64_t second = tick.time_us / kStatusPeriodUs;
+    parts_ = a->telemetry_due ? proto::kAnswerHasTelemetry : 0U;
+    if (!status_sent_ || second != last_status_second_) {
+      status_sent_ = true;
+      last_status_second_ = second;
+      parts_ = static_cast<std::uint8_t>(parts_ | proto::kAnswerHasStatus);
+    }
   }
-  publish(a.motors, tid_motors_.next());
+  // A repeat sends the same parts again, each as a new transfer (new transfer-ID), so a host
+  // that lost any of them receives the whole answer; one that had them ignores the copies.
+  if ((parts_ & proto::kAnswerHasTelemetry) != 0U) publish(a->telemetry, tid_telemetry_.next());
+  if ((parts_ & proto::kAnswerHasStatus) != 0U) publish(status(), tid_status_.next());
+  proto::MotorCommand motors = a->motors;
+  motors.parts = parts_;
+  publish(motors, tid_motors_.next());
 }
 
 proto::FirmwareStatus FcNodeFrames::status() const {
   proto::FirmwareStatus s = node_.status();
   s.rx_errors = counters_.rx_errors;
   s.decode_errors = counters_.decode_errors;
+  s.bus_dropped = bus_dropped_;
   if (invalid_input_) s.failsafe_flags = static_cast<std::uint16_t>(s.failsafe_flags | proto::kFailsafeInvalidInput);
   return s;
 }

@@ -3,9 +3,11 @@
 // the replay tool and a real board all run this same code (freestanding, firmware rules).
 //
 // Per ClockTick it answers, in this order (one bus, FIFO: telemetry is in before the motors):
-//   PilotTelemetry (2 frames, every kTelemetryDivider-th step), FirmwareStatus (1 frame, on the
-//   first step and whenever simulated time enters a new second: 1 Hz), MotorCommand (1 frame,
-//   every step, last: the host's lockstep waits for it).
+//   PilotTelemetry (2 frames, every kTelemetryDivider-th step number), FirmwareStatus (1 frame, on
+//   the first step and whenever simulated time enters a new second: 1 Hz), MotorCommand (1 frame,
+//   every step, last: the host's lockstep waits for it; its `parts` bits say which of the other
+//   two this answer holds). A repeated tick (the host lost part of the answer) gets the same
+//   answer again, as new transfers; a stale or incomplete tick gets none (see FcNode).
 // Reception: every host subject is subscribed with a transfer-ID timeout of kTransferTimeoutUs of
 // simulated time (the reassembler's clock is the latest ClockTick's time_us). Frames the
 // reassembler drops (unknown subject, duplicate, bad toggle, bad CRC, ...) are counted in
@@ -64,6 +66,9 @@ class FcNodeFrames {
   const Outbox& announce();
 
   const FcNode& node() const { return node_; }
+  // The platform's transport reports what it dropped before frames reached the node (foreign
+  // senders, other groups, undecodable datagrams); carried in FirmwareStatus::bus_dropped.
+  void set_bus_dropped(std::uint32_t frames) { bus_dropped_ = frames; }
   const FrameCounters& counters() const { return counters_; }
   const proto::RxCounters& rx() const { return rx_.counters(); }
 
@@ -82,6 +87,8 @@ class FcNodeFrames {
   bool status_sent_ = false;
   std::uint64_t last_status_second_ = 0;
   bool invalid_input_ = false;
+  std::uint8_t parts_ = 0;          // MotorCommand::parts of the last step flown
+  std::uint32_t bus_dropped_ = 0;   // reported by the platform's transport
   proto::TransferIdCounter tid_motors_, tid_telemetry_, tid_status_;
 };
 

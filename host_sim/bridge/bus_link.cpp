@@ -2,6 +2,7 @@
 
 #include "host_sim/bridge/sim_messages.hpp"
 
+#include <algorithm>
 #include <array>
 #include <thread>
 #include <vector>
@@ -47,9 +48,9 @@ BusLink::BusLink(std::unique_ptr<transport::Bus> bus, BusLinkOptions options)
   connected_ = !options_.wait_for_announce;
 }
 
-BusLink::~BusLink() = default;
 
 void BusLink::begin_run(const std::filesystem::path& flight_log) {
+  if (!options_.record_host_end) return;
   std::filesystem::path p = flight_log;
   p.replace_extension(".candump.log");
   record_to(p);
@@ -130,51 +131,96 @@ void BusLink::on_frame(const transport::CanFrame& frame) {
     }
     case proto::PilotTelemetry::kSubjectId: {
       proto::PilotTelemetry m;
-      if (proto::decode(t.payload, t.payload_size, m)) apply(m, last_);
+      if (proto::decode(t.payload, t.payload_size, m)) telemetry_ = m;  // used once complete
       break;
     }
     case proto::FirmwareStatus::kSubjectId: {
       proto::FirmwareStatus m;
-      if (proto::decode(t.payload, t.payload_size, m)) {
-        status_ = m;
-        last_.failsafe_flags = m.failsafe_flags;
-      }
+      if (proto::decode(t.payload, t.payload_size, m)) step_status_ = m;
       break;
     }
     default: break;
   }
 }
 
-FcResponse BusLink::step(const FcRequest& request) {
-  if (!connected_) connect();
-  const HostMessages m = messages_of(request, camera_frames_);
-  const bool mode_changed = !last_mode_ || last_mode_->arm != m.mode.arm ||
-                            last_mode_->pilot != m.mode.pilot ||
-                            last_mode_->waypoint_source != m.mode.waypoint_source;
-  if (mode_changed) {
-    publish(m.mode);
-    last_mode_ = m.mode;
-  }
+void BusLink::publish_step(const HostMessages& m, bool with_mode) {
+  if (with_mode) publish(m.mode);
   publish(m.imu);
   publish(m.estimate);
   if (m.waypoints) publish(*m.waypoints);
-  if (m.camera) {
-    publish(*m.camera);
-    ++camera_frames_;
-  }
+  if (m.camera) publish(*m.camera);
   publish(m.clock);
+}
+
+bool BusLink::answer_complete(std::uint32_t step, std::uint64_t time_us) const {
+  if (!motors_ || motors_->step_echo != step) return false;
+  if ((motors_->parts & proto::kAnswerHasTelemetry) != 0U && (!telemetry_ || telemetry_->step != step))
+    return false;
+  if ((motors_->parts & proto::kAnswerHasStatus) != 0U &&
+      (!step_status_ || step_status_->uptime_us != time_us))
+    return false;
+  return true;
+}
+
+void BusLink::check_peer() {
+  if (!options_.peer_exited) return;
+  if (const auto how = options_.peer_exited()) {
+    if (recording_file_.is_open()) recording_file_.flush();
+    throw FcExited(*how + " while the host waited for step " + std::to_string(lockstep_.steps));
+  }
+}
+
+const proto::RxCounters& BusLink::rx() const { return rx_->reassembler.counters(); }
+
+FcResponse BusLink::step(const FcRequest& request) {
+  if (!connected_) connect();
+  HostMessages m = messages_of(request, camera_frames_);
+  const bool mode_changed = !last_mode_ || last_mode_->arm != m.mode.arm ||
+                            last_mode_->pilot != m.mode.pilot ||
+                            last_mode_->waypoint_source != m.mode.waypoint_source;
+  if (mode_changed) m.clock.inputs = static_cast<std::uint8_t>(m.clock.inputs | proto::kTickHasMode);
+  motors_.reset();
+  telemetry_.reset();
+  step_status_.reset();
+  publish_step(m, mode_changed);
+  if (mode_changed) last_mode_ = m.mode;
+  if (m.camera) ++camera_frames_;
   stamp_us_ = m.clock.time_us;  // frames after the tick carry its time, as the recorder does
 
-  motors_.reset();
-  const auto deadline = Clock::now() + options_.answer_timeout;
+  // Poll in short slices so a dead child is noticed at once; re-send on a doubling interval.
+  constexpr std::chrono::milliseconds kPeerPoll{20};
+  const auto give_up = Clock::now() + options_.answer_timeout;
+  auto interval = options_.retry_after;
+  auto next_retry = Clock::now() + interval;
   for (;;) {
+    check_peer();
     const auto now = Clock::now();
-    if (now >= deadline) break;
-    const auto f = bus_->receive(std::chrono::duration_cast<std::chrono::microseconds>(deadline - now));
-    if (!f) break;
+    if (now >= give_up) break;
+    if (now >= next_retry) {
+      ++lockstep_.retries;
+      publish_step(m, mode_changed);
+      interval = std::min(interval * 2, options_.retry_max);
+      next_retry = now + interval;
+      continue;
+    }
+    const auto until = std::min({next_retry, give_up, now + kPeerPoll});
+    const auto f = bus_->receive(std::max(std::chrono::duration_cast<std::chrono::microseconds>(until - now),
+                                          std::chrono::microseconds(1)));
+    if (!f) continue;
     on_frame(*f);
-    if (motors_ && motors_->step_echo == request.step) {
+    if (motors_ && motors_->step_echo != request.step) {
+      ++lockstep_.stale_answers;  // a late copy of an earlier answer
+      motors_.reset();
+      continue;
+    }
+    if (answer_complete(request.step, m.clock.time_us)) {
       apply(*motors_, last_);
+      if (telemetry_ && (motors_->parts & proto::kAnswerHasTelemetry) != 0U) apply(*telemetry_, last_);
+      if (step_status_ && (motors_->parts & proto::kAnswerHasStatus) != 0U) {
+        status_ = step_status_;
+        last_.failsafe_flags = step_status_->failsafe_flags;
+      }
+      ++lockstep_.steps;
       // Whole steps on disk: a reader (replay, a test) sees the run even while the link lives.
       if (recording_file_.is_open()) recording_file_.flush();
       return last_;
@@ -182,14 +228,37 @@ FcResponse BusLink::step(const FcRequest& request) {
   }
   if (recording_file_.is_open()) recording_file_.flush();
   throw FcTimeout("fc_sil did not answer step " + std::to_string(request.step) + " within " +
-                  std::to_string(options_.answer_timeout.count()) + " ms");
+                  std::to_string(options_.answer_timeout.count()) + " ms (" +
+                  std::to_string(lockstep_.retries) + " re-sends so far)");
 }
 
-FcSilProcess::FcSilProcess(const std::filesystem::path& executable, const std::string& bus_spec) {
+void BusLink::end_run() {
+  if (ended_ || !connected_) return;
+  ended_ = true;
+  proto::ModeCommand end;
+  end.end_of_run = true;
+  // Sent a few times: nothing answers it, and fc_sil's exit must not hang on one lost frame.
+  for (int i = 0; i < 3; ++i) publish(end);
+  if (recording_file_.is_open()) recording_file_.flush();
+}
+
+BusLink::~BusLink() {
+  try {
+    end_run();
+  } catch (...) {  // a destructor must not throw; the bus may already be gone
+  }
+}
+
+FcSilProcess::FcSilProcess(const std::filesystem::path& executable, const std::string& bus_spec,
+                           const std::vector<std::string>& extra_args) {
   if (!std::filesystem::exists(executable))
     throw std::runtime_error(executable.string() + ": fc_sil executable not found");
-  std::string exe = executable.string(), opt = "--can", spec = bus_spec;
-  std::array<char*, 4> argv{exe.data(), opt.data(), spec.data(), nullptr};
+  std::vector<std::string> args{executable.string(), "--can", bus_spec};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::string exe = args[0];
   pid_t pid = -1;
   const int rc = posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ);
   if (rc != 0) throw std::runtime_error(exe + ": cannot start fc_sil (error " + std::to_string(rc) + ")");
@@ -197,6 +266,18 @@ FcSilProcess::FcSilProcess(const std::filesystem::path& executable, const std::s
 }
 
 FcSilProcess::~FcSilProcess() { stop(); }
+
+std::optional<std::string> FcSilProcess::exited() {
+  if (how_) return how_;
+  if (pid_ <= 0) return std::nullopt;
+  int st = 0;
+  if (::waitpid(pid_, &st, WNOHANG) != pid_) return std::nullopt;
+  pid_ = -1;
+  status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  how_ = WIFEXITED(st) ? "fc_sil exited with status " + std::to_string(WEXITSTATUS(st))
+                       : "fc_sil was killed by signal " + std::to_string(WTERMSIG(st));
+  return how_;
+}
 
 int FcSilProcess::stop() {
   if (pid_ <= 0) return status_;

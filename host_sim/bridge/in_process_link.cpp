@@ -8,7 +8,8 @@ InProcessLink::InProcessLink(const fc::Config& config)
     : node_(std::make_unique<node::FcNode>(config)) {}
 
 FcResponse InProcessLink::step(const FcRequest& request) {
-  const HostMessages m = messages_of(request, camera_frames_);
+  HostMessages m = messages_of(request, camera_frames_);
+  m.clock.inputs = static_cast<std::uint8_t>(m.clock.inputs | proto::kTickHasMode);  // every step
   node_->on_message(m.mode);
   node_->on_message(m.imu);
   node_->on_message(m.estimate);
@@ -17,7 +18,8 @@ FcResponse InProcessLink::step(const FcRequest& request) {
     node_->on_message(*m.camera);
     ++camera_frames_;
   }
-  const node::Answer& a = node_->on_clock(m.clock);
+  // In process nothing is lost, so the node always holds the whole step.
+  const node::Answer& a = *node_->on_clock(m.clock);
   apply(a.motors, last_);
   if (a.telemetry_due) apply(a.telemetry, last_);
   last_.failsafe_flags = a.core.failsafe_flags;

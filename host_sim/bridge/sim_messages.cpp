@@ -23,6 +23,7 @@ HostMessages messages_of(const FcRequest& r, uint32_t camera_frame_index) {
   m.mode.arm = r.arm;
   m.mode.pilot = r.pilot;
   m.mode.waypoint_source = r.waypoint_source;
+  m.mode.step = r.step;
   m.imu.step = r.step;
   m.imu.gyro_q16 = q16(r.gyro_body_rad_s);
   m.imu.accel_q16 = q16(r.accel_body_m_s2);
@@ -45,6 +46,10 @@ HostMessages messages_of(const FcRequest& r, uint32_t camera_frame_index) {
   }
   m.clock.step = r.step;
   m.clock.time_us = r.time_us;
+  // The link adds kTickHasMode when it sends the ModeCommand with this step.
+  m.clock.inputs = static_cast<std::uint8_t>(proto::kTickHasImu | proto::kTickHasEstimate |
+                                             (m.waypoints ? proto::kTickHasWaypoints : 0U) |
+                                             (m.camera ? proto::kTickHasCamera : 0U));
   return m;
 }
 

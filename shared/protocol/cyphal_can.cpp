@@ -189,6 +189,11 @@ bool ReassemblerBase::subscribe(const Subscription& sub) {
   return true;
 }
 
+bool ReassemblerBase::session_expired(const Session& s, std::uint64_t now_us) const {
+  const std::uint32_t timeout = subs_[s.sub_index].timeout_us;
+  return s.used && now_us > s.start_us && now_us - s.start_us > timeout;
+}
+
 std::size_t ReassemblerBase::active_sessions() const {
   std::size_t n = 0;
   for (std::size_t i = 0; i < max_sessions_; ++i) n += sessions_[i].used ? 1U : 0U;
@@ -219,8 +224,11 @@ RxResult ReassemblerBase::accept(const Frame& frame, std::uint64_t now_us, Trans
   }
   if (s == nullptr) {
     if (!tail.start) return reject(RxResult::MissingStart);
+    // A free slot, or one whose (subject, source) has been silent for longer than its
+    // subscription's transfer-ID timeout: Cyphal lets such a session go, so stray or departed
+    // nodes cannot hold the table forever. Time is the bus's (now_us), never a wall clock.
     for (std::size_t i = 0; i < max_sessions_ && s == nullptr; ++i) {
-      if (!sessions_[i].used) s = &sessions_[i];
+      if (!sessions_[i].used || session_expired(sessions_[i], now_us)) s = &sessions_[i];
     }
     if (s == nullptr) return reject(RxResult::OutOfSessions);
     *s = Session{};

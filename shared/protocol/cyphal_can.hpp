@@ -159,7 +159,8 @@ enum class RxResult : std::uint8_t {
   Duplicate,         // start of a transfer whose transfer-ID was just completed
   CrcError,          // multi-frame transfer with a bad CRC
   TimedOut,          // continuation frame of a transfer older than the timeout
-  OutOfSessions,     // no free session slot for a new (subject, source node)
+  OutOfSessions,     // no free session slot for a new (subject, source node); a slot is
+                     // free again once its session has been silent past the transfer timeout
 };
 
 struct RxCounters {
@@ -225,6 +226,8 @@ class ReassemblerBase {
  private:
   RxResult reject(RxResult why);
   std::uint8_t* buffer_of(const Session& s) const;
+  // Silent for longer than its subscription's transfer-ID timeout (strictly, as for transfers).
+  bool session_expired(const Session& s, std::uint64_t now_us) const;
 
   Subscription* subs_;
   std::size_t max_subs_;

@@ -102,6 +102,7 @@ std::size_t encode(const ClockTick& m, std::uint8_t* out, std::size_t cap) {
   Writer w(out);
   w.u32(m.step);
   w.u64(m.time_us);
+  w.u8(m.inputs);
   return w.size();
 }
 bool decode(const std::uint8_t* in, std::size_t size, ClockTick& m) {
@@ -109,7 +110,8 @@ bool decode(const std::uint8_t* in, std::size_t size, ClockTick& m) {
   Reader r(in);
   m.step = r.u32();
   m.time_us = r.u64();
-  return true;
+  m.inputs = r.u8();
+  return (static_cast<unsigned>(m.inputs) & ~static_cast<unsigned>(kTickInputMask)) == 0U;  // unknown bits: refuse rather than guess
 }
 
 std::size_t encode(const Imu& m, std::uint8_t* out, std::size_t cap) {
@@ -183,6 +185,7 @@ std::size_t encode(const MotorCommand& m, std::uint8_t* out, std::size_t cap) {
   Writer w(out);
   w.u32(m.step_echo);
   w.i32s(m.motor_q16);
+  w.u8(m.parts);
   return w.size();
 }
 bool decode(const std::uint8_t* in, std::size_t size, MotorCommand& m) {
@@ -190,7 +193,8 @@ bool decode(const std::uint8_t* in, std::size_t size, MotorCommand& m) {
   Reader r(in);
   m.step_echo = r.u32();
   r.i32s(m.motor_q16);
-  return true;
+  m.parts = r.u8();
+  return (static_cast<unsigned>(m.parts) & ~static_cast<unsigned>(kAnswerPartMask)) == 0U;
 }
 
 std::size_t encode(const PilotTelemetry& m, std::uint8_t* out, std::size_t cap) {
@@ -228,6 +232,10 @@ std::size_t encode(const FirmwareStatus& m, std::uint8_t* out, std::size_t cap) 
   w.u32(m.rx_errors);
   w.u32(m.decode_errors);
   w.u32(m.missed_steps);
+  w.u32(m.stale_steps);
+  w.u32(m.repeated_steps);
+  w.u32(m.incomplete_steps);
+  w.u32(m.bus_dropped);
   return w.size();
 }
 bool decode(const std::uint8_t* in, std::size_t size, FirmwareStatus& m) {
@@ -239,6 +247,10 @@ bool decode(const std::uint8_t* in, std::size_t size, FirmwareStatus& m) {
   m.rx_errors = r.u32();
   m.decode_errors = r.u32();
   m.missed_steps = r.u32();
+  m.stale_steps = r.u32();
+  m.repeated_steps = r.u32();
+  m.incomplete_steps = r.u32();
+  m.bus_dropped = r.u32();
   return true;
 }
 
@@ -248,7 +260,8 @@ std::size_t encode(const ModeCommand& m, std::uint8_t* out, std::size_t cap) {
   w.u8(m.arm ? 1U : 0U);
   w.u8(static_cast<std::uint8_t>(m.pilot));
   w.u8(static_cast<std::uint8_t>(m.waypoint_source));
-  w.u8(0);  // reserved
+  w.u8(m.end_of_run ? 1U : 0U);
+  w.u32(m.step);
   return w.size();
 }
 bool decode(const std::uint8_t* in, std::size_t size, ModeCommand& m) {
@@ -258,6 +271,10 @@ bool decode(const std::uint8_t* in, std::size_t size, ModeCommand& m) {
   if (arm > 1U) return false;  // a command must be unambiguous
   m.arm = arm == 1U;
   if (!to_pilot(r.u8(), m.pilot) || !to_source(r.u8(), m.waypoint_source)) return false;
+  const std::uint8_t end = r.u8();
+  if (end > 1U) return false;
+  m.end_of_run = end == 1U;
+  m.step = r.u32();
   return true;
 }
 
@@ -273,6 +290,7 @@ bool print_clock(const std::uint8_t* p, std::size_t n, FieldSink& s) {
   if (!decode(p, n, m)) return false;
   s.integer("step", m.step);
   s.integer("time_us", static_cast<std::int64_t>(m.time_us));
+  s.integer("inputs", m.inputs);
   return true;
 }
 bool print_imu(const std::uint8_t* p, std::size_t n, FieldSink& s) {
@@ -311,6 +329,7 @@ bool print_motors(const std::uint8_t* p, std::size_t n, FieldSink& s) {
   if (!decode(p, n, m)) return false;
   s.integer("step_echo", m.step_echo);
   print_vec(s, "motor", m.motor_q16.data(), 4);
+  s.integer("parts", m.parts);
   return true;
 }
 bool print_telemetry(const std::uint8_t* p, std::size_t n, FieldSink& s) {
@@ -334,6 +353,10 @@ bool print_status(const std::uint8_t* p, std::size_t n, FieldSink& s) {
   s.integer("rx_errors", m.rx_errors);
   s.integer("decode_errors", m.decode_errors);
   s.integer("missed_steps", m.missed_steps);
+  s.integer("stale_steps", m.stale_steps);
+  s.integer("repeated_steps", m.repeated_steps);
+  s.integer("incomplete_steps", m.incomplete_steps);
+  s.integer("bus_dropped", m.bus_dropped);
   return true;
 }
 bool print_mode(const std::uint8_t* p, std::size_t n, FieldSink& s) {
@@ -342,6 +365,8 @@ bool print_mode(const std::uint8_t* p, std::size_t n, FieldSink& s) {
   s.integer("arm", m.arm ? 1 : 0);
   s.integer("pilot", static_cast<std::int64_t>(m.pilot));
   s.integer("waypoint_source", static_cast<std::int64_t>(m.waypoint_source));
+  s.integer("end_of_run", m.end_of_run ? 1 : 0);
+  s.integer("step", m.step);
   return true;
 }
 

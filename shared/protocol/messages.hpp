@@ -35,11 +35,22 @@ struct ClockTick {
   static constexpr Priority kPriority = Priority::Fast;
   static constexpr std::uint16_t kRateHz = 500;
   static constexpr std::uint8_t kPublisher = kHostNodeId;
-  static constexpr std::size_t kPayloadSize = 12;
+  static constexpr std::size_t kPayloadSize = 13;
   static constexpr const char* kName = "ClockTick";
   std::uint32_t step = 0;      // firmware step counter
   std::uint64_t time_us = 0;   // simulated time, microseconds
+  std::uint8_t inputs = 0;     // kTickHas* bits: the messages the host sent for this step (each
+                               // carries this step number); the firmware steps only once it holds
+                               // all of them, so a lost or late input is re-sent, never skipped
 };
+
+// Bits of ClockTick::inputs.
+constexpr std::uint8_t kTickHasImu = 1U << 0;
+constexpr std::uint8_t kTickHasEstimate = 1U << 1;
+constexpr std::uint8_t kTickHasWaypoints = 1U << 2;
+constexpr std::uint8_t kTickHasCamera = 1U << 3;
+constexpr std::uint8_t kTickHasMode = 1U << 4;
+constexpr std::uint8_t kTickInputMask = 0x1FU;
 
 // Host -> FC, every firmware step: body-frame (FLU) rates and specific force.
 struct Imu {
@@ -98,11 +109,19 @@ struct MotorCommand {
   static constexpr Priority kPriority = Priority::Fast;
   static constexpr std::uint16_t kRateHz = 500;
   static constexpr std::uint8_t kPublisher = kFlightControllerNodeId;
-  static constexpr std::size_t kPayloadSize = 20;
+  static constexpr std::size_t kPayloadSize = 21;
   static constexpr const char* kName = "MotorCommand";
   std::uint32_t step_echo = 0;               // the ClockTick step these commands answer
   std::array<std::int32_t, 4> motor_q16{};   // 0 front-left, 1 front-right, 2 rear-right, 3 rear-left
+  std::uint8_t parts = 0;                    // kAnswerHas* bits: what else this step's answer holds
+                                             // (sent before this frame), so the host knows when
+                                             // it has the whole answer
 };
+
+// Bits of MotorCommand::parts.
+constexpr std::uint8_t kAnswerHasTelemetry = 1U << 0;
+constexpr std::uint8_t kAnswerHasStatus = 1U << 1;
+constexpr std::uint8_t kAnswerPartMask = 0x03U;
 
 // FC -> host, 100 Hz: what the pilot is doing (for logs and plots).
 struct PilotTelemetry {
@@ -126,7 +145,7 @@ struct FirmwareStatus {
   static constexpr Priority kPriority = Priority::Slow;
   static constexpr std::uint16_t kRateHz = 1;
   static constexpr std::uint8_t kPublisher = kFlightControllerNodeId;
-  static constexpr std::size_t kPayloadSize = 24;
+  static constexpr std::size_t kPayloadSize = 40;
   static constexpr const char* kName = "FirmwareStatus";
   std::uint64_t uptime_us = 0;           // simulated time since boot
   FlightMode mode = FlightMode::Disarmed;
@@ -135,6 +154,11 @@ struct FirmwareStatus {
   std::uint32_t rx_errors = 0;           // frames dropped by the reassembler (all kinds)
   std::uint32_t decode_errors = 0;       // transfers whose payload failed to decode
   std::uint32_t missed_steps = 0;        // clock steps skipped (step counter jumped)
+  std::uint32_t stale_steps = 0;         // ClockTicks older than the last step (rejected)
+  std::uint32_t repeated_steps = 0;      // ClockTicks of the last step again (answer re-sent)
+  std::uint32_t incomplete_steps = 0;    // ClockTicks that arrived before all their inputs
+  std::uint32_t bus_dropped = 0;         // frames the node's transport dropped (foreign,
+                                         // other group, malformed); 0 where it has none
 };
 
 // Host -> FC, on change (budgeted at 1 Hz): arm/disarm and choose the pilot.
@@ -143,11 +167,13 @@ struct ModeCommand {
   static constexpr Priority kPriority = Priority::High;
   static constexpr std::uint16_t kRateHz = 1;
   static constexpr std::uint8_t kPublisher = kHostNodeId;
-  static constexpr std::size_t kPayloadSize = 4;
+  static constexpr std::size_t kPayloadSize = 8;
   static constexpr const char* kName = "ModeCommand";
   bool arm = false;
   PilotKind pilot = PilotKind::Pid1;
   WaypointSource waypoint_source = WaypointSource::Perception;
+  bool end_of_run = false;     // the host's run is over (fc_sil exits at once)
+  std::uint32_t step = 0;      // the step from which this mode applies
 };
 
 // Failsafe flag bits of FirmwareStatus::failsafe_flags.

@@ -28,7 +28,8 @@ class HostFrames {
   }
 
   // One firmware step's worth of host frames: sensors (optional), then the clock.
-  std::vector<Frame> step(std::uint32_t step, bool sensors = true, bool waypoints = true) {
+  std::vector<Frame> step(std::uint32_t step, bool sensors = true, bool waypoints = true,
+                          std::uint8_t tick_inputs = 0) {
     std::vector<Frame> out;
     auto add = [&](const std::vector<Frame>& fs) { out.insert(out.end(), fs.begin(), fs.end()); };
     if (step == 0) {
@@ -57,6 +58,7 @@ class HostFrames {
     proto::ClockTick tick;
     tick.step = step;
     tick.time_us = std::uint64_t{step} * 2000U;
+    tick.inputs = tick_inputs;
     add(frames(tick));
     return out;
   }
@@ -126,16 +128,21 @@ TEST_F(FcNodeFramesTest, CameraFrameWithCorruptedByteIsRejectedByCrc) {
   std::vector<Frame> good = host.frames(cam);
   ASSERT_EQ(good.size(), 49U);
   feed(*node, good);
-  EXPECT_TRUE(node->node().camera_fresh());
   EXPECT_EQ(node->node().last_camera_frame().frame_index, 7U);
-  feed(*node, host.step(0));  // consumes the frame
+  feed(*node, host.step(0, true, true, proto::kTickHasCamera));  // the frame is held: it steps
+  EXPECT_TRUE(node->node().camera_fresh());
+  EXPECT_EQ(node->node().steps(), 1U);
 
   cam.frame_index = 8;
+  cam.step = 1;
   std::vector<Frame> bad = host.frames(cam);
   bad[20].data[5] ^= 0x10U;
   feed(*node, bad);
-  EXPECT_FALSE(node->node().camera_fresh());
   EXPECT_EQ(node->node().last_camera_frame().frame_index, 7U);
+  // The tick says a camera frame belongs to step 1, and the node has none: it does not step.
+  EXPECT_TRUE(feed(*node, host.step(1, true, true, proto::kTickHasCamera)).frames.empty());
+  EXPECT_EQ(node->node().steps(), 1U);
+  EXPECT_EQ(node->status().incomplete_steps, 1U);
   EXPECT_EQ(node->rx().crc_error, 1U);
   EXPECT_EQ(node->status().rx_errors, 1U);
 }
@@ -147,6 +154,54 @@ TEST_F(FcNodeFramesTest, DuplicatedClockFrameStepsOnce) {
   EXPECT_EQ(node->node().steps(), 1U);
   EXPECT_EQ(s.frames.size(), 4U);
   EXPECT_EQ(node->rx().duplicate, 1U);
+}
+
+constexpr std::uint8_t kSensors = proto::kTickHasImu | proto::kTickHasEstimate;
+
+TEST_F(FcNodeFramesTest, RepeatedTickGetsTheSameAnswerWithoutSteppingAgain) {
+  feed(*node, host.step(0, true, true, kSensors));
+  const std::vector<Frame> step1 = host.step(1, true, true, kSensors);
+  const Sent first = feed(*node, step1);
+  ASSERT_EQ(first.frames.size(), 1U);
+  // The host lost the answer and sends step 1 again (new transfers, same contents).
+  const Sent again = feed(*node, host.step(1, true, true, kSensors));
+  EXPECT_EQ(node->node().steps(), 2U);
+  EXPECT_EQ(node->status().repeated_steps, 1U);
+  ASSERT_EQ(again.frames.size(), 1U);
+  proto::MotorCommand a, b;
+  ASSERT_TRUE(proto::decode(first.frames[0].data.data(), proto::MotorCommand::kPayloadSize, a));
+  ASSERT_TRUE(proto::decode(again.frames[0].data.data(), proto::MotorCommand::kPayloadSize, b));
+  EXPECT_EQ(a.step_echo, b.step_echo);
+  EXPECT_EQ(a.motor_q16, b.motor_q16);
+  EXPECT_NE(first.frames[0].data[first.frames[0].size - 1U], again.frames[0].data[again.frames[0].size - 1U])
+      << "a repeat is a new transfer (new transfer-ID), or the host would drop it as a duplicate";
+}
+
+TEST_F(FcNodeFramesTest, StaleTickIsRefusedAndCountedWithoutSteppingBackwards) {
+  for (std::uint32_t k = 0; k < 6; ++k) feed(*node, host.step(k, true, true, kSensors));
+  // A replayed, older ClockTick: refused, no answer; missed_steps does not wrap.
+  EXPECT_TRUE(feed(*node, host.step(2, true, true, kSensors)).frames.empty());
+  EXPECT_EQ(node->node().steps(), 6U);
+  EXPECT_EQ(node->status().stale_steps, 1U);
+  EXPECT_EQ(node->status().missed_steps, 0U);
+  EXPECT_EQ(node->node().stale_inputs(), 2U);  // its Imu and StateEstimate were late copies too
+  EXPECT_EQ(feed(*node, host.step(6, true, true, kSensors)).frames.size(), 1U);
+}
+
+TEST_F(FcNodeFramesTest, TickBeforeItsInputsWaitsForThemThenFliesTheStep) {
+  feed(*node, host.step(0, true, true, kSensors));
+  std::vector<Frame> frames = host.step(1, true, true, kSensors);  // imu, estimate, tick
+  ASSERT_EQ(frames.size(), 3U);
+  const Frame tick = frames[2];
+  // The tick overtook the estimate: no step, no answer, counted.
+  EXPECT_TRUE(feed(*node, {frames[0], tick}).frames.empty());
+  EXPECT_EQ(node->status().incomplete_steps, 1U);
+  EXPECT_EQ(node->node().steps(), 1U);
+  // The estimate arrives, the host asks again: the step is flown once, with both inputs fresh.
+  feed(*node, {frames[1]});
+  EXPECT_EQ(feed(*node, host.step(1, true, true, kSensors)).frames.size(), 1U);
+  EXPECT_EQ(node->node().steps(), 2U);
+  EXPECT_EQ(node->status().failsafe_flags, 0U);
 }
 
 TEST_F(FcNodeFramesTest, ReorderedSensorFramesStillFlyTheStep) {

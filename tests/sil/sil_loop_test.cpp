@@ -1,11 +1,13 @@
 // run_sil, fc_sil's loop, on the mem bus: it announces itself while idle, its wall-time
-// watchdogs end it with the reason, and a new run after a quiet spell starts from boot.
+// watchdogs end it with the reason, a paused host finds the same node, and the host's end of
+// run ends the loop at once.
 #include "firmware/node/fc_node_frames.hpp"
 #include "firmware/platform/posix/sil_loop.hpp"
 #include "transport/bus.hpp"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <chrono>
 #include <thread>
 #include <vector>
@@ -64,27 +66,54 @@ TEST(SilLoop, HostThatGoesAwayAfterTheFirstTickEndsTheLoop) {
   EXPECT_EQ(r.steps, 1U);
 }
 
-TEST(SilLoop, ARunAfterAQuietSpellStartsFromBoot) {
-  auto host = transport::open_bus("mem:sil-loop-reset");
-  auto fw = transport::open_bus("mem:sil-loop-reset");
+TEST(SilLoop, APausedHostFindsTheFirmwareWhereItLeftIt) {
+  // A host stalled past any announce period (here 800 ms; a SIGSTOP, a debugger) must not
+  // find a rebooted, disarmed firmware: the same node goes on, and no announce is sent into
+  // the run.
+  auto host = transport::open_bus("mem:sil-loop-pause");
+  auto fw = transport::open_bus("mem:sil-loop-pause");
   SilOptions o;
   o.exit_after_idle = 1500ms;
   SilResult r;
   std::thread t([&] { r = run_sil(*fw, o); });
   std::this_thread::sleep_for(50ms);
-  proto::TransferIdCounter tid_a, tid_b;
-  for (const auto& f : step_frames(0, tid_a)) host->send(f);
-  std::this_thread::sleep_for(800ms);  // past kAnnounceAfterIdle: the node is rebuilt
-  for (const auto& f : step_frames(0, tid_b)) host->send(f);
+  proto::TransferIdCounter tid;
+  for (const auto& f : step_frames(0, tid)) host->send(f);
+  std::this_thread::sleep_for(800ms);
+  for (const auto& f : step_frames(1, tid)) host->send(f);
   t.join();
-  EXPECT_EQ(r.resets, 2U);  // after each run (the second one's before the idle exit)
   EXPECT_EQ(r.steps, 2U);
-  // Both runs' step-0 heartbeats carry transfer-ID 0: the second node booted fresh.
-  std::vector<std::uint8_t> heartbeat_tids;
-  while (auto f = host->receive(0us))
-    if (subject_of(*f) == proto::FirmwareStatus::kSubjectId && tail_tid(*f) != node::kAnnounceTransferId)
-      heartbeat_tids.push_back(tail_tid(*f));
-  EXPECT_EQ(heartbeat_tids, (std::vector<std::uint8_t>{0, 0}));
+  std::vector<std::uint8_t> status_tids, motor_tids;
+  while (auto f = host->receive(0us)) {
+    if (subject_of(*f) == proto::FirmwareStatus::kSubjectId) status_tids.push_back(tail_tid(*f));
+    if (subject_of(*f) == proto::MotorCommand::kSubjectId) motor_tids.push_back(tail_tid(*f));
+  }
+  // The boot announce (31), then the heartbeat of step 0 only: no announce after the first step.
+  EXPECT_EQ(status_tids, (std::vector<std::uint8_t>{node::kAnnounceTransferId, 0}));
+  EXPECT_EQ(motor_tids, (std::vector<std::uint8_t>{0, 1}));  // one node: its counter went on
+}
+
+TEST(SilLoop, TheHostEndingTheRunEndsTheLoopAtOnce) {
+  auto host = transport::open_bus("mem:sil-loop-end");
+  auto fw = transport::open_bus("mem:sil-loop-end");
+  SilOptions o;
+  o.exit_after_idle = 5000ms;
+  SilResult r;
+  const auto start = std::chrono::steady_clock::now();
+  std::thread t([&] { r = run_sil(*fw, o); });
+  std::this_thread::sleep_for(50ms);
+  proto::TransferIdCounter tid, mode_tid;
+  for (const auto& f : step_frames(0, tid)) host->send(f);
+  proto::ModeCommand end;
+  end.end_of_run = true;
+  std::array<std::uint8_t, proto::ModeCommand::kPayloadSize> payload{};
+  proto::encode(end, payload.data(), payload.size());
+  auto seg = proto::make_segmenter<proto::ModeCommand>(mode_tid.next(), payload.data(), payload.size());
+  proto::Frame f;
+  while (seg.next(f)) host->send(transport::from_protocol(f));
+  t.join();
+  EXPECT_EQ(r.reason, "the host ended the run");
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 1s);
 }
 
 }  // namespace

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
 #include "transport/udp_multicast.hpp"
 
 #include <algorithm>
@@ -82,34 +84,37 @@ TEST(SilUdp, FcSilProcessFliesTheInProcessFlightLogAndTheRecordingReplays) {
   EXPECT_EQ(r.steps, 750U);
 }
 
-TEST(SilUdp, KilledFcSilEndsTheRaceWithAClearErrorAndNoHang) {
+TEST(SilUdp, KilledFcSilEndsTheRaceWithAClearErrorWithinASecond) {
   refuse_outside_private_namespace();
   const fs::path dir = fresh_dir("killed");
   auto bus = transport::open_bus(kSpec);
   FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
   BusLinkOptions o;
-  o.answer_timeout = std::chrono::milliseconds(1500);  // generous: the machine may be loaded
-  BusLink link(std::move(bus), o);
+  o.peer_exited = [&fc_sil] { return fc_sil.exited(); };
+  BusLink link(std::move(bus), o);  // the default liveness bound is a minute: not what ends this
   struct Killer : FcLink {
     FcLink* inner = nullptr;
     FcSilProcess* process = nullptr;
+    std::chrono::steady_clock::time_point killed_at{};
     void begin_run(const fs::path& log) override { inner->begin_run(log); }
     FcResponse step(const FcRequest& r) override {
-      if (r.step == 100) process->stop();
+      if (r.step == 100) {
+        ::kill(process->pid(), SIGKILL);
+        killed_at = std::chrono::steady_clock::now();
+      }
       return inner->step(r);
     }
   } killer;
   killer.inner = &link;
   killer.process = &fc_sil;
-  const auto start = std::chrono::steady_clock::now();
   try {
     eval::run_race(short_race(dir, "killed"), killer);
     FAIL() << "the race did not fail";
-  } catch (const FcTimeout& e) {
-    EXPECT_STREQ(e.what(), "fc_sil did not answer step 100 within 1500 ms");
+  } catch (const FcExited& e) {
+    EXPECT_STREQ(e.what(), "fc_sil was killed by signal 9 while the host waited for step 100");
   }
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
-  EXPECT_NE(slurp(dir / "killed.csv").find("# incomplete: fc_sil did not answer step 100"),
+  EXPECT_LT(std::chrono::steady_clock::now() - killer.killed_at, std::chrono::seconds(1));
+  EXPECT_NE(slurp(dir / "killed.csv").find("# incomplete: fc_sil was killed by signal 9"),
             std::string::npos);
   EXPECT_FALSE(slurp(dir / "killed.candump.log").empty());
 }

@@ -8,6 +8,7 @@
 #include <msgpack.hpp>
 
 #include <set>
+#include <vector>
 #include <string>
 
 namespace cfn::transport {
@@ -91,6 +92,33 @@ TEST(PythonCanCodec, RejectsDatagramsThatAreNotDataFrames) {
   pk.pack(std::string("data")); pk.pack_bin(0);
   EXPECT_FALSE(unpack_python_can(reinterpret_cast<const std::uint8_t*>(buf.data()), buf.size(), &why).has_value());
   EXPECT_NE(why.find("is_error_frame"), std::string::npos) << why;
+}
+
+TEST(PythonCanCodec, HostileSizesAreRefusedBeforeAnyLargeAllocation) {
+  // A map header that announces 2^32-1 entries (0xDF + count), then one huge bin header: an
+  // unbounded decoder would reserve gigabytes for what follows in a 150-byte datagram.
+  std::vector<std::uint8_t> hostile{0xDF, 0xFF, 0xFF, 0xFF, 0xFF};
+  hostile.resize(150, 0xC6);
+  std::string why;
+  EXPECT_FALSE(unpack_python_can(hostile.data(), hostile.size(), &why).has_value());
+  EXPECT_NE(why.find("not msgpack"), std::string::npos) << why;
+  const std::uint8_t big_bin[] = {0x81, 0xA4, 'd', 'a', 't', 'a', 0xC6, 0x7F, 0xFF, 0xFF, 0xFF};
+  EXPECT_FALSE(unpack_python_can(big_bin, sizeof big_bin, &why).has_value());
+  const std::vector<std::uint8_t> oversized(kMaxDatagramBytes + 1, 0x00);
+  EXPECT_FALSE(unpack_python_can(oversized.data(), oversized.size(), &why).has_value());
+  EXPECT_NE(why.find("at most"), std::string::npos) << why;
+}
+
+TEST(PythonCanCodec, TrailingBytesAfterTheFrameAreRefused) {
+  CanFrame f;
+  f.id = 0x123;
+  f.len = 8;
+  auto bytes = pack_python_can(f);
+  ASSERT_TRUE(unpack_python_can(bytes.data(), bytes.size()).has_value());
+  bytes.push_back(0xC0);
+  std::string why;
+  EXPECT_FALSE(unpack_python_can(bytes.data(), bytes.size(), &why).has_value());
+  EXPECT_NE(why.find("trailing"), std::string::npos) << why;
 }
 
 }  // namespace

@@ -128,6 +128,38 @@ TEST(CandumpFormat, BadLinesNameTheFileLineAndProblem) {
   }
 }
 
+TEST(CandumpFormat, ALogCutMidLineIsAnErrorNamingTheLine) {
+  // Cut after an even number of hex digits: the rest of the line still parses as a shorter
+  // frame (8 of 12 bytes is a valid classic length), so only the missing newline tells.
+  std::stringstream log;
+  log << "(0000000000.000001) can0 123#00\n" << "(0000000000.000002) can0 123#0011223344556677";
+  CandumpReader reader(log, "cut.log");
+  ASSERT_TRUE(reader.next().has_value());
+  try {
+    reader.next();
+    ADD_FAILURE() << "a cut last line was accepted";
+  } catch (const CandumpError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("cut.log:2"), std::string::npos) << what;
+    EXPECT_NE(what.find("no newline"), std::string::npos) << what;
+  }
+}
+
+TEST(CandumpFormat, OverlongLinesAreRefusedWithoutReadingThemWhole) {
+  std::stringstream log;
+  log << "(0000000000.000001) can0 123#" << std::string(100000, '0') << "\n";
+  CandumpReader reader(log, "long.log");
+  try {
+    reader.next();
+    ADD_FAILURE() << "an overlong line was accepted";
+  } catch (const CandumpError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("long.log:1"), std::string::npos) << what;
+    EXPECT_NE(what.find("longer than"), std::string::npos) << what;
+  }
+  EXPECT_LT(log.tellg(), std::streampos(1024));  // stopped at the bound, did not slurp the line
+}
+
 TEST(CandumpFormat, ReadsPythonCanLinesWithTheirDirectionSuffix) {
   // python-can's canutils writer (can.Logger to a .log file) appends " R" or " T".
   std::stringstream log;

@@ -89,6 +89,20 @@ TEST_F(UdpMulticast, OtherGroupsAndPortsAreSeparateBuses) {
   EXPECT_FALSE(other->receive(100'000us).has_value());
 }
 
+TEST_F(UdpMulticast, TwoGroupsOnOnePortDoNotHearEachOther) {
+  // Two races in one namespace: different groups, the same port. With the kernel's default
+  // IP_MULTICAST_ALL each would receive the other's datagrams.
+  auto race_a = open_bus("udp://239.74.163.11:43300");
+  auto race_a_peer = open_bus("udp://239.74.163.11:43300");
+  auto race_b = open_bus("udp://239.74.163.12:43300");
+  race_a->send(frame(0x51, 8));
+  ASSERT_TRUE(race_a_peer->receive(2'000'000us).has_value());
+  EXPECT_FALSE(race_b->receive(200'000us).has_value());
+  race_b->send(frame(0x52, 8));
+  EXPECT_FALSE(race_a_peer->receive(200'000us).has_value());
+  EXPECT_EQ(race_b->stats().received, 0U);
+}
+
 TEST_F(UdpMulticast, DatagramsFromANonLocalSenderAreDroppedAndCounted) {
   auto rx = open_bus(kDefaultSpec);
   // A non-loopback address exists only inside this private namespace, on lo itself.

@@ -30,7 +30,7 @@ struct RaceArgs {
   bool sil_connect = false;  // fly over the bus with an fc_sil that is already running
   std::string can = "udp://239.74.163.2:43113";
   std::string fc_sil;        // path of fc_sil (default: next to cfn)
-  int answer_timeout_ms = 2000;
+  int answer_timeout_ms = 60000;
 };
 
 // The flight controller of one race: in-process, or over the bus (with its own fc_sil child).
@@ -39,7 +39,8 @@ struct Firmware {
   std::unique_ptr<cfn::bridge::FcLink> link;
 };
 
-Firmware open_firmware(const RaceArgs& a) {
+// `recording`: where fc_sil (--sil) writes the firmware end's candump recording.
+Firmware open_firmware(const RaceArgs& a, const fs::path& recording) {
   Firmware fw;
   if (!a.sil && !a.sil_connect) {
     fw.link = std::make_unique<cfn::bridge::InProcessLink>();
@@ -48,12 +49,44 @@ Firmware open_firmware(const RaceArgs& a) {
   auto bus = cfn::transport::open_bus(a.can);  // before the child starts: no frame is missed
   if (a.sil) {
     const fs::path exe = a.fc_sil.empty() ? cfn::bridge::find_fc_sil_next_to_self() : fs::path(a.fc_sil);
-    fw.process = std::make_unique<cfn::bridge::FcSilProcess>(exe, a.can);
+    fs::create_directories(recording.parent_path());
+    fw.process = std::make_unique<cfn::bridge::FcSilProcess>(
+        exe, a.can, std::vector<std::string>{"--record", recording.string()});
   }
   cfn::bridge::BusLinkOptions o;
+  o.record_host_end = !a.sil;  // fc_sil records its own end, the one that replays exactly
   o.answer_timeout = std::chrono::milliseconds(a.answer_timeout_ms);
+  if (fw.process) {
+    cfn::bridge::FcSilProcess* child = fw.process.get();  // outlives the link (declared first)
+    o.peer_exited = [child] { return child->exited(); };
+  }
   fw.link = std::make_unique<cfn::bridge::BusLink>(std::move(bus), o);
   return fw;
+}
+
+// What the bus and the lockstep absorbed during a SIL race: printed after every one.
+void print_bus_counters(cfn::bridge::FcLink& link) {
+  auto* bus_link = dynamic_cast<cfn::bridge::BusLink*>(&link);
+  if (bus_link == nullptr) return;
+  const cfn::transport::BusStats b = bus_link->bus().stats();
+  const cfn::bridge::LockstepCounters& l = bus_link->lockstep();
+  const cfn::proto::RxCounters& rx = bus_link->rx();
+  const std::uint64_t rx_errors = rx.not_subscribed + rx.malformed + rx.missing_start + rx.wrong_toggle +
+                                  rx.duplicate + rx.crc_error + rx.timed_out + rx.out_of_sessions;
+  std::printf("  bus (host end): %llu frames sent, %llu received; %llu step re-sends, %llu late answers; "
+              "dropped: %llu foreign, %llu other group, %llu malformed; %llu rx errors (%u crc)\n",
+              static_cast<unsigned long long>(b.sent), static_cast<unsigned long long>(b.received),
+              static_cast<unsigned long long>(l.retries), static_cast<unsigned long long>(l.stale_answers),
+              static_cast<unsigned long long>(b.dropped_foreign),
+              static_cast<unsigned long long>(b.dropped_other_group),
+              static_cast<unsigned long long>(b.dropped_malformed), static_cast<unsigned long long>(rx_errors),
+              rx.crc_error);
+  if (const auto s = bus_link->last_status()) {
+    std::printf("  firmware heartbeat: %u rx errors, %u decode errors, %u bus drops; steps %u stale, "
+                "%u repeated, %u incomplete, %u missed\n",
+                s->rx_errors, s->decode_errors, s->bus_dropped, s->stale_steps, s->repeated_steps,
+                s->incomplete_steps, s->missed_steps);
+  }
 }
 
 int fly(const RaceArgs& a, bool print_outputs) {
@@ -70,9 +103,13 @@ int fly(const RaceArgs& a, bool print_outputs) {
       o.perception = a.perception;
       o.out_dir = a.out;
       o.seed = a.seed;
-      Firmware fw = open_firmware(a);
+      const fs::path recording =
+          fs::path(a.out) / (cfn::world::load_track(file).name + "-" + pilot + ".candump.log");
+      Firmware fw = open_firmware(a, recording);
       const auto r = cfn::eval::run_race(o, *fw.link);
       std::printf("%s\n", cfn::eval::result_row(r).c_str());
+      print_bus_counters(*fw.link);
+      if (auto* bus_link = dynamic_cast<cfn::bridge::BusLink*>(fw.link.get())) bus_link->end_run();
       std::fflush(stdout);
       results.push_back(r);
     }
@@ -108,7 +145,8 @@ void register_race(CLI::App& app) {
       ->excludes("--sil");
   race->add_option("--can", args->can, "bus for --sil / --sil-connect")->capture_default_str();
   race->add_option("--fc-sil", args->fc_sil, "fc_sil executable for --sil (default: next to cfn)");
-  race->add_option("--answer-timeout-ms", args->answer_timeout_ms, "wall time fc_sil has to answer a step")
+  race->add_option("--answer-timeout-ms", args->answer_timeout_ms,
+                   "give up when fc_sil stays silent this long (wall time; lost frames are re-sent long before)")
       ->capture_default_str()->check(CLI::Range(1, 600000));
   race->callback([args] { fly(*args, true); });
 

@@ -9,6 +9,9 @@
 #include <csignal>
 #include <cstdio>
 #include <exception>
+#include <fstream>
+#include <stdexcept>
+#include <string>
 
 namespace {
 // Set by SIGTERM / SIGINT (`cfn race --sil` stops its child with SIGTERM): the loop ends cleanly.
@@ -21,7 +24,8 @@ int main(int argc, char** argv) {
   std::string spec = "udp://239.74.163.2:43113";
   int node_id = 10;
   int idle_ms = 0;
-  int host_timeout_ms = 5000;
+  int host_timeout_ms = 60000;
+  std::string record;  // generous: a paused host (debugger, SIGSTOP) is not gone
   app.add_option("--can", spec, "bus: udp://GROUP:PORT, socketcan:IFACE")->capture_default_str();
   app.add_option("--node-id", node_id, "Cyphal node-ID of the flight controller")
       ->capture_default_str()->check(CLI::Range(1, 127));
@@ -30,6 +34,8 @@ int main(int argc, char** argv) {
   app.add_option("--host-timeout-ms", host_timeout_ms,
                  "after the first ClockTick, exit when none arrives for this long (0: never)")
       ->capture_default_str()->check(CLI::Range(0, 86'400'000));
+  app.add_option("--record", record,
+                 "candump recording of the bus at the firmware end (what it received and sent)");
   CLI11_PARSE(app, argc, argv);
   try {
     auto bus = cfn::transport::open_bus(spec);
@@ -37,6 +43,12 @@ int main(int argc, char** argv) {
     o.node_id = static_cast<std::uint8_t>(node_id);
     o.exit_after_idle = std::chrono::milliseconds(idle_ms);
     o.host_timeout = std::chrono::milliseconds(host_timeout_ms);
+    std::ofstream recording;
+    if (!record.empty()) {
+      recording.open(record, std::ios::trunc);
+      if (!recording) throw std::runtime_error(record + ": cannot open the recording for writing");
+      o.record = &recording;
+    }
     std::fprintf(stderr, "fc_sil: node %d on %s\n", node_id, bus->spec().c_str());
     std::signal(SIGTERM, on_stop_signal);
     std::signal(SIGINT, on_stop_signal);

@@ -44,14 +44,12 @@ ReplayReport replay(std::istream& in, const std::string& source_name, std::uint8
     }
   };
 
-  std::uint64_t line = 0;
-  std::string text;
-  while (std::getline(in, text)) {
-    ++line;  // counted here (not by CandumpReader) so a difference names the file's own line
-    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const transport::LogRecord rec =
-        transport::parse_candump_line(text, source_name + ":" + std::to_string(line));
-    const transport::CanFrame& f = rec.frame;
+  // The reader is bounded and refuses a cut last line, so a truncated recording is an error
+  // naming its line, never a shorter run that replays as "identical".
+  transport::CandumpReader reader(in, source_name);
+  while (auto rec = reader.next()) {
+    const std::uint64_t line = reader.line_number();
+    const transport::CanFrame& f = rec->frame;
     if (f.extended && source_of(f) == fc_node_id) {
       ++rep.expected_frames;
       expected.push_back({line, f});
@@ -79,6 +77,9 @@ ReplayReport replay(std::istream& in, const std::string& source_name, std::uint8
     compare();
   }
   compare();
+  if (reader.records() == 0) {
+    throw transport::CandumpError(source_name + ": no records (an empty recording replays nothing)");
+  }
   for (const auto& e : expected) note(e.line, frame_text(e.frame), "<none>");
   for (const auto& g : got) note(0, "<none>", frame_text(g));
   return rep;

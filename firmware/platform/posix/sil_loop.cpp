@@ -1,6 +1,7 @@
 #include "firmware/platform/posix/sil_loop.hpp"
 
 #include "firmware/node/fc_node_frames.hpp"
+#include "transport/candump.hpp"
 
 #include <memory>
 
@@ -13,24 +14,37 @@ constexpr std::chrono::milliseconds kPoll{50};
 SilResult run_sil(transport::Bus& bus, const SilOptions& opt, const std::atomic<bool>* stop) {
   SilResult result;
   // The node holds the camera buffers and reassembler (~25 kB): on the heap in the host shell.
+  // One node for the whole life of the process: a pause of the host (however long) must not
+  // reboot the firmware under a race that is still going (the lockstep simply waits).
   auto node = std::make_unique<node::FcNodeFrames>(opt.config, opt.node_id);
-  bool stepped = false;            // the current node has seen a ClockTick
   bool ever_ticked = false;
+  bool in_run = false;  // a frame arrived: from here on, what is sent is part of the recording
   const auto start = Clock::now();
   auto last_frame = start, last_tick = start;
-  // Announce at boot, then every kAnnounceAfterIdle while no frame arrives.
+  // Announce at boot, then every kAnnounceAfterIdle while no frame arrives, until the first
+  // step: after that, a FirmwareStatus outside the lockstep would only confuse the host.
   auto quiet_since = start - kAnnounceAfterIdle, last_announce = quiet_since;
 
+  std::unique_ptr<transport::CandumpWriter> recorder;
+  if (opt.record != nullptr) recorder = std::make_unique<transport::CandumpWriter>(*opt.record);
+  const auto stamp = [&] { return node->node().status().uptime_us; };
   auto send_all = [&](const node::Outbox& out) {
     for (std::size_t i = 0; i < out.count; ++i) {
-      bus.send(transport::from_protocol(out.frames[i]));
+      const transport::CanFrame f = transport::from_protocol(out.frames[i]);
+      bus.send(f);
+      if (recorder && in_run) recorder->write(stamp(), f);
       ++result.frames_out;
     }
+    if (recorder && out.count > 0) opt.record->flush();  // whole steps on disk
   };
 
   for (;;) {
     if (stop != nullptr && stop->load()) {
       result.reason = "stopped";
+      break;
+    }
+    if (node->node().run_ended()) {
+      result.reason = "the host ended the run";
       break;
     }
     const auto now = Clock::now();
@@ -43,12 +57,7 @@ SilResult run_sil(transport::Bus& bus, const SilOptions& opt, const std::atomic<
                       std::to_string(opt.host_timeout.count()) + " ms";
       break;
     }
-    if (now - quiet_since >= kAnnounceAfterIdle && now - last_announce >= kAnnounceAfterIdle) {
-      if (stepped) {  // the host finished (or abandoned) its run: the next one starts from boot
-        node = std::make_unique<node::FcNodeFrames>(opt.config, opt.node_id);
-        stepped = false;
-        ++result.resets;
-      }
+    if (!ever_ticked && now - quiet_since >= kAnnounceAfterIdle && now - last_announce >= kAnnounceAfterIdle) {
       send_all(node->announce());
       last_announce = now;
     }
@@ -57,16 +66,22 @@ SilResult run_sil(transport::Bus& bus, const SilOptions& opt, const std::atomic<
     if (!f) continue;
     last_frame = quiet_since = Clock::now();
     ++result.frames_in;
+    // Announces (before the first frame) are not part of the run; everything after is.
+    in_run = true;
+    if (recorder) recorder->write(stamp(), *f);
     proto::Frame pf;
     try {
       pf = transport::to_protocol(*f);
     } catch (const transport::TransportError&) {
       continue;  // a classic/standard-ID frame is not ours; the bus counts nothing for it
     }
+    const transport::BusStats bs = bus.stats();
+    node->set_bus_dropped(static_cast<std::uint32_t>(bs.dropped_foreign + bs.dropped_other_group +
+                                                     bs.dropped_malformed));
     const std::uint32_t steps_before = node->node().steps();
     send_all(node->on_frame(pf));
     if (node->node().steps() != steps_before) {
-      stepped = ever_ticked = true;
+      ever_ticked = true;
       last_tick = last_frame;
       ++result.steps;
     }

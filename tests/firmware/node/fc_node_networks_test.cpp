@@ -53,7 +53,9 @@ TEST(FcNodeNetworks, CfnModeFliesTheInt8NetworkAndDoesNotFallBack) {
   const proto::GroundTruthWaypoints w = curve(0);
   node.on_message(w);
   proto::ClockTick tick;
-  const cfn::node::Answer& a = node.on_clock(tick);
+  const cfn::node::Answer* a_ptr = node.on_clock(tick);
+  ASSERT_NE(a_ptr, nullptr);
+  const cfn::node::Answer& a = *a_ptr;
 
   EXPECT_EQ(static_cast<int>(a.core.mode_active), static_cast<int>(cfn::fc::Mode::Cfn));
   EXPECT_EQ(a.core.failsafe_flags & cfn::fc::kFlagCfnUnavailable, 0);
@@ -92,7 +94,9 @@ TEST(FcNodeNetworks, PerceptionSourceTakesTheWaypointsFromTheCameraFrameOnly) {
     frame.pixels[i] = static_cast<std::uint8_t>((i * 7U + (i / 64U) * 13U) & 0xFFU);
   node.on_message(frame);
   proto::ClockTick tick;
-  const cfn::node::Answer& a = node.on_clock(tick);
+  const cfn::node::Answer* a_ptr = node.on_clock(tick);
+  ASSERT_NE(a_ptr, nullptr);
+  const cfn::node::Answer& a = *a_ptr;
 
   static cfn::nn::Perception perception(cfn::weights::perception::kModel);
   std::int32_t expected[cfn::spec::kWaypointValues];
@@ -107,7 +111,9 @@ TEST(FcNodeNetworks, PerceptionSourceTakesTheWaypointsFromTheCameraFrameOnly) {
   send_state(node, 1);
   tick.step = 1;
   tick.time_us = 2000;
-  const cfn::node::Answer& b = node.on_clock(tick);
+  const cfn::node::Answer* b_ptr = node.on_clock(tick);
+  ASSERT_NE(b_ptr, nullptr);
+  const cfn::node::Answer& b = *b_ptr;
   EXPECT_EQ(b.telemetry.predicted_waypoints_q16[0][0], expected[0]);
 }
 
@@ -120,7 +126,9 @@ TEST(FcNodeNetworks, GroundTruthSourceIgnoresTheCameraForWaypoints) {
   static proto::CameraFrame frame;
   node.on_message(frame);
   proto::ClockTick tick;
-  const cfn::node::Answer& a = node.on_clock(tick);
+  const cfn::node::Answer* a_ptr = node.on_clock(tick);
+  ASSERT_NE(a_ptr, nullptr);
+  const cfn::node::Answer& a = *a_ptr;
   for (std::size_t i = 0; i < 5; ++i)
     EXPECT_EQ(a.telemetry.predicted_waypoints_q16[i][1], w.points_q16[i][1]);
 }

@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -138,6 +140,38 @@ TEST(BusLink, ReplayNamesTheFirstDivergingFrameOfAnEditedRecording) {
   EXPECT_NE(text.find("run.candump.log:" + std::to_string(edited)), std::string::npos) << text;
 }
 
+TEST(BusLink, EmptyAndCutRecordingsAreErrorsNotIdenticalReplays) {
+  std::stringstream empty;
+  try {
+    sil::replay(empty, "empty.candump.log");
+    ADD_FAILURE() << "an empty recording replayed";
+  } catch (const transport::CandumpError& e) {
+    EXPECT_NE(std::string(e.what()).find("empty.candump.log: no records"), std::string::npos) << e.what();
+  }
+  const fs::path dir = fresh_dir("cut");
+  {
+    FirmwareThread firmware("mem:bus-link-cut");
+    BusLink link(transport::open_bus("mem:bus-link-cut"));
+    fly(short_race(dir, "run"), link);
+  }
+  std::ifstream in(dir / "run.candump.log");
+  std::stringstream whole;
+  whole << in.rdbuf();
+  // Cut in the middle of the last line after an even count of hex digits.
+  std::string text = whole.str();
+  text.pop_back();  // the newline
+  text.resize(text.size() - 4);
+  const std::size_t lines = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
+  std::stringstream cut(text);
+  try {
+    sil::replay(cut, "cut.candump.log");
+    ADD_FAILURE() << "a cut recording replayed";
+  } catch (const transport::CandumpError& e) {
+    EXPECT_NE(std::string(e.what()).find("cut.candump.log:" + std::to_string(lines)), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(BusLink, SilentFirmwareEndsTheRaceWithAClearErrorAndAFlushedLog) {
   const fs::path dir = fresh_dir("silent");
   BusLinkOptions o;
@@ -149,7 +183,7 @@ TEST(BusLink, SilentFirmwareEndsTheRaceWithAClearErrorAndAFlushedLog) {
     eval::run_race(short_race(dir, "silent"), link);
     FAIL() << "the race did not fail";
   } catch (const FcTimeout& e) {
-    EXPECT_STREQ(e.what(), "fc_sil did not answer step 0 within 200 ms");
+    EXPECT_EQ(std::string(e.what()).rfind("fc_sil did not answer step 0 within 200 ms (", 0), 0U) << e.what();
   }
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
   const std::string log = slurp(dir / "silent.csv");
@@ -178,7 +212,7 @@ TEST(BusLink, FirmwareThatStopsMidRaceEndsItWithTheStepNamedAndRowsKept) {
     eval::run_race(short_race(dir, "stops"), killer);
     FAIL() << "the race did not fail";
   } catch (const FcTimeout& e) {
-    EXPECT_STREQ(e.what(), "fc_sil did not answer step 100 within 1000 ms");
+    EXPECT_EQ(std::string(e.what()).rfind("fc_sil did not answer step 100 within 1000 ms (", 0), 0U) << e.what();
   }
   const std::string log = slurp(dir / "stops.csv");
   EXPECT_NE(log.find("# incomplete: fc_sil did not answer step 100"), std::string::npos);
@@ -190,8 +224,10 @@ TEST(BusLink, FirmwareThatStopsMidRaceEndsItWithTheStepNamedAndRowsKept) {
   const sil::ReplayReport r = sil::replay(rec, "stops.candump.log");
   EXPECT_EQ(r.steps, 101U);  // the 101st tick was sent, never answered
   // ... and its answer is what the recording lacks: 2 telemetry frames (step 100 is a
-  // telemetry step) and the MotorCommand.
-  EXPECT_EQ(r.differences, 3U) << sil::describe(r, "stops.candump.log");
+  // telemetry step) and the MotorCommand, once for the step and once for each re-send of it
+  // (the replayed node answers a repeated step again).
+  ASSERT_GT(link.lockstep().retries, 0U);
+  EXPECT_EQ(r.differences, 3U * (1U + link.lockstep().retries)) << sil::describe(r, "stops.candump.log");
 }
 
 }  // namespace

@@ -203,6 +203,23 @@ TEST_F(ReassemblerTest, SessionsAndSubscriptionsHaveFixedCapacity) {
   EXPECT_FALSE(small.subscribe(Subscription{7, 8, 1}));  // already subscribed
 }
 
+TEST_F(ReassemblerTest, SessionsOfSilentSourcesExpireByTheTransferTimeout) {
+  // Stray start frames from three nodes fill the table; inside the timeout (boundary included)
+  // a fourth node is still refused, strictly past it the stale slot is reused and the new
+  // node's transfer completes.
+  for (std::uint8_t node = 1; node <= 3; ++node) {
+    make_frames(0, node);
+    ASSERT_EQ(static_cast<int>(offer(frames[0], 0)), static_cast<int>(RxResult::Accepted));
+  }
+  make_frames(0, 4);
+  EXPECT_EQ(static_cast<int>(offer(frames[0], kTimeoutUs)), static_cast<int>(RxResult::OutOfSessions));
+  const std::uint64_t later = kTimeoutUs + 1;
+  EXPECT_EQ(static_cast<int>(offer(frames[0], later)), static_cast<int>(RxResult::Accepted));
+  EXPECT_EQ(static_cast<int>(offer(frames[1], later)), static_cast<int>(RxResult::Accepted));
+  EXPECT_EQ(static_cast<int>(offer(frames[2], later)), static_cast<int>(RxResult::TransferComplete));
+  EXPECT_EQ(rx.active_sessions(), 3U);
+}
+
 TEST_F(ReassemblerTest, InterleavedSourcesReassembleIndependently) {
   make_frames(1, 1);
   const std::array<Frame, 4> from_one = frames;
