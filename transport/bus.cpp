@@ -1,4 +1,5 @@
 #include "transport/bus.hpp"
+#include "transport/faults.hpp"
 
 #include "transport/mem_bus.hpp"
 #include "transport/socketcan.hpp"
@@ -53,43 +54,12 @@ proto::Frame to_protocol(const CanFrame& f) {
 
 namespace {
 
-double parse_probability(const std::string& spec, const std::string& key, const std::string& value) {
-  char* end = nullptr;
-  const double p = std::strtod(value.c_str(), &end);
-  if (value.empty() || *end != '\0') {
-    throw TransportError("bus spec '" + spec + "': " + key + "='" + value + "' is not a number");
-  }
-  return p;
-}
-
 std::unique_ptr<Bus> open_mem(const std::string& spec) {
   std::string rest = spec.size() > 3 ? spec.substr(4) : std::string();  // after "mem:"
   std::string name = rest.substr(0, rest.find('?'));
   if (name.empty()) name = "default";
-  FaultConfig faults;
   const std::size_t q = rest.find('?');
-  if (q != std::string::npos) {
-    std::string query = rest.substr(q + 1);
-    std::size_t start = 0;
-    while (start <= query.size()) {
-      const std::size_t amp = query.find('&', start);
-      const std::string item = query.substr(start, amp == std::string::npos ? std::string::npos : amp - start);
-      const std::size_t eq = item.find('=');
-      if (eq == std::string::npos) throw TransportError("bus spec '" + spec + "': '" + item + "' is not key=value");
-      const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
-      if (key == "seed") faults.seed = std::strtoull(value.c_str(), nullptr, 10);
-      else if (key == "drop") faults.drop = parse_probability(spec, key, value);
-      else if (key == "duplicate") faults.duplicate = parse_probability(spec, key, value);
-      else if (key == "reorder") faults.reorder = parse_probability(spec, key, value);
-      else if (key == "delay") faults.delay = parse_probability(spec, key, value);
-      else if (key == "flip") faults.flip = parse_probability(spec, key, value);
-      else if (key == "delay_frames") faults.delay_frames = static_cast<std::uint32_t>(std::strtoul(value.c_str(), nullptr, 10));
-      else throw TransportError("bus spec '" + spec + "': unknown fault '" + key +
-                                "' (seed, drop, duplicate, reorder, delay, flip, delay_frames)");
-      if (amp == std::string::npos) break;
-      start = amp + 1;
-    }
-  }
+  const FaultConfig faults = q == std::string::npos ? FaultConfig{} : parse_faults(spec, rest.substr(q + 1));
   return std::make_unique<MemBus>(MemHub::named(name), name, faults);
 }
 
@@ -97,7 +67,11 @@ std::unique_ptr<Bus> open_mem(const std::string& spec) {
 
 std::unique_ptr<Bus> open_bus(const std::string& spec) {
   if (spec == "udp" || spec.rfind("udp://", 0) == 0) {
-    return std::make_unique<UdpMulticastBus>(parse_udp_spec(spec));
+    // udp://GROUP:PORT?drop=0.01&...: the same fault model as the mem bus, on what we send.
+    const std::size_t q = spec.find('?');
+    auto bus = std::make_unique<UdpMulticastBus>(parse_udp_spec(spec.substr(0, q)));
+    if (q == std::string::npos) return bus;
+    return std::make_unique<FaultyBus>(std::move(bus), parse_faults(spec, spec.substr(q + 1)));
   }
   if (spec.rfind("socketcan:", 0) == 0) return std::make_unique<SocketCanBus>(spec.substr(10));
   if (spec == "mem" || spec.rfind("mem:", 0) == 0) return open_mem(spec);

@@ -1,18 +1,11 @@
 // In-process CAN bus for tests: endpoints of one named hub see each other's frames (never
 // their own), with deterministic fault injection drawn from a seeded generator per endpoint.
 //
-// Faults act on the frames an endpoint sends. For each frame five uniform draws are made in a
-// fixed order (drop, duplicate, reorder, delay, flip) whatever their outcome, so the fault
-// pattern depends only on the seed and the number of frames sent.
-//   drop       the frame is not delivered
-//   duplicate  the frame is delivered twice in a row
-//   reorder    the frame is held back and delivered after the next frame sent
-//   delay      the frame is held back and delivered after `delay_frames` further frames
-//   flip       one bit of the data (uniformly chosen) is inverted
-// Held frames are released by later sends or by flush_held().
+// The faults are FaultInjector's (transport/faults.hpp).
 #pragma once
 
 #include "transport/bus.hpp"
+#include "transport/faults.hpp"
 
 #include <condition_variable>
 #include <cstdint>
@@ -24,23 +17,6 @@
 #include <vector>
 
 namespace cfn::transport {
-
-struct FaultConfig {
-  std::uint64_t seed = 1;
-  double drop = 0.0;        // probabilities in [0, 1]
-  double duplicate = 0.0;
-  double reorder = 0.0;
-  double delay = 0.0;
-  double flip = 0.0;
-  std::uint32_t delay_frames = 5;
-};
-
-// Throws TransportError if a probability is outside [0, 1] or delay_frames is 0.
-void validate(const FaultConfig& faults, const std::string& where);
-
-struct FaultCounts {
-  std::uint64_t dropped = 0, duplicated = 0, reordered = 0, delayed = 0, flipped = 0;
-};
 
 class MemHub;
 
@@ -63,21 +39,13 @@ class MemBus final : public Bus {
  private:
   friend class MemHub;
   void deliver(const CanFrame& frame);  // called by the hub with its lock held
-  double draw();
 
   std::shared_ptr<MemHub> hub_;
   std::string name_;
-  FaultConfig faults_;
-  std::mt19937_64 rng_;
-  struct Held {
-    CanFrame frame;
-    std::uint32_t sends_left;
-  };
-  std::vector<Held> held_;  // guarded by the hub mutex
+  FaultInjector faults_;  // guarded by the hub mutex
   std::deque<CanFrame> inbox_;
   std::condition_variable arrived_;
   BusStats stats_;
-  FaultCounts faults_applied_;
 };
 
 // A named hub; endpoints created with open_bus("mem:<name>") in one process share it.

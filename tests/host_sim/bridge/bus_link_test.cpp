@@ -8,6 +8,7 @@
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
 #include "transport/candump.hpp"
+#include "transport/mem_bus.hpp"
 
 #include <gtest/gtest.h>
 
@@ -65,8 +66,12 @@ fs::path fresh_dir(const std::string& name) {
 // The firmware loop on a mem bus in a thread, stopped and joined on destruction.
 class FirmwareThread {
  public:
-  explicit FirmwareThread(const std::string& spec) : bus_(transport::open_bus(spec)) {
-    thread_ = std::thread([this] { result_ = sil::run_sil(*bus_, sil::SilOptions{}, &stop_); });
+  explicit FirmwareThread(const std::string& spec, sil::SilOptions options = {})
+      : bus_(transport::open_bus(spec)), options_(options) {
+    thread_ = std::thread([this] { result_ = sil::run_sil(*bus_, options_, &stop_); });
+  }
+  transport::FaultCounts fault_counts() const {
+    return dynamic_cast<const transport::MemBus&>(*bus_).fault_counts();
   }
   ~FirmwareThread() {
     stop_ = true;
@@ -75,6 +80,7 @@ class FirmwareThread {
 
  private:
   std::unique_ptr<transport::Bus> bus_;
+  sil::SilOptions options_;
   std::atomic<bool> stop_{false};
   sil::SilResult result_;
   std::thread thread_;
@@ -106,6 +112,101 @@ TEST(BusLink, RaceOverMemBusGivesTheInProcessFlightLogAndReplaysIdentically) {
   EXPECT_EQ(r.host_frames + r.expected_frames, bus_link.frames_sent() + bus_link.frames_received());
   // 90 camera frames of 49 CAN frames each went over the bus.
   EXPECT_GE(r.host_frames, 90U * 49U + 750U * 3U);
+}
+
+// The fault matrix: 1 % of the frames one side sends are dropped, duplicated, reordered or
+// delayed (mem bus, seeded). The lockstep re-sends what is missing and the firmware flies every
+// step once, so the flight log is byte-identical to the fault-free in-process flight.
+struct FaultCase {
+  const char* fault;
+  bool host_sends;  // faults on what the host sends (else on what the firmware sends)
+};
+
+class BusLinkFaults : public ::testing::TestWithParam<FaultCase> {};
+
+TEST_P(BusLinkFaults, OnePercentFaultsLeaveTheFlightLogByteIdentical) {
+  const FaultCase c = GetParam();
+  const std::string tag = std::string(c.fault) + (c.host_sends ? "-host" : "-firmware");
+  const fs::path ref_dir = fresh_dir("faults-ref-" + tag), dir = fresh_dir("faults-" + tag);
+  InProcessLink in_process;
+  fly(short_race(ref_dir, "race", true), in_process);
+
+  const std::string hub = "mem:faults-" + tag;
+  const std::string faulty = hub + "?seed=7&" + c.fault + "=0.01";
+  std::ostringstream firmware_end;
+  sil::SilOptions so;
+  so.record = &firmware_end;
+  BusLinkOptions o;
+  o.retry_after = std::chrono::milliseconds(2);
+  {
+    FirmwareThread firmware(c.host_sends ? hub : faulty, so);
+    BusLink link(transport::open_bus(c.host_sends ? faulty : hub), o);
+    fly(short_race(dir, "race", true), link);
+    const transport::FaultCounts n =
+        c.host_sends ? dynamic_cast<transport::MemBus&>(link.bus()).fault_counts() : firmware.fault_counts();
+    EXPECT_GT(n.dropped + n.duplicated + n.reordered + n.delayed, 0U) << "the faults must have happened";
+  }
+  EXPECT_TRUE(slurp(ref_dir / "race.csv") == slurp(dir / "race.csv")) << "flight logs differ under " << tag;
+  // The firmware end's recording is what crossed the bus there: it replays exactly, faults and all.
+  std::istringstream rec(firmware_end.str());
+  const sil::ReplayReport r = sil::replay(rec, "firmware-end.candump.log");
+  EXPECT_TRUE(r.identical()) << sil::describe(r, "firmware-end.candump.log");
+  EXPECT_EQ(r.steps, 750U);
+}
+
+INSTANTIATE_TEST_SUITE_P(Matrix, BusLinkFaults,
+                         ::testing::Values(FaultCase{"drop", true}, FaultCase{"drop", false},
+                                           FaultCase{"duplicate", true}, FaultCase{"duplicate", false},
+                                           FaultCase{"reorder", true}, FaultCase{"reorder", false},
+                                           FaultCase{"delay", true}, FaultCase{"delay", false}),
+                         [](const ::testing::TestParamInfo<FaultCase>& i) {
+                           return std::string(i.param.fault) + (i.param.host_sends ? "FromHost" : "FromFirmware");
+                         });
+
+TEST(BusLink, BitFlipsAreCountedAndNeverCrashTheRace) {
+  // Cyphal/CAN protects multi-frame transfers by their CRC; single frames rely on the CAN
+  // controller's CRC, which a virtual bus does not have. So a flip is either caught (counted)
+  // or changes a value: the race stays identical or ends with a clear error, never a crash.
+  const fs::path ref_dir = fresh_dir("flip-ref"), dir = fresh_dir("flip");
+  InProcessLink in_process;
+  fly(short_race(ref_dir, "race", true), in_process);
+  BusLinkOptions o;
+  o.retry_after = std::chrono::milliseconds(2);
+  FirmwareThread firmware("mem:flips?seed=3&flip=0.01");
+  BusLink link(transport::open_bus("mem:flips?seed=4&flip=0.01"), o);
+  std::string outcome;
+  try {
+    outcome = fly(short_race(dir, "race", true), link);
+  } catch (const std::exception& e) {
+    outcome = e.what();
+  }
+  const bool identical = slurp(ref_dir / "race.csv") == slurp(dir / "race.csv");
+  EXPECT_TRUE(identical || !outcome.empty()) << outcome;
+  EXPECT_GT(link.rx().crc_error + link.rx().malformed + link.rx().wrong_toggle + link.rx().missing_start +
+                (link.last_status() ? link.last_status()->rx_errors : 0U),
+            0U)
+      << "1 % flips over 1.5 s of camera traffic must hit some multi-frame transfer";
+}
+
+TEST(BusLink, AHostThatStallsTwoSecondsFliesTheSameFlight) {
+  // From the firmware's side a SIGSTOPped host and a host stuck in one step look the same: no
+  // frame for 2 s. The firmware must not reboot, disarm or step: the flight is unchanged.
+  const fs::path ref_dir = fresh_dir("stall-ref"), dir = fresh_dir("stall");
+  InProcessLink in_process;
+  fly(short_race(ref_dir, "race"), in_process);
+  FirmwareThread firmware("mem:stall");
+  BusLink link(transport::open_bus("mem:stall"));
+  struct Staller : FcLink {
+    FcLink* inner = nullptr;
+    void begin_run(const fs::path& log) override { inner->begin_run(log); }
+    FcResponse step(const FcRequest& r) override {
+      if (r.step == 300) std::this_thread::sleep_for(std::chrono::seconds(2));
+      return inner->step(r);
+    }
+  } staller;
+  staller.inner = &link;
+  fly(short_race(dir, "race"), staller);
+  EXPECT_TRUE(slurp(ref_dir / "race.csv") == slurp(dir / "race.csv")) << "a host stall changed the flight";
 }
 
 TEST(BusLink, ReplayNamesTheFirstDivergingFrameOfAnEditedRecording) {
