@@ -128,9 +128,9 @@ LogRecord parse_candump_line(const std::string& line, const std::string& where) 
   return r;
 }
 
-void CandumpWriter::write(std::uint64_t timestamp_us, const CanFrame& frame) {
+void CandumpWriter::write(std::uint64_t simulated_us, const CanFrame& frame) {
   validate_frame(frame, "candump writer");
-  out_ << format_candump_line(LogRecord{timestamp_us, interface_, frame}) << '\n';
+  out_ << format_candump_line(LogRecord{kRecordingEpochUs + simulated_us, interface_, frame}) << '\n';
   if (!out_) throw TransportError("candump writer: write failed");
   ++lines_;
 }
@@ -161,7 +161,9 @@ std::optional<LogRecord> CandumpReader::next() {
     if (!terminated) throw CandumpError(where + ": last line has no newline (the file was cut?)");
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     ++records_;
-    return parse_candump_line(line, where);
+    LogRecord r = parse_candump_line(line, where);
+    if (r.timestamp_us >= kRecordingEpochUs) r.timestamp_us -= kRecordingEpochUs;
+    return r;
   }
 }
 

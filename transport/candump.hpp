@@ -2,9 +2,13 @@
 // canplayer, log2asc and python-can's can.LogReader), one frame per line:
 //   (SSSSSSSSSS.UUUUUU) IFACE ID#DATA       classic CAN; ID is 3 hex digits (11-bit) or 8 (29-bit)
 //   (SSSSSSSSSS.UUUUUU) IFACE ID##FDATA     CAN FD; F is the flags nibble (1 = BRS, 2 = ESI)
-// DATA is upper-case hex, two digits per byte. Timestamps here are SIMULATED time (seconds and
-// microseconds since the start of the run, from the clock messages), so a recording of the same
-// run is byte-identical.
+// DATA is upper-case hex, two digits per byte. Timestamps here are SIMULATED time (from the
+// clock messages), so a recording of the same run is byte-identical. They are written from a
+// fixed epoch-like base, kRecordingEpochUs (2023-11-14 22:13:20 UTC), because can-utils'
+// converters take a time of 0 s for "no time" (log2asc then starts a new header on every frame
+// of the first second); the simulated time stays exact: written = epoch + simulated, and the
+// reader gives back timestamp - epoch (recordings of other tools, stamped with a later wall
+// clock, read as time since that date; earlier stamps are passed through).
 #pragma once
 
 #include "transport/bus.hpp"
@@ -16,6 +20,8 @@
 #include <string>
 
 namespace cfn::transport {
+
+inline constexpr std::uint64_t kRecordingEpochUs = 1'700'000'000ULL * 1'000'000ULL;
 
 struct LogRecord {
   std::uint64_t timestamp_us = 0;
@@ -40,7 +46,8 @@ class CandumpWriter {
  public:
   explicit CandumpWriter(std::ostream& out, std::string interface_name = "can0")
       : out_(out), interface_(std::move(interface_name)) {}
-  void write(std::uint64_t timestamp_us, const CanFrame& frame);
+  // `simulated_us`: the run's simulated time; written as kRecordingEpochUs + simulated_us.
+  void write(std::uint64_t simulated_us, const CanFrame& frame);
   std::uint64_t lines() const { return lines_; }
 
  private:

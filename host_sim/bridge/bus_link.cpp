@@ -281,8 +281,13 @@ std::optional<std::string> FcSilProcess::exited() {
 
 int FcSilProcess::stop() {
   if (pid_ <= 0) return status_;
-  ::kill(pid_, SIGTERM);
   int st = 0;
+  // A child told that the run is over (BusLink::end_run) exits by itself: give it a moment.
+  for (int i = 0; i < 30; ++i) {
+    if (exited()) return status_;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ::kill(pid_, SIGTERM);
   for (int i = 0; i < 200; ++i) {  // 2 s for a clean exit
     if (::waitpid(pid_, &st, WNOHANG) == pid_) {
       pid_ = -1;

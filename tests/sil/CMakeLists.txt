@@ -14,7 +14,9 @@ if(TARGET fc_sil AND TARGET cfn_eval)
            --gtest_filter=SilUdp.FcSil*:SilUdp.Killed*)
   add_test(NAME sil_udp_python_can COMMAND ${_netns} $<TARGET_FILE:cfn_sil_udp_test>
            --gtest_filter=SilUdp.PythonCan*)
-  set_tests_properties(sil_udp_race sil_udp_python_can PROPERTIES LABELS "host;netns;sil" TIMEOUT 120)
+  add_test(NAME sil_udp_faults COMMAND ${_netns} $<TARGET_FILE:cfn_sil_udp_test>
+           --gtest_filter=SilUdp.OnePercent*:SilUdp.TwoRaces*)
+  set_tests_properties(sil_udp_race sil_udp_python_can sil_udp_faults PROPERTIES LABELS "host;netns;sil" TIMEOUT 120)
 endif()
 
 # fc_sil's loop (announce, watchdogs, fresh node per run) on the mem bus.

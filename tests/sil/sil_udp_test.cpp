@@ -119,6 +119,99 @@ TEST(SilUdp, KilledFcSilEndsTheRaceWithAClearErrorWithinASecond) {
   EXPECT_FALSE(slurp(dir / "killed.candump.log").empty());
 }
 
+// The same 1.5 s race flown over udp with faults, both ways: in-process is the reference.
+std::string reference_log(const std::string& name, bool camera) {
+  const fs::path dir = fresh_dir("ref-" + name);
+  InProcessLink in_process;
+  eval::RaceOptions o = short_race(dir, "race");
+  o.camera = camera;
+  fly_to_time_limit(o, in_process);
+  return slurp(dir / "race.csv");
+}
+
+TEST(SilUdp, OnePercentFaultsBothWaysLeaveTheFlightLogByteIdentical) {
+  refuse_outside_private_namespace();
+  // Drop, duplicate, reorder and delay at 1 % each, on what the host sends and on what fc_sil
+  // sends (its own seed), with the camera on (49-frame transfers).
+  const std::string faults = "drop=0.01&duplicate=0.01&reorder=0.01&delay=0.01";
+  const std::string expected = reference_log("faults", true);
+  const fs::path dir = fresh_dir("faults");
+  BusLinkOptions o;
+  o.retry_after = std::chrono::milliseconds(2);
+  o.retry_max = std::chrono::milliseconds(8);
+  std::uint64_t retries = 0;
+  {
+    auto bus = transport::open_bus(kSpec + "?seed=11&" + faults);
+    FcSilProcess fc_sil(CFN_FC_SIL, kSpec + "?seed=12&" + faults);
+    o.peer_exited = [&fc_sil] { return fc_sil.exited(); };
+    BusLink link(std::move(bus), o);
+    eval::RaceOptions r = short_race(dir, "race");
+    r.camera = true;
+    fly_to_time_limit(r, link);
+    retries = link.lockstep().retries;
+  }
+  EXPECT_GT(retries, 0U);
+  EXPECT_TRUE(expected == slurp(dir / "race.csv")) << "flight logs differ under udp faults";
+}
+
+TEST(SilUdp, FcSilStoppedForTwoSecondsFliesTheSameFlight) {
+  refuse_outside_private_namespace();
+  const std::string expected = reference_log("sigstop", false);
+  const fs::path dir = fresh_dir("sigstop");
+  {
+    auto bus = transport::open_bus(kSpec);
+    FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
+    BusLinkOptions o;
+    o.peer_exited = [&fc_sil] { return fc_sil.exited(); };
+    BusLink link(std::move(bus), o);
+    struct Stopper : FcLink {
+      FcLink* inner = nullptr;
+      int pid = -1;
+      std::thread waker;
+      void begin_run(const fs::path& log) override { inner->begin_run(log); }
+      FcResponse step(const FcRequest& r) override {
+        if (r.step == 300) {
+          ::kill(pid, SIGSTOP);
+          waker = std::thread([p = pid] {
+            std::this_thread::sleep_for(std::chrono::seconds(2));
+            ::kill(p, SIGCONT);
+          });
+        }
+        return inner->step(r);
+      }
+    } stopper;
+    stopper.inner = &link;
+    stopper.pid = fc_sil.pid();
+    fly_to_time_limit(short_race(dir, "race"), stopper);
+    if (stopper.waker.joinable()) stopper.waker.join();
+    link.end_run();
+    EXPECT_EQ(fc_sil.stop(), 0) << "fc_sil must end cleanly after the pause";
+  }
+  EXPECT_TRUE(expected == slurp(dir / "race.csv")) << "a 2 s SIGSTOP of fc_sil changed the flight";
+}
+
+TEST(SilUdp, TwoRacesOnDifferentGroupsInOneNamespaceDoNotMix) {
+  refuse_outside_private_namespace();
+  const std::string expected = reference_log("two", false);
+  const std::string spec_a = "udp://239.74.163.21:43400", spec_b = "udp://239.74.163.22:43400";
+  const fs::path dir_a = fresh_dir("two-a"), dir_b = fresh_dir("two-b");
+  auto race = [](const std::string& spec, const fs::path& dir) {
+    auto bus = transport::open_bus(spec);
+    FcSilProcess fc_sil(CFN_FC_SIL, spec);
+    BusLinkOptions o;
+    o.peer_exited = [&fc_sil] { return fc_sil.exited(); };
+    BusLink link(std::move(bus), o);
+    fly_to_time_limit(short_race(dir, "race"), link);
+    EXPECT_EQ(link.bus().stats().dropped_other_group, 0U) << "IP_MULTICAST_ALL off: nothing foreign arrives";
+  };
+  std::thread a([&] { race(spec_a, dir_a); });
+  std::thread b([&] { race(spec_b, dir_b); });
+  a.join();
+  b.join();
+  EXPECT_TRUE(expected == slurp(dir_a / "race.csv")) << "race A heard race B";
+  EXPECT_TRUE(expected == slurp(dir_b / "race.csv")) << "race B heard race A";
+}
+
 std::string run_python(const std::string& cmd, FILE** keep = nullptr) {
   FILE* p = ::popen(cmd.c_str(), "r");
   if (p == nullptr) return "";

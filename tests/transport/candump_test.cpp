@@ -200,11 +200,34 @@ TEST(CandumpInterop, PythonCanLogReaderReadsOurLog) {
       hex += b;
     }
     std::snprintf(expected, sizeof expected, "%llu.%06llu %X %d %d %d %d %s",
-                  static_cast<unsigned long long>(r.timestamp_us / 1'000'000),
-                  static_cast<unsigned long long>(r.timestamp_us % 1'000'000), r.frame.id,
+                  static_cast<unsigned long long>((kRecordingEpochUs + r.timestamp_us) / 1'000'000),
+                  static_cast<unsigned long long>((kRecordingEpochUs + r.timestamp_us) % 1'000'000), r.frame.id,
                   r.frame.extended ? 1 : 0, r.frame.fd ? 1 : 0, r.frame.brs ? 1 : 0, r.frame.len, hex.c_str());
     EXPECT_EQ(line, std::string(expected));
   }
+}
+
+TEST(CandumpFormat, RecordingsAreStampedFromTheEpochAndReadBackAsSimulatedTime) {
+  std::stringstream log;
+  CandumpWriter writer(log);
+  writer.write(14'000, fd_frame(0x08606401U, 2, 0xAB));
+  EXPECT_EQ(log.str(), "(1700000000.014000) can0 08606401##1ABBC\n");
+  CandumpReader reader(log, "epoch.log");
+  const auto r = reader.next();
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->timestamp_us, 14'000U);
+}
+
+TEST(CandumpInterop, Log2ascWritesOneHeaderForARecording) {
+  // log2asc takes a first timestamp of 0 s for "none" and repeats its header for every frame of
+  // that second; recordings start from the epoch-like base instead.
+  const std::string path = write_sample_log("log2asc-header.log");
+  int status = 0;
+  const std::string out = run("log2asc -I " + path + " can0", status);
+  ASSERT_EQ(status, 0) << out;
+  std::size_t headers = 0;
+  for (std::size_t pos = out.find("base hex"); pos != std::string::npos; pos = out.find("base hex", pos + 1)) ++headers;
+  EXPECT_EQ(headers, 1U) << out;
 }
 
 TEST(CandumpInterop, Log2ascConvertsEveryFrame) {
