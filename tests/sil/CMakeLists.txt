@@ -23,3 +23,42 @@ endif()
 if(TARGET cfn_sil)
   cfn_host_test(cfn_sil_loop_test SOURCES sil_loop_test.cpp LIBS cfn_sil)
 endif()
+
+# libFuzzer target for the frame-level firmware node (clang++, ASan + UBSan on the node, core
+# and protocol sources; the generated weights are compiled plainly: they are constant data).
+if(NOT CFN_TARGET STREQUAL "cortex-m7")
+  find_program(CFN_CLANGXX NAMES clang++ clang++-14)
+  if(CFN_CLANGXX)
+    set(_root ${CMAKE_SOURCE_DIR})
+    file(GLOB_RECURSE _core_sources ${_root}/firmware/core/*.cpp)
+    file(GLOB _node_sources ${_root}/firmware/node/*.cpp)
+    file(GLOB _weights_sources ${_root}/firmware/weights/*.cpp)
+    set(_weights_obj)
+    foreach(_w ${_weights_sources})
+      get_filename_component(_name ${_w} NAME_WE)
+      set(_o ${CMAKE_CURRENT_BINARY_DIR}/fuzz_node_${_name}.o)
+      add_custom_command(OUTPUT ${_o}
+        COMMAND ${CFN_CLANGXX} -std=c++17 -O0 -I${_root} -c ${_w} -o ${_o}
+        DEPENDS ${_w} COMMENT "clang++ ${_name} for cfn_node_fuzz" VERBATIM)
+      list(APPEND _weights_obj ${_o})
+    endforeach()
+    set(_fuzzer ${CMAKE_CURRENT_BINARY_DIR}/cfn_node_fuzz)
+    add_custom_command(OUTPUT ${_fuzzer}
+      COMMAND ${CFN_CLANGXX} -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined
+              -fno-sanitize-recover=undefined -I${_root}
+              ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_node.cpp ${_node_sources} ${_core_sources}
+              ${_root}/shared/protocol/cyphal_can.cpp ${_root}/shared/protocol/messages.cpp
+              ${_weights_obj} -o ${_fuzzer}
+      DEPENDS fuzz_node.cpp ${_node_sources} ${_core_sources} ${_weights_obj}
+              ${_root}/shared/protocol/cyphal_can.cpp ${_root}/shared/protocol/messages.cpp
+      COMMENT "clang++ libFuzzer target cfn_node_fuzz" VERBATIM)
+    add_custom_target(cfn_node_fuzz_target ALL DEPENDS ${_fuzzer} cfn_protocol_fuzz_target)
+    # The reassembler target's seed corpus (valid catalog traffic) in the same record format.
+    add_test(NAME node_fuzz_frames
+      COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1
+              sh -c "rm -rf fuzz_work && mkdir fuzz_work && exec \"$0\" -runs=200000 -max_total_time=20 -seed=1 -max_len=4096 fuzz_work \"$1\""
+              ${_fuzzer} ${CMAKE_BINARY_DIR}/tests/shared/protocol/fuzz_seeds
+      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(node_fuzz_frames PROPERTIES LABELS "host;fuzz" TIMEOUT 300)
+  endif()
+endif()

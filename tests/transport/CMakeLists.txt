@@ -30,3 +30,31 @@ add_test(NAME transport_udp_python_can
   COMMAND ${_netns} $<TARGET_FILE:cfn_transport_udp_test> --gtest_filter=*PythonCan*)
 set_tests_properties(transport_udp_loopback transport_udp_python_can PROPERTIES
   LABELS "host;netns" TIMEOUT 60)
+
+# libFuzzer target for the candump reader and the msgpack datagram decoder (clang++, ASan +
+# UBSan, built from the transport sources directly, as tests/shared/protocol does).
+if(NOT CFN_TARGET STREQUAL "cortex-m7")
+  find_program(CFN_CLANGXX NAMES clang++ clang++-14)
+  if(CFN_CLANGXX)
+    set(_root ${CMAKE_SOURCE_DIR})
+    file(GLOB _transport_sources ${_root}/transport/*.cpp)
+    set(_fuzzer ${CMAKE_CURRENT_BINARY_DIR}/cfn_transport_fuzz)
+    add_custom_command(OUTPUT ${_fuzzer}
+      COMMAND ${CFN_CLANGXX} -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined
+              -fno-sanitize-recover=undefined -DMSGPACK_NO_BOOST -I${_root}
+              ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_transport.cpp ${_transport_sources}
+              ${_root}/shared/protocol/cyphal_can.cpp ${_root}/shared/protocol/messages.cpp
+              ${_root}/shared/protocol/bus_load.cpp -lpthread -o ${_fuzzer}
+      DEPENDS fuzz_transport.cpp ${_transport_sources}
+      COMMENT "clang++ libFuzzer target cfn_transport_fuzz" VERBATIM)
+    add_custom_target(cfn_transport_fuzz_target ALL DEPENDS ${_fuzzer})
+    # Seeded and bounded (inputs and seconds); -malloc_limit_mb fails any single allocation
+    # over 64 MiB, so an unbounded decoder is caught, not just a crash.
+    add_test(NAME transport_fuzz_decoders
+      COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1
+              sh -c "rm -rf fuzz_work && mkdir fuzz_work && exec \"$0\" -runs=300000 -max_total_time=20 -seed=1 -max_len=2048 -malloc_limit_mb=64 fuzz_work"
+              ${_fuzzer}
+      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(transport_fuzz_decoders PROPERTIES LABELS "host;fuzz" TIMEOUT 300)
+  endif()
+endif()

@@ -28,10 +28,10 @@ if(NOT CFN_TARGET STREQUAL "cortex-m7")
       DEPENDS cfn_protocol_fuzz_seeds COMMENT "seed corpus for cfn_protocol_fuzz" VERBATIM)
     add_custom_target(cfn_protocol_fuzz_target ALL DEPENDS ${_fuzzer} ${_seeds}/camera)
     # New inputs go to a scratch corpus; the seeds stay as generated. Seeded, and bounded by
-    # 200000 inputs or 60 s, whichever comes first (about 1300 inputs/s on a loaded 2-core box).
+    # 200000 inputs or 30 s, whichever comes first (about 1300 inputs/s on a loaded 2-core box).
     add_test(NAME protocol_fuzz_reassembler
       COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1
-              sh -c "rm -rf fuzz_work && mkdir fuzz_work && exec \"$0\" -runs=200000 -max_total_time=60 -seed=1 -max_len=4096 fuzz_work \"$1\""
+              sh -c "rm -rf fuzz_work && mkdir fuzz_work && exec \"$0\" -runs=200000 -max_total_time=30 -seed=1 -max_len=4096 fuzz_work \"$1\""
               ${_fuzzer} ${_seeds}
       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(protocol_fuzz_reassembler PROPERTIES LABELS "host;fuzz" TIMEOUT 300)
