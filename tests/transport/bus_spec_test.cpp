@@ -100,10 +100,12 @@ TEST(PythonCanCodec, HostileSizesAreRefusedBeforeAnyLargeAllocation) {
   std::vector<std::uint8_t> hostile{0xDF, 0xFF, 0xFF, 0xFF, 0xFF};
   hostile.resize(150, 0xC6);
   std::string why;
+  // Refused by the decoder's limit (msgpack's "map size overflow"), not by an allocation that
+  // happened to fail (std::bad_alloc) or succeeded.
   EXPECT_FALSE(unpack_python_can(hostile.data(), hostile.size(), &why).has_value());
-  EXPECT_NE(why.find("not msgpack"), std::string::npos) << why;
+  EXPECT_NE(why.find("map size overflow"), std::string::npos) << why;
   const std::uint8_t big_bin[] = {0x81, 0xA4, 'd', 'a', 't', 'a', 0xC6, 0x7F, 0xFF, 0xFF, 0xFF};
-  EXPECT_FALSE(unpack_python_can(big_bin, sizeof big_bin, &why).has_value());
+  EXPECT_FALSE(unpack_python_can(big_bin, sizeof big_bin, &why).has_value());  // bytes missing
   const std::vector<std::uint8_t> oversized(kMaxDatagramBytes + 1, 0x00);
   EXPECT_FALSE(unpack_python_can(oversized.data(), oversized.size(), &why).has_value());
   EXPECT_NE(why.find("at most"), std::string::npos) << why;
