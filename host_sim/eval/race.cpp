@@ -39,7 +39,9 @@ std::string format_event(const world::Referee::Event& e) {
   switch (e.kind) {
     case world::Referee::Event::GatePassed: return "pass:" + std::to_string(e.gate);
     case world::Referee::Event::GateMissed: return "miss:" + std::to_string(e.gate);
-    case world::Referee::Event::Finished: return "finish";
+    // The last gate's fate, named: "finish:pass:7" or "finish:miss:7".
+    case world::Referee::Event::Finished:
+      return std::string("finish:") + (e.passed ? "pass:" : "miss:") + std::to_string(e.gate);
     default: return "";
   }
 }
@@ -190,7 +192,7 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
     }
 
     const double t_s = (t_us + kPhysicsStepUs) * 1e-6;
-    const world::Referee::Event ev = referee.step(t_s, before, after);
+    const world::Referee::Event ev = referee.step(t_s, before, after, quad.crashed());
     if (ev.kind != world::Referee::Event::None) {
       const std::string text = format_event(ev);
       pending_event += pending_event.empty() ? text : ";" + text;

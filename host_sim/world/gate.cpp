@@ -88,7 +88,35 @@ bool segment_hits_gate_frame(const Gate& gate, const Eigen::Vector3d& a, const E
   }};
   for (const auto& bar : bars)
     if (segment_meets_box(la, lb, bar[0], bar[1])) return true;
+  // The posts, in each post's own frame (side, forward, z), origin at the foot.
+  for (const GatePost& p : gate_posts(gate)) {
+    const Eigen::Vector3d foot(p.foot_top.x(), p.foot_top.y(), 0.0);
+    const auto local = [&](const Eigen::Vector3d& q) {
+      const Eigen::Vector3d d = q - foot;
+      return Eigen::Vector3d(d.dot(p.side), d.dot(p.forward), d.z());
+    };
+    const double hw = kGatePostHalfWidth_m + r;
+    if (segment_meets_box(local(a), local(b), Eigen::Vector3d(-hw, -hw, -r),
+                          Eigen::Vector3d(hw, hw, p.foot_top.z() + r)))
+      return true;
+  }
   return false;
+}
+
+std::vector<GatePost> gate_posts(const Gate& g) {
+  std::vector<GatePost> posts;
+  const double t = kGateFrameThickness_m, hw = 0.5 * g.width_m, hh = 0.5 * g.height_m;
+  Eigen::Vector3d forward = g.normal;
+  forward.z() = 0.0;
+  if (forward.norm() < 1e-6) return posts;  // a gate lying flat has no posts
+  forward.normalize();
+  const Eigen::Vector3d side = Eigen::Vector3d::UnitZ().cross(forward);
+  for (int s = -1; s <= 1; s += 2) {
+    const Eigen::Vector3d foot_top = g.center + g.right * (s * (hw + 0.5 * t)) - g.up * (hh + t);
+    if (foot_top.z() <= 0.05) continue;
+    posts.push_back({foot_top, forward, side});
+  }
+  return posts;
 }
 
 }  // namespace cfn::world

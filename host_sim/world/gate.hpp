@@ -42,8 +42,20 @@ std::vector<Gate> make_gates(const Track& track, const Centerline& centerline);
 // exactly on the plane counts; the next move, starting on the plane, does not count again.
 bool segment_crosses_gate_opening(const Gate& gate, const Eigen::Vector3d& a, const Eigen::Vector3d& b);
 
-// True if a sphere of radius vehicle_radius_m swept along a -> b touches the gate frame (each of
-// the four bars as a box grown by the radius: slightly conservative at the box corners).
+// The posts that hold a gate up, as the camera draws them (host_sim/render/camera.cpp,
+// gate_boxes): one under each bottom corner of the frame, from the ground to the frame's bottom
+// edge, a vertical square bar kGatePostHalfWidth_m * 2 wide, faces along the gate's horizontal
+// normal. None when the frame's bottom is within 5 cm of the ground or the gate lies flat.
+inline constexpr double kGatePostHalfWidth_m = 0.3 * kGateFrameThickness_m;
+struct GatePost {
+  Eigen::Vector3d foot_top;  // top of the post (its foot is straight below, at z = 0)
+  Eigen::Vector3d forward;   // horizontal unit normal of the gate
+  Eigen::Vector3d side;      // z x forward
+};
+std::vector<GatePost> gate_posts(const Gate& gate);
+
+// True if a sphere of radius vehicle_radius_m swept along a -> b touches the gate frame or its
+// posts (each bar and post as a box grown by the radius: slightly conservative at the corners).
 bool segment_hits_gate_frame(const Gate& gate, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                              double vehicle_radius_m);
 

@@ -20,7 +20,8 @@ Score Referee::score() const {
   return s;
 }
 
-Referee::Event Referee::step(double t_s, const Eigen::Vector3d& prev, const Eigen::Vector3d& cur) {
+Referee::Event Referee::step(double t_s, const Eigen::Vector3d& prev, const Eigen::Vector3d& cur,
+                             bool crashed) {
   Event ev;
   if (finished_) return ev;
   time_s_ = t_s;
@@ -29,7 +30,7 @@ Referee::Event Referee::step(double t_s, const Eigen::Vector3d& prev, const Eige
   const Gate& gate = gates_[static_cast<std::size_t>(next_gate_)];
   ev.gate = gate.index;
   ev.lap = lap_;
-  if (segment_crosses_gate_opening(gate, prev, cur)) {
+  if (!crashed && segment_crosses_gate_opening(gate, prev, cur)) {
     ev.kind = Event::GatePassed;
     ev.passed = true;
     ++passed_;

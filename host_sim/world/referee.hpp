@@ -3,7 +3,7 @@
 //  - The race is track.laps laps; gates count in path order, lap after lap. The race starts at
 //    start_time_s (default 0) with the vehicle at rest at path[0], heading along the track.
 //  - A gate is passed when the move prev -> cur of one step crosses its plane forwards inside
-//    its opening (segment_crosses_gate_opening).
+//    its opening (segment_crosses_gate_opening) and the vehicle did not crash in that step.
 //  - If the expected gate is not passed within kGateTimeout_s of the previous gate event (pass,
 //    miss) or of the start, step() reports GateMissed at the first step with
 //    t_s - last_event >= kGateTimeout_s: the gate counts as missed, resets += 1, and the clock
@@ -56,7 +56,9 @@ class Referee {
   Referee(const Track& track, const Centerline& centerline, double start_time_s = 0.0);
 
   // One physics step: the vehicle moved from prev to cur, arriving at time t_s (s).
-  Event step(double t_s, const Eigen::Vector3d& prev, const Eigen::Vector3d& cur);
+  // `crashed`: the vehicle crashed during this step (a gate frame or post, the ground); a
+  // crossing of the opening then does not count: it is no pass, and the gate's 10 s run on.
+  Event step(double t_s, const Eigen::Vector3d& prev, const Eigen::Vector3d& cur, bool crashed = false);
 
   bool finished() const { return finished_; }
   Score score() const;

@@ -100,7 +100,9 @@ TEST(Race, AFinishedRaceWritesACompleteLogAPlotAndItsScoreRow) {
   EXPECT_EQ(log.rfind("time_s,x_m,y_m,z_m,", 0), 0u) << "the CSV starts with its header";
   EXPECT_EQ(log.find("# incomplete"), std::string::npos) << last_line(log);
   EXPECT_NE(log.find(",pass:0"), std::string::npos);
-  EXPECT_NE(log.find(",finish"), std::string::npos) << "the last gate of the last lap ends the race";
+  // The last gate of the last lap ends the race, and the event names it and its fate.
+  // (small-loop: one lap of two gates, so the last is gate 1.)
+  EXPECT_NE(log.find(",finish:pass:1"), std::string::npos) << last_line(log);
   // One row per firmware step (500 Hz) plus the header.
   const auto rows = static_cast<double>(std::count(log.begin(), log.end(), '\n') - 1);
   EXPECT_NEAR(rows, r.time_s * 500.0, 2.0);

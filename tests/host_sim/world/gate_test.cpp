@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace {
 
 using cfn::world::Gate;
@@ -115,6 +117,21 @@ TEST_F(GateTest, TheOpeningIsClearButTheVehicleRadiusCounts) {
   EXPECT_FALSE(segment_hits_gate_frame(gate, a, b, 0.0));
   EXPECT_TRUE(segment_hits_gate_frame(gate, a, b, 0.1));
   EXPECT_TRUE(segment_crosses_gate_opening(gate, a, b));
+}
+
+TEST_F(GateTest, ThePostsUnderTheFrameCollideAsDrawn) {
+  // Gate 0: centre (0, 0, 2), 2 m x 2 m, frame 0.1 m: the posts stand under the bottom corners
+  // at 1.05 m either side (y = -1.05 right, +1.05 left), from the ground to z = 0.9 m.
+  const std::vector<cfn::world::GatePost> posts = cfn::world::gate_posts(gate);
+  ASSERT_EQ(posts.size(), 2u);
+  EXPECT_NEAR(posts[0].foot_top.z(), 0.9, 1e-9);
+  EXPECT_NEAR(std::abs(posts[0].foot_top.y()), 1.05, 1e-9);
+  // Flying through a post at half its height (x -0.5 -> 0.5 at y = -1.05, z = 0.5) crashes.
+  EXPECT_TRUE(segment_hits_gate_frame(gate, Vector3d(-0.5, -1.05, 0.5), Vector3d(0.5, -1.05, 0.5), 0.0));
+  EXPECT_TRUE(segment_hits_gate_frame(gate, Vector3d(-0.5, 1.05, 0.3), Vector3d(0.5, 1.05, 0.3), 0.0));
+  // Between the posts, under the gate, is clear; so is beside a post by more than the radius.
+  EXPECT_FALSE(segment_hits_gate_frame(gate, Vector3d(-0.5, 0.0, 0.5), Vector3d(0.5, 0.0, 0.5), 0.1));
+  EXPECT_FALSE(segment_hits_gate_frame(gate, Vector3d(-0.5, -1.3, 0.5), Vector3d(0.5, -1.3, 0.5), 0.1));
 }
 
 TEST_F(GateTest, PassingBesideOrInFrontOfTheFrameDoesNotHitIt) {

@@ -153,6 +153,21 @@ TEST_F(RefereeTest, APassRestartsTheTenSecondsAndAMissThenResetsAtTheNextGate) {
   EXPECT_EQ(referee.score().resets, 1);
 }
 
+TEST_F(RefereeTest, ACrashedVehicleIsNotCreditedWithThePass) {
+  // A vehicle that hits the frame within a few cm of the opening may still have its centre
+  // cross the opening in that step: it crashed, so it is no pass, and the gate is missed later.
+  cfn::world::Referee ref(track, centerline);
+  const auto& g = ref.gates()[0];
+  const Vector3d before = g.center - 0.5 * g.normal + 0.97 * g.right, after = g.center + 0.5 * g.normal + 0.97 * g.right;
+  ASSERT_TRUE(cfn::world::segment_crosses_gate_opening(g, before, after));
+  EXPECT_EQ(ref.step(1.0, before, after, /*crashed=*/true).kind, cfn::world::Referee::Event::None);
+  EXPECT_EQ(ref.score().passed, 0);
+  EXPECT_EQ(ref.step(10.0, after, after, true).kind, cfn::world::Referee::Event::GateMissed);
+  // The same move without a crash is a pass.
+  cfn::world::Referee clean(track, centerline);
+  EXPECT_EQ(clean.step(1.0, before, after).kind, cfn::world::Referee::Event::GatePassed);
+}
+
 TEST_F(RefereeTest, GatesOutOfOrderOrBackwardsDoNotCount) {
   const Gate& g1 = gates[1];
   EXPECT_EQ(referee.step(0.01, g1.center - 0.5 * g1.normal, g1.center + 0.5 * g1.normal).kind,
