@@ -52,8 +52,8 @@ class FcExited : public std::runtime_error {
 struct BusLinkOptions {
   std::chrono::milliseconds answer_timeout{60000};  // liveness: give up on a silent peer
   std::chrono::milliseconds connect_timeout{5000};  // first FirmwareStatus, wall time
-  std::chrono::milliseconds retry_after{10};        // first re-send of an unanswered step
-  std::chrono::milliseconds retry_max{200};         // the re-send interval doubles up to this
+  std::chrono::milliseconds retry_after{2};         // first re-send of an unanswered step
+  std::chrono::milliseconds retry_max{50};          // the re-send interval doubles up to this
   bool wait_for_announce = true;  // before the first step, wait for fc_sil's FirmwareStatus
   // Write the host end's recording beside the flight log (begin_run). Off when fc_sil records
   // the firmware end itself (`cfn race --sil`), which is the one that replays a faulty bus

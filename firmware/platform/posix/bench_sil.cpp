@@ -73,12 +73,27 @@ int main(int argc, char** argv) {
     const Run b = fly(o, link);
     const double frames = double(link.frames_sent() + link.frames_received());
 
+    // The cost of the fault tolerance: the same race with 1 % of the frames each side sends
+    // dropped, duplicated, reordered and delayed (each), re-sent by the lockstep until whole.
+    o.run_name = "sil-faults";
+    const std::string faults = "drop=0.01&duplicate=0.01&reorder=0.01&delay=0.01";
+    const std::string base = spec.substr(0, spec.find('?'));
+    auto faulty_bus = cfn::transport::open_bus(base + "?seed=21&" + faults);
+    cfn::bridge::FcSilProcess faulty_fc_sil(cfn::bridge::find_fc_sil_next_to_self(), base + "?seed=22&" + faults);
+    cfn::bridge::BusLinkOptions fo;
+    fo.peer_exited = [&faulty_fc_sil] { return faulty_fc_sil.exited(); };
+    cfn::bridge::BusLink faulty_link(std::move(faulty_bus), fo);
+    const Run c = fly(o, faulty_link);
+
     std::printf("track %s, %.2f s simulated\n", track.c_str(), a.sim_s);
     std::printf("in-process      %8.2f s wall  %7.1fx real time\n", a.wall_s, a.sim_s / a.wall_s);
     std::printf("udp + fc_sil    %8.2f s wall  %7.1fx real time  (%.2f of in-process)\n", b.wall_s,
                 b.sim_s / b.wall_s, a.wall_s / b.wall_s);
     std::printf("bus             %8.0f frames  %9.0f frames/s wall  (%.0f sent, %.0f received)\n",
                 frames, frames / b.wall_s, double(link.frames_sent()), double(link.frames_received()));
+    std::printf("udp, 1%% faults  %8.2f s wall  %7.1fx real time  (%.2f of fault-free udp; %llu step re-sends)\n",
+                c.wall_s, c.sim_s / c.wall_s, b.wall_s / c.wall_s,
+                static_cast<unsigned long long>(faulty_link.lockstep().retries));
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_sil: %s\n", e.what());
