@@ -7,15 +7,15 @@ if(TARGET fc_sil AND TARGET cfn_eval)
   target_link_libraries(cfn_sil_udp_test PRIVATE cfn_bridge cfn_eval cfn_sil GTest::gtest_main)
   target_compile_options(cfn_sil_udp_test PRIVATE ${CFN_HOST_WARNINGS})
   target_compile_definitions(cfn_sil_udp_test PRIVATE CFN_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    CFN_FC_SIL="$<TARGET_FILE:fc_sil>" CFN_SIL_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  add_dependencies(cfn_sil_udp_test fc_sil)
+    CFN_FC_SIL="$<TARGET_FILE:fc_sil>" CFN_CLI="$<TARGET_FILE:cfn>" CFN_SIL_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_dependencies(cfn_sil_udp_test fc_sil cfn)
   set(_netns ${CMAKE_SOURCE_DIR}/tests/transport/netns_run.sh)
   add_test(NAME sil_udp_race COMMAND ${_netns} $<TARGET_FILE:cfn_sil_udp_test>
            --gtest_filter=SilUdp.FcSil*:SilUdp.Killed*)
   add_test(NAME sil_udp_python_can COMMAND ${_netns} $<TARGET_FILE:cfn_sil_udp_test>
            --gtest_filter=SilUdp.PythonCan*)
   add_test(NAME sil_udp_faults COMMAND ${_netns} $<TARGET_FILE:cfn_sil_udp_test>
-           --gtest_filter=SilUdp.OnePercent*:SilUdp.TwoRaces*)
+           --gtest_filter=SilUdp.OnePercent*:SilUdp.TwoRaces*:SilUdp.HostStopped*)
   set_tests_properties(sil_udp_race sil_udp_python_can sil_udp_faults PROPERTIES LABELS "host;netns;sil" TIMEOUT 120)
 endif()
 

@@ -11,6 +11,9 @@
 #include <gtest/gtest.h>
 
 #include <signal.h>
+#include <cstdlib>
+#include <unistd.h>
+#include <sys/wait.h>
 
 #include "transport/udp_multicast.hpp"
 
@@ -188,6 +191,47 @@ TEST(SilUdp, FcSilStoppedForTwoSecondsFliesTheSameFlight) {
     EXPECT_EQ(fc_sil.stop(), 0) << "fc_sil must end cleanly after the pause";
   }
   EXPECT_TRUE(expected == slurp(dir / "race.csv")) << "a 2 s SIGSTOP of fc_sil changed the flight";
+}
+
+// `cfn race --sil` as its own process, SIGSTOPped for 2 s in mid-race: the same flight log
+// (and exit 0) as the same race flown in-process by `cfn race`.
+TEST(SilUdp, HostStoppedForTwoSecondsFliesTheSameFlightAndExitsZero) {
+  refuse_outside_private_namespace();
+  const fs::path dir = fresh_dir("host-stop");
+  const fs::path track = dir / "small-loop.json";
+  std::ofstream(track) << R"({
+    "format": "cfn-track-1", "name": "small-loop", "laps": 1, "corridor_half_width_m": 3.0,
+    "path": [
+      {"pos": [0.0, 0.0, 2.5]},
+      {"pos": [12.0, 0.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
+      {"pos": [22.0, 8.0, 2.5]},
+      {"pos": [12.0, 16.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
+      {"pos": [0.0, 16.0, 2.5]},
+      {"pos": [-10.0, 8.0, 2.5]}
+    ]})";
+  const std::string cli = CFN_CLI;
+  ASSERT_EQ(std::system((cli + " race --track " + track.string() + " --out " + (dir / "inproc").string() +
+                         " > /dev/null").c_str()),
+            0);
+  const std::string sil = cli + " race --sil --track " + track.string() + " --out " + (dir / "sil").string() +
+                          " --fc-sil " + CFN_FC_SIL + " > /dev/null 2>&1";
+  pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", ("exec " + sil).c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // well into the race
+  ASSERT_EQ(::kill(pid, SIGSTOP), 0);
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  ASSERT_EQ(::kill(pid, SIGCONT), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const std::string a = slurp(dir / "inproc" / "small-loop-pid1.csv");
+  ASSERT_GT(a.size(), 1000U);
+  EXPECT_TRUE(a == slurp(dir / "sil" / "small-loop-pid1.csv")) << "a 2 s SIGSTOP of the host changed the flight";
 }
 
 TEST(SilUdp, TwoRacesOnDifferentGroupsInOneNamespaceDoNotMix) {
