@@ -23,6 +23,7 @@ HostMessages messages_of(const FcRequest& r, uint32_t camera_frame_index) {
   m.mode.arm = r.arm;
   m.mode.pilot = r.pilot;
   m.mode.waypoint_source = r.waypoint_source;
+  m.mode.step = r.step;
   if (r.imu) {
     proto::Imu imu;
     imu.step = r.step;
@@ -53,6 +54,11 @@ HostMessages messages_of(const FcRequest& r, uint32_t camera_frame_index) {
   }
   m.clock.step = r.step;
   m.clock.time_us = r.time_us;
+  // The link adds kTickHasMode when it sends the ModeCommand with this step.
+  m.clock.inputs = static_cast<std::uint8_t>((m.imu ? proto::kTickHasImu : 0U) |
+                                             (m.estimate ? proto::kTickHasEstimate : 0U) |
+                                             (m.waypoints ? proto::kTickHasWaypoints : 0U) |
+                                             (m.camera ? proto::kTickHasCamera : 0U));
   return m;
 }
 

@@ -179,7 +179,7 @@ const StepEvents& Episode::step() {
   }
 
   const double t_s = (t_us_ + kPhysicsStepUs) * 1e-6;
-  last_.referee = referee_->step(t_s, before, after);
+  last_.referee = referee_->step(t_s, before, after, quad_->crashed());  // no pass for a crashed vehicle
   last_.left_track = classify_leave(*referee_, track_.corridor_half_width_m, before, after, quad_->crashed(),
                                     next_gate, last_.referee);
   if (last_.referee.kind == world::Referee::Event::GateMissed) {

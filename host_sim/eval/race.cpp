@@ -27,7 +27,9 @@ std::string format_event(const world::Referee::Event& e) {
   switch (e.kind) {
     case world::Referee::Event::GatePassed: return "pass:" + std::to_string(e.gate);
     case world::Referee::Event::GateMissed: return "miss:" + std::to_string(e.gate);
-    case world::Referee::Event::Finished: return "finish";
+    // The last gate's fate, named: "finish:pass:7" or "finish:miss:7".
+    case world::Referee::Event::Finished:
+      return std::string("finish:") + (e.passed ? "pass:" : "miss:") + std::to_string(e.gate);
     default: return "";
   }
 }

@@ -10,6 +10,11 @@
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <cstdlib>
+#include <unistd.h>
+#include <sys/wait.h>
+
 #include "transport/udp_multicast.hpp"
 
 #include <algorithm>
@@ -82,36 +87,173 @@ TEST(SilUdp, FcSilProcessFliesTheInProcessFlightLogAndTheRecordingReplays) {
   EXPECT_EQ(r.steps, 750U);
 }
 
-TEST(SilUdp, KilledFcSilEndsTheRaceWithAClearErrorAndNoHang) {
+TEST(SilUdp, KilledFcSilEndsTheRaceWithAClearErrorWithinASecond) {
   refuse_outside_private_namespace();
   const fs::path dir = fresh_dir("killed");
   auto bus = transport::open_bus(kSpec);
   FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
   BusLinkOptions o;
-  o.answer_timeout = std::chrono::milliseconds(1500);  // generous: the machine may be loaded
-  BusLink link(std::move(bus), o);
+  o.peer_exited = [&fc_sil] { return fc_sil.exited(); };
+  BusLink link(std::move(bus), o);  // the default liveness bound is a minute: not what ends this
   struct Killer : FcLink {
     FcLink* inner = nullptr;
     FcSilProcess* process = nullptr;
+    std::chrono::steady_clock::time_point killed_at{};
     void begin_run(const fs::path& log) override { inner->begin_run(log); }
     FcResponse step(const FcRequest& r) override {
-      if (r.step == 100) process->stop();
+      if (r.step == 100) {
+        ::kill(process->pid(), SIGKILL);
+        killed_at = std::chrono::steady_clock::now();
+      }
       return inner->step(r);
     }
   } killer;
   killer.inner = &link;
   killer.process = &fc_sil;
-  const auto start = std::chrono::steady_clock::now();
   try {
     eval::run_race(short_race(dir, "killed"), killer);
     FAIL() << "the race did not fail";
-  } catch (const FcTimeout& e) {
-    EXPECT_STREQ(e.what(), "fc_sil did not answer step 100 within 1500 ms");
+  } catch (const FcExited& e) {
+    EXPECT_STREQ(e.what(), "fc_sil was killed by signal 9 while the host waited for step 100");
   }
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
-  EXPECT_NE(slurp(dir / "killed.csv").find("# incomplete: fc_sil did not answer step 100"),
+  EXPECT_LT(std::chrono::steady_clock::now() - killer.killed_at, std::chrono::seconds(1));
+  EXPECT_NE(slurp(dir / "killed.csv").find("# incomplete: fc_sil was killed by signal 9"),
             std::string::npos);
   EXPECT_FALSE(slurp(dir / "killed.candump.log").empty());
+}
+
+// The same 1.5 s race flown over udp with faults, both ways: in-process is the reference.
+std::string reference_log(const std::string& name, bool camera) {
+  const fs::path dir = fresh_dir("ref-" + name);
+  InProcessLink in_process;
+  eval::RaceOptions o = short_race(dir, "race");
+  o.camera = camera;
+  fly_to_time_limit(o, in_process);
+  return slurp(dir / "race.csv");
+}
+
+TEST(SilUdp, OnePercentFaultsBothWaysLeaveTheFlightLogByteIdentical) {
+  refuse_outside_private_namespace();
+  // Drop, duplicate, reorder and delay at 1 % each, on what the host sends and on what fc_sil
+  // sends (its own seed), with the camera on (49-frame transfers).
+  const std::string faults = "drop=0.01&duplicate=0.01&reorder=0.01&delay=0.01";
+  const std::string expected = reference_log("faults", true);
+  const fs::path dir = fresh_dir("faults");
+  BusLinkOptions o;
+  o.retry_after = std::chrono::milliseconds(2);
+  o.retry_max = std::chrono::milliseconds(8);
+  std::uint64_t retries = 0;
+  {
+    auto bus = transport::open_bus(kSpec + "?seed=11&" + faults);
+    FcSilProcess fc_sil(CFN_FC_SIL, kSpec + "?seed=12&" + faults);
+    o.peer_exited = [&fc_sil] { return fc_sil.exited(); };
+    BusLink link(std::move(bus), o);
+    eval::RaceOptions r = short_race(dir, "race");
+    r.camera = true;
+    fly_to_time_limit(r, link);
+    retries = link.lockstep().retries;
+  }
+  EXPECT_GT(retries, 0U);
+  EXPECT_TRUE(expected == slurp(dir / "race.csv")) << "flight logs differ under udp faults";
+}
+
+TEST(SilUdp, FcSilStoppedForTwoSecondsFliesTheSameFlight) {
+  refuse_outside_private_namespace();
+  const std::string expected = reference_log("sigstop", false);
+  const fs::path dir = fresh_dir("sigstop");
+  {
+    auto bus = transport::open_bus(kSpec);
+    FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
+    BusLinkOptions o;
+    o.peer_exited = [&fc_sil] { return fc_sil.exited(); };
+    BusLink link(std::move(bus), o);
+    struct Stopper : FcLink {
+      FcLink* inner = nullptr;
+      int pid = -1;
+      std::thread waker;
+      void begin_run(const fs::path& log) override { inner->begin_run(log); }
+      FcResponse step(const FcRequest& r) override {
+        if (r.step == 300) {
+          ::kill(pid, SIGSTOP);
+          waker = std::thread([p = pid] {
+            std::this_thread::sleep_for(std::chrono::seconds(2));
+            ::kill(p, SIGCONT);
+          });
+        }
+        return inner->step(r);
+      }
+    } stopper;
+    stopper.inner = &link;
+    stopper.pid = fc_sil.pid();
+    fly_to_time_limit(short_race(dir, "race"), stopper);
+    if (stopper.waker.joinable()) stopper.waker.join();
+    link.end_run();
+    EXPECT_EQ(fc_sil.stop(), 0) << "fc_sil must end cleanly after the pause";
+  }
+  EXPECT_TRUE(expected == slurp(dir / "race.csv")) << "a 2 s SIGSTOP of fc_sil changed the flight";
+}
+
+// `cfn race --sil` as its own process, SIGSTOPped for 2 s in mid-race: the same flight log
+// (and exit 0) as the same race flown in-process by `cfn race`.
+TEST(SilUdp, HostStoppedForTwoSecondsFliesTheSameFlightAndExitsZero) {
+  refuse_outside_private_namespace();
+  const fs::path dir = fresh_dir("host-stop");
+  const fs::path track = dir / "small-loop.json";
+  std::ofstream(track) << R"({
+    "format": "cfn-track-1", "name": "small-loop", "laps": 1, "corridor_half_width_m": 3.0,
+    "path": [
+      {"pos": [0.0, 0.0, 2.5]},
+      {"pos": [12.0, 0.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
+      {"pos": [22.0, 8.0, 2.5]},
+      {"pos": [12.0, 16.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
+      {"pos": [0.0, 16.0, 2.5]},
+      {"pos": [-10.0, 8.0, 2.5]}
+    ]})";
+  const std::string cli = CFN_CLI;
+  ASSERT_EQ(std::system((cli + " race --track " + track.string() + " --out " + (dir / "inproc").string() +
+                         " > /dev/null").c_str()),
+            0);
+  const std::string sil = cli + " race --sil --track " + track.string() + " --out " + (dir / "sil").string() +
+                          " --fc-sil " + CFN_FC_SIL + " > /dev/null 2>&1";
+  pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", ("exec " + sil).c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // well into the race
+  ASSERT_EQ(::kill(pid, SIGSTOP), 0);
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  ASSERT_EQ(::kill(pid, SIGCONT), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const std::string a = slurp(dir / "inproc" / "small-loop-pid1.csv");
+  ASSERT_GT(a.size(), 1000U);
+  EXPECT_TRUE(a == slurp(dir / "sil" / "small-loop-pid1.csv")) << "a 2 s SIGSTOP of the host changed the flight";
+}
+
+TEST(SilUdp, TwoRacesOnDifferentGroupsInOneNamespaceDoNotMix) {
+  refuse_outside_private_namespace();
+  const std::string expected = reference_log("two", false);
+  const std::string spec_a = "udp://239.74.163.21:43400", spec_b = "udp://239.74.163.22:43400";
+  const fs::path dir_a = fresh_dir("two-a"), dir_b = fresh_dir("two-b");
+  auto race = [](const std::string& spec, const fs::path& dir) {
+    auto bus = transport::open_bus(spec);
+    FcSilProcess fc_sil(CFN_FC_SIL, spec);
+    BusLinkOptions o;
+    o.peer_exited = [&fc_sil] { return fc_sil.exited(); };
+    BusLink link(std::move(bus), o);
+    fly_to_time_limit(short_race(dir, "race"), link);
+    EXPECT_EQ(link.bus().stats().dropped_other_group, 0U) << "IP_MULTICAST_ALL off: nothing foreign arrives";
+  };
+  std::thread a([&] { race(spec_a, dir_a); });
+  std::thread b([&] { race(spec_b, dir_b); });
+  a.join();
+  b.join();
+  EXPECT_TRUE(expected == slurp(dir_a / "race.csv")) << "race A heard race B";
+  EXPECT_TRUE(expected == slurp(dir_b / "race.csv")) << "race B heard race A";
 }
 
 std::string run_python(const std::string& cmd, FILE** keep = nullptr) {

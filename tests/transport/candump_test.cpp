@@ -128,6 +128,38 @@ TEST(CandumpFormat, BadLinesNameTheFileLineAndProblem) {
   }
 }
 
+TEST(CandumpFormat, ALogCutMidLineIsAnErrorNamingTheLine) {
+  // Cut after an even number of hex digits: the rest of the line still parses as a shorter
+  // frame (8 of 12 bytes is a valid classic length), so only the missing newline tells.
+  std::stringstream log;
+  log << "(0000000000.000001) can0 123#00\n" << "(0000000000.000002) can0 123#0011223344556677";
+  CandumpReader reader(log, "cut.log");
+  ASSERT_TRUE(reader.next().has_value());
+  try {
+    reader.next();
+    ADD_FAILURE() << "a cut last line was accepted";
+  } catch (const CandumpError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("cut.log:2"), std::string::npos) << what;
+    EXPECT_NE(what.find("no newline"), std::string::npos) << what;
+  }
+}
+
+TEST(CandumpFormat, OverlongLinesAreRefusedWithoutReadingThemWhole) {
+  std::stringstream log;
+  log << "(0000000000.000001) can0 123#" << std::string(100000, '0') << "\n";
+  CandumpReader reader(log, "long.log");
+  try {
+    reader.next();
+    ADD_FAILURE() << "an overlong line was accepted";
+  } catch (const CandumpError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("long.log:1"), std::string::npos) << what;
+    EXPECT_NE(what.find("longer than"), std::string::npos) << what;
+  }
+  EXPECT_LT(log.tellg(), std::streampos(1024));  // stopped at the bound, did not slurp the line
+}
+
 TEST(CandumpFormat, ReadsPythonCanLinesWithTheirDirectionSuffix) {
   // python-can's canutils writer (can.Logger to a .log file) appends " R" or " T".
   std::stringstream log;
@@ -168,11 +200,34 @@ TEST(CandumpInterop, PythonCanLogReaderReadsOurLog) {
       hex += b;
     }
     std::snprintf(expected, sizeof expected, "%llu.%06llu %X %d %d %d %d %s",
-                  static_cast<unsigned long long>(r.timestamp_us / 1'000'000),
-                  static_cast<unsigned long long>(r.timestamp_us % 1'000'000), r.frame.id,
+                  static_cast<unsigned long long>((kRecordingEpochUs + r.timestamp_us) / 1'000'000),
+                  static_cast<unsigned long long>((kRecordingEpochUs + r.timestamp_us) % 1'000'000), r.frame.id,
                   r.frame.extended ? 1 : 0, r.frame.fd ? 1 : 0, r.frame.brs ? 1 : 0, r.frame.len, hex.c_str());
     EXPECT_EQ(line, std::string(expected));
   }
+}
+
+TEST(CandumpFormat, RecordingsAreStampedFromTheEpochAndReadBackAsSimulatedTime) {
+  std::stringstream log;
+  CandumpWriter writer(log);
+  writer.write(14'000, fd_frame(0x08606401U, 2, 0xAB));
+  EXPECT_EQ(log.str(), "(1700000000.014000) can0 08606401##1ABBC\n");
+  CandumpReader reader(log, "epoch.log");
+  const auto r = reader.next();
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->timestamp_us, 14'000U);
+}
+
+TEST(CandumpInterop, Log2ascWritesOneHeaderForARecording) {
+  // log2asc takes a first timestamp of 0 s for "none" and repeats its header for every frame of
+  // that second; recordings start from the epoch-like base instead.
+  const std::string path = write_sample_log("log2asc-header.log");
+  int status = 0;
+  const std::string out = run("log2asc -I " + path + " can0", status);
+  ASSERT_EQ(status, 0) << out;
+  std::size_t headers = 0;
+  for (std::size_t pos = out.find("base hex"); pos != std::string::npos; pos = out.find("base hex", pos + 1)) ++headers;
+  EXPECT_EQ(headers, 1U) << out;
 }
 
 TEST(CandumpInterop, Log2ascConvertsEveryFrame) {
