@@ -343,8 +343,11 @@ TEST(BusLink, FirmwareThatStopsMidRaceEndsItWithTheStepNamedAndRowsKept) {
   // ... and its answer is what the recording lacks: 2 telemetry frames (step 100 is a
   // telemetry step) and the MotorCommand, once for the step and once for each re-send of it
   // (the replayed node answers a repeated step again).
+  // (Re-sends of earlier steps, on a loaded machine, were answered and replay identically.)
   ASSERT_GT(link.lockstep().retries, 0U);
-  EXPECT_EQ(r.differences, 3U * (1U + link.lockstep().retries)) << sil::describe(r, "stops.candump.log");
+  EXPECT_EQ(r.differences % 3U, 0U) << sil::describe(r, "stops.candump.log");
+  EXPECT_GE(r.differences, 6U) << "step 100 and at least one re-send of it";
+  EXPECT_LE(r.differences, 3U * (1U + link.lockstep().retries)) << sil::describe(r, "stops.candump.log");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include "firmware/node/network_pilots.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/cfn_learner.hpp"
+#include "tools/export/exporter.hpp"
 #include "tools/export/quantizer.hpp"
 
 #include <gtest/gtest.h>
@@ -57,10 +58,14 @@ struct RuntimeCfn {
     }
     model.io = nn::IoQuantization{net.input.zero_point,  net.input_from_q16.multiplier, net.input_from_q16.shift,
                                   net.output.zero_point, net.output_to_q16.multiplier,  net.output_to_q16.shift};
+    for (const auto& in : net.inputs) inputs.push_back({in.quant.zero_point, in.from_q16.multiplier, in.from_q16.shift});
+    model.inputs = inputs.data();  // the CFN's per-input conversions (weights format 2)
+    model.input_count = static_cast<std::int32_t>(inputs.size());
     model.model_hash = exporter::model_hash(net);
     model.format_version = nn::kWeightsFormatVersion;
   }
   exporter::QuantizedNetwork net;
+  std::vector<nn::InputQuantization> inputs;
   nn::CfnModel model{};
 };
 
@@ -89,10 +94,10 @@ TEST(CfnLearner, LossFallsAndTheInt8CfnPassesGatesInTheFirmware) {
 
   std::vector<std::vector<float>> calib;
   const auto& pairs = learner.database().pairs();
-  for (std::size_t i = 0; i < pairs.size(); i += pairs.size() / 256 + 1) {
+  for (std::size_t i = 0; i < pairs.size(); ++i) {  // the whole range D saw: per-input scales clip outside it
     calib.emplace_back(pairs[i].state.begin(), pairs[i].state.end());
   }
-  RuntimeCfn cfn(exporter::quantize(learner.weights(), calib, exporter::InputKind::Calibrated));
+  RuntimeCfn cfn(exporter::quantize_for_firmware(exporter::NetId::Cfn, learner.weights(), calib));
   node::CfnPilotState state(cfn.model);
   fc::Config config;
   config.pilots.cfn = node::cfn_pilot_link(state);
