@@ -1,6 +1,6 @@
 # Race runner, flight logs, trajectory plots, result tables.
 add_library(cfn_eval STATIC race.cpp flight_log.cpp progress.cpp trajectory_plot.cpp scene.cpp
-            dataset_recorder.cpp)
+            dataset_recorder.cpp perturbed_view.cpp)
 target_include_directories(cfn_eval PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(cfn_eval PUBLIC cfn_bridge cfn_world cfn_physics cfn_render cfn_learn
                       Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs)

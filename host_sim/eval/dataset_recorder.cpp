@@ -21,10 +21,11 @@ std::vector<std::size_t> spread(std::size_t n, std::size_t count) {
 
 DatasetRecorder::DatasetRecorder(RecorderOptions options)
     : opt_(options),
-      perception_(spec::perception::kLayers.front().in_size(), spec::kWaypointValues),
+      perception_(spec::perception::kLayers.front().in_size(), spec::kWaypointValues, learn::InputEncoding::Unit8),
       cfn_(spec::cfn_net::kInputs, spec::kStickValues) {
   if (!(opt_.filter_on_track_s >= 0.0)) throw RecorderError("recorder option filter_on_track_s must be >= 0");
   if (opt_.frame_stride < 1) throw RecorderError("recorder option frame_stride must be >= 1");
+  if (opt_.perturbed_views < 0) throw RecorderError("recorder option perturbed_views must be >= 0");
 }
 
 std::vector<float> DatasetRecorder::waypoint_values(const CameraSample& s) {
@@ -50,10 +51,19 @@ void DatasetRecorder::add(const CameraSample& s) {
                           std::to_string(s.frame->size()) + " bytes, expected " + std::to_string(kFrameBytes));
     }
     if (frame_count_++ % static_cast<uint64_t>(opt_.frame_stride) == 0) {
-      std::vector<float> pixels(kFrameBytes);
-      for (std::size_t i = 0; i < kFrameBytes; ++i) pixels[i] = static_cast<float>((*s.frame)[i]) / 255.0f;
-      perception_.append(pixels, waypoint_values(s));
-      frames_.push_back(*s.frame);
+      perception_.append_bytes(s.frame->data(), waypoint_values(s).data());
+      if (opt_.perturbed_views > 0 && views_ == nullptr)
+        throw RecorderError("perturbed views asked for, but begin_run() gave no track views");
+      for (int k = 0; k < opt_.perturbed_views; ++k) {
+        const ViewOffset off = draw_offset(opt_.view_ranges, opt_.view_seed, views_made_++);
+        const PerturbedView v =
+            render_perturbed_view(views_->camera(), views_->centerline(), s.frame_progress_s, s.frame_position_m,
+                                  s.frame_attitude, static_cast<double>(s.frame_time_us) * 1e-6, off);
+        std::vector<float> t;
+        for (const auto& w : v.waypoints_body)
+          for (int i = 0; i < 3; ++i) t.push_back(static_cast<float>(w[i]));
+        perception_.append_bytes(v.frame.data(), t.data());
+      }
     }
   }
   std::vector<float> sticks(s.sticks.begin(), s.sticks.end());
@@ -85,13 +95,15 @@ void DatasetRecorder::close_stretch() {
 
 void DatasetRecorder::end_run() { close_stretch(); }
 
-void write_calibration_frames(const std::vector<std::vector<uint8_t>>& frames, std::size_t count,
-                              const std::filesystem::path& file) {
-  if (frames.empty()) throw RecorderError(file.string() + ": no camera frames to write (was the camera on?)");
+void write_calibration_frames(const learn::Dataset& perception, std::size_t count, const std::filesystem::path& file) {
+  if (perception.empty()) throw RecorderError(file.string() + ": no camera frames to write (was the camera on?)");
+  if (perception.input_encoding() != learn::InputEncoding::Unit8 ||
+      perception.input_size() != static_cast<int>(kFrameBytes))
+    throw RecorderError(file.string() + ": the dataset does not hold uint8 64x48 camera frames");
   std::ofstream out(file, std::ios::binary);
   if (!out) throw RecorderError(file.string() + ": cannot open for writing");
-  for (std::size_t i : spread(frames.size(), count))
-    out.write(reinterpret_cast<const char*>(frames[i].data()), static_cast<std::streamsize>(frames[i].size()));
+  for (std::size_t i : spread(perception.size(), count))
+    out.write(reinterpret_cast<const char*>(perception.input_bytes(i)), static_cast<std::streamsize>(kFrameBytes));
   if (!out.flush()) throw RecorderError(file.string() + ": write failed");
 }
 

@@ -1,9 +1,12 @@
 // Training data from simulated races: the camera-rate samples of RaceOptions::on_camera_frame
 // turned into the two learn::Dataset files of the pipeline (docs/training.md).
 //
-//  perception: input = the 64x48 gray frame as HWC floats pixel / 255 (the int8 network sees
-//              pixel - 128 with scale 1/255, zero point -128), target = the 15 ground-truth
-//              waypoint values (5 x (x, y, z), body FLU, m).
+//  perception: input = the 64x48 gray frame, stored as its uint8 bytes standing for
+//              pixel / 255 (learn::InputEncoding::Unit8; the int8 network sees pixel - 128 with
+//              scale 1/255, zero point -128), target = the 15 ground-truth waypoint values
+//              (5 x (x, y, z), body FLU, m). With perturbed_views > 0 each kept frame is
+//              followed by that many perturbed views of the same moment (perturbed_view.hpp),
+//              each labelled with its own waypoints; they need begin_run(views) first.
 //  cfn:        input = the 15 waypoint values then roll, pitch (rad), body velocity x, y, z
 //              (m/s) (shared/nn/network_spec.hpp kStateValues), target = the TAER sticks the
 //              (PID) pilot answered with.
@@ -20,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "host_sim/eval/perturbed_view.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/learn/dataset.hpp"
 
@@ -34,21 +38,25 @@ class RecorderError : public std::runtime_error {
 struct RecorderOptions {
   double filter_on_track_s = 0.0;  // 0: keep every CFN sample
   int frame_stride = 1;            // keep every n-th camera frame for perception (>= 1)
+  int perturbed_views = 0;         // perturbed views added beside each kept frame (>= 0)
+  ViewRanges view_ranges{};
+  uint64_t view_seed = 1;          // the offsets' seed (the k-th view overall uses index k)
 };
 
 class DatasetRecorder {
  public:
   explicit DatasetRecorder(RecorderOptions options = {});
 
-  // Feed every camera tick of a run (RaceOptions::on_camera_frame), then end_run().
+  // The track's views for the perturbed views of the coming run (needed when
+  // perturbed_views > 0; must outlive the run). Then feed every camera tick of the run
+  // (RaceOptions::on_camera_frame), then end_run().
+  void begin_run(const TrackViews* views) { views_ = views; }
   void add(const CameraSample& sample);
   // A run boundary: closes the current on-track stretch (kept if long enough).
   void end_run();
 
   const learn::Dataset& perception() const { return perception_; }
   const learn::Dataset& cfn() const { return cfn_; }
-  // The raw uint8 frames kept for perception, in order (3072 bytes each).
-  const std::vector<std::vector<uint8_t>>& frames() const { return frames_; }
   std::size_t dropped_cfn_samples() const { return dropped_; }
 
   // The 20 CFN input values of a sample, in network order.
@@ -60,18 +68,18 @@ class DatasetRecorder {
 
   RecorderOptions opt_;
   learn::Dataset perception_, cfn_;
-  std::vector<std::vector<uint8_t>> frames_;
+  const TrackViews* views_ = nullptr;
+  uint64_t views_made_ = 0;
   std::vector<std::vector<float>> stretch_inputs_, stretch_targets_;
   uint64_t stretch_start_us_ = 0, stretch_last_us_ = 0;
   std::size_t dropped_ = 0;
   uint64_t frame_count_ = 0;
 };
 
-// Up to `count` frames evenly spread over `frames`, written back to back (raw 64x48 uint8):
-// the perception calibration file `cfn export --calib` reads. Throws RecorderError naming the
-// file when frames is empty or writing fails.
-void write_calibration_frames(const std::vector<std::vector<uint8_t>>& frames, std::size_t count,
-                              const std::filesystem::path& file);
+// Up to `count` frames evenly spread over a perception dataset (Unit8, 3072 bytes a sample),
+// written back to back (raw 64x48 uint8): the perception calibration file `cfn export --calib`
+// reads. Throws RecorderError naming the file when there is no frame or writing fails.
+void write_calibration_frames(const learn::Dataset& perception, std::size_t count, const std::filesystem::path& file);
 // Up to `count` CFN inputs evenly spread over the dataset, one line of 20 numbers each: the
 // CFN calibration file `cfn export --net cfn --calib` reads.
 void write_calibration_inputs(const learn::Dataset& cfn, std::size_t count, const std::filesystem::path& file);

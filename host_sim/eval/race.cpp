@@ -88,6 +88,7 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   std::optional<std::array<Eigen::Vector3d, 5>> pending_waypoints;
   std::vector<uint8_t> frame;
   bool pending_frame = false;
+  CameraSample pending_pose;  // the frame_* fields of the pending camera tick
   uint64_t next_camera_k = 0;
   uint32_t fc_step = 0;
   std::string pending_event;
@@ -123,6 +124,10 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
       ++next_camera_k;
       pending_waypoints = world::ground_truth_waypoints(centerline, referee.progress_s(),
                                                         s.position_m, s.attitude);
+      pending_pose.frame_time_us = t_us;
+      pending_pose.frame_position_m = s.position_m;
+      pending_pose.frame_attitude = s.attitude;
+      pending_pose.frame_progress_s = referee.progress_s();
       if (camera) {
         const cv::Mat gray = camera->render_gray(s.position_m, s.attitude, t_us * 1e-6);
         frame.assign(gray.datastart, gray.dataend);
@@ -153,7 +158,7 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
         throw;
       }
       if (opt.on_camera_frame && pending_waypoints) {
-        CameraSample cs;
+        CameraSample cs = pending_pose;
         cs.time_us = t_us;
         cs.frame = pending_frame ? &frame : nullptr;
         cs.waypoints_body = *pending_waypoints;

@@ -27,6 +27,12 @@ struct CameraSample {
   Eigen::Vector3d velocity_body_m_s = Eigen::Vector3d::Zero();
   std::array<double, 4> sticks{};                    // TAER the pilot answered with
   bool on_track = false;                             // the referee's flag at that moment
+  // The moment the frame and the waypoints were taken (camera tick): vehicle pose and the
+  // referee's progress along the centerline, so that a recorder can render other views of it.
+  uint64_t frame_time_us = 0;
+  Eigen::Vector3d frame_position_m = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond frame_attitude = Eigen::Quaterniond::Identity();
+  double frame_progress_s = 0.0;
 };
 
 struct RaceOptions {

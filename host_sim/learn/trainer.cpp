@@ -54,9 +54,13 @@ TrainReport train_impl(M& model, const Dataset& train, const Dataset& val, const
   check(model, train, o, "training");
   check(model, val, o, "validation");
   if (train.empty()) throw std::invalid_argument("training dataset is empty");
+  if (o.keep_best_validation && val.empty())
+    throw std::invalid_argument("TrainOptions.keep_best_validation needs a validation set");
   model.set_dropout_seed(o.seed);
   Adam adam(o.lr);
   TrainReport report;
+  std::vector<Eigen::MatrixXf> best;
+  float best_val = std::numeric_limits<float>::infinity();
   for (int epoch = 0; epoch < o.epochs; ++epoch) {
     double total = 0.0;
     for (const std::vector<std::size_t>& rows : minibatches(train.size(), o.batch, o.seed + static_cast<uint64_t>(epoch))) {
@@ -72,7 +76,17 @@ TrainReport train_impl(M& model, const Dataset& train, const Dataset& val, const
     e.train_loss = static_cast<float>(total / train.size());
     e.val_loss = evaluate_impl(model, val, o);
     report.epochs.push_back(e);
+    if (o.keep_best_validation && e.val_loss < best_val) {
+      best_val = e.val_loss;
+      report.best_epoch = epoch;
+      best.clear();
+      for (const auto& p : model.params()) best.push_back(*p.value);
+    }
     if (progress) progress(e);
+  }
+  if (o.keep_best_validation && !best.empty()) {
+    std::size_t i = 0;
+    for (const auto& p : model.params()) *p.value = best[i++];
   }
   return report;
 }

@@ -22,6 +22,9 @@ struct TrainOptions {
   uint64_t seed = 1;
   LossKind loss = LossKind::L2;
   Eigen::VectorXf weights;  // WeightedL1 only: one weight per target column
+  // true: the model ends with the parameters of the epoch with the lowest validation loss
+  // (the paper's best-validation checkpoint), not the last epoch's. Needs a validation set.
+  bool keep_best_validation = false;
 };
 
 struct EpochReport {
@@ -32,6 +35,7 @@ struct EpochReport {
 
 struct TrainReport {
   std::vector<EpochReport> epochs;
+  int best_epoch = -1;  // 0-based epoch whose parameters the model holds (keep_best_validation)
 };
 
 using ProgressCallback = std::function<void(const EpochReport&)>;

@@ -1,6 +1,8 @@
 // `cfn dataset`: fly races with the camera on and record training sets (docs/training.md).
 // `cfn train`: train the perception network or the CFN on such a set and save a model file.
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -47,12 +49,20 @@ struct DatasetArgs {
   double time_limit_s = 600.0;
   double filter_on_track_s = 0.0;
   int frame_stride = 1;
+  int perturbed_views = 0;
+  eval::ViewRanges view_ranges{};
   std::string log_dir = "out/dataset";
   uint64_t seed = 1;
 };
 
 void run_dataset(const DatasetArgs& a) {
-  eval::DatasetRecorder rec({a.filter_on_track_s, a.frame_stride});
+  eval::RecorderOptions ro;
+  ro.filter_on_track_s = a.filter_on_track_s;
+  ro.frame_stride = a.frame_stride;
+  ro.perturbed_views = a.perturbed_views;
+  ro.view_ranges = a.view_ranges;
+  ro.view_seed = a.seed;
+  eval::DatasetRecorder rec(ro);
   const auto pilots = split_list(a.pilots), conditions = split_list(a.conditions);
   if (pilots.empty()) throw std::runtime_error("--pilot: no pilot given");
   if (conditions.empty()) throw std::runtime_error("--conditions: no condition given");
@@ -73,8 +83,12 @@ void run_dataset(const DatasetArgs& a) {
         o.seed = a.seed;
         o.show_progress = isatty(STDERR_FILENO) != 0;
         o.on_camera_frame = [&rec](const eval::CameraSample& s) { rec.add(s); };
+        std::unique_ptr<eval::TrackViews> views;
+        if (a.perturbed_views > 0) views = std::make_unique<eval::TrackViews>(track, condition, a.seed);
+        rec.begin_run(views.get());
         const eval::RaceResult r = run_race(o, link);
         rec.end_run();
+        rec.begin_run(nullptr);
         std::printf("%-40s %5.1f s sim, %5.1f s wall, %d/%d gates%s; totals: %zu frames, %zu cfn samples\n",
                     o.run_name.c_str(), r.finished ? r.time_s : a.time_limit_s, r.wall_s, r.gates_passed,
                     r.gates_total, r.finished ? "" : " (time limit)", rec.perception().size(), rec.cfn().size());
@@ -90,7 +104,7 @@ void run_dataset(const DatasetArgs& a) {
                 rec.cfn().size(), rec.dropped_cfn_samples());
   }
   if (!a.calib_out.empty()) {
-    eval::write_calibration_frames(rec.frames(), static_cast<std::size_t>(a.calib_count), a.calib_out);
+    eval::write_calibration_frames(rec.perception(), static_cast<std::size_t>(a.calib_count), a.calib_out);
     std::printf("wrote %s (perception calibration frames)\n", a.calib_out.c_str());
   }
   if (!a.cfn_calib_out.empty()) {
@@ -102,13 +116,35 @@ void run_dataset(const DatasetArgs& a) {
 struct TrainArgs {
   std::string net;
   std::string data;
+  std::string val_data;  // optional: validation set from other tracks (else --val-fraction)
   std::string out;
   int epochs = 10;
   int batch = 32;
-  float lr = 1e-3f;
+  float lr = 0.0f;  // 0: the net's default (kPerceptionLr, kCfnLr)
   uint64_t seed = 1;
   double val_fraction = 0.1;
+  bool keep_last = false;
 };
+
+// The paper's recipe for perception (Adam 5e-4); the CFN trains well at 1e-3.
+constexpr float kPerceptionLr = 5e-4f;
+constexpr float kCfnLr = 1e-3f;
+
+// Mean Euclidean error (m) of each of the 5 predicted waypoints over a perception dataset.
+std::array<double, spec::kWaypointCount> waypoint_errors(learn::Model& model, const learn::Dataset& d) {
+  std::array<double, spec::kWaypointCount> sum{};
+  for (std::size_t start = 0; start < d.size(); start += 256) {
+    std::vector<std::size_t> rows;
+    for (std::size_t i = start; i < std::min(d.size(), start + 256); ++i) rows.push_back(i);
+    const Eigen::MatrixXf pred = model.forward(d.gather_inputs(rows), false);
+    const Eigen::MatrixXf tgt = d.gather_targets(rows);
+    for (Eigen::Index r = 0; r < pred.rows(); ++r)
+      for (int w = 0; w < spec::kWaypointCount; ++w)
+        sum[static_cast<std::size_t>(w)] += (pred.row(r).segment(3 * w, 3) - tgt.row(r).segment(3 * w, 3)).norm();
+  }
+  for (double& v : sum) v /= static_cast<double>(std::max<std::size_t>(1, d.size()));
+  return sum;
+}
 
 // Splits a dataset by a seeded shuffle: the first (1 - fraction) go to training.
 void split(const learn::Dataset& all, double fraction, uint64_t seed, learn::Dataset& train, learn::Dataset& val) {
@@ -116,16 +152,14 @@ void split(const learn::Dataset& all, double fraction, uint64_t seed, learn::Dat
   const std::size_t n_val = static_cast<std::size_t>(std::floor(fraction * static_cast<double>(all.size())));
   const std::vector<std::size_t> tr(order.begin(), order.end() - static_cast<long>(n_val));
   const std::vector<std::size_t> va(order.end() - static_cast<long>(n_val), order.end());
-  train = learn::Dataset(all.input_size(), all.target_size());
-  val = learn::Dataset(all.input_size(), all.target_size());
-  if (!tr.empty()) train.append_rows(all.gather_inputs(tr), all.gather_targets(tr));
-  if (!va.empty()) val.append_rows(all.gather_inputs(va), all.gather_targets(va));
+  train = all.subset(tr);
+  val = all.subset(va);
 }
 
 void run_train(const TrainArgs& a) {
   if (a.net != "perception" && a.net != "cfn") throw std::runtime_error("--net '" + a.net + "': expected perception or cfn");
   if (!(a.val_fraction >= 0.0 && a.val_fraction < 1.0)) throw std::runtime_error("--val-fraction must be in [0, 1)");
-  const learn::Dataset all = learn::load_dataset(a.data);
+  learn::Dataset all = learn::load_dataset(a.data);
   learn::Model model = a.net == "perception" ? learn::make_model(spec::perception::kLayers, a.seed, "perception")
                                              : learn::make_model(spec::cfn_net::kLayers, a.seed, "cfn");
   if (all.input_size() != model.input_size() || all.target_size() != model.output_size()) {
@@ -134,23 +168,44 @@ void run_train(const TrainArgs& a) {
                              std::to_string(model.input_size()) + " and gives " + std::to_string(model.output_size()));
   }
   learn::Dataset train, val;
-  split(all, a.val_fraction, a.seed, train, val);
+  if (!a.val_data.empty()) {
+    // Validation on other tracks (60 Hz neighbours are near copies: a random split flatters).
+    val = learn::load_dataset(a.val_data);
+    if (val.input_size() != all.input_size() || val.target_size() != all.target_size())
+      throw std::runtime_error(a.val_data + ": samples have " + std::to_string(val.input_size()) + " inputs and " +
+                               std::to_string(val.target_size()) + " targets, " + a.data + " has " +
+                               std::to_string(all.input_size()) + " and " + std::to_string(all.target_size()));
+    train = std::move(all);
+  } else {
+    split(all, a.val_fraction, a.seed, train, val);
+    all = learn::Dataset();
+  }
   if (train.empty()) throw std::runtime_error(a.data + ": no training samples left after the validation split");
   learn::TrainOptions o;
   o.epochs = a.epochs;
   o.batch = a.batch;
-  o.lr = a.lr;
+  o.lr = a.lr > 0.0f ? a.lr : (a.net == "perception" ? kPerceptionLr : kCfnLr);
   o.seed = a.seed;
-  std::printf("%s: %zu training, %zu validation samples; %d epochs, batch %d, lr %g, seed %llu\n", a.net.c_str(),
-              train.size(), val.size(), a.epochs, a.batch, static_cast<double>(a.lr),
-              static_cast<unsigned long long>(a.seed));
+  o.keep_best_validation = !a.keep_last && !val.empty();
+  std::printf("%s: %zu training, %zu validation samples; %d epochs, batch %d, lr %g, seed %llu, keep %s\n",
+              a.net.c_str(), train.size(), val.size(), a.epochs, a.batch, static_cast<double>(o.lr),
+              static_cast<unsigned long long>(a.seed), o.keep_best_validation ? "best validation" : "last epoch");
   std::fflush(stdout);
   // One plain line per epoch (train_regression reports per epoch only), so logs stay readable.
-  learn::train_regression(model, train, val, o, [&](const learn::EpochReport& r) {
-    std::printf("epoch %3d  train loss %.6f  val loss %.6f\n", r.epoch + 1, static_cast<double>(r.train_loss),
-                static_cast<double>(r.val_loss));
+  const auto t0 = std::chrono::steady_clock::now();
+  const learn::TrainReport rep = learn::train_regression(model, train, val, o, [&](const learn::EpochReport& r) {
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("epoch %3d  train loss %.6f  val loss %.6f  (%.0f s)\n", r.epoch + 1, static_cast<double>(r.train_loss),
+                static_cast<double>(r.val_loss), s);
     std::fflush(stdout);
   });
+  if (rep.best_epoch >= 0) std::printf("kept epoch %d (lowest validation loss)\n", rep.best_epoch + 1);
+  if (a.net == "perception" && !val.empty()) {
+    const auto e = waypoint_errors(model, val);
+    std::printf("validation waypoint error (m):");
+    for (double v : e) std::printf(" %.3f", v);
+    std::printf("\n");
+  }
   if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
   learn::save_model(model, a.out);
   std::printf("wrote %s\n", a.out.c_str());
@@ -170,6 +225,12 @@ void register_train_commands(CLI::App& app) {
   ds->add_option("--time-limit", d->time_limit_s, "seconds of flight per race at most")->check(CLI::PositiveNumber);
   ds->add_option("--filter-on-track", d->filter_on_track_s, "keep only CFN stretches that stayed on track this long (s)");
   ds->add_option("--frame-stride", d->frame_stride, "keep every n-th camera frame")->check(CLI::PositiveNumber);
+  ds->add_option("--perturbed-views", d->perturbed_views,
+                 "perception: perturbed views of each kept frame (camera displaced sideways, up/down, in yaw)")
+      ->check(CLI::NonNegativeNumber);
+  ds->add_option("--view-lateral", d->view_ranges.lateral_m, "perturbed views: lateral offset range +-m");
+  ds->add_option("--view-height", d->view_ranges.height_m, "perturbed views: height offset range +-m");
+  ds->add_option("--view-yaw", d->view_ranges.yaw_deg, "perturbed views: yaw offset range +-deg");
   ds->add_option("--log-dir", d->log_dir, "flight logs of the recorded races");
   ds->add_option("--seed", d->seed, "race seed (camera noise)");
   ds->callback([d] { run_dataset(*d); });
@@ -178,10 +239,12 @@ void register_train_commands(CLI::App& app) {
   auto* tr = app.add_subcommand("train", "train the perception network or the CFN and save a model file");
   tr->add_option("--net", t->net, "perception | cfn")->required();
   tr->add_option("--data", t->data, "dataset file (cfn dataset)")->required();
+  tr->add_option("--val-data", t->val_data, "validation dataset (e.g. the test tracks); else --val-fraction of --data");
   tr->add_option("--out", t->out, "model file to write (.cfnm)")->required();
   tr->add_option("--epochs", t->epochs)->check(CLI::PositiveNumber);
   tr->add_option("--batch", t->batch)->check(CLI::PositiveNumber);
-  tr->add_option("--lr", t->lr, "Adam learning rate")->check(CLI::PositiveNumber);
+  tr->add_option("--lr", t->lr, "Adam learning rate (default: perception 5e-4, cfn 1e-3)")->check(CLI::PositiveNumber);
+  tr->add_flag("--keep-last", t->keep_last, "keep the last epoch instead of the best-validation one");
   tr->add_option("--seed", t->seed, "weight init, batch order and dropout seed");
   tr->add_option("--val-fraction", t->val_fraction, "share of samples held out for validation");
   tr->callback([t] { run_train(*t); });

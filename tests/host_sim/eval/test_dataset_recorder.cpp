@@ -35,7 +35,7 @@ CameraSample sample(uint64_t tick, bool on_track, const std::vector<uint8_t>* fr
   return s;
 }
 
-TEST(DatasetRecorder, PerceptionSampleIsPixelOver255AndTheFifteenWaypointValues) {
+TEST(DatasetRecorder, PerceptionSampleIsTheUint8FrameStandingForPixelOver255AndTheFifteenWaypointValues) {
   std::vector<uint8_t> frame(3072);
   for (std::size_t i = 0; i < frame.size(); ++i) frame[i] = static_cast<uint8_t>(i % 256);
   DatasetRecorder rec;
@@ -43,15 +43,16 @@ TEST(DatasetRecorder, PerceptionSampleIsPixelOver255AndTheFifteenWaypointValues)
   ASSERT_EQ(rec.perception().size(), 1u);
   ASSERT_EQ(rec.perception().input_size(), 3072);
   ASSERT_EQ(rec.perception().target_size(), 15);
-  EXPECT_FLOAT_EQ(rec.perception().input_row(0)[0], 0.0f);
-  EXPECT_FLOAT_EQ(rec.perception().input_row(0)[255], 1.0f);
-  EXPECT_FLOAT_EQ(rec.perception().input_row(0)[1000], static_cast<float>(1000 % 256) / 255.0f);
+  ASSERT_EQ(rec.perception().input_encoding(), cfn::learn::InputEncoding::Unit8);
+  EXPECT_EQ(std::vector<uint8_t>(rec.perception().input_bytes(0), rec.perception().input_bytes(0) + 3072), frame);
+  const Eigen::MatrixXf in = rec.perception().gather_inputs({0});
+  EXPECT_FLOAT_EQ(in(0, 0), 0.0f);
+  EXPECT_FLOAT_EQ(in(0, 255), 1.0f);
+  EXPECT_FLOAT_EQ(in(0, 1000), static_cast<float>(1000 % 256) / 255.0f);
   const float* t = rec.perception().target_row(0);
   EXPECT_FLOAT_EQ(t[0], 1.0f);   // waypoint 0 x
   EXPECT_FLOAT_EQ(t[4], -0.5f);  // waypoint 1 y
   EXPECT_FLOAT_EQ(t[14], 1.0f);  // waypoint 4 z
-  ASSERT_EQ(rec.frames().size(), 1u);
-  EXPECT_EQ(rec.frames()[0], frame);
 }
 
 TEST(DatasetRecorder, CfnSampleIsWaypointsThenRollPitchVelocityToTaer) {
@@ -130,7 +131,7 @@ TEST(DatasetRecorder, CalibrationFilesAreReadByTheExporter) {
     std::vector<uint8_t> frame(3072, static_cast<uint8_t>(10 * k));
     rec.add(sample(k, true, &frame));
   }
-  cfn::eval::write_calibration_frames(rec.frames(), 5, dir / "calib.frames");
+  cfn::eval::write_calibration_frames(rec.perception(), 5, dir / "calib.frames");
   const auto frames = cfn::exporter::load_calibration(cfn::exporter::NetId::Perception, (dir / "calib.frames").string());
   ASSERT_EQ(frames.size(), 5u);
   EXPECT_FLOAT_EQ(frames[1][0], 20.0f / 255.0f) << "evenly spread: frames 0, 2, 4, 6, 8";
@@ -139,7 +140,8 @@ TEST(DatasetRecorder, CalibrationFilesAreReadByTheExporter) {
   ASSERT_EQ(inputs.size(), 10u);
   ASSERT_EQ(inputs[0].size(), 20u);
   EXPECT_FLOAT_EQ(inputs[0][16], -0.2f);
-  EXPECT_THROW(cfn::eval::write_calibration_frames({}, 5, dir / "none.frames"), cfn::eval::RecorderError);
+  EXPECT_THROW(cfn::eval::write_calibration_frames(DatasetRecorder().perception(), 5, dir / "none.frames"),
+               cfn::eval::RecorderError);
   fs::remove_all(dir);
 }
 

@@ -189,7 +189,7 @@ TEST_F(TrainingPipeline, PerceptionTrainsSavesLoadsAndRunsBitExactOnTheRaceFrame
   const std::vector<std::size_t> rows{0, 60, 179};
   EXPECT_EQ(loaded.forward(d.gather_inputs(rows), false), model.forward(d.gather_inputs(rows), false));
 
-  cfn::eval::write_calibration_frames(recorder_->frames(), 32, *dir_ / "calib.frames");
+  cfn::eval::write_calibration_frames(recorder_->perception(), 32, *dir_ / "calib.frames");
   const auto calib = ex::load_calibration(ex::NetId::Perception, (*dir_ / "calib.frames").string());
   const ex::QuantizedNetwork q = ex::quantize_for_firmware(
       ex::NetId::Perception, ex::load_model_weights(ex::NetId::Perception, file.string()), calib);
@@ -203,14 +203,15 @@ TEST_F(TrainingPipeline, PerceptionTrainsSavesLoadsAndRunsBitExactOnTheRaceFrame
   const auto model_q = firmware_model<spec::perception::kLayers.size()>(q);
   EXPECT_EQ(nn::compute_model_hash(spec::perception::kLayers, model_q), ex::model_hash(q));
   auto perception = std::make_unique<nn::Perception>(model_q);
-  const auto& frames = recorder_->frames();
+  const learn::Dataset& frames = recorder_->perception();
   int mismatches = 0, checked = 0;
   for (std::size_t f = 0; f < frames.size(); f += 15, ++checked) {
+    const uint8_t* frame = frames.input_bytes(f);
     std::vector<int8_t> in;
-    for (uint8_t p : frames[f]) in.push_back(static_cast<int8_t>(p - 128));
+    for (int i = 0; i < 3072; ++i) in.push_back(static_cast<int8_t>(frame[i] - 128));
     const auto expected = ex::reference_network(q, in);
     int32_t waypoints[spec::kWaypointValues];
-    ASSERT_EQ(static_cast<int>(perception->infer(frames[f].data(), waypoints)), static_cast<int>(nn::Status::Ok));
+    ASSERT_EQ(static_cast<int>(perception->infer(frame, waypoints)), static_cast<int>(nn::Status::Ok));
     for (int j = 0; j < spec::kWaypointValues; ++j) {
       mismatches += perception->raw_output()[static_cast<std::size_t>(j)] != expected[static_cast<std::size_t>(j)];
       mismatches += waypoints[j] != ex::reference_dequantize_q16(q, expected[static_cast<std::size_t>(j)]);

@@ -208,6 +208,40 @@ TEST_F(LearnFiles, DatasetRoundTripIsExact) {
   EXPECT_EQ(back.targets(), d.targets());
 }
 
+TEST_F(LearnFiles, Uint8DatasetRoundTripKeepsTheBytesAndReadsAsByteOver255) {
+  Dataset d(6, 2, InputEncoding::Unit8);
+  for (int s = 0; s < 9; ++s) {
+    const uint8_t in[6] = {0, 255, static_cast<uint8_t>(s), static_cast<uint8_t>(28 * s), 128, 7};
+    const float t[2] = {static_cast<float>(s) * 0.5f, -1.25f};
+    d.append_bytes(in, t);
+  }
+  const fs::path p = dir_ / "u8.cfndata";
+  save_dataset(d, p);
+  EXPECT_EQ(fs::file_size(p), 32u + 9u * (6u + 2u * 4u) + 8u) << "one byte per input value";
+  const Dataset back = load_dataset(p);
+  ASSERT_EQ(back.input_encoding(), InputEncoding::Unit8);
+  ASSERT_EQ(back.size(), 9u);
+  for (std::size_t i = 0; i < 9; ++i)
+    EXPECT_EQ(std::vector<uint8_t>(back.input_bytes(i), back.input_bytes(i) + 6),
+              std::vector<uint8_t>(d.input_bytes(i), d.input_bytes(i) + 6));
+  EXPECT_EQ(back.targets(), d.targets());
+  const Eigen::MatrixXf in = back.inputs();
+  EXPECT_FLOAT_EQ(in(3, 1), 1.0f);
+  EXPECT_FLOAT_EQ(in(3, 3), 84.0f / 255.0f);
+  EXPECT_EQ(back.subset({4, 1}).gather_inputs({0}), back.gather_inputs({4}));
+  EXPECT_THROW(d.append(std::vector<float>(6, 0.0f), std::vector<float>(2, 0.0f)), std::invalid_argument);
+  // A flipped byte inside the frames is caught by the checksum of the streamed read.
+  std::vector<char> b = read(p);
+  b[40] = static_cast<char>(b[40] ^ 0x01);
+  write(p, b);
+  try {
+    load_dataset(p);
+    ADD_FAILURE() << "no error";
+  } catch (const DatasetFileError& e) {
+    EXPECT_EQ(e.problem(), DatasetFileProblem::ChecksumMismatch);
+  }
+}
+
 TEST_F(LearnFiles, BadDatasetFilesGiveTheirNamedErrors) {
   Dataset d(3, 1);
   d.append(std::vector<float>{1, 2, 3}, std::vector<float>{4});
@@ -233,7 +267,10 @@ TEST_F(LearnFiles, BadDatasetFilesGiveTheirNamedErrors) {
   EXPECT_EQ(problem(b), DatasetFileProblem::WrongVersion);
   EXPECT_EQ(problem(std::vector<char>(whole.begin(), whole.end() - 3)), DatasetFileProblem::Truncated);
   b = whole;
-  b[30] = static_cast<char>(b[30] ^ 0x40);
+  b[30] = static_cast<char>(b[30] ^ 0x40);  // the input encoding field
+  EXPECT_EQ(problem(b), DatasetFileProblem::BadHeader);
+  b = whole;
+  b[34] = static_cast<char>(b[34] ^ 0x40);  // inside the first sample
   EXPECT_EQ(problem(b), DatasetFileProblem::ChecksumMismatch);
 }
 

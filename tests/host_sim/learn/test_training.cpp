@@ -137,6 +137,31 @@ TEST(LearnTraining, TrainerReportsEveryEpochAndWeightedL1Falls) {
   EXPECT_NEAR(r.epochs.back().val_loss, evaluate(m, val, o), 1e-6f);
 }
 
+TEST(LearnTraining, KeepBestValidationEndsWithTheLowestValidationEpochNotTheLast) {
+  // Validation targets are the negated training targets: the better the fit, the worse the
+  // validation, so the best epoch is an early one.
+  const Dataset train = linear_problem(64, 21);
+  Dataset val(8, 3);
+  val.append_rows(train.inputs(), -train.targets());
+  Model m = make_model(std::array<spec::Layer, 2>{spec::dense(8, 16, true), spec::dense(16, 3, false)}, 22);
+  TrainOptions o;
+  o.epochs = 12;
+  o.batch = 16;
+  o.lr = 1e-2f;
+  o.keep_best_validation = true;
+  const TrainReport r = train_regression(m, train, val, o);
+  float best = r.epochs.front().val_loss;
+  int arg = 0;
+  for (const EpochReport& e : r.epochs)
+    if (e.val_loss < best) best = e.val_loss, arg = e.epoch;
+  ASSERT_LT(arg, o.epochs - 1) << "the construction must make an earlier epoch the best";
+  EXPECT_EQ(r.best_epoch, arg);
+  EXPECT_NEAR(evaluate(m, val, o), best, 1e-6f);
+  EXPECT_GT(r.epochs.back().val_loss, best * 1.05f);
+  o.keep_best_validation = true;
+  EXPECT_THROW(train_regression(m, train, Dataset(8, 3), o), std::invalid_argument) << "no validation set";
+}
+
 TEST(LearnTraining, TrainerRejectsDatasetsThatDoNotFitTheModel) {
   Model m = make_model(spec::cfn_net::kLayers, 1, "cfn");
   TrainOptions o;

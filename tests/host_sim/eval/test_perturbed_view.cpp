@@ -1,0 +1,113 @@
+// Perturbed camera views: the displaced pose, the waypoints recomputed for it (a view displaced
+// left sees the track to its right by the same amount), the rendered frame, the seeded offsets,
+// and the recorder adding the views beside each kept frame.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "host_sim/eval/dataset_recorder.hpp"
+#include "host_sim/eval/perturbed_view.hpp"
+#include "host_sim/world/gate.hpp"
+
+namespace {
+
+using namespace cfn;
+
+const char* kTrack = CFN_SOURCE_DIR "/host_sim/tracks/test/test-01-oval.json";
+
+struct Fixture {
+  eval::TrackViews views{kTrack, "grass", 1};
+  double s = 3.0;
+  Eigen::Vector3d position;
+  Eigen::Quaterniond attitude;
+  Fixture() {
+    position = views.centerline().position(s);
+    attitude = Eigen::Quaterniond(
+        Eigen::AngleAxisd(world::heading_yaw_rad(views.centerline().tangent(s)), Eigen::Vector3d::UnitZ()));
+  }
+  eval::PerturbedView view(const eval::ViewOffset& o) const {
+    return eval::render_perturbed_view(views.camera(), views.centerline(), s, position, attitude, 0.5, o);
+  }
+};
+
+TEST(PerturbedView, ALeftDisplacedViewSeesTheWaypointsToItsRightByTheOffset) {
+  const Fixture f;
+  const eval::PerturbedView base = f.view({});
+  const eval::PerturbedView left = f.view({1.2, 0.0, 0.0});
+  for (std::size_t i = 0; i < base.waypoints_body.size(); ++i) {
+    EXPECT_NEAR(left.waypoints_body[i].y(), base.waypoints_body[i].y() - 1.2, 1e-9) << "waypoint " << i;
+    EXPECT_NEAR(left.waypoints_body[i].x(), base.waypoints_body[i].x(), 1e-9);
+    EXPECT_NEAR(left.waypoints_body[i].z(), base.waypoints_body[i].z(), 1e-9);
+  }
+  const eval::PerturbedView up = f.view({0.0, 0.5, 0.0});
+  for (std::size_t i = 0; i < base.waypoints_body.size(); ++i)
+    EXPECT_NEAR(up.waypoints_body[i].z(), base.waypoints_body[i].z() - 0.5, 1e-9) << "higher camera: track lower";
+}
+
+TEST(PerturbedView, AYawedViewSeesTheWaypointsRotatedTheOtherWay) {
+  const Fixture f;
+  const double yaw = 15.0 * M_PI / 180.0;
+  const eval::PerturbedView base = f.view({});
+  const eval::PerturbedView turned = f.view({0.0, 0.0, yaw});
+  const Eigen::Matrix3d back = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (std::size_t i = 0; i < base.waypoints_body.size(); ++i)
+    EXPECT_LT((turned.waypoints_body[i] - back * base.waypoints_body[i]).norm(), 1e-9) << "waypoint " << i;
+  EXPECT_LT(turned.waypoints_body[0].y(), base.waypoints_body[0].y()) << "nose left: the track moves right";
+}
+
+TEST(PerturbedView, TheFrameIsTheCameraAtTheDisplacedPoseAndTheZeroOffsetIsTheOriginalView) {
+  const Fixture f;
+  const cv::Mat gray = f.views.camera().render_gray(f.position, f.attitude, 0.5);
+  EXPECT_EQ(f.view({}).frame, std::vector<uint8_t>(gray.datastart, gray.dataend));
+  const eval::ViewOffset o{-0.8, 0.3, 0.1};
+  const eval::DisplacedPose p = eval::displace(f.position, f.attitude, o);
+  const cv::Mat moved = f.views.camera().render_gray(p.position_m, p.attitude, 0.5);
+  EXPECT_EQ(f.view(o).frame, std::vector<uint8_t>(moved.datastart, moved.dataend));
+  EXPECT_NE(f.view(o).frame, f.view({}).frame);
+  EXPECT_GE(eval::displace(f.position, f.attitude, {0.0, -50.0, 0.0}).position_m.z(), eval::kMinViewHeight_m);
+}
+
+TEST(PerturbedView, OffsetsAreSeededAndStayInTheirRanges) {
+  const eval::ViewRanges r{1.5, 0.75, 20.0};
+  double max_lat = 0.0;
+  for (uint64_t k = 0; k < 200; ++k) {
+    const eval::ViewOffset o = eval::draw_offset(r, 7, k);
+    EXPECT_LE(std::abs(o.lateral_m), 1.5);
+    EXPECT_LE(std::abs(o.height_m), 0.75);
+    EXPECT_LE(std::abs(o.yaw_rad), 20.0 * M_PI / 180.0 + 1e-12);
+    max_lat = std::max(max_lat, std::abs(o.lateral_m));
+    EXPECT_EQ(o.lateral_m, eval::draw_offset(r, 7, k).lateral_m);
+  }
+  EXPECT_GT(max_lat, 1.2) << "the range is used";
+  EXPECT_NE(eval::draw_offset(r, 7, 0).lateral_m, eval::draw_offset(r, 8, 0).lateral_m);
+}
+
+TEST(PerturbedView, TheRecorderAddsTheViewsBesideEachKeptFrameWithTheirOwnLabels) {
+  const Fixture f;
+  eval::RecorderOptions o;
+  o.perturbed_views = 2;
+  eval::DatasetRecorder rec(o);
+  const cv::Mat gray = f.views.camera().render_gray(f.position, f.attitude, 0.5);
+  const std::vector<uint8_t> frame(gray.datastart, gray.dataend);
+  eval::CameraSample s;
+  s.frame = &frame;
+  s.frame_time_us = 500000;
+  s.frame_position_m = f.position;
+  s.frame_attitude = f.attitude;
+  s.frame_progress_s = f.s;
+  s.waypoints_body = f.view({}).waypoints_body;
+  EXPECT_THROW(rec.add(s), eval::RecorderError) << "no track views given";
+  eval::DatasetRecorder rec2(o);
+  rec2.begin_run(&f.views);
+  rec2.add(s);
+  ASSERT_EQ(rec2.perception().size(), 3u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const eval::PerturbedView v = f.view(eval::draw_offset(o.view_ranges, o.view_seed, k));
+    EXPECT_EQ(std::vector<uint8_t>(rec2.perception().input_bytes(k + 1), rec2.perception().input_bytes(k + 1) + 3072),
+              v.frame);
+    EXPECT_FLOAT_EQ(rec2.perception().target_row(k + 1)[1], static_cast<float>(v.waypoints_body[0].y()));
+  }
+}
+
+}  // namespace
