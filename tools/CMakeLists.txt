@@ -12,7 +12,7 @@ target_include_directories(cfn PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(cfn PRIVATE CLI11::CLI11)
 target_compile_options(cfn PRIVATE ${CFN_HOST_WARNINGS})
 foreach(lib cfn_core cfn_nn cfn_protocol cfn_transport cfn_world cfn_physics cfn_render
-            cfn_learn cfn_export cfn_bridge cfn_eval cfn_sil)
+            cfn_learn cfn_export cfn_bridge cfn_eval cfn_sil cfn_weights_file)
   if(TARGET ${lib})
     target_link_libraries(cfn PRIVATE ${lib})
   endif()

@@ -34,9 +34,9 @@ fc::Config FcNode::with_networks(fc::Config config, CfnPilotState& cfn) {
   return config;
 }
 
-FcNode::FcNode(const fc::Config& config)
-    : cfn_pilot_(weights::cfn_net::kModel),
-      perception_(weights::perception::kModel),
+FcNode::FcNode(const fc::Config& config, const Networks& networks)
+    : cfn_pilot_(networks.cfn != nullptr ? *networks.cfn : weights::cfn_net::kModel),
+      perception_(networks.perception != nullptr ? *networks.perception : weights::perception::kModel),
       fc_(with_networks(config, cfn_pilot_)) {}
 
 void FcNode::on_message(const proto::Imu& msg) {

@@ -32,6 +32,14 @@ namespace cfn::node {
 inline constexpr std::uint64_t kClockLossLimitUs = 100000;  // 100 ms of simulated time
 inline constexpr std::uint32_t kTelemetryDivider = 5;       // 500 Hz steps -> 100 Hz telemetry
 
+// The int8 networks a node flies: null means the weights compiled into firmware/weights; else
+// a model the caller keeps alive for the node's lifetime (a run-time weights file,
+// firmware/core/nn/model_blob.hpp).
+struct Networks {
+  const nn::PerceptionModel* perception = nullptr;
+  const nn::CfnModel* cfn = nullptr;
+};
+
 struct Answer {
   proto::MotorCommand motors;
   bool telemetry_due = false;
@@ -41,7 +49,7 @@ struct Answer {
 
 class FcNode {
  public:
-  explicit FcNode(const fc::Config& config);
+  explicit FcNode(const fc::Config& config, const Networks& networks = {});
   FcNode(const FcNode&) = delete;             // the Cfn slot points into this node
   FcNode& operator=(const FcNode&) = delete;
 

@@ -16,8 +16,8 @@ bool decode_into(const proto::Transfer& t, Msg& msg) {
 
 }  // namespace
 
-FcNodeFrames::FcNodeFrames(const fc::Config& config, std::uint8_t node_id)
-    : node_(config), node_id_(node_id) {
+FcNodeFrames::FcNodeFrames(const fc::Config& config, std::uint8_t node_id, const Networks& networks)
+    : node_(config, networks), node_id_(node_id) {
   rx_.subscribe(subscription_of<proto::ClockTick>());
   rx_.subscribe(subscription_of<proto::Imu>());
   rx_.subscribe(subscription_of<proto::StateEstimate>());

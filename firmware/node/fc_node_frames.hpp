@@ -50,7 +50,7 @@ struct FrameCounters {
 class FcNodeFrames {
  public:
   explicit FcNodeFrames(const fc::Config& config,
-                        std::uint8_t node_id = proto::kFlightControllerNodeId);
+                        std::uint8_t node_id = proto::kFlightControllerNodeId, const Networks& networks = {});
   FcNodeFrames(const FcNodeFrames&) = delete;
   FcNodeFrames& operator=(const FcNodeFrames&) = delete;
 

@@ -185,11 +185,16 @@ FcResponse BusLink::step(const FcRequest& request) {
                   std::to_string(options_.answer_timeout.count()) + " ms");
 }
 
-FcSilProcess::FcSilProcess(const std::filesystem::path& executable, const std::string& bus_spec) {
+FcSilProcess::FcSilProcess(const std::filesystem::path& executable, const std::string& bus_spec,
+                           const std::vector<std::string>& extra_args) {
   if (!std::filesystem::exists(executable))
     throw std::runtime_error(executable.string() + ": fc_sil executable not found");
-  std::string exe = executable.string(), opt = "--can", spec = bus_spec;
-  std::array<char*, 4> argv{exe.data(), opt.data(), spec.data(), nullptr};
+  std::vector<std::string> args{executable.string(), "--can", bus_spec};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::string exe = args.front();
   pid_t pid = -1;
   const int rc = posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ);
   if (rc != 0) throw std::runtime_error(exe + ": cannot start fc_sil (error " + std::to_string(rc) + ")");

@@ -21,6 +21,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace cfn::bridge {
 
@@ -82,7 +83,9 @@ class BusLink : public FcLink {
 // (SIGTERM, then SIGKILL after 2 s) and reaped when this object goes away.
 class FcSilProcess {
  public:
-  FcSilProcess(const std::filesystem::path& executable, const std::string& bus_spec);
+  // extra_args: further fc_sil options (e.g. --perception-model FILE).
+  FcSilProcess(const std::filesystem::path& executable, const std::string& bus_spec,
+               const std::vector<std::string>& extra_args = {});
   ~FcSilProcess();
   FcSilProcess(const FcSilProcess&) = delete;
   FcSilProcess& operator=(const FcSilProcess&) = delete;

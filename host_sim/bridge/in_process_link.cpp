@@ -4,8 +4,8 @@
 
 namespace cfn::bridge {
 
-InProcessLink::InProcessLink(const fc::Config& config)
-    : node_(std::make_unique<node::FcNode>(config)) {}
+InProcessLink::InProcessLink(const fc::Config& config, const node::Networks& networks)
+    : node_(std::make_unique<node::FcNode>(config, networks)) {}
 
 FcResponse InProcessLink::step(const FcRequest& request) {
   const HostMessages m = messages_of(request, camera_frames_);

@@ -11,7 +11,7 @@ namespace cfn::bridge {
 
 class InProcessLink : public FcLink {
  public:
-  explicit InProcessLink(const fc::Config& config = fc::Config{});
+  explicit InProcessLink(const fc::Config& config = fc::Config{}, const node::Networks& networks = {});
   FcResponse step(const FcRequest& request) override;
   const node::FcNode& node() const { return *node_; }
 

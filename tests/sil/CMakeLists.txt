@@ -21,3 +21,8 @@ endif()
 if(TARGET cfn_sil)
   cfn_host_test(cfn_sil_loop_test SOURCES sil_loop_test.cpp LIBS cfn_sil)
 endif()
+
+# Run-time weights files (fc_sil / cfn race --perception-model) against the compiled-in weights.
+if(TARGET cfn_weights_file AND TARGET cfn_weights)
+  cfn_host_test(cfn_weights_file_test SOURCES weights_file_test.cpp LIBS cfn_weights_file cfn_weights cfn_nn)
+endif()

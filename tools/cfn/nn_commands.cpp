@@ -56,6 +56,8 @@ struct ExportOptions {
   std::string out = "firmware/weights";
   long long seed = -1;
   int count = exporter::kDefaultCalibrationCount;
+  std::string blob_out;  // also write the run-time weights file
+  bool blob_only = false;
 };
 
 void run_export(const ExportOptions& o) {
@@ -76,6 +78,12 @@ void run_export(const ExportOptions& o) {
     provenance = "Trained model " + o.model + ", calibrated on " + std::to_string(calib.size()) + " inputs from " + o.calib + ".";
   }
   const QuantizedNetwork q = quantize_for_firmware(id, net, calib);
+  if (!o.blob_out.empty()) {
+    write_model_blob_file(q, id, o.blob_out);
+    std::printf("wrote %s (run-time weights file, model hash 0x%016llx)\n", o.blob_out.c_str(),
+                static_cast<unsigned long long>(model_hash(q)));
+    if (o.blob_only) return;
+  }
   const GeneratedFiles files = generate_c_arrays(q, id, provenance);
   write_files(files, o.out);
   std::printf("wrote %s/%s and %s/%s (model hash 0x%016llx)\n", o.out.c_str(), files.header_name.c_str(),
@@ -146,6 +154,8 @@ void register_nn_commands(CLI::App& app) {
   ex->add_option("--out", opt->out, "output folder");
   ex->add_option("--random-seed", opt->seed, "export a randomly initialised network (calibrated on random inputs)");
   ex->add_option("--calib-count", opt->count, "random calibration inputs with --random-seed");
+  ex->add_option("--blob-out", opt->blob_out, "also write the run-time weights file (cfn race --perception-model)");
+  ex->add_flag("--blob-only", opt->blob_only, "with --blob-out: write only the run-time weights file");
   ex->callback([opt] {
     if (opt->seed < 0 && opt->model.empty()) throw exporter::ModelError("cfn export: give --model FILE or --random-seed N");
     run_export(*opt);

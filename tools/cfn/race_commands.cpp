@@ -3,6 +3,7 @@
 #include "host_sim/bridge/bus_link.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
+#include "firmware/platform/posix/weights_file.hpp"
 #include "host_sim/world/track.hpp"
 #include "tools/cfn/registry.hpp"
 
@@ -31,7 +32,29 @@ struct RaceArgs {
   std::string can = "udp://239.74.163.2:43113";
   std::string fc_sil;        // path of fc_sil (default: next to cfn)
   int answer_timeout_ms = 2000;
+  std::string perception_model;  // run-time weights files (cfn export --blob-out); "" = compiled in
+  std::string cfn_model;
 };
+
+// The run-time networks of --perception-model / --cfn-model, read once per command.
+struct RuntimeNetworks {
+  std::unique_ptr<cfn::nn::PerceptionStorage> perception;
+  std::unique_ptr<cfn::nn::CfnStorage> cfn;
+  cfn::node::Networks view;
+};
+
+RuntimeNetworks load_networks(const RaceArgs& a) {
+  RuntimeNetworks n;
+  if (!a.perception_model.empty()) {
+    n.perception = std::make_unique<cfn::nn::PerceptionStorage>();
+    n.view.perception = &cfn::sil::load_weights_file(a.perception_model, *n.perception);
+  }
+  if (!a.cfn_model.empty()) {
+    n.cfn = std::make_unique<cfn::nn::CfnStorage>();
+    n.view.cfn = &cfn::sil::load_weights_file(a.cfn_model, *n.cfn);
+  }
+  return n;
+}
 
 // The flight controller of one race: in-process, or over the bus (with its own fc_sil child).
 struct Firmware {
@@ -39,16 +62,19 @@ struct Firmware {
   std::unique_ptr<cfn::bridge::FcLink> link;
 };
 
-Firmware open_firmware(const RaceArgs& a) {
+Firmware open_firmware(const RaceArgs& a, const RuntimeNetworks& networks) {
   Firmware fw;
   if (!a.sil && !a.sil_connect) {
-    fw.link = std::make_unique<cfn::bridge::InProcessLink>();
+    fw.link = std::make_unique<cfn::bridge::InProcessLink>(cfn::fc::Config{}, networks.view);
     return fw;
   }
   auto bus = cfn::transport::open_bus(a.can);  // before the child starts: no frame is missed
   if (a.sil) {
     const fs::path exe = a.fc_sil.empty() ? cfn::bridge::find_fc_sil_next_to_self() : fs::path(a.fc_sil);
-    fw.process = std::make_unique<cfn::bridge::FcSilProcess>(exe, a.can);
+    std::vector<std::string> extra;
+    if (!a.perception_model.empty()) extra.insert(extra.end(), {"--perception-model", a.perception_model});
+    if (!a.cfn_model.empty()) extra.insert(extra.end(), {"--cfn-model", a.cfn_model});
+    fw.process = std::make_unique<cfn::bridge::FcSilProcess>(exe, a.can, extra);
   }
   cfn::bridge::BusLinkOptions o;
   o.answer_timeout = std::chrono::milliseconds(a.answer_timeout_ms);
@@ -57,6 +83,7 @@ Firmware open_firmware(const RaceArgs& a) {
 }
 
 int fly(const RaceArgs& a, bool print_outputs) {
+  const RuntimeNetworks networks = load_networks(a);
   std::printf("%s\n", cfn::eval::result_header().c_str());
   std::fflush(stdout);
   std::vector<cfn::eval::RaceResult> results;
@@ -70,7 +97,7 @@ int fly(const RaceArgs& a, bool print_outputs) {
       o.perception = a.perception;
       o.out_dir = a.out;
       o.seed = a.seed;
-      Firmware fw = open_firmware(a);
+      Firmware fw = open_firmware(a, networks);
       const auto r = cfn::eval::run_race(o, *fw.link);
       std::printf("%s\n", cfn::eval::result_row(r).c_str());
       std::fflush(stdout);
@@ -110,6 +137,9 @@ void register_race(CLI::App& app) {
   race->add_option("--fc-sil", args->fc_sil, "fc_sil executable for --sil (default: next to cfn)");
   race->add_option("--answer-timeout-ms", args->answer_timeout_ms, "wall time fc_sil has to answer a step")
       ->capture_default_str()->check(CLI::Range(1, 600000));
+  race->add_option("--perception-model", args->perception_model,
+                   "fly this run-time perception weights file (cfn export --blob-out), not the compiled-in one");
+  race->add_option("--cfn-model", args->cfn_model, "fly this run-time CFN weights file");
   race->callback([args] { fly(*args, true); });
 
   auto eargs = std::make_shared<RaceArgs>();
@@ -120,6 +150,10 @@ void register_race(CLI::App& app) {
   eval->add_option("--tracks", eargs->track, "folder of track files")->capture_default_str();
   eval->add_option("--pilot", eargs->pilots, "pilots")->delimiter(',')->capture_default_str();
   eval->add_option("--out", eargs->out, "folder for flight logs and plots")->capture_default_str();
+  eval->add_flag("--perception", eargs->perception, "fly on the perception CNN's waypoints (camera on)");
+  eval->add_option("--condition", eargs->condition, "camera condition")->capture_default_str();
+  eval->add_option("--perception-model", eargs->perception_model, "run-time perception weights file");
+  eval->add_option("--cfn-model", eargs->cfn_model, "run-time CFN weights file");
   eval->callback([eargs] { fly(*eargs, false); });
 }
 

@@ -1,5 +1,7 @@
 #include "tools/export/exporter.hpp"
 
+#include "firmware/core/nn/model_blob.hpp"
+
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
@@ -220,6 +222,53 @@ std::string random_provenance(NetId id, uint64_t seed, int count) {
          " --random-seed " + std::to_string(seed) + "`\n(He-uniform weights from seed " + std::to_string(seed) +
          ", calibrated on " + std::to_string(count) + " " +
          (id == NetId::Perception ? "synthetic frames" : "random CFN inputs") + " from the same seed).";
+}
+
+}  // namespace cfn::exporter
+
+namespace cfn::exporter {
+namespace {
+
+// A firmware view (pointers into q) of a quantized network.
+template <std::size_t N>
+nn::QuantizedModel<N> view_of(const QuantizedNetwork& q) {
+  if (q.layers.size() != N) throw ExportError("network '" + q.name + "' has " + std::to_string(q.layers.size()) +
+                                              " layers, the spec " + std::to_string(N));
+  nn::QuantizedModel<N> m{};
+  for (std::size_t i = 0; i < N; ++i) {
+    const QuantizedLayerData& d = q.layers[i];
+    m.layers[i] = nn::QuantizedLayer{d.weights.data(), d.bias.data(), d.multiplier.data(), d.shift.data(),
+                                     d.input.zero_point, d.output.zero_point};
+  }
+  m.io = {q.input.zero_point,  q.input_from_q16.multiplier,  q.input_from_q16.shift,
+          q.output.zero_point, q.output_to_q16.multiplier, q.output_to_q16.shift};
+  m.model_hash = model_hash(q);
+  m.format_version = nn::kWeightsFormatVersion;
+  return m;
+}
+
+template <std::size_t N>
+std::vector<uint8_t> blob_of(const QuantizedNetwork& q, const std::array<spec::Layer, N>& layers) {
+  std::vector<uint8_t> out(nn::blob_bytes(layers));
+  nn::BlobStatus st = nn::BlobStatus::Ok;
+  const std::size_t n = nn::write_model_blob(layers, view_of<N>(q), out.data(), out.size(), &st);
+  if (st != nn::BlobStatus::Ok || n != out.size())
+    throw ExportError("network '" + q.name + "': cannot write its weights file: " + nn::blob_status_name(st));
+  return out;
+}
+
+}  // namespace
+
+std::vector<uint8_t> model_blob(const QuantizedNetwork& q, NetId id) {
+  return id == NetId::Perception ? blob_of(q, spec::perception::kLayers) : blob_of(q, spec::cfn_net::kLayers);
+}
+
+void write_model_blob_file(const QuantizedNetwork& q, NetId id, const std::string& path) {
+  const std::vector<uint8_t> data = model_blob(q, id);
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (f == nullptr) throw ExportError(path + ": cannot open for writing");
+  const bool ok = std::fwrite(data.data(), 1, data.size(), f) == data.size();
+  if (std::fclose(f) != 0 || !ok) throw ExportError(path + ": write failed");
 }
 
 }  // namespace cfn::exporter

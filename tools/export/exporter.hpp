@@ -56,6 +56,11 @@ std::string random_provenance(NetId id, uint64_t seed, int count);
 learn::NetworkWeights load_model_weights(NetId id, const std::string& path);
 bool model_files_supported();
 
+// The run-time weights file of a quantized network (firmware/core/nn/model_blob.hpp writes
+// it), and writing it to `path` (ExportError naming the file).
+std::vector<uint8_t> model_blob(const QuantizedNetwork& q, NetId id);
+void write_model_blob_file(const QuantizedNetwork& q, NetId id, const std::string& path);
+
 constexpr int kDefaultCalibrationCount = 64;
 
 }  // namespace cfn::exporter

@@ -1,6 +1,7 @@
 // fc_sil: the flight controller firmware as its own process on a CAN bus (software in the
 // loop). It steps only on the host's ClockTick frames; see docs/sil.md.
 #include "firmware/platform/posix/sil_loop.hpp"
+#include "firmware/platform/posix/weights_file.hpp"
 #include "transport/bus.hpp"
 
 #include <CLI/CLI.hpp>
@@ -14,6 +15,10 @@ namespace {
 // Set by SIGTERM / SIGINT (`cfn race --sil` stops its child with SIGTERM): the loop ends cleanly.
 std::atomic<bool> g_stop{false};
 extern "C" void on_stop_signal(int) { g_stop = true; }
+
+// Run-time weights (--perception-model / --cfn-model), read once at start.
+cfn::nn::PerceptionStorage g_perception;
+cfn::nn::CfnStorage g_cfn;
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -30,11 +35,19 @@ int main(int argc, char** argv) {
   app.add_option("--host-timeout-ms", host_timeout_ms,
                  "after the first ClockTick, exit when none arrives for this long (0: never)")
       ->capture_default_str()->check(CLI::Range(0, 86'400'000));
+  std::string perception_model, cfn_model;
+  app.add_option("--perception-model", perception_model,
+                 "run-time perception weights file (cfn export --blob-out); default: the compiled-in weights");
+  app.add_option("--cfn-model", cfn_model, "run-time CFN weights file; default: the compiled-in weights");
   CLI11_PARSE(app, argc, argv);
   try {
+    cfn::node::Networks networks;
+    if (!perception_model.empty()) networks.perception = &cfn::sil::load_weights_file(perception_model, g_perception);
+    if (!cfn_model.empty()) networks.cfn = &cfn::sil::load_weights_file(cfn_model, g_cfn);
     auto bus = cfn::transport::open_bus(spec);
     cfn::sil::SilOptions o;
     o.node_id = static_cast<std::uint8_t>(node_id);
+    o.networks = networks;
     o.exit_after_idle = std::chrono::milliseconds(idle_ms);
     o.host_timeout = std::chrono::milliseconds(host_timeout_ms);
     std::fprintf(stderr, "fc_sil: node %d on %s\n", node_id, bus->spec().c_str());

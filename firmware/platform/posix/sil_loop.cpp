@@ -13,7 +13,7 @@ constexpr std::chrono::milliseconds kPoll{50};
 SilResult run_sil(transport::Bus& bus, const SilOptions& opt, const std::atomic<bool>* stop) {
   SilResult result;
   // The node holds the camera buffers and reassembler (~25 kB): on the heap in the host shell.
-  auto node = std::make_unique<node::FcNodeFrames>(opt.config, opt.node_id);
+  auto node = std::make_unique<node::FcNodeFrames>(opt.config, opt.node_id, opt.networks);
   bool stepped = false;            // the current node has seen a ClockTick
   bool ever_ticked = false;
   const auto start = Clock::now();
@@ -45,7 +45,7 @@ SilResult run_sil(transport::Bus& bus, const SilOptions& opt, const std::atomic<
     }
     if (now - quiet_since >= kAnnounceAfterIdle && now - last_announce >= kAnnounceAfterIdle) {
       if (stepped) {  // the host finished (or abandoned) its run: the next one starts from boot
-        node = std::make_unique<node::FcNodeFrames>(opt.config, opt.node_id);
+        node = std::make_unique<node::FcNodeFrames>(opt.config, opt.node_id, opt.networks);
         stepped = false;
         ++result.resets;
       }

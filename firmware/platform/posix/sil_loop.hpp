@@ -11,6 +11,7 @@
 #pragma once
 
 #include "firmware/core/fc/flight_controller.hpp"
+#include "firmware/node/fc_node.hpp"
 #include "transport/bus.hpp"
 
 #include <atomic>
@@ -24,6 +25,7 @@ inline constexpr std::chrono::milliseconds kAnnounceAfterIdle{500};
 
 struct SilOptions {
   std::uint8_t node_id = 10;
+  node::Networks networks{};  // run-time weights (null: the compiled-in ones)
   std::chrono::milliseconds exit_after_idle{0};      // 0: never
   std::chrono::milliseconds host_timeout{0};         // 0: never
   fc::Config config{};
