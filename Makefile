@@ -67,19 +67,26 @@ bench: build
 	@tests/transport/netns_run.sh build/host/tools/bench_sil
 
 # The training pipeline (docs/training.md): fly the training tracks with the PID pilots and the
-# camera, record datasets, train the CFN and the perception network, quantize and export them.
+# camera, record datasets (perception with perturbed views, validation on the test tracks),
+# train the perception network and ship it in firmware/weights, train and export the CFN.
 DATA ?= data
+PERCEPTION_EPOCHS ?= 12
 train: build
-	@mkdir -p $(DATA)
-	@build/host/tools/cfn dataset --tracks host_sim/tracks/train --pilot pid1,pid2 \
-	  --conditions grass,mud,snow,fog,rain,sunrise,night --frame-stride 2 --filter-on-track 1 \
-	  --out $(DATA)/perception.ds --cfn-out $(DATA)/cfn.ds \
-	  --calib-out $(DATA)/perception.frames --cfn-calib-out $(DATA)/cfn_calib.txt
+	@mkdir -p $(DATA) firmware/weights/trained
+	@build/host/tools/cfn dataset --tracks host_sim/tracks/train --pilot pid1,pid2 --conditions grass \
+	  --frame-stride 4 --perturbed-views 2 --filter-on-track 1 --out $(DATA)/grass-train.ds \
+	  --calib-out firmware/weights/trained/perception_calib.frames --cfn-out $(DATA)/cfn.ds --cfn-calib-out $(DATA)/cfn_calib.txt
+	@build/host/tools/cfn dataset --tracks host_sim/tracks/test --pilot pid1 --conditions grass --frame-stride 6 \
+	  --out $(DATA)/grass-test.ds --log-dir out/dataset-test
+	@build/host/tools/cfn train --net perception --data $(DATA)/grass-train.ds --val-data $(DATA)/grass-test.ds \
+	  --epochs $(PERCEPTION_EPOCHS) --batch 32 --out firmware/weights/trained/perception.cfnm
+	@build/host/tools/cfn export --net perception --model firmware/weights/trained/perception.cfnm \
+	  --calib firmware/weights/trained/perception_calib.frames --out firmware/weights --blob-out $(DATA)/perception.qmodel
+	@build/host/tools/cfn nn golden
 	@build/host/tools/cfn train --net cfn --data $(DATA)/cfn.ds --out $(DATA)/cfn.cfnm --epochs 100 --batch 64 --lr 2e-3
-	@build/host/tools/cfn train --net perception --data $(DATA)/perception.ds --out $(DATA)/perception.cfnm --epochs 30
-	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights
-	@build/host/tools/cfn export --net perception --model $(DATA)/perception.cfnm --calib $(DATA)/perception.frames --out $(DATA)/weights
-	@echo "trained weights exported to $(DATA)/weights (copy into firmware/weights/ and run cfn nn golden to adopt them)"
+	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights \
+	  --blob-out $(DATA)/cfn.qmodel
+	@echo "perception shipped in firmware/weights (rebuild); the CFN is in $(DATA)/weights and $(DATA)/cfn.qmodel"
 
 clean:
 	rm -rf build

@@ -6,6 +6,14 @@ target_link_libraries(cfn_learn PUBLIC Eigen3::Eigen cfn_shared)
 target_compile_options(cfn_learn PRIVATE ${CFN_HOST_WARNINGS})
 # Eigen must not spread GEMMs over threads: the summation order would vary between runs.
 target_compile_definitions(cfn_learn PUBLIC EIGEN_DONT_PARALLELIZE)
+# Opt-in: build the trainer for this machine's CPU (AVX2/AVX-512). Measured 1.9x faster per
+# training step (docs/training.md), but the float results (and so the trained weights) then
+# differ from a generic build and between CPUs; deterministic on one machine. Off by default so
+# that `make train` gives the same weights everywhere.
+option(CFN_NATIVE_LEARN "compile cfn_learn with -march=native (faster, machine-specific results)" OFF)
+if(CFN_NATIVE_LEARN)
+  target_compile_options(cfn_learn PRIVATE -march=native)
+endif()
 
 # Throughput of the perception net (not a test): samples/s for training steps and inference.
 add_executable(bench_learn bench_learn.cpp)

@@ -75,7 +75,7 @@ void run_export(const ExportOptions& o) {
     if (o.calib.empty()) throw ModelError("--model needs --calib FILE (calibration inputs of the trained network)");
     net = load_model_weights(id, o.model);
     calib = load_calibration(id, o.calib);
-    provenance = "Trained model " + o.model + ", calibrated on " + std::to_string(calib.size()) + " inputs from " + o.calib + ".";
+    provenance = trained_provenance(o.model, o.calib, calib.size());
   }
   const QuantizedNetwork q = quantize_for_firmware(id, net, calib);
   if (!o.blob_out.empty()) {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <filesystem>
 #include <memory>
 #include <sstream>
@@ -20,8 +21,13 @@
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/learn/trainer.hpp"
 #include "shared/nn/network_spec.hpp"
+#include "host_sim/eval/scene.hpp"
+#include "host_sim/render/camera.hpp"
+#include "host_sim/world/gate.hpp"
 #include "host_sim/world/track.hpp"
 #include "tools/cfn/registry.hpp"
+#include "tools/export/exporter.hpp"
+#include "tools/export/int8_reference.hpp"
 
 namespace {
 
@@ -193,10 +199,20 @@ void run_train(const TrainArgs& a) {
   std::fflush(stdout);
   // One plain line per epoch (train_regression reports per epoch only), so logs stay readable.
   const auto t0 = std::chrono::steady_clock::now();
+  if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
+  float best_val = std::numeric_limits<float>::infinity();
   const learn::TrainReport rep = learn::train_regression(model, train, val, o, [&](const learn::EpochReport& r) {
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("epoch %3d  train loss %.6f  val loss %.6f  (%.0f s)\n", r.epoch + 1, static_cast<double>(r.train_loss),
-                static_cast<double>(r.val_loss), s);
+    // With the best-validation checkpoint, the file always holds the best epoch so far (the
+    // model is at this epoch's parameters here), so a long run can be stopped and still used.
+    const bool saved = o.keep_best_validation && r.val_loss < best_val;
+    if (saved) {
+      best_val = r.val_loss;
+      learn::save_model(model, a.out);
+    }
+    std::printf("epoch %3d  train loss %.6f  val loss %.6f  (%.0f s)%s\n", r.epoch + 1,
+                static_cast<double>(r.train_loss), static_cast<double>(r.val_loss), s,
+                saved ? "  best so far, saved" : "");
     std::fflush(stdout);
   });
   if (rep.best_epoch >= 0) std::printf("kept epoch %d (lowest validation loss)\n", rep.best_epoch + 1);
@@ -211,7 +227,142 @@ void run_train(const TrainArgs& a) {
   std::printf("wrote %s\n", a.out.c_str());
 }
 
+struct ErrorArgs {
+  std::string model, calib;
+  std::vector<std::string> data;
+  int every = 1;
+};
+
+// `cfn perception-error`: mean waypoint error (m) per waypoint index of a trained perception
+// model on perception datasets, float and int8 (the exporter's quantization, run through the
+// integer reference that the firmware kernels match bit for bit).
+void run_perception_error(const ErrorArgs& a) {
+  learn::Model model = learn::load_model(a.model, spec::perception::kLayers, "perception");
+  const exporter::QuantizedNetwork q = exporter::quantize_for_firmware(
+      exporter::NetId::Perception, exporter::load_model_weights(exporter::NetId::Perception, a.model),
+      exporter::load_calibration(exporter::NetId::Perception, a.calib));
+  std::printf("| data | samples | net | wp1 | wp2 | wp3 | wp4 | wp5 | mean |\n|---|---|---|---|---|---|---|---|---|\n");
+  for (const std::string& file : a.data) {
+    const learn::Dataset all = learn::load_dataset(file);
+    if (all.input_encoding() != learn::InputEncoding::Unit8 || all.input_size() != spec::perception::kLayers.front().in_size())
+      throw std::runtime_error(file + ": not a perception dataset of uint8 64x48 frames");
+    std::vector<std::size_t> rows;
+    for (std::size_t i = 0; i < all.size(); i += static_cast<std::size_t>(a.every)) rows.push_back(i);
+    const learn::Dataset d = all.subset(rows);
+    const auto fe = waypoint_errors(model, d);
+    std::array<double, spec::kWaypointCount> ie{};
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      std::vector<int8_t> in(static_cast<std::size_t>(d.input_size()));
+      for (int j = 0; j < d.input_size(); ++j) in[static_cast<std::size_t>(j)] = static_cast<int8_t>(d.input_bytes(i)[j] - 128);
+      const std::vector<double> y = exporter::dequantize_output(q, exporter::reference_network(q, in));
+      for (int w = 0; w < spec::kWaypointCount; ++w) {
+        double s = 0;
+        for (int c = 0; c < 3; ++c) {
+          const double e = y[static_cast<std::size_t>(3 * w + c)] - d.target_row(i)[3 * w + c];
+          s += e * e;
+        }
+        ie[static_cast<std::size_t>(w)] += std::sqrt(s);
+      }
+    }
+    for (double& v : ie) v /= static_cast<double>(std::max<std::size_t>(1, d.size()));
+    auto row = [&](const char* net, const std::array<double, spec::kWaypointCount>& e) {
+      double m = 0;
+      std::printf("| %s | %zu | %s |", fs::path(file).stem().c_str(), d.size(), net);
+      for (double v : e) std::printf(" %.3f |", v), m += v;
+      std::printf(" %.3f |\n", m / spec::kWaypointCount);
+    };
+    row("float", fe);
+    row("int8", ie);
+    std::fflush(stdout);
+  }
+}
+
+// A single-channel camera input as a mix of the colour channels: clamp(r R + g G + b B + offset).
+struct ChannelMix {
+  const char* name;
+  double r, g, b, offset;
+};
+constexpr ChannelMix kMixes[] = {
+    {"luma (BT.601, today)", 0.299, 0.587, 0.114, 0.0},
+    {"red", 1.0, 0.0, 0.0, 0.0},
+    {"(R - B) / 2 + 128", 0.5, 0.0, -0.5, 127.5},
+    {"R / 2 - G / 4 - B / 4 + 128", 0.5, -0.25, -0.25, 127.5},
+    {"luma / 2 + (R - B) / 4 + 64", 0.5 * 0.299 + 0.25, 0.5 * 0.587, 0.5 * 0.114 - 0.25, 63.75},
+};
+
+// `cfn input-contrast`: how strongly each candidate input shows the gates and poles. For each
+// condition, views along the test tracks are rendered in colour with and without the gates and
+// markers; the pixels the course changes (any channel by more than 8) are the course's, and
+// the contrast of a mix is the mean |mix(with) - mix(without)| over them, in levels of 255.
+void run_input_contrast(const std::string& tracks, int views_per_track) {
+  std::printf("| condition |");
+  for (const ChannelMix& m : kMixes) std::printf(" %s |", m.name);
+  std::printf("\n|---|");
+  for (std::size_t i = 0; i < std::size(kMixes); ++i) std::printf("---|");
+  std::printf("\n");
+  std::vector<double> worst(std::size(kMixes), 1e9);
+  for (render::Condition c : render::kAllConditions) {
+    std::vector<double> sum(std::size(kMixes), 0.0);
+    std::size_t pixels = 0;
+    for (const auto& track_file : cfn::world::resolve_track_files(tracks)) {
+      const world::Track track = world::load_track(track_file);
+      const world::Centerline cl(track.points());
+      const render::Scene with = eval::scene_of(track, cl, world::make_gates(track, cl));
+      render::Scene without = with;
+      without.gates.clear();
+      without.left_markers.clear();
+      without.right_markers.clear();
+      const render::Camera a(with, render::CameraParams{}, c, 1), b(without, render::CameraParams{}, c, 1);
+      for (int k = 0; k < views_per_track; ++k) {
+        const double s = cl.length() * (k + 0.5) / views_per_track;
+        const Eigen::Vector3d p = cl.position(s);
+        const Eigen::Quaterniond q(Eigen::AngleAxisd(world::heading_yaw_rad(cl.tangent(s)), Eigen::Vector3d::UnitZ()));
+        const cv::Mat ca = a.render_color(p, q, 1.0), cb = b.render_color(p, q, 1.0);
+        for (int y = 0; y < ca.rows; ++y)
+          for (int x = 0; x < ca.cols; ++x) {
+            const cv::Vec3b u = ca.at<cv::Vec3b>(y, x), v = cb.at<cv::Vec3b>(y, x);
+            if (std::max({std::abs(u[0] - v[0]), std::abs(u[1] - v[1]), std::abs(u[2] - v[2])}) <= 8) continue;
+            ++pixels;
+            for (std::size_t m = 0; m < std::size(kMixes); ++m) {
+              auto mix = [&](const cv::Vec3b& px) {  // BGR
+                return std::clamp(kMixes[m].r * px[2] + kMixes[m].g * px[1] + kMixes[m].b * px[0] + kMixes[m].offset, 0.0, 255.0);
+              };
+              sum[m] += std::abs(mix(u) - mix(v));
+            }
+          }
+      }
+    }
+    std::printf("| %s |", std::string(render::condition_name(c)).c_str());
+    for (std::size_t m = 0; m < std::size(kMixes); ++m) {
+      const double v = pixels ? sum[m] / static_cast<double>(pixels) : 0.0;
+      worst[m] = std::min(worst[m], v);
+      std::printf(" %.1f |", v);
+    }
+    std::printf("\n");
+    std::fflush(stdout);
+  }
+  std::printf("| worst condition |");
+  for (double w : worst) std::printf(" %.1f |", w);
+  std::printf("\n");
+}
+
 void register_train_commands(CLI::App& app) {
+  auto ic_tracks = std::make_shared<std::string>("host_sim/tracks/test");
+  auto ic_views = std::make_shared<int>(6);
+  auto* ic = app.add_subcommand("input-contrast", "gate/pole contrast of candidate single-channel camera inputs");
+  ic->add_option("--tracks", *ic_tracks, "track file or folder");
+  ic->add_option("--views", *ic_views, "views per track")->check(CLI::PositiveNumber);
+  ic->callback([ic_tracks, ic_views] { run_input_contrast(*ic_tracks, *ic_views); });
+
+  auto ea = std::make_shared<ErrorArgs>();
+  auto* pe = app.add_subcommand("perception-error",
+                                "waypoint error (m) per waypoint index of a perception model, float and int8");
+  pe->add_option("--model", ea->model, "perception model file (.cfnm)")->required();
+  pe->add_option("--calib", ea->calib, "calibration frames for the int8 quantization")->required();
+  pe->add_option("--data", ea->data, "perception datasets (comma-separated)")->delimiter(',')->required();
+  pe->add_option("--every", ea->every, "use every n-th sample")->check(CLI::PositiveNumber);
+  pe->callback([ea] { run_perception_error(*ea); });
+
   auto d = std::make_shared<DatasetArgs>();
   auto* ds = app.add_subcommand("dataset", "fly races with the camera on and record training sets");
   ds->add_option("--tracks", d->tracks, "track file or folder of .json tracks");

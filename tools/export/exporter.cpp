@@ -272,3 +272,24 @@ void write_model_blob_file(const QuantizedNetwork& q, NetId id, const std::strin
 }
 
 }  // namespace cfn::exporter
+
+namespace cfn::exporter {
+
+std::string trained_provenance(const std::string& model, const std::string& calib, std::size_t count) {
+  return "Trained model " + model + ", calibrated on " + std::to_string(count) + " inputs from " + calib + ".";
+}
+
+QuantizedNetwork shipped_perception_network(const std::string& source_dir) {
+  const std::string root = source_dir.empty() ? std::string() : source_dir + "/";
+  return quantize_for_firmware(NetId::Perception,
+                               load_model_weights(NetId::Perception, root + kShippedPerceptionModel),
+                               load_calibration(NetId::Perception, root + kShippedPerceptionCalib));
+}
+
+std::string shipped_perception_provenance(const std::string& source_dir) {
+  const std::string root = source_dir.empty() ? std::string() : source_dir + "/";
+  return trained_provenance(kShippedPerceptionModel, kShippedPerceptionCalib,
+                            load_calibration(NetId::Perception, root + kShippedPerceptionCalib).size());
+}
+
+}  // namespace cfn::exporter

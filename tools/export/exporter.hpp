@@ -63,4 +63,15 @@ void write_model_blob_file(const QuantizedNetwork& q, NetId id, const std::strin
 
 constexpr int kDefaultCalibrationCount = 64;
 
+// The trained perception network the firmware ships: firmware/weights/perception_weights.* are
+// `cfn export --net perception --model kShippedPerceptionModel --calib kShippedPerceptionCalib`
+// (paths relative to the source tree; `make train` writes them). Re-derived from those files
+// by the exporter alone, so the pinned tests stay independent of the firmware kernels.
+constexpr const char* kShippedPerceptionModel = "firmware/weights/trained/perception.cfnm";
+constexpr const char* kShippedPerceptionCalib = "firmware/weights/trained/perception_calib.frames";
+QuantizedNetwork shipped_perception_network(const std::string& source_dir);
+std::string shipped_perception_provenance(const std::string& source_dir);
+// The header comment of an export from a trained model file.
+std::string trained_provenance(const std::string& model, const std::string& calib, std::size_t count);
+
 }  // namespace cfn::exporter
