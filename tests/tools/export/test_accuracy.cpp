@@ -1,6 +1,9 @@
-// int8 against float: the firmware networks (committed random-init weights, seed 1, through
-// Perception::infer / CfnNet::infer and their Q16.16 outputs) agree with the plain float
-// forward of the same float model on a validation set drawn apart from the calibration set.
+// int8 against float: the firmware networks (through Perception::infer / CfnNet::infer and
+// their Q16.16 outputs) agree with the plain float forward of the same float model. The CFN is
+// the committed random-init seed-1 export, on a validation set drawn apart from its calibration
+// set; the perception network is the shipped trained model (firmware/weights/trained), on its
+// recorded camera frames (the calibration file: real frames, in-sample for the activation
+// ranges only).
 // Bounds, relative to the float output range of the validation set (docs/nn-int8.md):
 // RMS error <= 1 %, largest error <= 5 %. Measured with seed 1: perception 0.47 % / 2.1 %,
 // CFN 0.33 % / 1.4 % (`cfn nn compare`).
@@ -49,10 +52,15 @@ Agreement compare(const cfn::learn::NetworkWeights& net, const std::vector<std::
 }
 
 TEST(Int8VsFloat, PerceptionWaypointsAgreeWithinOnePercentRmsOfRange) {
-  const auto net = random_model(NetId::Perception, 1);
-  const auto frames = synthetic_frames(kValidationSeed, 100);
-  std::vector<std::vector<float>> inputs;
-  for (const auto& f : frames) inputs.push_back(frame_to_float(f));
+  const std::string root = CFN_SOURCE_DIR "/";
+  const auto net = load_model_weights(NetId::Perception, root + kShippedPerceptionModel);
+  const std::vector<std::vector<float>> inputs = load_calibration(NetId::Perception, root + kShippedPerceptionCalib);
+  std::vector<std::vector<uint8_t>> frames;
+  for (const auto& x : inputs) {
+    std::vector<uint8_t> f;
+    for (float v : x) f.push_back(static_cast<uint8_t>(std::lround(v * 255.0f)));
+    frames.push_back(f);
+  }
   auto perception = std::make_unique<cfn::nn::Perception>(cfn::weights::perception::kModel);
   const Agreement a = compare(net, inputs, [&](std::size_t k) {
     int32_t wp[cfn::spec::kWaypointValues];

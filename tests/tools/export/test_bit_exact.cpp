@@ -1,6 +1,8 @@
 // The firmware int8 kernels (firmware/core/nn) against the host integer reference, bit for
 // bit: random layers of odd shapes and saturating values, the requantization on random
-// operands, and the committed perception / CFN weights on synthetic and noise frames.
+// operands, and the committed perception / CFN weights on synthetic and noise frames. The
+// committed CFN is the seed-1 random export; the committed perception network is the export of
+// the shipped trained model (firmware/weights/trained), re-derived here by the exporter alone.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -117,11 +119,12 @@ TEST(BitExactDense, RandomSizesAndSaturatingValuesMatchReference) {
 }
 
 QuantizedNetwork committed_seed_network(NetId id) {
+  if (id == NetId::Perception) return shipped_perception_network(CFN_SOURCE_DIR);
   return quantize_for_firmware(id, random_model(id, kCommittedSeed),
                                random_calibration(id, kCommittedSeed, kDefaultCalibrationCount));
 }
 
-TEST(CommittedWeights, AreTheSeedOneExportAndHashTheirArrays) {
+TEST(CommittedWeights, AreTheShippedPerceptionAndSeedOneCfnExportsAndHashTheirArrays) {
   EXPECT_EQ(model_hash(committed_seed_network(NetId::Perception)), cfn::weights::perception::kModelHash);
   EXPECT_EQ(model_hash(committed_seed_network(NetId::Cfn)), cfn::weights::cfn_net::kModelHash);
   // The firmware recomputes the same hash from the linked arrays (a hand edit would show).

@@ -29,6 +29,9 @@ std::string read(const fs::path& p) {
 }
 
 GeneratedFiles seed_one(NetId id) {
+  if (id == NetId::Perception) {
+    return generate_c_arrays(shipped_perception_network(CFN_SOURCE_DIR), id, shipped_perception_provenance(CFN_SOURCE_DIR));
+  }
   const auto calib = random_calibration(id, 1, kDefaultCalibrationCount);
   return generate_c_arrays(quantize_for_firmware(id, random_model(id, 1), calib), id,
                            random_provenance(id, 1, static_cast<int>(calib.size())));
@@ -47,7 +50,7 @@ class ScratchDir : public ::testing::Test {
   fs::path dir_;
 };
 
-TEST(ExportedFiles, CommittedWeightsAreExactlyTheSeedOneExport) {
+TEST(ExportedFiles, CommittedWeightsAreExactlyTheShippedPerceptionAndSeedOneCfnExports) {
   for (NetId id : {NetId::Perception, NetId::Cfn}) {
     const GeneratedFiles f = seed_one(id);
     const fs::path dir = fs::path(CFN_SOURCE_DIR) / "firmware" / "weights";
