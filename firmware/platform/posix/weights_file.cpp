@@ -15,8 +15,9 @@ std::vector<uint8_t> read_bytes(const std::string& file, std::size_t expected, c
   std::fclose(f);
   if (err) throw WeightsFileError(file + ": read error");
   if (n != expected)
-    throw WeightsFileError(file + ": " + std::to_string(n) + (n > expected ? "+" : "") + " bytes, a " + net +
-                           " weights file has " + std::to_string(expected) + " (wrong network or not a weights file)");
+    throw WeightsFileError(file + ": " + (n > expected ? "more than " + std::to_string(expected) : std::to_string(n)) +
+                           " bytes, a " + net + " weights file has " + std::to_string(expected) +
+                           " (wrong network or not a weights file)");
   data.resize(n);
   return data;
 }
