@@ -69,24 +69,32 @@ bench: build
 	@tests/transport/netns_run.sh build/host/tools/bench_sil
 
 # The training pipeline (docs/training.md): fly the training tracks with the PID pilots and the
-# camera, record datasets, train the perception network, learn the CFN online (Algorithm 1),
-# quantize and export them.
+# camera, record datasets (perception with perturbed views, validation on the test tracks),
+# train the perception network and ship it in firmware/weights, learn the CFN online
+# (Algorithm 1, cfn learn) and export it.
 DATA ?= data
+PERCEPTION_EPOCHS ?= 12
 # The CFN is learned online (cfn learn, docs/training.md "Online learning"); its calibration
-# inputs come from its database D and replace those of the recorded dataset.
+# inputs come from its database D.
 LEARN_DROPOUT ?= 0.1
 train: build
-	@mkdir -p $(DATA)
-	@build/host/tools/cfn dataset --tracks host_sim/tracks/train --pilot pid1,pid2 \
-	  --conditions grass,mud,snow,fog,rain,sunrise,night --frame-stride 2 --filter-on-track 1 \
-	  --out $(DATA)/perception.ds --cfn-out $(DATA)/cfn.ds \
-	  --calib-out $(DATA)/perception.frames --cfn-calib-out $(DATA)/cfn_calib.txt
+	@mkdir -p $(DATA) firmware/weights/trained
+	@build/host/tools/cfn dataset --tracks host_sim/tracks/train --pilot pid1,pid2 --conditions grass \
+	  --frame-stride 4 --perturbed-views 2 --filter-on-track 1 --out $(DATA)/grass-train.ds \
+	  --calib-out firmware/weights/trained/perception_calib.frames
+	@build/host/tools/cfn dataset --tracks host_sim/tracks/test --pilot pid1 --conditions grass --frame-stride 6 \
+	  --out $(DATA)/grass-test.ds --log-dir out/dataset-test
+	@build/host/tools/cfn train --net perception --data $(DATA)/grass-train.ds --val-data $(DATA)/grass-test.ds \
+	  --epochs $(PERCEPTION_EPOCHS) --batch 32 --out firmware/weights/trained/perception.cfnm
+	@build/host/tools/cfn export --net perception --model firmware/weights/trained/perception.cfnm \
+	  --calib firmware/weights/trained/perception_calib.frames --out firmware/weights --blob-out $(DATA)/perception.qmodel
 	@build/host/tools/cfn learn --tracks host_sim/tracks/train --dropout $(LEARN_DROPOUT) \
 	  --out $(DATA)/cfn.cfnm --calib-out $(DATA)/cfn_calib.txt --checkpoint-dir $(DATA)/cfn-checkpoints --checkpoint-every 7
-	@build/host/tools/cfn train --net perception --data $(DATA)/perception.ds --out $(DATA)/perception.cfnm --epochs 30
-	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights
-	@build/host/tools/cfn export --net perception --model $(DATA)/perception.cfnm --calib $(DATA)/perception.frames --out $(DATA)/weights
-	@echo "trained weights exported to $(DATA)/weights (copy into firmware/weights/ and run cfn nn golden to adopt them)"
+	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights \
+	  --blob-out $(DATA)/cfn.qmodel
+	@build/host/tools/cfn nn golden
+	@echo "perception shipped in firmware/weights (rebuild); the learned CFN is in $(DATA)/weights and $(DATA)/cfn.qmodel"
+	@echo "(to ship the CFN: copy $(DATA)/cfn.cfnm and cfn_calib.txt to firmware/weights/models/ and re-export, docs/training.md)"
 
 # The End2End baseline (docs/training.md): PID races with perturbed views, imitation training.
 train-end2end: build

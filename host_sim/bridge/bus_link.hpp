@@ -129,6 +129,7 @@ class BusLink : public FcLink {
 // (SIGTERM, then SIGKILL after 2 s) and reaped when this object goes away.
 class FcSilProcess {
  public:
+  // extra_args: further fc_sil options (e.g. --perception-model FILE).
   FcSilProcess(const std::filesystem::path& executable, const std::string& bus_spec,
                const std::vector<std::string>& extra_args = {});
   ~FcSilProcess();

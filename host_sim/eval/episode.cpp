@@ -131,6 +131,7 @@ const StepEvents& Episode::step() {
     ++next_camera_k_;
     pending_waypoints_ =
         world::ground_truth_waypoints(*centerline_, referee_->progress_s(), s.position_m, s.attitude);
+    camera_tick_ = CameraTick{t_us_, s.position_m, s.attitude, s.velocity_world_m_s, referee_->progress_s()};
     if (camera_) {
       const cv::Mat gray = camera_->render_gray(s.position_m, s.attitude, t_us_ * 1e-6);
       frame_.assign(gray.datastart, gray.dataend);

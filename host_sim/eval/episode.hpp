@@ -117,6 +117,15 @@ class Episode {
   const physics::Quadrotor& quad() const { return *quad_; }
   const bridge::FcResponse& answer() const { return answer_; }
   bool on_track() const;
+  // The latest camera tick: when and from where the pending waypoints (and frame) were taken.
+  struct CameraTick {
+    uint64_t time_us = 0;
+    Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+    Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  // body -> world
+    Eigen::Vector3d velocity_world_m_s = Eigen::Vector3d::Zero();
+    double progress_s = 0.0;  // the referee's progress along the centerline, m
+  };
+  const CameraTick& camera_tick() const { return camera_tick_; }
 
   // Accumulated over the episode (for RaceResult).
   int crashes() const { return crashes_; }
@@ -142,6 +151,7 @@ class Episode {
   std::optional<std::array<Eigen::Vector3d, 5>> pending_waypoints_;
   std::vector<uint8_t> frame_;
   bool pending_frame_ = false;
+  CameraTick camera_tick_{};
   StepEvents last_;
 
   int crashes_ = 0;

@@ -106,11 +106,12 @@ class CameraSampleObserver : public EpisodeObserver {
     cs.velocity_body_m_s = req.velocity_body_m_s;
     cs.sticks = answer.sticks;
     cs.on_track = ep.on_track();
-    const physics::RigidState& st = ep.quad().state();  // the exchange comes before the physics step
-    cs.position_m = st.position_m;
-    cs.attitude = st.attitude;
-    cs.velocity_world_m_s = st.velocity_world_m_s;
-    cs.progress_s = ep.referee().progress_s();
+    const Episode::CameraTick& tick = ep.camera_tick();  // where the frame was taken
+    cs.frame_time_us = tick.time_us;
+    cs.position_m = tick.position_m;
+    cs.attitude = tick.attitude;
+    cs.velocity_world_m_s = tick.velocity_world_m_s;
+    cs.progress_s = tick.progress_s;
     fn_(cs);
   }
 

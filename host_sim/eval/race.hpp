@@ -30,7 +30,10 @@ struct CameraSample {
   Eigen::Vector3d velocity_body_m_s = Eigen::Vector3d::Zero();
   std::array<double, 4> sticks{};                    // TAER the pilot answered with
   bool on_track = false;                             // the referee's flag at that moment
-  // The pose and the referee's progress at that tick (for recorders that render other views).
+  // The camera tick at which the frame and the waypoints were taken: its time, the vehicle's
+  // pose and velocity and the referee's progress, so that a recorder can render other views of
+  // that moment (perturbed views, End2End's corrective labels).
+  uint64_t frame_time_us = 0;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
   Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  // body -> world
   Eigen::Vector3d velocity_world_m_s = Eigen::Vector3d::Zero();

@@ -62,3 +62,7 @@ if(NOT CFN_TARGET STREQUAL "cortex-m7")
     set_tests_properties(node_fuzz_frames PROPERTIES LABELS "host;fuzz" TIMEOUT 300)
   endif()
 endif()
+# Run-time weights files (fc_sil / cfn race --perception-model) against the compiled-in weights.
+if(TARGET cfn_weights_file AND TARGET cfn_weights)
+  cfn_host_test(cfn_weights_file_test SOURCES weights_file_test.cpp LIBS cfn_weights_file cfn_weights cfn_nn)
+endif()

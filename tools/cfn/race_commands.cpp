@@ -4,6 +4,7 @@
 #include "host_sim/bridge/fault_injection.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
+#include "firmware/platform/posix/weights_file.hpp"
 #include "host_sim/world/track.hpp"
 #include "tools/cfn/registry.hpp"
 
@@ -35,7 +36,29 @@ struct RaceArgs {
   int answer_timeout_ms = 60000;
   std::string inject;        // faults, e.g. "imu-loss@3,camera-loss@5" (bridge::parse_faults)
   double time_limit_s = 600.0;
+  std::string perception_model;  // run-time weights files (cfn export --blob-out); "" = compiled in
+  std::string cfn_model;
 };
+
+// The run-time networks of --perception-model / --cfn-model, read once per command.
+struct RuntimeNetworks {
+  std::unique_ptr<cfn::nn::PerceptionStorage> perception;
+  std::unique_ptr<cfn::nn::CfnStorage> cfn;
+  cfn::node::Networks view;
+};
+
+RuntimeNetworks load_networks(const RaceArgs& a) {
+  RuntimeNetworks n;
+  if (!a.perception_model.empty()) {
+    n.perception = std::make_unique<cfn::nn::PerceptionStorage>();
+    n.view.perception = &cfn::sil::load_weights_file(a.perception_model, *n.perception);
+  }
+  if (!a.cfn_model.empty()) {
+    n.cfn = std::make_unique<cfn::nn::CfnStorage>();
+    n.view.cfn = &cfn::sil::load_weights_file(a.cfn_model, *n.cfn);
+  }
+  return n;
+}
 
 // The flight controller of one race: in-process, or over the bus (with its own fc_sil child).
 struct Firmware {
@@ -44,18 +67,20 @@ struct Firmware {
 };
 
 // `recording`: where fc_sil (--sil) writes the firmware end's candump recording.
-Firmware open_firmware(const RaceArgs& a, const fs::path& recording) {
+Firmware open_firmware(const RaceArgs& a, const fs::path& recording, const RuntimeNetworks& networks) {
   Firmware fw;
   if (!a.sil && !a.sil_connect) {
-    fw.link = std::make_unique<cfn::bridge::InProcessLink>();
+    fw.link = std::make_unique<cfn::bridge::InProcessLink>(cfn::fc::Config{}, networks.view);
     return fw;
   }
   auto bus = cfn::transport::open_bus(a.can);  // before the child starts: no frame is missed
   if (a.sil) {
     const fs::path exe = a.fc_sil.empty() ? cfn::bridge::find_fc_sil_next_to_self() : fs::path(a.fc_sil);
     fs::create_directories(recording.parent_path());
-    fw.process = std::make_unique<cfn::bridge::FcSilProcess>(
-        exe, a.can, std::vector<std::string>{"--record", recording.string()});
+    std::vector<std::string> extra{"--record", recording.string()};
+    if (!a.perception_model.empty()) extra.insert(extra.end(), {"--perception-model", a.perception_model});
+    if (!a.cfn_model.empty()) extra.insert(extra.end(), {"--cfn-model", a.cfn_model});
+    fw.process = std::make_unique<cfn::bridge::FcSilProcess>(exe, a.can, extra);
   }
   cfn::bridge::BusLinkOptions o;
   o.record_host_end = !a.sil;  // fc_sil records its own end, the one that replays exactly
@@ -94,6 +119,7 @@ void print_bus_counters(cfn::bridge::FcLink& link) {
 }
 
 int fly(const RaceArgs& a, bool print_outputs) {
+  const RuntimeNetworks networks = load_networks(a);
   std::printf("%s\n", cfn::eval::result_header().c_str());
   std::fflush(stdout);
   std::vector<cfn::eval::RaceResult> results;
@@ -114,7 +140,7 @@ int fly(const RaceArgs& a, bool print_outputs) {
       }
       const fs::path recording =
           fs::path(a.out) / (cfn::world::load_track(file).name + "-" + pilot + ".candump.log");
-      Firmware fw = open_firmware(a, recording);
+      Firmware fw = open_firmware(a, recording, networks);
       const auto r = cfn::eval::run_race(o, *fw.link);
       std::printf("%s\n", cfn::eval::result_row(r).c_str());
       print_bus_counters(*fw.link);
@@ -171,6 +197,9 @@ void register_race(CLI::App& app) {
   race->add_option("--answer-timeout-ms", args->answer_timeout_ms,
                    "give up when fc_sil stays silent this long (wall time; lost frames are re-sent long before)")
       ->capture_default_str()->check(CLI::Range(1, 600000));
+  race->add_option("--perception-model", args->perception_model,
+                   "fly this run-time perception weights file (cfn export --blob-out), not the compiled-in one");
+  race->add_option("--cfn-model", args->cfn_model, "fly this run-time CFN weights file");
   race->callback([args] { fly(*args, true); });
 
 }

@@ -56,6 +56,22 @@ std::string random_provenance(NetId id, uint64_t seed, int count);
 learn::NetworkWeights load_model_weights(NetId id, const std::string& path);
 bool model_files_supported();
 
+// The run-time weights file of a quantized network (firmware/core/nn/model_blob.hpp writes
+// it), and writing it to `path` (ExportError naming the file).
+std::vector<uint8_t> model_blob(const QuantizedNetwork& q, NetId id);
+void write_model_blob_file(const QuantizedNetwork& q, NetId id, const std::string& path);
+
 constexpr int kDefaultCalibrationCount = 64;
+
+// The trained perception network the firmware ships: firmware/weights/perception_weights.* are
+// `cfn export --net perception --model kShippedPerceptionModel --calib kShippedPerceptionCalib`
+// (paths relative to the source tree; `make train` writes them). Re-derived from those files
+// by the exporter alone, so the pinned tests stay independent of the firmware kernels.
+constexpr const char* kShippedPerceptionModel = "firmware/weights/trained/perception.cfnm";
+constexpr const char* kShippedPerceptionCalib = "firmware/weights/trained/perception_calib.frames";
+QuantizedNetwork shipped_perception_network(const std::string& source_dir);
+std::string shipped_perception_provenance(const std::string& source_dir);
+// The header comment of an export from a trained model file.
+std::string trained_provenance(const std::string& model, const std::string& calib, std::size_t count);
 
 }  // namespace cfn::exporter

@@ -16,7 +16,7 @@ SilResult run_sil(transport::Bus& bus, const SilOptions& opt, const std::atomic<
   // The node holds the camera buffers and reassembler (~25 kB): on the heap in the host shell.
   // One node for the whole life of the process: a pause of the host (however long) must not
   // reboot the firmware under a race that is still going (the lockstep simply waits).
-  auto node = std::make_unique<node::FcNodeFrames>(opt.config, opt.node_id);
+  auto node = std::make_unique<node::FcNodeFrames>(opt.config, opt.node_id, opt.networks);
   bool ever_ticked = false;
   bool in_run = false;  // a frame arrived: from here on, what is sent is part of the recording
   const auto start = Clock::now();

@@ -14,6 +14,7 @@
 #pragma once
 
 #include "firmware/core/fc/flight_controller.hpp"
+#include "firmware/node/fc_node.hpp"
 #include "transport/bus.hpp"
 
 #include <atomic>
@@ -33,6 +34,7 @@ struct SilOptions {
   // This is what crossed the bus at this end, so `cfn can replay` reproduces the run exactly,
   // faults included. Null: no recording.
   std::ostream* record = nullptr;
+  node::Networks networks{};  // run-time weights (null: the compiled-in ones)
   std::chrono::milliseconds exit_after_idle{0};      // 0: never
   std::chrono::milliseconds host_timeout{0};         // 0: never
   fc::Config config{};

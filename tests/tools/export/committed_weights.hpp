@@ -1,5 +1,6 @@
 // Where the committed firmware/weights come from, for the tests that pin them: perception is
-// the seed-1 random export; the CFN is the export of the model `cfn learn` learned
+// the export of the trained model shipped in firmware/weights/trained/ (exporter.hpp,
+// shipped_perception_network); the CFN is the export of the model `cfn learn` learned
 // (firmware/weights/models/, docs/training.md), calibrated on the inputs it wrote from its
 // database D, exported from the repository root:
 //   cfn export --net cfn --model firmware/weights/models/cfn.cfnm
@@ -14,7 +15,6 @@
 
 namespace cfn::exporter::committed {
 
-inline constexpr uint64_t kPerceptionSeed = 1;  // firmware/weights/perception_weights.h says so
 inline const std::string kCfnModel = "firmware/weights/models/cfn.cfnm";
 inline const std::string kCfnCalibration = "firmware/weights/models/cfn_calib.txt";
 
@@ -28,8 +28,7 @@ inline std::vector<std::vector<float>> cfn_calibration() {
 // The quantized network the committed arrays of `id` were generated from.
 inline QuantizedNetwork network(NetId id) {
   if (id == NetId::Cfn) return quantize_for_firmware(NetId::Cfn, cfn_model(), cfn_calibration());
-  return quantize_for_firmware(id, random_model(id, kPerceptionSeed),
-                               random_calibration(id, kPerceptionSeed, kDefaultCalibrationCount));
+  return shipped_perception_network(CFN_SOURCE_DIR);
 }
 
 // The exact files `cfn export` wrote for the committed arrays of `id`.
@@ -40,9 +39,8 @@ inline GeneratedFiles files(NetId id) {
                              "Trained model " + kCfnModel + ", calibrated on " + std::to_string(calib.size()) +
                                  " inputs from " + kCfnCalibration + ".");
   }
-  const auto calib = random_calibration(id, kPerceptionSeed, kDefaultCalibrationCount);
-  return generate_c_arrays(quantize_for_firmware(id, random_model(id, kPerceptionSeed), calib), id,
-                           random_provenance(id, kPerceptionSeed, static_cast<int>(calib.size())));
+  return generate_c_arrays(shipped_perception_network(CFN_SOURCE_DIR), id,
+                           shipped_perception_provenance(CFN_SOURCE_DIR));
 }
 
 }  // namespace cfn::exporter::committed

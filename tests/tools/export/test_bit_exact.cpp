@@ -1,6 +1,8 @@
 // The firmware int8 kernels (firmware/core/nn) against the host integer reference, bit for
 // bit: random layers of odd shapes and saturating values, the requantization on random
-// operands, and the committed perception / CFN weights on synthetic and noise frames.
+// operands, and the committed perception / CFN weights on synthetic and noise frames. The
+// committed CFN is the seed-1 random export; the committed perception network is the export of
+// the shipped trained model (firmware/weights/trained), re-derived here by the exporter alone.
 #include <gtest/gtest.h>
 
 #include <algorithm>
