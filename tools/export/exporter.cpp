@@ -270,7 +270,12 @@ template <std::size_t N>
 std::vector<uint8_t> blob_of(const QuantizedNetwork& q, const std::array<spec::Layer, N>& layers) {
   std::vector<uint8_t> out(nn::blob_bytes(layers));
   nn::BlobStatus st = nn::BlobStatus::Ok;
-  const std::size_t n = nn::write_model_blob(layers, view_of<N>(q), out.data(), out.size(), &st);
+  nn::QuantizedModel<N> m = view_of<N>(q);
+  std::vector<nn::InputQuantization> inputs;  // the CFN's per-input conversions (weights format 2)
+  for (const auto& in : q.inputs) inputs.push_back({in.quant.zero_point, in.from_q16.multiplier, in.from_q16.shift});
+  m.inputs = inputs.empty() ? nullptr : inputs.data();
+  m.input_count = static_cast<int32_t>(inputs.size());
+  const std::size_t n = nn::write_model_blob(layers, m, out.data(), out.size(), &st);
   if (st != nn::BlobStatus::Ok || n != out.size())
     throw ExportError("network '" + q.name + "': cannot write its weights file: " + nn::blob_status_name(st));
   return out;

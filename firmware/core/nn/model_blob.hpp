@@ -14,7 +14,9 @@
 //   kernel, stride, pad, relu) | per layer: i32 input_zero_point, i32 output_zero_point,
 //   int8 weights[weight_count], i32 bias[out_c], multiplier[out_c], shift[out_c] |
 //   6 x i32 IoQuantization (input zp, multiplier, shift, output zp, multiplier, shift) |
-//   u64 model hash (compute_model_hash).
+//   u32 input count K (0, or one per network input: the CFN's per-input scales, weights
+//   format 2) | K x 3 i32 InputQuantization (zero point, multiplier, shift) |
+//   u64 model hash (compute_model_hash, which covers the per-input conversions too).
 #pragma once
 
 #include <array>
@@ -26,7 +28,7 @@
 
 namespace cfn::nn {
 
-constexpr uint32_t kBlobVersion = 1;
+constexpr uint32_t kBlobVersion = 2;  // 2: per-input conversions after the IoQuantization
 constexpr uint8_t kBlobMagic[8] = {'C', 'F', 'N', 'Q', 'M', 'D', 'L', '1'};
 
 enum class BlobStatus : uint8_t {
@@ -68,9 +70,19 @@ constexpr std::size_t total_channels(const std::array<spec::Layer, N>& layers) {
   for (const spec::Layer& l : layers) n += static_cast<std::size_t>(l.out_c);
   return n;
 }
+// Per-input conversions a network carries: one per input for the CFN, none for perception
+// (its input is the camera frame). The largest a blob may hold.
+constexpr std::size_t kMaxBlobInputs = static_cast<std::size_t>(spec::cfn_net::kInputs);
+template <std::size_t N>
+constexpr std::size_t blob_inputs(const std::array<spec::Layer, N>& layers) {
+  return N > 0 && layers[0].op == spec::Op::Dense && static_cast<std::size_t>(layers[0].in_size()) <= kMaxBlobInputs
+             ? static_cast<std::size_t>(layers[0].in_size())
+             : 0;
+}
 template <std::size_t N>
 constexpr std::size_t blob_bytes(const std::array<spec::Layer, N>& layers) {
-  return 8 + 3 * 4 + N * 9 * 4 + N * 2 * 4 + total_weights(layers) + 3 * 4 * total_channels(layers) + 6 * 4 + 8;
+  return 8 + 3 * 4 + N * 9 * 4 + N * 2 * 4 + total_weights(layers) + 3 * 4 * total_channels(layers) + 6 * 4 + 4 +
+         3 * 4 * blob_inputs(layers) + 8;
 }
 
 // The arrays a QuantizedModel points into. Place it in static storage (it is large).
@@ -78,6 +90,7 @@ template <std::size_t N, std::size_t Weights, std::size_t Channels>
 struct ModelStorage {
   std::array<int8_t, Weights> weights;
   std::array<int32_t, Channels> bias, multiplier, shift;
+  std::array<InputQuantization, kMaxBlobInputs> inputs;
   QuantizedModel<N> model;
 };
 
@@ -192,6 +205,17 @@ std::size_t write_model_blob(const std::array<spec::Layer, N>& layers, const Qua
     for (int32_t c = 0; c < layers[i].out_c; ++c) w.i32(q.shift[c]);
   }
   blob_detail::write_io(w, model.io);
+  if (model.input_count < 0 || static_cast<std::size_t>(model.input_count) > kMaxBlobInputs ||
+      (model.input_count > 0 && model.inputs == nullptr)) {
+    *status = BlobStatus::ShapeMismatch;
+    return 0;
+  }
+  w.u32(static_cast<uint32_t>(model.input_count));
+  for (int32_t i = 0; i < model.input_count; ++i) {
+    w.i32(model.inputs[i].zero_point);
+    w.i32(model.inputs[i].multiplier);
+    w.i32(model.inputs[i].shift);
+  }
   w.u64(model.model_hash);
   if (!w.fits()) {
     *status = BlobStatus::BufferTooSmall;
@@ -250,6 +274,18 @@ BlobStatus read_model_blob(const std::array<spec::Layer, N>& layers, const uint8
     cpos += oc;
   }
   m.io = blob_detail::read_io(r);
+  const uint32_t input_count = r.u32();
+  if (!r.ok()) return BlobStatus::Truncated;
+  // None, or exactly one per input of the first layer (and never more than the storage holds).
+  if (input_count != 0 && (input_count != static_cast<uint32_t>(layers[0].in_size()) || input_count > kMaxBlobInputs))
+    return BlobStatus::ShapeMismatch;
+  for (uint32_t i = 0; i < input_count; ++i) {
+    storage.inputs[i].zero_point = r.i32();
+    storage.inputs[i].multiplier = r.i32();
+    storage.inputs[i].shift = r.i32();
+  }
+  m.inputs = input_count > 0 ? storage.inputs.data() : nullptr;
+  m.input_count = static_cast<int32_t>(input_count);
   m.model_hash = r.u64();
   m.format_version = weights_version;
   if (!r.ok()) return BlobStatus::Truncated;

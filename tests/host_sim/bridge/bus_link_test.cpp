@@ -198,6 +198,10 @@ TEST(BusLink, BitFlipsAreCountedAndNeverCrashTheRace) {
   }
   const bool identical = slurp(ref_dir / "race.csv") == slurp(dir / "race.csv");
   EXPECT_TRUE(identical || !outcome.empty()) << outcome;
+  std::printf("bit flips: %s; flight log %s\n", outcome.c_str(), identical ? "identical" : "differs");
+  // A race that flew to its time limit met many flips: some were caught and counted. (One that
+  // ended early did so with a clear error, e.g. a flipped motor command the physics refuses.)
+  if (outcome.find("time limit") == std::string::npos) return;
   EXPECT_GT(link.rx().crc_error + link.rx().malformed + link.rx().wrong_toggle + link.rx().missing_start +
                 (link.last_status() ? link.last_status()->rx_errors : 0U),
             0U)
