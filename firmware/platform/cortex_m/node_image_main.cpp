@@ -31,7 +31,8 @@ int main() {
   cfn::proto::ClockTick tick;
   tick.step = 0;
   tick.time_us = 0;
-  const cfn::node::Answer& a = g_node->on_clock(tick);
-  g_motor_sink = a.motors.motor_q16[0];
-  return a.motors.motor_q16[0] != 0 ? 0 : 1;
+  const cfn::node::Answer* a = g_node->on_clock(tick);  // the tick names no inputs: it steps
+  if (a == nullptr) return 2;
+  g_motor_sink = a->motors.motor_q16[0];
+  return a->motors.motor_q16[0] != 0 ? 0 : 1;
 }
