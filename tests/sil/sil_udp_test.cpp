@@ -8,6 +8,8 @@
 #include "host_sim/eval/race.hpp"
 #include "transport/can_tools.hpp"
 
+#include "tests/host_sim/world/test_tracks.hpp"
+
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -198,17 +200,7 @@ TEST(SilUdp, FcSilStoppedForTwoSecondsFliesTheSameFlight) {
 TEST(SilUdp, HostStoppedForTwoSecondsFliesTheSameFlightAndExitsZero) {
   refuse_outside_private_namespace();
   const fs::path dir = fresh_dir("host-stop");
-  const fs::path track = dir / "small-loop.json";
-  std::ofstream(track) << R"({
-    "format": "cfn-track-1", "name": "small-loop", "laps": 1, "corridor_half_width_m": 3.0,
-    "path": [
-      {"pos": [0.0, 0.0, 2.5]},
-      {"pos": [12.0, 0.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
-      {"pos": [22.0, 8.0, 2.5]},
-      {"pos": [12.0, 16.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
-      {"pos": [0.0, 16.0, 2.5]},
-      {"pos": [-10.0, 8.0, 2.5]}
-    ]})";
+  const fs::path track = world::testing::write_small_loop_track(dir);
   const std::string cli = CFN_CLI;
   ASSERT_EQ(std::system((cli + " race --track " + track.string() + " --out " + (dir / "inproc").string() +
                          " > /dev/null").c_str()),

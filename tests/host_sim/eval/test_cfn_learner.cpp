@@ -7,6 +7,8 @@
 #include "tools/export/exporter.hpp"
 #include "tools/export/quantizer.hpp"
 
+#include "tests/host_sim/world/test_tracks.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -18,20 +20,7 @@ using namespace cfn;
 namespace {
 
 fs::path small_loop() {
-  const fs::path dir = fs::temp_directory_path() / "cfn-learner-test";
-  fs::create_directories(dir);
-  const fs::path file = dir / "small-loop.json";
-  std::ofstream(file) << R"({
-    "format": "cfn-track-1", "name": "small-loop", "laps": 1, "corridor_half_width_m": 3.0,
-    "path": [
-      {"pos": [0.0, 0.0, 2.5]},
-      {"pos": [12.0, 0.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
-      {"pos": [22.0, 8.0, 2.5]},
-      {"pos": [12.0, 16.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
-      {"pos": [0.0, 16.0, 2.5]},
-      {"pos": [-10.0, 8.0, 2.5]}
-    ]})";
-  return file;
+  return world::testing::write_small_loop_track(fs::temp_directory_path() / "cfn-learner-test");
 }
 
 eval::LearnOptions small_options(int episodes) {

@@ -2,6 +2,8 @@
 // physics step and what the classification says.
 #include "host_sim/eval/episode.hpp"
 
+#include "tests/host_sim/world/test_tracks.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -17,19 +19,8 @@ namespace {
 class LeaveTrack : public ::testing::Test {
  protected:
   void SetUp() override {
-    const fs::path dir = fs::temp_directory_path() / "cfn-episode-leave";
-    fs::create_directories(dir);
-    const fs::path file = dir / "small-loop.json";
-    std::ofstream(file) << R"({
-      "format": "cfn-track-1", "name": "small-loop", "laps": 1, "corridor_half_width_m": 3.0,
-      "path": [
-        {"pos": [0.0, 0.0, 2.5]},
-        {"pos": [12.0, 0.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
-        {"pos": [22.0, 8.0, 2.5]},
-        {"pos": [12.0, 16.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
-        {"pos": [0.0, 16.0, 2.5]},
-        {"pos": [-10.0, 8.0, 2.5]}
-      ]})";
+    const fs::path file =
+        cfn::world::testing::write_small_loop_track(fs::temp_directory_path() / "cfn-episode-leave");
     track_ = cfn::world::load_track(file);
     centerline_ = std::make_unique<cfn::world::Centerline>(track_.points());
     referee_ = std::make_unique<cfn::world::Referee>(track_, *centerline_);

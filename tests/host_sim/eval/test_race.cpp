@@ -3,6 +3,8 @@
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
 
+#include "tests/host_sim/world/test_tracks.hpp"
+
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -34,21 +36,7 @@ std::string last_line(const std::string& text) {
 }
 
 // A small one-lap loop (about 70 m, two gates) that PID1 flies in well under 20 s.
-fs::path write_small_track(const fs::path& dir) {
-  fs::create_directories(dir);
-  const fs::path file = dir / "small-loop.json";
-  std::ofstream(file) << R"({
-    "format": "cfn-track-1", "name": "small-loop", "laps": 1, "corridor_half_width_m": 3.0,
-    "path": [
-      {"pos": [0.0, 0.0, 2.5]},
-      {"pos": [12.0, 0.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
-      {"pos": [22.0, 8.0, 2.5]},
-      {"pos": [12.0, 16.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
-      {"pos": [0.0, 16.0, 2.5]},
-      {"pos": [-10.0, 8.0, 2.5]}
-    ]})";
-  return file;
-}
+fs::path write_small_track(const fs::path& dir) { return cfn::world::testing::write_small_loop_track(dir); }
 
 RaceResult fly(RaceOptions o) {
   cfn::bridge::InProcessLink link;

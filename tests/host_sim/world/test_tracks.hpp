@@ -6,6 +6,8 @@
 #include "host_sim/world/track.hpp"
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 namespace cfn::world::testing {
 
@@ -41,6 +43,24 @@ inline Track stadium_track() {
     add(-30.0 + kEndRadius_m * std::cos(a), kEndRadius_m + kEndRadius_m * std::sin(a), false);
   }
   return t;
+}
+
+// A one-lap loop of two gates as a cfn-track-1 file, written to `dir`/small-loop.json: for the
+// race, episode, learner and SIL tests that fly a whole (short) race from a track file.
+inline std::filesystem::path write_small_loop_track(const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path file = dir / "small-loop.json";
+  std::ofstream(file) << R"({
+    "format": "cfn-track-1", "name": "small-loop", "laps": 1, "corridor_half_width_m": 3.0,
+    "path": [
+      {"pos": [0.0, 0.0, 2.5]},
+      {"pos": [12.0, 0.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
+      {"pos": [22.0, 8.0, 2.5]},
+      {"pos": [12.0, 16.0, 2.5], "gate": {"width_m": 2.5, "height_m": 2.5}},
+      {"pos": [0.0, 16.0, 2.5]},
+      {"pos": [-10.0, 8.0, 2.5]}
+    ]})";
+  return file;
 }
 
 }  // namespace cfn::world::testing
