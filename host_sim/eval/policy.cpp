@@ -6,6 +6,7 @@
 #include "host_sim/learn/dataset.hpp"
 #include "host_sim/learn/model_file.hpp"
 #include "tools/export/exporter.hpp"
+#include "tools/export/firmware_view.hpp"
 #include "tools/export/float_forward.hpp"
 
 #include <algorithm>
@@ -70,18 +71,7 @@ class Int8CfnPolicy final : public Policy {
       throw PolicyError("policy " + spec().name + ": " + e.what());
     }
     // The firmware's view of the constants, as generate_c_arrays would write them.
-    for (std::size_t i = 0; i < model_.layers.size(); ++i) {
-      const auto& d = q_.layers[i];
-      model_.layers[i] = nn::QuantizedLayer{d.weights.data(), d.bias.data(), d.multiplier.data(), d.shift.data(),
-                                            d.input.zero_point, d.output.zero_point};
-    }
-    for (const auto& in : q_.inputs) inputs_.push_back({in.quant.zero_point, in.from_q16.multiplier, in.from_q16.shift});
-    model_.io = {q_.input.zero_point,  q_.input_from_q16.multiplier, q_.input_from_q16.shift,
-                 q_.output.zero_point, q_.output_to_q16.multiplier, q_.output_to_q16.shift};
-    model_.inputs = inputs_.data();
-    model_.input_count = static_cast<int32_t>(inputs_.size());
-    model_.model_hash = exporter::model_hash(q_);
-    model_.format_version = nn::kWeightsFormatVersion;
+    model_ = exporter::firmware_view<spec::cfn_net::kLayers.size()>(q_, inputs_);
   }
   std::string pilot() const override { return "cfn"; }
   std::unique_ptr<bridge::FcLink> firmware() const override {

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "firmware/core/nn/network.hpp"
+#include "tools/export/firmware_view.hpp"
 #include "tools/export/float_forward.hpp"
 #include "tools/export/random_model.hpp"
 
@@ -248,33 +249,12 @@ std::string random_provenance(NetId id, uint64_t seed, int count) {
 namespace cfn::exporter {
 namespace {
 
-// A firmware view (pointers into q) of a quantized network.
-template <std::size_t N>
-nn::QuantizedModel<N> view_of(const QuantizedNetwork& q) {
-  if (q.layers.size() != N) throw ExportError("network '" + q.name + "' has " + std::to_string(q.layers.size()) +
-                                              " layers, the spec " + std::to_string(N));
-  nn::QuantizedModel<N> m{};
-  for (std::size_t i = 0; i < N; ++i) {
-    const QuantizedLayerData& d = q.layers[i];
-    m.layers[i] = nn::QuantizedLayer{d.weights.data(), d.bias.data(), d.multiplier.data(), d.shift.data(),
-                                     d.input.zero_point, d.output.zero_point};
-  }
-  m.io = {q.input.zero_point,  q.input_from_q16.multiplier,  q.input_from_q16.shift,
-          q.output.zero_point, q.output_to_q16.multiplier, q.output_to_q16.shift};
-  m.model_hash = model_hash(q);
-  m.format_version = nn::kWeightsFormatVersion;
-  return m;
-}
-
 template <std::size_t N>
 std::vector<uint8_t> blob_of(const QuantizedNetwork& q, const std::array<spec::Layer, N>& layers) {
   std::vector<uint8_t> out(nn::blob_bytes(layers));
   nn::BlobStatus st = nn::BlobStatus::Ok;
-  nn::QuantizedModel<N> m = view_of<N>(q);
-  std::vector<nn::InputQuantization> inputs;  // the CFN's per-input conversions (weights format 2)
-  for (const auto& in : q.inputs) inputs.push_back({in.quant.zero_point, in.from_q16.multiplier, in.from_q16.shift});
-  m.inputs = inputs.empty() ? nullptr : inputs.data();
-  m.input_count = static_cast<int32_t>(inputs.size());
+  std::vector<nn::InputQuantization> inputs;
+  const nn::QuantizedModel<N> m = firmware_view<N>(q, inputs);
   const std::size_t n = nn::write_model_blob(layers, m, out.data(), out.size(), &st);
   if (st != nn::BlobStatus::Ok || n != out.size())
     throw ExportError("network '" + q.name + "': cannot write its weights file: " + nn::blob_status_name(st));

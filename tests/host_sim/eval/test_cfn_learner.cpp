@@ -5,6 +5,7 @@
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/cfn_learner.hpp"
 #include "tools/export/exporter.hpp"
+#include "tools/export/firmware_view.hpp"
 #include "tools/export/quantizer.hpp"
 
 #include "tests/host_sim/world/test_tracks.hpp"
@@ -39,20 +40,8 @@ eval::LearnOptions small_options(int episodes) {
 // A run-time int8 CfnModel over the quantizer's arrays (the same constants the exporter
 // writes into firmware/weights).
 struct RuntimeCfn {
-  explicit RuntimeCfn(exporter::QuantizedNetwork q) : net(std::move(q)) {
-    for (std::size_t i = 0; i < model.layers.size(); ++i) {
-      const auto& l = net.layers[i];
-      model.layers[i] = nn::QuantizedLayer{l.weights.data(), l.bias.data(), l.multiplier.data(), l.shift.data(),
-                                           l.input.zero_point, l.output.zero_point};
-    }
-    model.io = nn::IoQuantization{net.input.zero_point,  net.input_from_q16.multiplier, net.input_from_q16.shift,
-                                  net.output.zero_point, net.output_to_q16.multiplier,  net.output_to_q16.shift};
-    for (const auto& in : net.inputs) inputs.push_back({in.quant.zero_point, in.from_q16.multiplier, in.from_q16.shift});
-    model.inputs = inputs.data();  // the CFN's per-input conversions (weights format 2)
-    model.input_count = static_cast<std::int32_t>(inputs.size());
-    model.model_hash = exporter::model_hash(net);
-    model.format_version = nn::kWeightsFormatVersion;
-  }
+  explicit RuntimeCfn(exporter::QuantizedNetwork q)
+      : net(std::move(q)), model(exporter::firmware_view<spec::cfn_net::kLayers.size()>(net, inputs)) {}
   exporter::QuantizedNetwork net;
   std::vector<nn::InputQuantization> inputs;
   nn::CfnModel model{};

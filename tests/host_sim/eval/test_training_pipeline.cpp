@@ -24,6 +24,7 @@
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/learn/trainer.hpp"
 #include "tools/export/exporter.hpp"
+#include "tools/export/firmware_view.hpp"
 #include "tools/export/int8_reference.hpp"
 
 namespace {
@@ -41,26 +42,11 @@ std::string read(const fs::path& p) {
   return s.str();
 }
 
-// The firmware's view of a quantized network: pointers into the exporter's arrays, i.e. the
-// same constants generate_c_arrays writes as C source.
+// The firmware's view of a quantized network (tools/export/firmware_view.hpp); one at a time.
 template <std::size_t N>
 nn::QuantizedModel<N> firmware_model(const ex::QuantizedNetwork& q) {
-  nn::QuantizedModel<N> m{};
-  for (std::size_t i = 0; i < N; ++i) {
-    const auto& d = q.layers[i];
-    m.layers[i] = nn::QuantizedLayer{d.weights.data(), d.bias.data(), d.multiplier.data(), d.shift.data(),
-                                     d.input.zero_point, d.output.zero_point};
-  }
-  m.io = {q.input.zero_point,  q.input_from_q16.multiplier,  q.input_from_q16.shift,
-          q.output.zero_point, q.output_to_q16.multiplier, q.output_to_q16.shift};
-  static std::vector<nn::InputQuantization> inputs;  // the view points into it (one model at a time)
-  inputs.clear();
-  for (const auto& in : q.inputs) inputs.push_back({in.quant.zero_point, in.from_q16.multiplier, in.from_q16.shift});
-  m.inputs = inputs.empty() ? nullptr : inputs.data();
-  m.input_count = static_cast<int32_t>(inputs.size());
-  m.model_hash = ex::model_hash(q);
-  m.format_version = nn::kWeightsFormatVersion;
-  return m;
+  static std::vector<nn::InputQuantization> inputs;  // the view points into it
+  return ex::firmware_view<N>(q, inputs);
 }
 
 std::string hash_literal(uint64_t h) {
