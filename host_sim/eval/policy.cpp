@@ -38,7 +38,9 @@ class PidPolicy final : public Policy {
  public:
   explicit PidPolicy(PolicySpec s) : Policy(std::move(s)) {}
   std::string pilot() const override { return spec().kind == PolicyKind::Pid1 ? "pid1" : "pid2"; }
-  std::unique_ptr<bridge::FcLink> firmware() const override { return std::make_unique<bridge::InProcessLink>(); }
+  std::unique_ptr<bridge::FcLink> firmware(const node::Networks& networks) const override {
+    return std::make_unique<bridge::InProcessLink>(fc::Config{}, node::Networks{networks.perception, nullptr});
+  }
 };
 
 // An in-process firmware whose Cfn slot runs `State` (declared before the node that points at it).
@@ -46,10 +48,11 @@ template <typename State>
 class SlotLink final : public bridge::FcLink {
  public:
   template <typename... A>
-  SlotLink(pilot::NetworkLink (*link_of)(State&), A&&... args) : state_(std::make_unique<State>(std::forward<A>(args)...)) {
+  SlotLink(const node::Networks& networks, pilot::NetworkLink (*link_of)(State&), A&&... args)
+      : state_(std::make_unique<State>(std::forward<A>(args)...)) {
     fc::Config config;
     config.pilots.cfn = link_of(*state_);
-    link_ = std::make_unique<bridge::InProcessLink>(config);
+    link_ = std::make_unique<bridge::InProcessLink>(config, node::Networks{networks.perception, nullptr});
   }
   bridge::FcResponse step(const bridge::FcRequest& r) override { return link_->step(r); }
   void begin_run(const fs::path& log) override { link_->begin_run(log); }
@@ -74,8 +77,8 @@ class Int8CfnPolicy final : public Policy {
     model_ = exporter::firmware_view<spec::cfn_net::kLayers.size()>(q_, inputs_);
   }
   std::string pilot() const override { return "cfn"; }
-  std::unique_ptr<bridge::FcLink> firmware() const override {
-    return std::make_unique<SlotLink<node::CfnPilotState>>(&node::cfn_pilot_link, model_);
+  std::unique_ptr<bridge::FcLink> firmware(const node::Networks& networks) const override {
+    return std::make_unique<SlotLink<node::CfnPilotState>>(networks, &node::cfn_pilot_link, model_);
   }
 
  private:
@@ -110,8 +113,8 @@ class FloatCfnPolicy final : public Policy {
  public:
   explicit FloatCfnPolicy(PolicySpec s) : Policy(std::move(s)), weights_(load_cfn_weights(spec())) {}
   std::string pilot() const override { return "cfn"; }
-  std::unique_ptr<bridge::FcLink> firmware() const override {
-    return std::make_unique<SlotLink<FloatCfnState>>(&float_cfn_link, weights_);
+  std::unique_ptr<bridge::FcLink> firmware(const node::Networks& networks) const override {
+    return std::make_unique<SlotLink<FloatCfnState>>(networks, &float_cfn_link, weights_);
   }
 
  private:
@@ -258,7 +261,10 @@ class End2EndPolicy final : public Policy {
   explicit End2EndPolicy(PolicySpec s) : Policy(std::move(s)), net_(load_end2end_int8(spec())) {}
   std::string pilot() const override { return "cfn"; }
   bool needs_camera() const override { return true; }
-  std::unique_ptr<bridge::FcLink> firmware() const override { return std::make_unique<End2EndLink>(net_); }
+  // End2End reads the frame itself; the waypoints (and so perception) play no part.
+  std::unique_ptr<bridge::FcLink> firmware(const node::Networks&) const override {
+    return std::make_unique<End2EndLink>(net_);
+  }
 
  private:
   End2EndInt8 net_;

@@ -22,6 +22,7 @@
 #pragma once
 
 #include "firmware/core/nn/kernels.hpp"
+#include "firmware/node/fc_node.hpp"
 #include "host_sim/bridge/fc_link.hpp"
 #include "shared/nn/network_spec.hpp"
 #include "tools/export/quantizer.hpp"
@@ -63,8 +64,10 @@ class Policy {
   const PolicySpec& spec() const { return spec_; }
   // The firmware pilot RaceOptions::pilot names: pid1 | pid2 | cfn.
   virtual std::string pilot() const = 0;
-  // A fresh flight controller for one race.
-  virtual std::unique_ptr<bridge::FcLink> firmware() const = 0;
+  // A fresh flight controller for one race. networks.perception, when set, is the run-time
+  // perception network the firmware infers waypoints with (RaceOptions::perception); the
+  // compiled-in one otherwise. networks.cfn is ignored: a policy brings its own Cfn slot.
+  virtual std::unique_ptr<bridge::FcLink> firmware(const node::Networks& networks) const = 0;
   // Whether the race needs the camera (End2End reads frames).
   virtual bool needs_camera() const { return false; }
 

@@ -2,6 +2,7 @@
 // every test track × every policy (names and model files, host_sim/eval/policy.hpp), the
 // reference row, and a speed-coloured trajectory PNG per track and policy on one colour scale.
 #include "firmware/core/control/attitude.hpp"
+#include "firmware/platform/posix/weights_file.hpp"
 #include "host_sim/eval/eval_table.hpp"
 #include "host_sim/eval/policy.hpp"
 #include "host_sim/eval/race.hpp"
@@ -33,6 +34,9 @@ struct EvalArgs {
   std::string markdown;
   std::vector<std::string> compare;
   uint64_t seed = 1;
+  bool perception = false;       // waypoints from the firmware's perception CNN, not ground truth
+  std::string perception_model;  // run-time perception weights file; "" = compiled in
+  std::string condition = "grass";
 };
 
 double firmware_max_tilt_rad() {
@@ -40,6 +44,13 @@ double firmware_max_tilt_rad() {
 }
 
 void run_eval(const EvalArgs& a) {
+  // The run-time perception network (--perception-model), read once for every race.
+  std::unique_ptr<cfn::nn::PerceptionStorage> perception_storage;
+  cfn::node::Networks networks;
+  if (!a.perception_model.empty()) {
+    perception_storage = std::make_unique<cfn::nn::PerceptionStorage>();
+    networks.perception = &cfn::sil::load_weights_file(a.perception_model, *perception_storage);
+  }
   const auto files = cfn::world::resolve_track_files(a.tracks);
   const ev::VehicleLimits limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
   ev::EvalTable table;
@@ -73,14 +84,16 @@ void run_eval(const EvalArgs& a) {
       ev::RaceOptions o;
       o.track_file = files[i];
       o.pilot = policy->pilot();
-      o.camera = policy->needs_camera();
+      o.camera = policy->needs_camera() || a.perception;
+      o.perception = a.perception;
+      o.condition = a.condition;
       o.out_dir = a.out;
       o.run_name = table.tracks[i] + "-" + row.policy;
       o.seed = a.seed;
       o.plot_speed_scale_m_s = scale;
       ev::EvalEntry e;
       try {
-        auto link = policy->firmware();
+        auto link = policy->firmware(networks);
         e.result = ev::run_race(o, *link);
         e.result.pilot = row.policy;
         e.flown = true;
@@ -153,6 +166,11 @@ void register_eval(CLI::App& app) {
       ->delimiter(',')
       ->expected(2);
   eval->add_option("--seed", args->seed, "race seed")->capture_default_str();
+  eval->add_flag("--perception", args->perception,
+                 "every policy flies on the firmware's perception CNN (camera frames -> waypoints), not ground truth");
+  eval->add_option("--perception-model", args->perception_model,
+                   "with --perception: this run-time perception weights file (cfn export --blob-out), not the compiled-in one");
+  eval->add_option("--condition", args->condition, "camera condition (grass, snow, mud, ...)")->capture_default_str();
   eval->callback([args] { run_eval(*args); });
 }
 

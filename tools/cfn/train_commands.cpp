@@ -14,6 +14,7 @@
 
 #include <unistd.h>
 
+#include "firmware/platform/posix/weights_file.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/dataset_recorder.hpp"
 #include "host_sim/eval/race.hpp"
@@ -59,6 +60,10 @@ struct DatasetArgs {
   eval::ViewRanges view_ranges{};
   std::string log_dir = "out/dataset";
   uint64_t seed = 1;
+  // The pilots fly on the firmware's perception waypoints (the labels stay ground truth): frames
+  // of the states a perception-flown vehicle reaches, for retraining on them (docs/training.md).
+  bool perception = false;
+  std::string perception_model;  // run-time perception weights file; "" = compiled in
 };
 
 void run_dataset(const DatasetArgs& a) {
@@ -73,15 +78,23 @@ void run_dataset(const DatasetArgs& a) {
   if (pilots.empty()) throw std::runtime_error("--pilot: no pilot given");
   if (conditions.empty()) throw std::runtime_error("--conditions: no condition given");
   fs::create_directories(a.log_dir);
+  std::unique_ptr<nn::PerceptionStorage> perception_storage;
+  node::Networks networks;
+  if (!a.perception_model.empty()) {
+    if (!a.perception) throw std::runtime_error("--perception-model needs --perception");
+    perception_storage = std::make_unique<nn::PerceptionStorage>();
+    networks.perception = &sil::load_weights_file(a.perception_model, *perception_storage);
+  }
   for (const auto& track : cfn::world::resolve_track_files(a.tracks))
     for (const auto& pilot : pilots)
       for (const auto& condition : conditions) {
-        bridge::InProcessLink link;
+        bridge::InProcessLink link(fc::Config{}, networks);
         eval::RaceOptions o;
         o.track_file = track;
         o.pilot = pilot;
         o.condition = condition;
         o.camera = true;
+        o.perception = a.perception;
         o.out_dir = a.log_dir;
         o.run_name = track.stem().string() + "-" + pilot + "-" + condition;
         o.time_limit_s = a.time_limit_s;
@@ -121,7 +134,8 @@ void run_dataset(const DatasetArgs& a) {
 
 struct TrainArgs {
   std::string net;
-  std::string data;
+  std::vector<std::string> data;  // one or more dataset files, concatenated in this order
+  std::string init;               // optional: start from this model file's weights, not He init
   std::string val_data;  // optional: validation set from other tracks (else --val-fraction)
   std::string out;
   int epochs = 10;
@@ -165,11 +179,24 @@ void split(const learn::Dataset& all, double fraction, uint64_t seed, learn::Dat
 void run_train(const TrainArgs& a) {
   if (a.net != "perception" && a.net != "cfn") throw std::runtime_error("--net '" + a.net + "': expected perception or cfn");
   if (!(a.val_fraction >= 0.0 && a.val_fraction < 1.0)) throw std::runtime_error("--val-fraction must be in [0, 1)");
-  learn::Dataset all = learn::load_dataset(a.data);
-  learn::Model model = a.net == "perception" ? learn::make_model(spec::perception::kLayers, a.seed, "perception")
-                                             : learn::make_model(spec::cfn_net::kLayers, a.seed, "cfn");
+  if (a.data.empty()) throw std::runtime_error("--data: no dataset given");
+  learn::Dataset all = learn::load_dataset(a.data.front());
+  for (std::size_t i = 1; i < a.data.size(); ++i) {
+    const learn::Dataset more = learn::load_dataset(a.data[i]);
+    if (more.input_size() != all.input_size() || more.target_size() != all.target_size() ||
+        more.input_encoding() != all.input_encoding())
+      throw std::runtime_error(a.data[i] + ": samples of another shape or encoding than " + a.data.front());
+    all.append(more);
+  }
+  const std::string data_name = a.data.front();
+  const bool perception = a.net == "perception";
+  learn::Model model =
+      !a.init.empty() ? (perception ? learn::load_model(a.init, spec::perception::kLayers, "perception")
+                                    : learn::load_model(a.init, spec::cfn_net::kLayers, "cfn"))
+      : perception    ? learn::make_model(spec::perception::kLayers, a.seed, "perception")
+                      : learn::make_model(spec::cfn_net::kLayers, a.seed, "cfn");
   if (all.input_size() != model.input_size() || all.target_size() != model.output_size()) {
-    throw std::runtime_error(a.data + ": samples have " + std::to_string(all.input_size()) + " inputs and " +
+    throw std::runtime_error(data_name + ": samples have " + std::to_string(all.input_size()) + " inputs and " +
                              std::to_string(all.target_size()) + " targets, the " + a.net + " network takes " +
                              std::to_string(model.input_size()) + " and gives " + std::to_string(model.output_size()));
   }
@@ -179,14 +206,14 @@ void run_train(const TrainArgs& a) {
     val = learn::load_dataset(a.val_data);
     if (val.input_size() != all.input_size() || val.target_size() != all.target_size())
       throw std::runtime_error(a.val_data + ": samples have " + std::to_string(val.input_size()) + " inputs and " +
-                               std::to_string(val.target_size()) + " targets, " + a.data + " has " +
+                               std::to_string(val.target_size()) + " targets, " + data_name + " has " +
                                std::to_string(all.input_size()) + " and " + std::to_string(all.target_size()));
     train = std::move(all);
   } else {
     split(all, a.val_fraction, a.seed, train, val);
     all = learn::Dataset();
   }
-  if (train.empty()) throw std::runtime_error(a.data + ": no training samples left after the validation split");
+  if (train.empty()) throw std::runtime_error(data_name + ": no training samples left after the validation split");
   learn::TrainOptions o;
   o.epochs = a.epochs;
   o.batch = a.batch;
@@ -196,6 +223,7 @@ void run_train(const TrainArgs& a) {
   std::printf("%s: %zu training, %zu validation samples; %d epochs, batch %d, lr %g, seed %llu, keep %s\n",
               a.net.c_str(), train.size(), val.size(), a.epochs, a.batch, static_cast<double>(o.lr),
               static_cast<unsigned long long>(a.seed), o.keep_best_validation ? "best validation" : "last epoch");
+  if (!a.init.empty()) std::printf("starting from %s\n", a.init.c_str());
   std::fflush(stdout);
   // One plain line per epoch (train_regression reports per epoch only), so logs stay readable.
   const auto t0 = std::chrono::steady_clock::now();
@@ -384,12 +412,18 @@ void register_train_commands(CLI::App& app) {
   ds->add_option("--view-yaw", d->view_ranges.yaw_deg, "perturbed views: yaw offset range +-deg");
   ds->add_option("--log-dir", d->log_dir, "flight logs of the recorded races");
   ds->add_option("--seed", d->seed, "race seed (camera noise)");
+  ds->add_flag("--perception", d->perception,
+               "the pilots fly on the firmware's perception waypoints (labels stay ground truth)");
+  ds->add_option("--perception-model", d->perception_model,
+                 "with --perception: this run-time perception weights file (cfn export --blob-out)");
   ds->callback([d] { run_dataset(*d); });
 
   auto t = std::make_shared<TrainArgs>();
   auto* tr = app.add_subcommand("train", "train the perception network or the CFN and save a model file");
   tr->add_option("--net", t->net, "perception | cfn")->required();
-  tr->add_option("--data", t->data, "dataset file (cfn dataset)")->required();
+  tr->add_option("--data", t->data, "dataset file(s) (cfn dataset), comma-separated: concatenated")
+      ->delimiter(',')->required();
+  tr->add_option("--init", t->init, "start from this model file's weights (fine-tuning) instead of a fresh init");
   tr->add_option("--val-data", t->val_data, "validation dataset (e.g. the test tracks); else --val-fraction of --data");
   tr->add_option("--out", t->out, "model file to write (.cfnm)")->required();
   tr->add_option("--epochs", t->epochs)->check(CLI::PositiveNumber);
