@@ -50,7 +50,8 @@ void DatasetRecorder::add(const CameraSample& s) {
       throw RecorderError("camera sample at t=" + std::to_string(s.time_us) + " us: field 'frame' has " +
                           std::to_string(s.frame->size()) + " bytes, expected " + std::to_string(kFrameBytes));
     }
-    if (frame_count_++ % static_cast<uint64_t>(opt_.frame_stride) == 0) {
+    const bool wanted = s.on_track || !opt_.frames_on_track_only;
+    if (wanted && frame_count_++ % static_cast<uint64_t>(opt_.frame_stride) == 0) {
       perception_.append_bytes(s.frame->data(), waypoint_values(s).data());
       if (opt_.perturbed_views > 0 && views_ == nullptr)
         throw RecorderError("perturbed views asked for, but begin_run() gave no track views");

@@ -41,6 +41,10 @@ struct RecorderOptions {
   int perturbed_views = 0;         // perturbed views added beside each kept frame (>= 0)
   ViewRanges view_ranges{};
   uint64_t view_seed = 1;          // the offsets' seed (the k-th view overall uses index k)
+  // Perception frames only while the vehicle is on track (the referee's corridor flag): for
+  // flights on perceived waypoints, whose drift after a miss reaches views (and labels tens of
+  // metres long) that no race flies through and that would dominate an L2 loss.
+  bool frames_on_track_only = false;
 };
 
 class DatasetRecorder {

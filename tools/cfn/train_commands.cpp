@@ -64,6 +64,7 @@ struct DatasetArgs {
   // of the states a perception-flown vehicle reaches, for retraining on them (docs/training.md).
   bool perception = false;
   std::string perception_model;  // run-time perception weights file; "" = compiled in
+  bool frames_on_track = false;  // perception frames only while on track (RecorderOptions)
 };
 
 void run_dataset(const DatasetArgs& a) {
@@ -73,6 +74,7 @@ void run_dataset(const DatasetArgs& a) {
   ro.perturbed_views = a.perturbed_views;
   ro.view_ranges = a.view_ranges;
   ro.view_seed = a.seed;
+  ro.frames_on_track_only = a.frames_on_track;
   eval::DatasetRecorder rec(ro);
   const auto pilots = split_list(a.pilots), conditions = split_list(a.conditions);
   if (pilots.empty()) throw std::runtime_error("--pilot: no pilot given");
@@ -136,6 +138,7 @@ struct TrainArgs {
   std::string net;
   std::vector<std::string> data;  // one or more dataset files, concatenated in this order
   std::string init;               // optional: start from this model file's weights, not He init
+  double dropout = 0.5;           // rate of the spec's dropout layers (the paper: 0.5)
   std::string val_data;  // optional: validation set from other tracks (else --val-fraction)
   std::string out;
   int epochs = 10;
@@ -195,6 +198,7 @@ void run_train(const TrainArgs& a) {
                                     : learn::load_model(a.init, spec::cfn_net::kLayers, "cfn"))
       : perception    ? learn::make_model(spec::perception::kLayers, a.seed, "perception")
                       : learn::make_model(spec::cfn_net::kLayers, a.seed, "cfn");
+  model.set_dropout_rate(a.dropout);
   if (all.input_size() != model.input_size() || all.target_size() != model.output_size()) {
     throw std::runtime_error(data_name + ": samples have " + std::to_string(all.input_size()) + " inputs and " +
                              std::to_string(all.target_size()) + " targets, the " + a.net + " network takes " +
@@ -220,8 +224,8 @@ void run_train(const TrainArgs& a) {
   o.lr = a.lr > 0.0f ? a.lr : (a.net == "perception" ? kPerceptionLr : kCfnLr);
   o.seed = a.seed;
   o.keep_best_validation = !a.keep_last && !val.empty();
-  std::printf("%s: %zu training, %zu validation samples; %d epochs, batch %d, lr %g, seed %llu, keep %s\n",
-              a.net.c_str(), train.size(), val.size(), a.epochs, a.batch, static_cast<double>(o.lr),
+  std::printf("%s: %zu training, %zu validation samples; %d epochs, batch %d, lr %g, dropout %g, seed %llu, keep %s\n",
+              a.net.c_str(), train.size(), val.size(), a.epochs, a.batch, static_cast<double>(o.lr), a.dropout,
               static_cast<unsigned long long>(a.seed), o.keep_best_validation ? "best validation" : "last epoch");
   if (!a.init.empty()) std::printf("starting from %s\n", a.init.c_str());
   std::fflush(stdout);
@@ -414,6 +418,8 @@ void register_train_commands(CLI::App& app) {
   ds->add_option("--seed", d->seed, "race seed (camera noise)");
   ds->add_flag("--perception", d->perception,
                "the pilots fly on the firmware's perception waypoints (labels stay ground truth)");
+  ds->add_flag("--frames-on-track", d->frames_on_track,
+               "perception frames only while the vehicle is inside the corridor (for --perception flights)");
   ds->add_option("--perception-model", d->perception_model,
                  "with --perception: this run-time perception weights file (cfn export --blob-out)");
   ds->callback([d] { run_dataset(*d); });
@@ -429,6 +435,8 @@ void register_train_commands(CLI::App& app) {
   tr->add_option("--epochs", t->epochs)->check(CLI::PositiveNumber);
   tr->add_option("--batch", t->batch)->check(CLI::PositiveNumber);
   tr->add_option("--lr", t->lr, "Adam learning rate (default: perception 5e-4, cfn 1e-3)")->check(CLI::PositiveNumber);
+  tr->add_option("--dropout", t->dropout, "rate of the spec's dropout layers (default 0.5, the paper's)")
+      ->check(CLI::Range(0.0, 0.95));
   tr->add_flag("--keep-last", t->keep_last, "keep the last epoch instead of the best-validation one");
   tr->add_option("--seed", t->seed, "weight init, batch order and dropout seed");
   tr->add_option("--val-fraction", t->val_fraction, "share of samples held out for validation");

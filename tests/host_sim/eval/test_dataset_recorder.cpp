@@ -1,5 +1,5 @@
 // DatasetRecorder: the sample layouts of the perception and CFN datasets, the on-track
-// filter (the paper's temporary buffers), the frame stride, the calibration files that
+// filter (the paper's temporary buffers), the frame stride, on-track-only frames, the calibration files that
 // `cfn export` reads, and the camera-tick hook of run_race.
 #include <gtest/gtest.h>
 
@@ -108,6 +108,23 @@ TEST(DatasetRecorder, FrameStrideKeepsEveryNthFrame) {
   for (uint64_t k = 0; k < 10; ++k) rec.add(sample(k, true, &frame));
   EXPECT_EQ(rec.perception().size(), 4u);  // frames 0, 3, 6, 9
   EXPECT_EQ(rec.cfn().size(), 10u);
+}
+
+TEST(DatasetRecorder, FramesOnTrackOnlyDropsOffTrackFramesAndStridesOverTheKeptOnes) {
+  std::vector<uint8_t> frame(3072, 7);
+  cfn::eval::RecorderOptions o;
+  o.frame_stride = 2;
+  o.frames_on_track_only = true;
+  DatasetRecorder rec(o);
+  // On, off, off, on, on, off, on: the four on-track frames, of which every second is kept.
+  const bool on[] = {true, false, false, true, true, false, true};
+  for (uint64_t k = 0; k < 7; ++k) rec.add(sample(k, on[k], &frame));
+  EXPECT_EQ(rec.perception().size(), 2u);
+  EXPECT_EQ(rec.cfn().size(), 7u);  // the CFN set has its own filter (filter_on_track_s)
+  o.frames_on_track_only = false;
+  DatasetRecorder all(o);
+  for (uint64_t k = 0; k < 7; ++k) all.add(sample(k, on[k], &frame));
+  EXPECT_EQ(all.perception().size(), 4u);  // frames 0, 2, 4, 6
 }
 
 TEST(DatasetRecorder, RejectsAFrameOfTheWrongSizeAndBadOptions) {
