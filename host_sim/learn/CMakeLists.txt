@@ -4,8 +4,18 @@ add_library(cfn_learn STATIC
 target_include_directories(cfn_learn PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(cfn_learn PUBLIC Eigen3::Eigen cfn_shared)
 target_compile_options(cfn_learn PRIVATE ${CFN_HOST_WARNINGS})
-# Eigen must not spread GEMMs over threads: the summation order would vary between runs.
-target_compile_definitions(cfn_learn PUBLIC EIGEN_DONT_PARALLELIZE)
+# Single-threaded by default: the training budget on the 2-core machines is one core (the other
+# flies or records), and one thread gives the same weights whatever the machine's core count.
+# Opt-in CFN_LEARN_THREADS: Eigen's OpenMP GEMMs (OMP_NUM_THREADS threads); deterministic for a
+# given thread count, since each output block is summed by one thread in a fixed order, but
+# the weights then depend on that count. Measured in docs/training.md ("Training speed").
+option(CFN_LEARN_THREADS "let Eigen spread cfn_learn's GEMMs over OpenMP threads" OFF)
+if(CFN_LEARN_THREADS)
+  find_package(OpenMP REQUIRED)
+  target_link_libraries(cfn_learn PUBLIC OpenMP::OpenMP_CXX)
+else()
+  target_compile_definitions(cfn_learn PUBLIC EIGEN_DONT_PARALLELIZE)
+endif()
 # Opt-in: build the trainer for this machine's CPU (AVX2/AVX-512). Measured 1.9x faster per
 # training step (docs/training.md), but the float results (and so the trained weights) then
 # differ from a generic build and between CPUs; deterministic on one machine. Off by default so

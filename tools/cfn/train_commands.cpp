@@ -139,7 +139,8 @@ struct TrainArgs {
   std::vector<std::string> data;  // one or more dataset files, concatenated in this order
   std::string init;               // optional: start from this model file's weights, not He init
   double dropout = 0.5;           // rate of the spec's dropout layers (the paper: 0.5)
-  std::string val_data;  // optional: validation set from other tracks (else --val-fraction)
+  std::vector<std::string> val_data;  // optional: validation sets from other tracks (else --val-fraction)
+  std::string epoch_models;  // optional: folder for every epoch's model file (epoch-N.cfnm)
   std::string out;
   int epochs = 10;
   int batch = 32;
@@ -207,9 +208,10 @@ void run_train(const TrainArgs& a) {
   learn::Dataset train, val;
   if (!a.val_data.empty()) {
     // Validation on other tracks (60 Hz neighbours are near copies: a random split flatters).
-    val = learn::load_dataset(a.val_data);
+    val = learn::load_dataset(a.val_data.front());
+    for (std::size_t i = 1; i < a.val_data.size(); ++i) val.append(learn::load_dataset(a.val_data[i]));
     if (val.input_size() != all.input_size() || val.target_size() != all.target_size())
-      throw std::runtime_error(a.val_data + ": samples have " + std::to_string(val.input_size()) + " inputs and " +
+      throw std::runtime_error(a.val_data.front() + ": samples have " + std::to_string(val.input_size()) + " inputs and " +
                                std::to_string(val.target_size()) + " targets, " + data_name + " has " +
                                std::to_string(all.input_size()) + " and " + std::to_string(all.target_size()));
     train = std::move(all);
@@ -241,6 +243,10 @@ void run_train(const TrainArgs& a) {
     if (saved) {
       best_val = r.val_loss;
       learn::save_model(model, a.out);
+    }
+    if (!a.epoch_models.empty()) {
+      fs::create_directories(a.epoch_models);
+      learn::save_model(model, fs::path(a.epoch_models) / ("epoch-" + std::to_string(r.epoch + 1) + ".cfnm"));
     }
     std::printf("epoch %3d  train loss %.6f  val loss %.6f  (%.0f s)%s\n", r.epoch + 1,
                 static_cast<double>(r.train_loss), static_cast<double>(r.val_loss), s,
@@ -430,7 +436,10 @@ void register_train_commands(CLI::App& app) {
   tr->add_option("--data", t->data, "dataset file(s) (cfn dataset), comma-separated: concatenated")
       ->delimiter(',')->required();
   tr->add_option("--init", t->init, "start from this model file's weights (fine-tuning) instead of a fresh init");
-  tr->add_option("--val-data", t->val_data, "validation dataset (e.g. the test tracks); else --val-fraction of --data");
+  tr->add_option("--val-data", t->val_data,
+                 "validation dataset(s) (e.g. the test tracks), comma-separated; else --val-fraction of --data")
+      ->delimiter(',');
+  tr->add_option("--epoch-models", t->epoch_models, "also write every epoch's model to this folder (epoch-N.cfnm)");
   tr->add_option("--out", t->out, "model file to write (.cfnm)")->required();
   tr->add_option("--epochs", t->epochs)->check(CLI::PositiveNumber);
   tr->add_option("--batch", t->batch)->check(CLI::PositiveNumber);
