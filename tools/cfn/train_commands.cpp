@@ -269,7 +269,37 @@ struct ErrorArgs {
   std::string model, calib;
   std::vector<std::string> data;
   int every = 1;
+  bool detail = false;
 };
+
+// --detail: per waypoint the float net's mean signed error along body x, y, z (a bias shows
+// here, and in closed loop a bias steers where noise averages out) and the median and 90th
+// percentile of the Euclidean error (outliers against a broad error).
+void print_error_detail(learn::Model& model, const learn::Dataset& d, const std::string& name) {
+  std::array<std::array<double, 3>, spec::kWaypointCount> bias{};
+  std::array<std::vector<double>, spec::kWaypointCount> err;
+  for (std::size_t start = 0; start < d.size(); start += 256) {
+    std::vector<std::size_t> rows;
+    for (std::size_t i = start; i < std::min(d.size(), start + 256); ++i) rows.push_back(i);
+    const Eigen::MatrixXf pred = model.forward(d.gather_inputs(rows), false);
+    const Eigen::MatrixXf tgt = d.gather_targets(rows);
+    for (Eigen::Index r = 0; r < pred.rows(); ++r)
+      for (int w = 0; w < spec::kWaypointCount; ++w) {
+        const Eigen::Vector3f e = pred.row(r).segment(3 * w, 3) - tgt.row(r).segment(3 * w, 3);
+        for (int c = 0; c < 3; ++c) bias[static_cast<std::size_t>(w)][static_cast<std::size_t>(c)] += e[c];
+        err[static_cast<std::size_t>(w)].push_back(e.norm());
+      }
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(1, d.size()));
+  std::printf("%s (float): waypoint | mean signed error x, y, z (m) | median | 90th percentile\n", name.c_str());
+  for (int w = 0; w < spec::kWaypointCount; ++w) {
+    auto& e = err[static_cast<std::size_t>(w)];
+    std::sort(e.begin(), e.end());
+    const auto& b = bias[static_cast<std::size_t>(w)];
+    std::printf("  wp%d | %+.3f %+.3f %+.3f | %.3f | %.3f\n", w + 1, b[0] / n, b[1] / n, b[2] / n,
+                e.empty() ? 0.0 : e[e.size() / 2], e.empty() ? 0.0 : e[e.size() * 9 / 10]);
+  }
+}
 
 // `cfn perception-error`: mean waypoint error (m) per waypoint index of a trained perception
 // model on perception datasets, float and int8 (the exporter's quantization, run through the
@@ -311,6 +341,7 @@ void run_perception_error(const ErrorArgs& a) {
     };
     row("float", fe);
     row("int8", ie);
+    if (a.detail) print_error_detail(model, d, fs::path(file).stem().string());
     std::fflush(stdout);
   }
 }
@@ -399,6 +430,7 @@ void register_train_commands(CLI::App& app) {
   pe->add_option("--calib", ea->calib, "calibration frames for the int8 quantization")->required();
   pe->add_option("--data", ea->data, "perception datasets (comma-separated)")->delimiter(',')->required();
   pe->add_option("--every", ea->every, "use every n-th sample")->check(CLI::PositiveNumber);
+  pe->add_flag("--detail", ea->detail, "also per waypoint: mean signed error x, y, z, median, 90th percentile");
   pe->callback([ea] { run_perception_error(*ea); });
 
   auto d = std::make_shared<DatasetArgs>();
