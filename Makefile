@@ -68,24 +68,18 @@ bench: build
 	@build/host/host_sim/learn/bench_learn
 	@tests/transport/netns_run.sh build/host/tools/bench_sil
 
-# The training pipeline (docs/training.md): fly the training tracks with the PID pilots and the
-# camera, record datasets (perception with perturbed views, validation on the test tracks),
-# train the perception network and ship it in firmware/weights, learn the CFN online
-# (Algorithm 1, cfn learn) and export it.
+# The training pipeline (docs/training.md): the perception recipe (tools/train_perception.sh:
+# clean flights with perturbed views, then DAgger rounds on the network's own flights; its
+# EPOCHS0, ROUNDS, EPOCHS, DROPOUT come from the environment), shipped in firmware/weights;
+# then the CFN learned online (Algorithm 1, cfn learn) and exported.
 DATA ?= data
-PERCEPTION_EPOCHS ?= 12
 # The CFN is learned online (cfn learn, docs/training.md "Online learning"); its calibration
 # inputs come from its database D.
 LEARN_DROPOUT ?= 0.1
 train: build
 	@mkdir -p $(DATA) firmware/weights/trained
-	@build/host/tools/cfn dataset --tracks host_sim/tracks/train --pilot pid1,pid2 --conditions grass \
-	  --frame-stride 4 --perturbed-views 2 --filter-on-track 1 --out $(DATA)/grass-train.ds \
-	  --calib-out firmware/weights/trained/perception_calib.frames
-	@build/host/tools/cfn dataset --tracks host_sim/tracks/test --pilot pid1 --conditions grass --frame-stride 6 \
-	  --out $(DATA)/grass-test.ds --log-dir out/dataset-test
-	@build/host/tools/cfn train --net perception --data $(DATA)/grass-train.ds --val-data $(DATA)/grass-test.ds \
-	  --epochs $(PERCEPTION_EPOCHS) --batch 32 --out firmware/weights/trained/perception.cfnm
+	@bash tools/train_perception.sh build/host/tools/cfn $(DATA) firmware/weights/trained/perception.cfnm \
+	  firmware/weights/trained/perception_calib.frames
 	@build/host/tools/cfn export --net perception --model firmware/weights/trained/perception.cfnm \
 	  --calib firmware/weights/trained/perception_calib.frames --out firmware/weights --blob-out $(DATA)/perception.qmodel
 	@build/host/tools/cfn learn --tracks host_sim/tracks/train --dropout $(LEARN_DROPOUT) \

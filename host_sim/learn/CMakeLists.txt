@@ -23,6 +23,11 @@ endif()
 option(CFN_NATIVE_LEARN "compile cfn_learn with -march=native (faster, machine-specific results)" OFF)
 if(CFN_NATIVE_LEARN)
   target_compile_options(cfn_learn PRIVATE -march=native)
+  # Every translation unit that shares Eigen objects must agree on their alignment: with
+  # AVX-512, Eigen would allocate 64-byte aligned blocks (its own offset scheme) in cfn_learn
+  # and the generic callers would free them as 16-byte ones: heap corruption ("double free or
+  # corruption" at the end of a cfn train run, seen once). 16 is the generic x86-64 value.
+  target_compile_definitions(cfn_learn PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
 endif()
 
 # Throughput of the perception net (not a test): samples/s for training steps and inference.
