@@ -36,7 +36,7 @@ struct EvalArgs {
   uint64_t seed = 1;
   bool perception = false;       // waypoints from the firmware's perception CNN, not ground truth
   std::string perception_model;  // run-time perception weights file; "" = compiled in
-  std::string condition = "grass";
+  std::vector<std::string> conditions{"grass"};
 };
 
 double firmware_max_tilt_rad() {
@@ -66,44 +66,49 @@ void run_eval(const EvalArgs& a) {
   }
   scale = 5.0 * std::ceil(scale / 5.0);  // one colour scale: the fastest reference, up to 5 m/s
 
-  for (const auto& text : a.policies) {
-    ev::EvalRow row;
-    std::shared_ptr<const ev::Policy> policy;
-    try {
-      const ev::PolicySpec spec = ev::parse_policy(text, a.cfn_calib, a.end2end_calib);
-      row.policy = spec.name;
-      policy = ev::Policy::load(spec);
-    } catch (const ev::PolicyError& e) {
-      if (row.policy.empty()) throw;  // a malformed --policy is the user's error, not a row
-      row.why_not = e.what();
-      std::fprintf(stderr, "cfn eval: %s\n", e.what());
-      table.rows.push_back(row);
-      continue;
-    }
-    for (std::size_t i = 0; i < files.size(); ++i) {
-      ev::RaceOptions o;
-      o.track_file = files[i];
-      o.pilot = policy->pilot();
-      o.camera = policy->needs_camera() || a.perception;
-      o.perception = a.perception;
-      o.condition = a.condition;
-      o.out_dir = a.out;
-      o.run_name = table.tracks[i] + "-" + row.policy;
-      o.seed = a.seed;
-      o.plot_speed_scale_m_s = scale;
-      ev::EvalEntry e;
+  // One row per policy, or per policy and condition when several conditions are given (the
+  // adaptation study: the same networks flown in every camera condition).
+  for (const auto& condition : a.conditions) {
+    const std::string suffix = a.conditions.size() > 1 ? " · " + condition : std::string();
+    for (const auto& text : a.policies) {
+      ev::EvalRow row;
+      std::shared_ptr<const ev::Policy> policy;
       try {
-        auto link = policy->firmware(networks);
-        e.result = ev::run_race(o, *link);
-        e.result.pilot = row.policy;
-        e.flown = true;
-      } catch (const std::exception& ex) {
-        e.why_not = ex.what();
-        std::fprintf(stderr, "cfn eval: %s on %s: %s\n", row.policy.c_str(), table.tracks[i].c_str(), ex.what());
+        const ev::PolicySpec spec = ev::parse_policy(text, a.cfn_calib, a.end2end_calib);
+        row.policy = spec.name + suffix;
+        policy = ev::Policy::load(spec);
+      } catch (const ev::PolicyError& e) {
+        if (row.policy.empty()) throw;  // a malformed --policy is the user's error, not a row
+        row.why_not = e.what();
+        std::fprintf(stderr, "cfn eval: %s\n", e.what());
+        table.rows.push_back(row);
+        continue;
       }
-      row.tracks.push_back(e);
+      for (std::size_t i = 0; i < files.size(); ++i) {
+        ev::RaceOptions o;
+        o.track_file = files[i];
+        o.pilot = policy->pilot();
+        o.camera = policy->needs_camera() || a.perception;
+        o.perception = a.perception;
+        o.condition = condition;
+        o.out_dir = a.out;
+        o.run_name = table.tracks[i] + "-" + policy->spec().name + (suffix.empty() ? "" : "-" + condition);
+        o.seed = a.seed;
+        o.plot_speed_scale_m_s = scale;
+        ev::EvalEntry e;
+        try {
+          auto link = policy->firmware(networks);
+          e.result = ev::run_race(o, *link);
+          e.result.pilot = row.policy;
+          e.flown = true;
+        } catch (const std::exception& ex) {
+          e.why_not = ex.what();
+          std::fprintf(stderr, "cfn eval: %s on %s: %s\n", row.policy.c_str(), table.tracks[i].c_str(), ex.what());
+        }
+        row.tracks.push_back(e);
+      }
+      table.rows.push_back(row);
     }
-    table.rows.push_back(row);
   }
 
   std::string md = ev::eval_markdown(table);
@@ -170,7 +175,9 @@ void register_eval(CLI::App& app) {
                  "every policy flies on the firmware's perception CNN (camera frames -> waypoints), not ground truth");
   eval->add_option("--perception-model", args->perception_model,
                    "with --perception: this run-time perception weights file (cfn export --blob-out), not the compiled-in one");
-  eval->add_option("--condition", args->condition, "camera condition (grass, snow, mud, ...)")->capture_default_str();
+  eval->add_option("--condition,--conditions", args->conditions,
+                   "camera condition(s), comma-separated (grass, snow, mud, ...): several give a row per policy and condition")
+      ->delimiter(',')->capture_default_str();
   eval->callback([args] { run_eval(*args); });
 }
 
