@@ -5,7 +5,12 @@ SHELL := /bin/bash
 JOBS  ?= $(shell nproc)
 OUT   ?= out
 TRACK ?= host_sim/tracks/test/test-01-oval.json
-PILOT ?= pid1
+# The paper's system by default: the CFN flying on the perception network's waypoints, with
+# the two PID pilots on the same waypoints beside it. WAYPOINTS=ground-truth flies on the
+# simulator's waypoints instead.
+PILOT ?= cfn,pid1,pid2
+WAYPOINTS ?= perception
+WAYPOINT_FLAG = $(if $(filter perception,$(WAYPOINTS)),--perception,$(if $(filter ground-truth,$(WAYPOINTS)),,$(error WAYPOINTS must be perception or ground-truth)))
 
 CONFIGURE = @mkdir -p build && cmake --preset $(1) -Wno-dev > build/$(1).configure.log 2>&1 \
               || { cat build/$(1).configure.log; exit 1; }
@@ -15,8 +20,9 @@ BUILD     = @cmake --build --preset $(1) -j $(JOBS) $(if $(2),--target $(2)) 2>&
 .PHONY: help bootstrap build race race-in-process train train-end2end eval test test-host test-asan test-arm firmware-arm bench clean
 
 help:
-	@echo "make race          fly a race: fc_sil over the udp CAN bus (TRACK=..., PILOT=pid1|pid2)"
-	@echo "make race-in-process  the same race with the firmware core linked into the simulator"
+	@echo "make race          fly the paper's system: perception + CFN in fc_sil over the udp CAN bus, PID1 and PID2 beside"
+	@echo "                   (TRACK=..., PILOT=cfn,pid1,pid2, WAYPOINTS=perception|ground-truth)"
+	@echo "make race-in-process  the same races with the firmware core linked into the simulator"
 	@echo "make test          every test: host, host under ASan+UBSan, Cortex-M7 under QEMU"
 	@echo "make test-host     host tests only (fast)"
 	@echo "make test-asan     host tests under AddressSanitizer + UBSan"
@@ -37,10 +43,10 @@ build: bootstrap
 # The race flies over the udp CAN bus with fc_sil as its own process. The bus stays on this
 # machine: the race runs in a private network namespace with only a multicast-enabled loopback.
 race: build
-	@tests/transport/netns_run.sh build/host/tools/cfn race --sil --track $(TRACK) --pilot $(PILOT) --out $(OUT)
+	@tests/transport/netns_run.sh build/host/tools/cfn race --sil $(WAYPOINT_FLAG) --track $(TRACK) --pilot $(PILOT) --out $(OUT)
 
 race-in-process: build
-	@build/host/tools/cfn race --track $(TRACK) --pilot $(PILOT) --out $(OUT)
+	@build/host/tools/cfn race $(WAYPOINT_FLAG) --track $(TRACK) --pilot $(PILOT) --out $(OUT)
 
 test: test-host test-asan test-arm
 
