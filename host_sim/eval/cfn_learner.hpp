@@ -58,10 +58,10 @@
 namespace cfn::eval {
 
 enum class WaypointInput { Perception, GroundTruth };
-// The one place the default waypoint source of `cfn learn` is chosen. The issue asks for
-// perception; the shipped perception weights are random until the perception network is
-// trained, so ground truth is the default until then (switch here, nowhere else).
-inline constexpr WaypointInput kDefaultLearnWaypoints = WaypointInput::GroundTruth;
+// The one place the default waypoint source of `cfn learn` is chosen: the firmware's trained
+// perception network (firmware/weights), as the paper learns on perceived waypoints. The
+// shipped CFN was learned on ground truth (docs/training.md says why and what it flies).
+inline constexpr WaypointInput kDefaultLearnWaypoints = WaypointInput::Perception;
 
 struct LearnOptions {
   std::vector<std::filesystem::path> tracks;  // the training tracks, in schedule order
