@@ -32,6 +32,16 @@ if(CFN_TARGET STREQUAL "cortex-m7")
   add_subdirectory(tests)
 else()
   include(cmake/Host.cmake)
+  # Opt-in: the host code for this machine's CPU (AVX2/AVX-512): the trainer is 1.9x faster per
+  # step (docs/training.md), but the float results, and so trained weights, then differ from a
+  # generic build and between CPUs (deterministic on one machine). Off by default, so `make
+  # train` gives the same weights everywhere. All of the host code, not only cfn_learn: Eigen
+  # objects cross library boundaries, and translation units built for different vector widths
+  # disagree on them (a cfn_learn-only -march=native corrupted the heap at the end of cfn train).
+  option(CFN_NATIVE_LEARN "compile the host code with -march=native (faster training, machine-specific results)" OFF)
+  if(CFN_NATIVE_LEARN)
+    add_compile_options(-march=native)
+  endif()
   foreach(dir transport host_sim/world host_sim/physics host_sim/render host_sim/learn
               host_sim/bridge host_sim/eval firmware/platform/posix tools)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

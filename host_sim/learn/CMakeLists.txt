@@ -16,19 +16,8 @@ if(CFN_LEARN_THREADS)
 else()
   target_compile_definitions(cfn_learn PUBLIC EIGEN_DONT_PARALLELIZE)
 endif()
-# Opt-in: build the trainer for this machine's CPU (AVX2/AVX-512). Measured 1.9x faster per
-# training step (docs/training.md), but the float results (and so the trained weights) then
-# differ from a generic build and between CPUs; deterministic on one machine. Off by default so
-# that `make train` gives the same weights everywhere.
-option(CFN_NATIVE_LEARN "compile cfn_learn with -march=native (faster, machine-specific results)" OFF)
-if(CFN_NATIVE_LEARN)
-  target_compile_options(cfn_learn PRIVATE -march=native)
-  # Every translation unit that shares Eigen objects must agree on their alignment: with
-  # AVX-512, Eigen would allocate 64-byte aligned blocks (its own offset scheme) in cfn_learn
-  # and the generic callers would free them as 16-byte ones: heap corruption ("double free or
-  # corruption" at the end of a cfn train run, seen once). 16 is the generic x86-64 value.
-  target_compile_definitions(cfn_learn PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
-endif()
+# CFN_NATIVE_LEARN (top-level CMakeLists.txt) builds the host code for this machine's CPU, the
+# trainer's 1.9x (docs/training.md, "Training speed").
 
 # Throughput of the perception net (not a test): samples/s for training steps and inference.
 add_executable(bench_learn bench_learn.cpp)
