@@ -147,7 +147,10 @@ struct CfnLearner::Impl : EpisodeObserver {
   void adam_step() {
     if (L.d_.size() < static_cast<std::size_t>(L.opt_.batch)) return;
     Eigen::MatrixXf x, y, grad;
-    L.d_.sample(static_cast<std::size_t>(L.opt_.batch), L.batch_rng_, x, y);
+    if (L.opt_.balance_teachers)
+      L.d_.sample_balanced(static_cast<std::size_t>(L.opt_.batch), L.batch_rng_, x, y);
+    else
+      L.d_.sample(static_cast<std::size_t>(L.opt_.batch), L.batch_rng_, x, y);
     L.model_.zero_grad();
     const Eigen::MatrixXf pred = L.model_.forward(L.norm_.apply(x), true);
     const float loss = learn::weighted_l1_loss(pred, y, loss_weights, &grad);

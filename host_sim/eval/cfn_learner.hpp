@@ -71,6 +71,9 @@ struct LearnOptions {
   double explore_time_s = 20.0;               // simulated seconds per exploration episode
   std::array<std::size_t, 2> k{1, 50};        // buffer lengths (ticks) of PID1, PID2
   bool no_buffer = false;                     // every pair straight into D
+  // Minibatches half from PID1's pairs, half from PID2's (PairDatabase::sample_balanced) rather
+  // than uniform over D, where PID1's pairs outnumber PID2's about 3 : 1.
+  bool balance_teachers = false;
   WaypointInput waypoints = kDefaultLearnWaypoints;
   float lr = 1e-3f;
   int batch = 64;

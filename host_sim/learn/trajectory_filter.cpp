@@ -5,15 +5,28 @@
 
 namespace cfn::learn {
 
+void PairDatabase::fill_row(Eigen::Index row, const StatePair& p, Eigen::MatrixXf& inputs,
+                            Eigen::MatrixXf& targets) const {
+  for (int j = 0; j < spec::cfn_net::kInputs; ++j) inputs(row, j) = p.state[static_cast<std::size_t>(j)];
+  for (int j = 0; j < spec::kStickValues; ++j) targets(row, j) = p.sticks[static_cast<std::size_t>(j)];
+}
+
 void PairDatabase::sample(std::size_t batch, Rng& rng, Eigen::MatrixXf& inputs, Eigen::MatrixXf& targets) const {
   if (pairs_.empty()) throw std::logic_error("PairDatabase::sample: the database is empty");
   inputs.resize(static_cast<Eigen::Index>(batch), spec::cfn_net::kInputs);
   targets.resize(static_cast<Eigen::Index>(batch), spec::kStickValues);
+  for (std::size_t r = 0; r < batch; ++r)
+    fill_row(static_cast<Eigen::Index>(r), pairs_[static_cast<std::size_t>(rng.below(pairs_.size()))], inputs, targets);
+}
+
+void PairDatabase::sample_balanced(std::size_t batch, Rng& rng, Eigen::MatrixXf& inputs,
+                                   Eigen::MatrixXf& targets) const {
+  if (by_controller_[0].empty() || by_controller_[1].empty()) return sample(batch, rng, inputs, targets);
+  inputs.resize(static_cast<Eigen::Index>(batch), spec::cfn_net::kInputs);
+  targets.resize(static_cast<Eigen::Index>(batch), spec::kStickValues);
   for (std::size_t r = 0; r < batch; ++r) {
-    const StatePair& p = pairs_[static_cast<std::size_t>(rng.below(pairs_.size()))];
-    const auto row = static_cast<Eigen::Index>(r);
-    for (int j = 0; j < spec::cfn_net::kInputs; ++j) inputs(row, j) = p.state[static_cast<std::size_t>(j)];
-    for (int j = 0; j < spec::kStickValues; ++j) targets(row, j) = p.sticks[static_cast<std::size_t>(j)];
+    const std::vector<std::size_t>& of = by_controller_[r < batch / 2 ? 0 : 1];
+    fill_row(static_cast<Eigen::Index>(r), pairs_[of[static_cast<std::size_t>(rng.below(of.size()))]], inputs, targets);
   }
 }
 

@@ -37,16 +37,24 @@ struct StatePair {
 
 class PairDatabase {
  public:
-  void add(const StatePair& p) { pairs_.push_back(p); ++per_controller_[static_cast<std::size_t>(p.controller)]; }
+  void add(const StatePair& p) {
+    by_controller_[static_cast<std::size_t>(p.controller)].push_back(pairs_.size());
+    pairs_.push_back(p);
+  }
   std::size_t size() const { return pairs_.size(); }
-  std::size_t size_of(int controller) const { return per_controller_[static_cast<std::size_t>(controller)]; }
+  std::size_t size_of(int controller) const { return by_controller_[static_cast<std::size_t>(controller)].size(); }
   const std::vector<StatePair>& pairs() const { return pairs_; }
   // `batch` pairs drawn uniformly with replacement: inputs (batch x 20), targets (batch x 4).
   void sample(std::size_t batch, Rng& rng, Eigen::MatrixXf& inputs, Eigen::MatrixXf& targets) const;
+  // Balanced across the teachers: the first half of the batch drawn uniformly from PID1's pairs,
+  // the rest from PID2's, so each teacher has the same say whatever their counts (PID1, slower,
+  // yields about three pairs per PID2 pair). Uniform over D while one teacher has none.
+  void sample_balanced(std::size_t batch, Rng& rng, Eigen::MatrixXf& inputs, Eigen::MatrixXf& targets) const;
 
  private:
+  void fill_row(Eigen::Index row, const StatePair& p, Eigen::MatrixXf& inputs, Eigen::MatrixXf& targets) const;
   std::vector<StatePair> pairs_;
-  std::array<std::size_t, 2> per_controller_{};
+  std::array<std::vector<std::size_t>, 2> by_controller_;  // indices into pairs_
 };
 
 class TemporaryBuffer {

@@ -41,11 +41,11 @@ void run_learn(LearnArgs a) {
   if (!(a.o.dropout >= 0.0 && a.o.dropout < 1.0)) throw std::runtime_error("--dropout must be in [0, 1)");
   a.o.tracks = world::resolve_track_files(a.tracks);
   std::printf("learn: %zu tracks, %d episodes (%d exploring), k = %zu / %zu ticks at %llu Hz%s, %s waypoints, "
-              "dropout %.2f, lr %g, batch %d, seed %llu\n",
+              "dropout %.2f, lr %g, batch %d%s, seed %llu\n",
               a.o.tracks.size(), a.o.episodes, a.o.explore_episodes, a.o.k[0], a.o.k[1],
               static_cast<unsigned long long>(eval::kCameraHz), a.o.no_buffer ? " (no buffer)" : "",
               a.waypoints.c_str(), a.o.dropout, static_cast<double>(a.o.lr), a.o.batch,
-              static_cast<unsigned long long>(a.o.seed));
+              a.o.balance_teachers ? " (balanced across teachers)" : "", static_cast<unsigned long long>(a.o.seed));
   std::fflush(stdout);
   eval::CfnLearner learner(a.o);
   learner.run([](const eval::EpisodeReport& r) {
@@ -103,6 +103,8 @@ void register_learn_commands(CLI::App& app) {
   c->add_option("--k1", a->o.k[0], "PID1 buffer length (ticks)");
   c->add_option("--k2", a->o.k[1], "PID2 buffer length (ticks)");
   c->add_flag("--no-buffer", a->o.no_buffer, "every pair straight into D (the ablation)");
+  c->add_flag("--balance-teachers", a->o.balance_teachers,
+              "minibatches half from PID1's pairs, half from PID2's (else uniform over D)");
   c->add_option("--waypoints", a->waypoints, "perception | ground-truth");
   c->add_option("--lr", a->o.lr, "Adam learning rate")->check(CLI::PositiveNumber);
   c->add_option("--batch", a->o.batch, "minibatch size")->check(CLI::PositiveNumber);

@@ -123,6 +123,26 @@ TEST(PairDatabase, CountsPairsPerControllerAndSamplesOnlyItsPairs) {
   EXPECT_NEAR(sevens / 200.0, 1.0 / 3.0, 0.1) << "uniform over the pairs";
 }
 
+TEST(PairDatabase, BalancedSamplingGivesEachTeacherHalfTheBatchWhateverTheirCounts) {
+  PairDatabase d;
+  for (int i = 0; i < 9; ++i) d.add(pair_at(static_cast<float>(i), 0));  // PID1: 0..8
+  d.add(pair_at(100.0f, 1));                                             // PID2: one pair
+  cfn::learn::Rng rng(5);
+  Eigen::MatrixXf x, y;
+  d.sample_balanced(64, rng, x, y);
+  ASSERT_EQ(x.rows(), 64);
+  int pid2 = 0;
+  for (int r = 0; r < 64; ++r) {
+    if (r < 32) EXPECT_LT(x(r, 0), 9.0f) << "the first half comes from PID1's pairs";
+    pid2 += x(r, 0) == 100.0f;
+  }
+  EXPECT_EQ(pid2, 32) << "the second half from PID2's, 10 % of D";
+  PairDatabase only_pid1;
+  only_pid1.add(pair_at(7, 0));
+  only_pid1.sample_balanced(8, rng, x, y);  // one teacher empty: uniform over D
+  for (int r = 0; r < 8; ++r) EXPECT_EQ(x(r, 0), 7.0f);
+}
+
 TEST(OrnsteinUhlenbeck, StationaryStdAndLagOneAutocorrelationMatchTheProcess) {
   constexpr double kTheta = 2.0, kDt = 1.0 / 60.0;
   const std::array<double, 4> sigma{0.15, 0.4, 0.4, 0.4};
