@@ -433,6 +433,21 @@ void register_train_commands(CLI::App& app) {
   pe->add_flag("--detail", ea->detail, "also per waypoint: mean signed error x, y, z, median, 90th percentile");
   pe->callback([ea] { run_perception_error(*ea); });
 
+  auto cf_data = std::make_shared<std::string>(), cf_out = std::make_shared<std::string>();
+  auto cf_count = std::make_shared<int>(256);
+  auto* cf = app.add_subcommand("calib-frames",
+                                "write calibration frames (cfn export --calib) evenly spread over a perception dataset");
+  cf->add_option("--data", *cf_data, "perception dataset (cfn dataset)")->required();
+  cf->add_option("--out", *cf_out, "raw uint8 64x48 frames, back to back")->required();
+  cf->add_option("--count", *cf_count, "frames to write")->check(CLI::PositiveNumber);
+  cf->callback([cf_data, cf_out, cf_count] {
+    const learn::Dataset d = learn::load_dataset(*cf_data);
+    if (d.input_encoding() != learn::InputEncoding::Unit8 || d.input_size() != spec::perception::kLayers.front().in_size())
+      throw std::runtime_error(*cf_data + ": not a perception dataset of uint8 64x48 frames");
+    eval::write_calibration_frames(d, static_cast<std::size_t>(*cf_count), *cf_out);
+    std::printf("wrote %s (%zu of %zu frames)\n", cf_out->c_str(), std::min<std::size_t>(d.size(), static_cast<std::size_t>(*cf_count)), d.size());
+  });
+
   auto d = std::make_shared<DatasetArgs>();
   auto* ds = app.add_subcommand("dataset", "fly races with the camera on and record training sets");
   ds->add_option("--tracks", d->tracks, "track file or folder of .json tracks");
