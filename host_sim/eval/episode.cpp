@@ -62,8 +62,9 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
   quad_->reset(track_.path.front().pos, world::heading_yaw_rad(centerline_->tangent(0.0)));
   camera_.reset();
   if (opt.camera || opt.perception) {
-    camera_ = std::make_unique<render::Camera>(scene_of(track_, *centerline_, referee_->gates()),
-                                               render::CameraParams{},
+    render::CameraParams params;
+    params.network_input = opt.camera_input;
+    camera_ = std::make_unique<render::Camera>(scene_of(track_, *centerline_, referee_->gates()), params,
                                                render::parse_condition(opt.condition), opt.seed);
   }
   t_us_ = 0;

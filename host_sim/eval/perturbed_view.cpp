@@ -48,11 +48,14 @@ PerturbedView render_perturbed_view(const render::Camera& camera, const world::C
   return v;
 }
 
-TrackViews::TrackViews(const std::filesystem::path& track_file, const std::string& condition, uint64_t seed) {
+TrackViews::TrackViews(const std::filesystem::path& track_file, const std::string& condition, uint64_t seed,
+                       render::NetworkInput input) {
   const world::Track track = world::load_track(track_file);
   centerline_ = std::make_unique<world::Centerline>(track.points());
   const std::vector<world::Gate> gates = world::make_gates(track, *centerline_);
-  camera_ = std::make_unique<render::Camera>(scene_of(track, *centerline_, gates), render::CameraParams{},
+  render::CameraParams params;
+  params.network_input = input;
+  camera_ = std::make_unique<render::Camera>(scene_of(track, *centerline_, gates), params,
                                              render::parse_condition(condition), seed);
 }
 

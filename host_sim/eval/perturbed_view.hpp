@@ -69,7 +69,8 @@ PerturbedView render_perturbed_view(const render::Camera& camera, const world::C
 // seed), for rendering perturbed views beside that race.
 class TrackViews {
  public:
-  TrackViews(const std::filesystem::path& track_file, const std::string& condition, uint64_t seed);
+  TrackViews(const std::filesystem::path& track_file, const std::string& condition, uint64_t seed,
+             render::NetworkInput input = render::NetworkInput::Luma);
   const render::Camera& camera() const { return *camera_; }
   const world::Centerline& centerline() const { return *centerline_; }
 

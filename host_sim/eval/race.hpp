@@ -7,6 +7,7 @@
 
 #include "host_sim/bridge/fault_injection.hpp"
 #include "host_sim/bridge/fc_link.hpp"
+#include "host_sim/render/camera.hpp"
 
 #include <Eigen/Geometry>
 
@@ -44,6 +45,7 @@ struct RaceOptions {
   std::filesystem::path track_file;
   std::string pilot = "pid1";         // pid1 | pid2 | cfn
   std::string condition = "grass";    // camera condition (used when the camera runs)
+  render::NetworkInput camera_input = render::NetworkInput::Luma;  // the frame's single channel
   bool camera = false;                // render the onboard camera at 60 Hz
   bool perception = false;            // the firmware's perception CNN finds the waypoints in
                                       // the camera frames (implies camera); else ground truth

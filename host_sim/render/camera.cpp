@@ -614,8 +614,17 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
 
 cv::Mat Camera::render_gray(const Eigen::Vector3d& position_m, const Eigen::Quaterniond& attitude, double t_s) const {
   cv::Mat gray;
-  cv::cvtColor(render_color(position_m, attitude, t_s), gray, cv::COLOR_BGR2GRAY);
+  if (params_.network_input == NetworkInput::Red)
+    cv::extractChannel(render_color(position_m, attitude, t_s), gray, 2);  // BGR: red is channel 2
+  else
+    cv::cvtColor(render_color(position_m, attitude, t_s), gray, cv::COLOR_BGR2GRAY);
   return gray;
+}
+
+NetworkInput parse_network_input(const std::string& text) {
+  if (text == "luma") return NetworkInput::Luma;
+  if (text == "red") return NetworkInput::Red;
+  throw RenderError("camera input '" + text + "': expected luma or red");
 }
 
 }  // namespace cfn::render

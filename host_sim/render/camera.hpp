@@ -22,8 +22,16 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 
 namespace cfn::render {
+
+// The single 8-bit channel the networks see (render_gray). Luma is the default and what the
+// shipped networks were trained on; red shows the orange gates and poles with about twice
+// luma's contrast in six of the eight conditions (docs/training.md, "The input").
+enum class NetworkInput : std::uint8_t { Luma, Red };
+// "luma" | "red"; throws RenderError naming the text otherwise.
+NetworkInput parse_network_input(const std::string& text);
 
 struct CameraParams {
   int width = 64;              // output pixels
@@ -32,6 +40,7 @@ struct CameraParams {
   double uptilt_deg = 25.0;    // optical axis above body +x, [-60, 80]
   Eigen::Vector3d offset_body_m{0.08, 0.0, 0.03};  // camera centre in the body frame
   int supersample = 3;         // internal resolution factor, 1..8
+  NetworkInput network_input = NetworkInput::Luma;  // what render_gray returns
 };
 
 class Camera {
@@ -63,8 +72,8 @@ class Camera {
   // Colour view, CV_8UC3 (BGR), params().width x params().height.
   cv::Mat render_color(const Eigen::Vector3d& position_m, const Eigen::Quaterniond& attitude,
                        double t_s) const;
-  // The network's view: the colour view converted to luma (BT.601), CV_8UC1, width x height
-  // (64 x 48 by default).
+  // The network's view: the colour view as one channel, CV_8UC1, width x height (64 x 48 by
+  // default): luma (BT.601), or the red channel with params().network_input = Red.
   cv::Mat render_gray(const Eigen::Vector3d& position_m, const Eigen::Quaterniond& attitude,
                       double t_s) const;
 

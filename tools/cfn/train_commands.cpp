@@ -65,6 +65,7 @@ struct DatasetArgs {
   bool perception = false;
   std::string perception_model;  // run-time perception weights file; "" = compiled in
   bool frames_on_track = false;  // perception frames only while on track (RecorderOptions)
+  std::string camera_input = "luma";  // the frame's single channel: luma | red
 };
 
 void run_dataset(const DatasetArgs& a) {
@@ -97,6 +98,7 @@ void run_dataset(const DatasetArgs& a) {
         o.condition = condition;
         o.camera = true;
         o.perception = a.perception;
+        o.camera_input = render::parse_network_input(a.camera_input);
         o.out_dir = a.log_dir;
         o.run_name = track.stem().string() + "-" + pilot + "-" + condition;
         o.time_limit_s = a.time_limit_s;
@@ -105,7 +107,8 @@ void run_dataset(const DatasetArgs& a) {
         o.show_progress = isatty(STDERR_FILENO) != 0;
         o.on_camera_frame = [&rec](const eval::CameraSample& s) { rec.add(s); };
         std::unique_ptr<eval::TrackViews> views;
-        if (a.perturbed_views > 0) views = std::make_unique<eval::TrackViews>(track, condition, a.seed);
+        if (a.perturbed_views > 0)
+          views = std::make_unique<eval::TrackViews>(track, condition, a.seed, o.camera_input);
         rec.begin_run(views.get());
         const eval::RaceResult r = run_race(o, link);
         rec.end_run();
@@ -471,6 +474,8 @@ void register_train_commands(CLI::App& app) {
   ds->add_option("--seed", d->seed, "race seed (camera noise)");
   ds->add_flag("--perception", d->perception,
                "the pilots fly on the firmware's perception waypoints (labels stay ground truth)");
+  ds->add_option("--camera-input", d->camera_input,
+                 "the frames' single channel: luma (the shipped networks') or red (docs/training.md, \"The input\")");
   ds->add_flag("--frames-on-track", d->frames_on_track,
                "perception frames only while the vehicle is inside the corridor (for --perception flights)");
   ds->add_option("--perception-model", d->perception_model,

@@ -84,6 +84,33 @@ TEST(RenderCamera, DefaultGrayFrameIs64x48SingleChannel) {
   EXPECT_EQ(colour.rows, 48);
 }
 
+TEST(RenderCamera, NetworkInputRedIsTheColourViewsRedChannelAndLumaItsBt601Mix) {
+  Scene scene;
+  scene.gates.push_back(gate_at({8, 0, 2}, 2.0, 0.2));
+  CameraParams p;
+  p.network_input = cfn::render::NetworkInput::Red;
+  const Camera red_cam(scene, p);
+  const Camera luma_cam(scene);
+  const Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  const cv::Mat colour = red_cam.render_color({0, 0, 2}, q, 0.0);
+  const cv::Mat red = red_cam.render_gray({0, 0, 2}, q, 0.0);
+  const cv::Mat luma = luma_cam.render_gray({0, 0, 2}, q, 0.0);
+  ASSERT_EQ(red.type(), CV_8UC1);
+  int differs = 0;
+  for (int v = 0; v < red.rows; ++v)
+    for (int u = 0; u < red.cols; ++u) {
+      const cv::Vec3b bgr = colour.at<cv::Vec3b>(v, u);
+      ASSERT_EQ(red.at<uint8_t>(v, u), bgr[2]) << "at " << u << "," << v;
+      const double y = 0.299 * bgr[2] + 0.587 * bgr[1] + 0.114 * bgr[0];
+      ASSERT_NEAR(luma.at<uint8_t>(v, u), y, 1.0) << "at " << u << "," << v;
+      differs += red.at<uint8_t>(v, u) != luma.at<uint8_t>(v, u);
+    }
+  EXPECT_GT(differs, 100) << "the two inputs are different images";
+  EXPECT_EQ(cfn::render::parse_network_input("red"), cfn::render::NetworkInput::Red);
+  EXPECT_EQ(cfn::render::parse_network_input("luma"), cfn::render::NetworkInput::Luma);
+  EXPECT_THROW(cfn::render::parse_network_input("blue"), RenderError);
+}
+
 TEST(RenderCamera, ColourViewHasTheRequestedResolution) {
   CameraParams p;
   p.width = 320;
