@@ -37,6 +37,7 @@ struct EvalArgs {
   bool perception = false;       // waypoints from the firmware's perception CNN, not ground truth
   std::string perception_model;  // run-time perception weights file; "" = compiled in
   std::vector<std::string> conditions{"grass"};
+  std::string camera_input = "luma";  // the frame's single channel (the perception network's input)
 };
 
 double firmware_max_tilt_rad() {
@@ -91,6 +92,7 @@ void run_eval(const EvalArgs& a) {
         o.camera = policy->needs_camera() || a.perception;
         o.perception = a.perception;
         o.condition = condition;
+        o.camera_input = cfn::render::parse_network_input(a.camera_input);
         o.out_dir = a.out;
         o.run_name = table.tracks[i] + "-" + policy->spec().name + (suffix.empty() ? "" : "-" + condition);
         o.seed = a.seed;
@@ -175,6 +177,9 @@ void register_eval(CLI::App& app) {
                  "every policy flies on the firmware's perception CNN (camera frames -> waypoints), not ground truth");
   eval->add_option("--perception-model", args->perception_model,
                    "with --perception: this run-time perception weights file (cfn export --blob-out), not the compiled-in one");
+  eval->add_option("--camera-input", args->camera_input,
+                   "the camera frame's single channel, luma or red (must match the perception network's training)")
+      ->capture_default_str();
   eval->add_option("--condition,--conditions", args->conditions,
                    "camera condition(s), comma-separated (grass, snow, mud, ...): several give a row per policy and condition")
       ->delimiter(',')->capture_default_str();
