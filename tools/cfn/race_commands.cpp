@@ -151,7 +151,7 @@ int fly(const RaceArgs& a, bool print_outputs) {
   }
   if (print_outputs) {
     for (const auto& r : results) {
-      std::printf("\n%s with %s: %d crash(es), mean speed %.1f m/s, max %.1f m/s, on track %.0f %% of the time, %.0fx real time\n",
+      std::printf("\n%s with %s: %d crash(es), mean speed %.1f m/s, max %.1f m/s, on track %.0f %% of the time, %.2gx real time\n",
                   r.track.c_str(), r.pilot.c_str(), r.crashes, r.mean_speed_m_s, r.max_speed_m_s,
                   100.0 * r.on_track_fraction, r.wall_s > 0 ? r.time_s / r.wall_s : 0.0);
       std::printf("  flight log: %s\n  trajectory: %s\n", r.flight_log.c_str(), r.plot.c_str());
