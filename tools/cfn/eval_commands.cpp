@@ -67,6 +67,7 @@ void run_eval(const EvalArgs& a) {
   }
   scale = 5.0 * std::ceil(scale / 5.0);  // one colour scale: the fastest reference, up to 5 m/s
 
+  const cfn::render::NetworkInput camera_input = cfn::render::parse_network_input(a.camera_input);
   // One row per policy, or per policy and condition when several conditions are given (the
   // adaptation study: the same networks flown in every camera condition).
   for (const auto& condition : a.conditions) {
@@ -92,7 +93,7 @@ void run_eval(const EvalArgs& a) {
         o.camera = policy->needs_camera() || a.perception;
         o.perception = a.perception;
         o.condition = condition;
-        o.camera_input = cfn::render::parse_network_input(a.camera_input);
+        o.camera_input = camera_input;
         o.out_dir = a.out;
         o.run_name = table.tracks[i] + "-" + policy->spec().name + (suffix.empty() ? "" : "-" + condition);
         o.seed = a.seed;

@@ -157,9 +157,10 @@ struct TrainArgs {
 constexpr float kPerceptionLr = 5e-4f;
 constexpr float kCfnLr = 1e-3f;
 
-// Mean Euclidean error (m) of each of the 5 predicted waypoints over a perception dataset.
-std::array<double, spec::kWaypointCount> waypoint_errors(learn::Model& model, const learn::Dataset& d) {
-  std::array<double, spec::kWaypointCount> sum{};
+// Calls fn(w, e) for every sample and waypoint index w with the float net's error
+// e = predicted - true (body x, y, z, m), the net run in chunks of 256 samples, dropout off.
+template <typename Fn>
+void for_each_waypoint_error(learn::Model& model, const learn::Dataset& d, Fn&& fn) {
   for (std::size_t start = 0; start < d.size(); start += 256) {
     std::vector<std::size_t> rows;
     for (std::size_t i = start; i < std::min(d.size(), start + 256); ++i) rows.push_back(i);
@@ -167,8 +168,14 @@ std::array<double, spec::kWaypointCount> waypoint_errors(learn::Model& model, co
     const Eigen::MatrixXf tgt = d.gather_targets(rows);
     for (Eigen::Index r = 0; r < pred.rows(); ++r)
       for (int w = 0; w < spec::kWaypointCount; ++w)
-        sum[static_cast<std::size_t>(w)] += (pred.row(r).segment(3 * w, 3) - tgt.row(r).segment(3 * w, 3)).norm();
+        fn(static_cast<std::size_t>(w), Eigen::Vector3f(pred.row(r).segment(3 * w, 3) - tgt.row(r).segment(3 * w, 3)));
   }
+}
+
+// Mean Euclidean error (m) of each of the 5 predicted waypoints over a perception dataset.
+std::array<double, spec::kWaypointCount> waypoint_errors(learn::Model& model, const learn::Dataset& d) {
+  std::array<double, spec::kWaypointCount> sum{};
+  for_each_waypoint_error(model, d, [&](std::size_t w, const Eigen::Vector3f& e) { sum[w] += e.norm(); });
   for (double& v : sum) v /= static_cast<double>(std::max<std::size_t>(1, d.size()));
   return sum;
 }
@@ -281,18 +288,10 @@ struct ErrorArgs {
 void print_error_detail(learn::Model& model, const learn::Dataset& d, const std::string& name) {
   std::array<std::array<double, 3>, spec::kWaypointCount> bias{};
   std::array<std::vector<double>, spec::kWaypointCount> err;
-  for (std::size_t start = 0; start < d.size(); start += 256) {
-    std::vector<std::size_t> rows;
-    for (std::size_t i = start; i < std::min(d.size(), start + 256); ++i) rows.push_back(i);
-    const Eigen::MatrixXf pred = model.forward(d.gather_inputs(rows), false);
-    const Eigen::MatrixXf tgt = d.gather_targets(rows);
-    for (Eigen::Index r = 0; r < pred.rows(); ++r)
-      for (int w = 0; w < spec::kWaypointCount; ++w) {
-        const Eigen::Vector3f e = pred.row(r).segment(3 * w, 3) - tgt.row(r).segment(3 * w, 3);
-        for (int c = 0; c < 3; ++c) bias[static_cast<std::size_t>(w)][static_cast<std::size_t>(c)] += e[c];
-        err[static_cast<std::size_t>(w)].push_back(e.norm());
-      }
-  }
+  for_each_waypoint_error(model, d, [&](std::size_t w, const Eigen::Vector3f& e) {
+    for (int c = 0; c < 3; ++c) bias[w][static_cast<std::size_t>(c)] += e[c];
+    err[w].push_back(e.norm());
+  });
   const double n = static_cast<double>(std::max<std::size_t>(1, d.size()));
   std::printf("%s (float): waypoint | mean signed error x, y, z (m) | median | 90th percentile\n", name.c_str());
   for (int w = 0; w < spec::kWaypointCount; ++w) {
