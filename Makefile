@@ -17,7 +17,7 @@ CONFIGURE = @mkdir -p build && cmake --preset $(1) -Wno-dev > build/$(1).configu
 # Ninja's per-file progress lines are dropped; warnings and errors stay visible.
 BUILD     = @cmake --build --preset $(1) -j $(JOBS) $(if $(2),--target $(2)) 2>&1 | { grep -vE '^\[[0-9]+/[0-9]+\] ' || true; }
 
-.PHONY: help bootstrap build race race-in-process train train-end2end eval test test-host test-asan test-arm firmware-arm bench clean
+.PHONY: help bootstrap build race race-in-process train train-end2end eval test test-host test-asan test-arm test-slurm firmware-arm bench clean
 
 help:
 	@echo "make race          fly the paper's system: perception + CFN in fc_sil over the udp CAN bus, PID1 and PID2 beside"
@@ -27,6 +27,7 @@ help:
 	@echo "make test-host     host tests only (fast)"
 	@echo "make test-asan     host tests under AddressSanitizer + UBSan"
 	@echo "make test-arm      firmware core tests on an emulated Cortex-M7, and the link check"
+	@echo "make test-slurm    a one-node Slurm cluster runs the eval and learn-sweep job arrays (docs/cluster.md)"
 	@echo "make firmware-arm  cross-build the firmware core for Cortex-M7"
 	@echo "make bench         benchmarks (firmware step, physics, camera, int8 vs float, SIL real-time factor)"
 	@echo "make train         record datasets, train the CFN and perception nets, export int8 C arrays"
@@ -48,7 +49,7 @@ race: build
 race-in-process: build
 	@build/host/tools/cfn race $(WAYPOINT_FLAG) --track $(TRACK) --pilot $(PILOT) --out $(OUT)
 
-test: test-host test-asan test-arm
+test: test-host test-asan test-arm test-slurm
 
 test-host: build
 	@ctest --preset host
@@ -57,6 +58,12 @@ test-asan: bootstrap
 	$(call CONFIGURE,host-asan)
 	$(call BUILD,host-asan)
 	@ctest --preset host-asan
+
+# Slurm's own daemons (Debian's slurm-wlm and munge) on this machine, in a private network
+# namespace: the eval and learn-sweep job arrays of tools/slurm, merged, equal single runs.
+test-slurm: build
+	@bash tools/bootstrap.sh slurm
+	@tests/transport/netns_run.sh bash tests/slurm/test_slurm.sh build/host/tools/cfn
 
 firmware-arm: bootstrap
 	$(call CONFIGURE,cortex-m7)

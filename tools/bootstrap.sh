@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages the project builds and tests with.
 # Quick when everything is present: one dpkg query, no network.
+# `bootstrap.sh slurm` adds Slurm and munge for the one-node cluster test (make test-slurm).
 set -euo pipefail
 
 PACKAGES=(
@@ -14,6 +15,7 @@ PACKAGES=(
   qemu-system-arm binutils-arm-none-eabi
   iproute2 util-linux
 )
+if [ "${1:-}" = slurm ]; then PACKAGES+=(slurm-wlm munge); fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

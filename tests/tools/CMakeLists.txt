@@ -2,3 +2,8 @@
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/export/CMakeLists.txt)
   add_subdirectory(export)
 endif()
+
+# cfn eval / cfn learn shards and merges, without a cluster (make test-slurm runs them on Slurm).
+if(TARGET cfn)
+  add_test(NAME cfn_shards COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/shards_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
+endif()

@@ -1,8 +1,12 @@
 // `cfn eval`: the results table in the paper's Table 2 shape (host_sim/eval/eval_table.hpp):
 // every test track × every policy (names and model files, host_sim/eval/policy.hpp), the
 // reference row, and a speed-coloured trajectory PNG per track and policy on one colour scale.
+// The grid's cells are independent jobs (host_sim/eval/eval_grid.hpp): --plan lists them,
+// --shard K/N flies one share into <out>/cells-K-of-N.tsv, `cfn eval merge` joins the shares
+// into <out>/cells.tsv and the same table a single run prints (docs/cluster.md).
 #include "firmware/core/control/attitude.hpp"
 #include "firmware/platform/posix/weights_file.hpp"
+#include "host_sim/eval/eval_grid.hpp"
 #include "host_sim/eval/eval_table.hpp"
 #include "host_sim/eval/policy.hpp"
 #include "host_sim/eval/race.hpp"
@@ -16,6 +20,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,7 +38,10 @@ struct EvalArgs {
   std::string out = "out/eval";
   std::string markdown;
   std::vector<std::string> compare;
-  uint64_t seed = 1;
+  std::vector<uint64_t> seeds{1};
+  bool plan = false;
+  std::string shard;             // "K/N"; "" = the whole grid
+  bool resume = false;           // with shard: nothing to do when its file is whole already
   bool perception = false;       // waypoints from the firmware's perception CNN, not ground truth
   std::string perception_model;  // run-time perception weights file; "" = compiled in
   std::vector<std::string> conditions{"grass"};
@@ -44,94 +52,28 @@ double firmware_max_tilt_rad() {
   return static_cast<double>(cfn::ctl::default_attitude_config().max_angle_rad.raw()) / 65536.0;
 }
 
-void run_eval(const EvalArgs& a) {
-  // The run-time perception network (--perception-model), read once for every race.
-  std::unique_ptr<cfn::nn::PerceptionStorage> perception_storage;
-  cfn::node::Networks networks;
-  if (!a.perception_model.empty()) {
-    perception_storage = std::make_unique<cfn::nn::PerceptionStorage>();
-    networks.perception = &cfn::sil::load_weights_file(a.perception_model, *perception_storage);
-  }
-  const auto files = cfn::world::resolve_track_files(a.tracks);
-  const ev::VehicleLimits limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
-  ev::EvalTable table;
-  double scale = 5.0;
-  for (const auto& f : files) {
-    const auto track = cfn::world::load_track(f);
-    const cfn::world::Centerline c(track.points());
-    const auto ref = ev::reference_race(track, c, limits);
-    table.tracks.push_back(track.name);
-    table.reference_time_s.push_back(ref.time_s);
-    table.reference_max_speed.push_back(ref.max_speed_m_s);
-    scale = std::max(scale, ref.max_speed_m_s);
-  }
-  scale = 5.0 * std::ceil(scale / 5.0);  // one colour scale: the fastest reference, up to 5 m/s
-
-  const cfn::render::NetworkInput camera_input = cfn::render::parse_network_input(a.camera_input);
-  // One row per policy, or per policy and condition when several conditions are given (the
-  // adaptation study: the same networks flown in every camera condition).
-  for (const auto& condition : a.conditions) {
-    const std::string suffix = a.conditions.size() > 1 ? " · " + condition : std::string();
-    for (const auto& text : a.policies) {
-      ev::EvalRow row;
-      std::shared_ptr<const ev::Policy> policy;
-      try {
-        const ev::PolicySpec spec = ev::parse_policy(text, a.cfn_calib, a.end2end_calib);
-        row.policy = spec.name + suffix;
-        policy = ev::Policy::load(spec);
-      } catch (const ev::PolicyError& e) {
-        if (row.policy.empty()) throw;  // a malformed --policy is the user's error, not a row
-        row.why_not = e.what();
-        std::fprintf(stderr, "cfn eval: %s\n", e.what());
-        table.rows.push_back(row);
-        continue;
-      }
-      for (std::size_t i = 0; i < files.size(); ++i) {
-        ev::RaceOptions o;
-        o.track_file = files[i];
-        o.pilot = policy->pilot();
-        o.camera = policy->needs_camera() || a.perception;
-        o.perception = a.perception;
-        o.condition = condition;
-        o.camera_input = camera_input;
-        o.out_dir = a.out;
-        o.run_name = table.tracks[i] + "-" + policy->spec().name + (suffix.empty() ? "" : "-" + condition);
-        o.seed = a.seed;
-        o.plot_speed_scale_m_s = scale;
-        ev::EvalEntry e;
-        try {
-          auto link = policy->firmware(networks);
-          e.result = ev::run_race(o, *link);
-          e.result.pilot = row.policy;
-          e.flown = true;
-        } catch (const std::exception& ex) {
-          e.why_not = ex.what();
-          std::fprintf(stderr, "cfn eval: %s on %s: %s\n", row.policy.c_str(), table.tracks[i].c_str(), ex.what());
-        }
-        row.tracks.push_back(e);
-      }
-      table.rows.push_back(row);
-    }
-  }
-
+// The table's words after its rows, and the --compare section: the same for a single run and
+// for a merge of shards, both built from the whole cells file.
+std::string eval_report(const ev::EvalTable& table, const std::string& out, double scale,
+                        const std::vector<std::string>& compare) {
   std::string md = ev::eval_markdown(table);
   char note[256];
   std::snprintf(note, sizeof note,
                 "\nCells: score · time · resets. Trajectory plots: %s/<track>-<policy>.png, speed colour scale 0–%.0f m/s "
                 "for all of them.\n",
-                a.out.c_str(), scale);
+                out.c_str(), scale);
   md += note;
-  if (a.compare.size() == 2) {
+  if (compare.size() == 2) {
     const ev::EvalRow* ra = nullptr;
     const ev::EvalRow* rb = nullptr;
     for (const auto& r : table.rows) {
-      if (r.policy == a.compare[0]) ra = &r;
-      if (r.policy == a.compare[1]) rb = &r;
+      if (r.policy == compare[0]) ra = &r;
+      if (r.policy == compare[1]) rb = &r;
     }
     if (!ra || !rb || !ra->why_not.empty() || !rb->why_not.empty()) {
-      md += "\nComparison " + a.compare[0] + " vs " + a.compare[1] + ": not available (both policies must have flown).\n";
+      md += "\nComparison " + compare[0] + " vs " + compare[1] + ": not available (both policies must have flown).\n";
     } else {
-      md += "\n| track | " + a.compare[0] + " | " + a.compare[1] +
+      md += "\n| track | " + compare[0] + " | " + compare[1] +
             " | position difference at equal time: RMS (m) | max (m) | over (s) | > 1 m apart from (s) |\n"
             "|---|---|---|---|---|---|---|\n";
       for (std::size_t i = 0; i < table.tracks.size(); ++i) {
@@ -149,11 +91,103 @@ void run_eval(const EvalArgs& a) {
       }
     }
   }
+  return md;
+}
+
+void print_report(const std::string& md, const std::string& markdown) {
   std::printf("%s", md.c_str());
-  if (!a.markdown.empty()) {
-    std::ofstream out(a.markdown);
-    if (!out || !(out << md)) throw std::runtime_error(a.markdown + ": cannot write the table");
+  std::fflush(stdout);
+  if (!markdown.empty()) {
+    std::ofstream out(markdown);
+    if (!out || !(out << md)) throw std::runtime_error(markdown + ": cannot write the table");
   }
+}
+
+// The grid: conditions × seeds × policies × tracks (host_sim/eval/eval_grid.hpp). A single run
+// flies every cell, writes <out>/cells.tsv and prints the table; --shard K/N flies its share and
+// writes <out>/cells-K-of-N.tsv (merged by `cfn eval merge`); --plan prints the job list.
+void run_eval(const EvalArgs& a) {
+  ev::EvalGridOptions g;
+  g.track_files = cfn::world::resolve_track_files(a.tracks);
+  g.policies = a.policies;
+  g.cfn_calib = a.cfn_calib;
+  g.end2end_calib = a.end2end_calib;
+  g.conditions = a.conditions;
+  g.seeds = a.seeds;
+  g.perception = a.perception;
+  g.perception_model = a.perception_model;
+  g.camera_input = a.camera_input;
+  g.limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
+  cfn::render::parse_network_input(a.camera_input);  // a wrong --camera-input fails before any race
+  const ev::EvalGrid grid(g);
+  const std::optional<ev::Shard> shard =
+      a.shard.empty() ? std::nullopt : std::optional<ev::Shard>(ev::parse_shard(a.shard));
+  if (a.plan) {
+    std::printf("%s", grid.plan(shard).c_str());
+    return;
+  }
+
+  if (a.resume && !shard) throw std::runtime_error("--resume belongs to --shard K/N");
+  if (shard && a.resume) {
+    const fs::path file = ev::shard_file_name(a.out, ev::kEvalCellsStem, *shard);
+    if (ev::shard_done(file, ev::kEvalCellsKind, grid.fingerprint(), *shard)) {
+      std::printf("shard %s: %s is whole for this grid already: nothing to fly\n", shard->text().c_str(),
+                  file.string().c_str());
+      return;
+    }
+  }
+  // The run-time perception network (--perception-model), read once for every race.
+  std::unique_ptr<cfn::nn::PerceptionStorage> perception_storage;
+  cfn::node::Networks networks;
+  if (!a.perception_model.empty()) {
+    perception_storage = std::make_unique<cfn::nn::PerceptionStorage>();
+    networks.perception = &cfn::sil::load_weights_file(a.perception_model, *perception_storage);
+  }
+  ev::CellRunner runner(grid, a.out, networks);
+  ev::JobFile cells = grid.job_file(shard);
+  std::size_t share = 0, done = 0;
+  for (const auto& c : grid.cells()) share += !shard || shard->owns(c.index);
+  for (const auto& c : grid.cells()) {
+    if (shard && !shard->owns(c.index)) continue;
+    const ev::CellRecord r = runner.run(c);
+    cells.rows[c.index] = ev::format_cell(r, a.out);
+    ++done;
+    if (shard) {  // a task's log: one line per cell
+      std::printf("shard %s: cell %zu (%zu/%zu) %s on %s: %s\n", shard->text().c_str(), c.index, done, share,
+                  r.row_label.c_str(), r.track.c_str(),
+                  r.status == ev::CellRecord::Status::Flown ? ev::result_row(r.result).c_str() : r.why_not.c_str());
+      std::fflush(stdout);
+    }
+  }
+  if (shard) {
+    const fs::path file = ev::shard_file_name(a.out, ev::kEvalCellsStem, *shard);
+    ev::write_job_file(cells, file);
+    std::printf("shard %s: wrote %s (%zu of %zu cells)\n", shard->text().c_str(), file.string().c_str(), done,
+                grid.cells().size());
+    return;
+  }
+  ev::write_job_file(cells, fs::path(a.out) / (std::string(ev::kEvalCellsStem) + ".tsv"));
+  print_report(eval_report(ev::eval_table_of(cells, a.out), a.out, ev::plot_scale_of(cells), a.compare), a.markdown);
+}
+
+struct MergeArgs {
+  std::string dir = "out/eval";
+  std::string markdown;
+  std::vector<std::string> compare;
+  bool missing = false;
+};
+
+// `cfn eval merge DIR`: the shard files in DIR joined into DIR/cells.tsv and the table, refused
+// with every reason at once when a shard is missing or unfinished or a cell is in two files.
+void run_merge(const MergeArgs& m) {
+  const ev::ShardScan scan = ev::scan_shards(m.dir, ev::kEvalCellsStem, ev::kEvalCellsKind);
+  if (m.missing) {  // for `sbatch --array=$(cfn eval merge DIR --missing)`; empty when all are there
+    std::printf("%s\n", ev::array_list(scan.missing_shards).c_str());
+    return;
+  }
+  const ev::JobFile merged = ev::merge_shards(scan);
+  ev::write_job_file(merged, fs::path(m.dir) / (std::string(ev::kEvalCellsStem) + ".tsv"));
+  print_report(eval_report(ev::eval_table_of(merged, m.dir), m.dir, ev::plot_scale_of(merged), m.compare), m.markdown);
 }
 
 void register_eval(CLI::App& app) {
@@ -173,7 +207,12 @@ void register_eval(CLI::App& app) {
   eval->add_option("--compare", args->compare, "two policies: their per-track trajectory difference")
       ->delimiter(',')
       ->expected(2);
-  eval->add_option("--seed", args->seed, "race seed")->capture_default_str();
+  eval->add_option("--seed,--seeds", args->seeds, "race seed(s), comma-separated: several give a row per policy and seed")
+      ->delimiter(',')
+      ->capture_default_str();
+  eval->add_flag("--plan", args->plan, "print the grid's job list (of --shard's share when given) and fly nothing");
+  eval->add_option("--shard", args->shard,
+                   "K/N: fly only the cells i with i mod N = K (K from 0) and write <out>/cells-K-of-N.tsv");
   eval->add_flag("--perception", args->perception,
                  "every policy flies on the firmware's perception CNN (camera frames -> waypoints), not ground truth");
   eval->add_option("--perception-model", args->perception_model,
@@ -184,7 +223,20 @@ void register_eval(CLI::App& app) {
   eval->add_option("--condition,--conditions", args->conditions,
                    "camera condition(s), comma-separated (grass, snow, mud, ...): several give a row per policy and condition")
       ->delimiter(',')->capture_default_str();
-  eval->callback([args] { run_eval(*args); });
+  eval->add_flag("--resume", args->resume, "with --shard: do nothing when the shard's file is whole for this grid already");
+  auto margs = std::make_shared<MergeArgs>();
+  auto* merge = eval->add_subcommand("merge", "join the shard files of a folder into its cells.tsv and the table");
+  merge->add_option("dir", margs->dir, "the folder the shards wrote (their --out)")->capture_default_str();
+  merge->add_option("--markdown", margs->markdown, "also write the table to this file");
+  merge->add_option("--compare", margs->compare, "two policies: their per-track trajectory difference")
+      ->delimiter(',')
+      ->expected(2);
+  merge->add_flag("--missing", margs->missing,
+                  "print only the shards to re-run (comma-separated K, for sbatch --array), empty when none");
+  merge->callback([margs] { run_merge(*margs); });
+  eval->callback([args, merge] {
+    if (!merge->parsed()) run_eval(*args);
+  });
 }
 
 const cfn::cli::Registrar registrar{&register_eval};

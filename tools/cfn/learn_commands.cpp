@@ -4,11 +4,15 @@
 // and with --eval flies the float CFN (eval mode) on the training tracks and prints the rows.
 #include "host_sim/eval/cfn_learner.hpp"
 #include "host_sim/eval/dataset_recorder.hpp"
+#include "host_sim/eval/learn_sweep.hpp"
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/world/track.hpp"
 #include "tools/cfn/registry.hpp"
 
 #include <cstdio>
+#include <fstream>
+#include <optional>
+#include <sstream>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -30,7 +34,27 @@ struct LearnArgs {
   eval::LearnOptions o;
 };
 
-void run_learn(LearnArgs a) {
+// A sweep of learning runs (host_sim/eval/learn_sweep.hpp, docs/cluster.md).
+struct SweepArgs {
+  std::string dir;                  // --sweep DIR: the sweep's folder; "" = one learning run
+  std::vector<std::string> vary;    // NAME=V1,V2,...
+  std::vector<uint64_t> seeds{1};
+  std::string eval_tracks;          // "" = the learning tracks (tune on the training tracks only)
+  bool plan = false;
+  std::string shard;
+  bool resume = false;
+};
+
+// What one learning run learned, and how the float CFN flew afterwards (when eval_dir is set).
+struct LearnOutcome {
+  eval::EpisodeReport last;
+  std::size_t d_size = 0;
+  std::vector<eval::RaceResult> flights;
+  learn::NetworkWeights weights;  // as written to the model file
+};
+
+LearnOutcome learn_once(LearnArgs a) {
+  if (a.out.empty()) throw std::runtime_error("--out: the model file to write is required (or --sweep DIR)");
   if (a.waypoints == "perception") {
     a.o.waypoints = eval::WaypointInput::Perception;
   } else if (a.waypoints == "ground-truth") {
@@ -56,12 +80,15 @@ void run_learn(LearnArgs a) {
                 r.flushed_pairs, static_cast<double>(r.loss));
     std::fflush(stdout);
   });
+  LearnOutcome outcome;
+  if (!learner.reports().empty()) outcome.last = learner.reports().back();
+  outcome.d_size = learner.database().size();
   const learn::NetworkWeights w = learner.weights();
+  outcome.weights = w;
   if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
   learn::write_model_file(w, std::vector<spec::Layer>(spec::cfn_net::kLayers.begin(), spec::cfn_net::kLayers.end()),
                           a.out);
-  std::printf("wrote %s (%zu pairs in D, %ld Adam steps)\n", a.out.c_str(), learner.database().size(),
-              learner.reports().empty() ? 0L : learner.reports().back().adam_steps);
+  std::printf("wrote %s (%zu pairs in D, %ld Adam steps)\n", a.out.c_str(), outcome.d_size, outcome.last.adam_steps);
   if (!a.calib_out.empty()) {
     learn::Dataset d(spec::cfn_net::kInputs, spec::kStickValues);
     for (const auto& p : learner.database().pairs()) {
@@ -83,15 +110,15 @@ void run_learn(LearnArgs a) {
       r.pilot = "cfn (float)";
       std::printf("%s\n", eval::result_row(r).c_str());
       std::fflush(stdout);
+      outcome.flights.push_back(r);
     }
   }
+  return outcome;
 }
 
-void register_learn_commands(CLI::App& app) {
-  auto a = std::make_shared<LearnArgs>();
-  auto* c = app.add_subcommand("learn", "learn the CFN online by trajectory filtering (Algorithm 1)");
+void add_learn_options(CLI::App* c, LearnArgs* a) {
   c->add_option("--tracks", a->tracks, "track file or folder (the training tracks)");
-  c->add_option("--out", a->out, "model file to write (.cfnm, normalisation folded in)")->required();
+  c->add_option("--out", a->out, "model file to write (.cfnm, normalisation folded in)");
   c->add_option("--calib-out", a->calib_out, "also write CFN calibration inputs from D (cfn export --calib)");
   c->add_option("--calib-count", a->calib_count, "calibration inputs to write")->check(CLI::PositiveNumber);
   c->add_option("--episodes", a->o.episodes, "episodes in all")->check(CLI::PositiveNumber);
@@ -115,7 +142,199 @@ void register_learn_commands(CLI::App& app) {
   c->add_option("--checkpoint-dir", a->o.checkpoint_dir, "write model snapshots here");
   c->add_option("--checkpoint-every", a->o.checkpoint_every, "episodes between snapshots");
   c->add_option("--eval", a->eval_dir, "afterwards fly the float CFN on the tracks (flight logs here)");
-  c->callback([a] { run_learn(*a); });
+}
+
+// Options a sweep sets per job, which an axis may not vary.
+bool is_output_option(const std::string& name) {
+  for (const char* n : {"out", "calib-out", "checkpoint-dir", "checkpoint-every", "eval", "seed"}) {
+    if (name == n) return true;
+  }
+  return false;
+}
+
+// One axis setting applied through the learn command's own options (their checks included).
+void apply_setting(LearnArgs& a, const std::string& name, const std::string& value) {
+  CLI::App app("sweep setting");
+  add_learn_options(&app, &a);
+  if (is_output_option(name)) throw std::runtime_error("--vary " + name + ": a sweep sets --" + name + " per job itself");
+  if (!app.get_option_no_throw("--" + name)) throw std::runtime_error("--vary " + name + ": cfn learn has no option --" + name);
+  try {
+    app.parse("--" + name + "=" + value, false);
+  } catch (const CLI::ParseError& e) {
+    throw std::runtime_error("--vary " + name + "=" + value + ": " + e.what());
+  }
+}
+
+// Every base option of a learning run as one text (the sweep's fingerprint).
+std::string describe(const LearnArgs& a) {
+  const auto& o = a.o;
+  std::ostringstream d;
+  d << "tracks " << a.tracks << "\nwaypoints " << a.waypoints << "\ncalib_count " << a.calib_count << "\nepisodes "
+    << o.episodes << " explore " << o.explore_episodes << " limit " << o.episode_time_limit_s << " explore_time "
+    << o.explore_time_s << "\nk " << o.k[0] << " " << o.k[1] << " no_buffer " << o.no_buffer << " balance "
+    << o.balance_teachers << "\nlr " << o.lr << " batch " << o.batch << " dropout " << o.dropout << "\nloss_weights";
+  for (float w : o.loss_weights) d << " " << w;
+  d << "\nou " << o.ou_theta_per_s;
+  for (double s : o.ou_sigma) d << " " << s;
+  d << "\nnorm_freeze " << o.norm_freeze << "\n";
+  return d.str();
+}
+
+uint64_t hash_tracks(const std::string& tracks, uint64_t h) {
+  for (const auto& f : world::resolve_track_files(tracks)) h = eval::fnv1a_file(f, eval::fnv1a(f.filename().string(), h));
+  return h;
+}
+
+// `cfn learn --sweep DIR`: every job (or --shard's share) learned and flown; a single run writes
+// DIR/jobs.tsv and prints the summary, a shard writes DIR/jobs-K-of-N.tsv.
+void run_sweep(const LearnArgs& base, const SweepArgs& s) {
+  std::vector<eval::SweepAxis> axes;
+  for (const auto& v : s.vary) axes.push_back(eval::parse_axis(v));
+  const std::string eval_tracks = s.eval_tracks.empty() ? base.tracks : s.eval_tracks;
+  uint64_t h = hash_tracks(base.tracks, eval::fnv1a("eval tracks"));
+  h = hash_tracks(eval_tracks, h);
+  const eval::Sweep sweep(axes, s.seeds, describe(base) + "eval_tracks " + eval_tracks + "\n", h);
+  // Every setting is checked before anything is learned.
+  for (const auto& j : sweep.jobs()) {
+    LearnArgs probe = base;
+    for (const auto& [k, v] : j.settings) apply_setting(probe, k, v);
+  }
+  const std::optional<eval::Shard> shard =
+      s.shard.empty() ? std::nullopt : std::optional<eval::Shard>(eval::parse_shard(s.shard));
+  if (s.plan) {
+    std::printf("%s", sweep.plan(shard).c_str());
+    return;
+  }
+  const fs::path dir = s.dir;
+  if (s.resume && !shard) throw std::runtime_error("--resume belongs to --shard K/N");
+  if (shard && s.resume) {
+    const fs::path f = eval::shard_file_name(dir, eval::kSweepStem, *shard);
+    if (eval::shard_done(f, eval::kSweepKind, sweep.fingerprint(), *shard)) {
+      std::printf("shard %s: %s is whole for this sweep already: nothing to learn\n", shard->text().c_str(),
+                  f.string().c_str());
+      return;
+    }
+  }
+  eval::JobFile file = sweep.job_file(shard);
+  for (const auto& j : sweep.jobs()) {
+    if (shard && !shard->owns(j.index)) continue;
+    LearnArgs a = base;
+    for (const auto& [k, v] : j.settings) apply_setting(a, k, v);
+    a.o.seed = j.seed;
+    const fs::path job_dir = dir / sweep.job_dir(j);
+    a.out = (job_dir / "cfn.cfnm").string();
+    a.calib_out = (job_dir / "cfn_calib.txt").string();
+    a.eval_dir = (job_dir / "eval").string();
+    a.o.checkpoint_dir.clear();
+    a.o.checkpoint_every = 0;
+    std::printf("sweep job %zu of %zu: %s, seed %llu -> %s\n", j.index, sweep.jobs().size(),
+                sweep.config_label(j.config).c_str(), static_cast<unsigned long long>(j.seed), job_dir.string().c_str());
+    std::fflush(stdout);
+    // The evaluation flights are on --eval-tracks; learning on --tracks.
+    LearnArgs flown = a;
+    flown.eval_dir.clear();
+    LearnOutcome out = learn_once(flown);
+    eval::SweepResult r;
+    r.index = j.index;
+    r.config = sweep.config_label(j.config);
+    r.seed = j.seed;
+    r.model = fs::path(a.out).lexically_relative(dir).generic_string();
+    r.d_pid1 = out.last.d_size[0];
+    r.d_pid2 = out.last.d_size[1];
+    r.flushes = out.last.flushes;
+    r.adam_steps = out.last.adam_steps;
+    r.loss = static_cast<double>(out.last.loss);
+    const learn::NetworkWeights& w = out.weights;
+    std::printf("%s\n", eval::result_header().c_str());
+    for (const auto& track : world::resolve_track_files(eval_tracks)) {
+      eval::RaceOptions ro;
+      ro.track_file = track;
+      ro.out_dir = a.eval_dir;
+      ro.perception = a.waypoints == "perception";
+      ro.seed = j.seed;
+      ro.run_name = track.stem().string() + "-cfn-float";
+      auto f = eval::fly_float_cfn(w, ro);
+      f.pilot = "cfn (float)";
+      std::printf("%s\n", eval::result_row(f).c_str());
+      std::fflush(stdout);
+      r.score += f.score();
+      r.time_s += f.time_s;
+      r.resets += f.resets;
+      r.full_tracks += f.gates_passed == f.gates_total;
+      ++r.tracks;
+    }
+    if (r.tracks) {
+      r.score /= r.tracks;
+      r.time_s /= r.tracks;
+    }
+    file.rows[j.index] = eval::format_sweep_result(r);
+  }
+  if (shard) {
+    const fs::path f = eval::shard_file_name(dir, eval::kSweepStem, *shard);
+    eval::write_job_file(file, f);
+    std::printf("shard %s: wrote %s (%zu of %zu jobs)\n", shard->text().c_str(), f.string().c_str(), file.rows.size(),
+                sweep.jobs().size());
+    return;
+  }
+  eval::write_job_file(file, dir / (std::string(eval::kSweepStem) + ".tsv"));
+  std::printf("\n%s", eval::sweep_summary(file).c_str());
+}
+
+struct SweepMergeArgs {
+  std::string dir;
+  std::string markdown;
+  bool missing = false;
+};
+
+// `cfn learn merge DIR`: the sweep's shard files joined into DIR/jobs.tsv and the summary table.
+void run_sweep_merge(const SweepMergeArgs& m) {
+  const eval::ShardScan scan = eval::scan_shards(m.dir, eval::kSweepStem, eval::kSweepKind);
+  if (m.missing) {
+    std::printf("%s\n", eval::array_list(scan.missing_shards).c_str());
+    return;
+  }
+  const eval::JobFile merged = eval::merge_shards(scan);
+  eval::write_job_file(merged, fs::path(m.dir) / (std::string(eval::kSweepStem) + ".tsv"));
+  const std::string md = eval::sweep_summary(merged);
+  std::printf("%s", md.c_str());
+  if (!m.markdown.empty()) {
+    std::ofstream out(m.markdown);
+    if (!out || !(out << md)) throw std::runtime_error(m.markdown + ": cannot write the summary");
+  }
+}
+
+void register_learn_commands(CLI::App& app) {
+  auto a = std::make_shared<LearnArgs>();
+  auto s = std::make_shared<SweepArgs>();
+  auto* c = app.add_subcommand("learn", "learn the CFN online by trajectory filtering (Algorithm 1)");
+  add_learn_options(c, a.get());
+  c->add_option("--sweep", s->dir, "a sweep: one learning run per --vary configuration and --seeds seed, in this folder");
+  c->add_option("--vary", s->vary, "with --sweep: NAME=V1,V2,... (a learn option and its values; repeat for more axes)");
+  c->add_option("--seeds", s->seeds, "with --sweep: the seeds, comma-separated")->delimiter(',');
+  c->add_option("--eval-tracks", s->eval_tracks, "with --sweep: tracks each learned CFN flies (default: --tracks)");
+  c->add_flag("--plan", s->plan, "with --sweep: print the job list (of --shard's share) and learn nothing");
+  c->add_option("--shard", s->shard, "with --sweep: K/N, only jobs i with i mod N = K; writes DIR/jobs-K-of-N.tsv");
+  c->add_flag("--resume", s->resume, "with --shard: do nothing when the shard's file is whole for this sweep already");
+  auto m = std::make_shared<SweepMergeArgs>();
+  auto* merge = c->add_subcommand("merge", "join a sweep's shard files into DIR/jobs.tsv and its summary table");
+  merge->add_option("dir", m->dir, "the sweep's folder")->required();
+  merge->add_option("--markdown", m->markdown, "also write the summary to this file");
+  merge->add_flag("--missing", m->missing, "print only the shards to re-run (for sbatch --array), empty when none");
+  merge->callback([m] { run_sweep_merge(*m); });
+  c->callback([a, s, merge] {
+    if (merge->parsed()) return;
+    if (s->dir.empty()) {
+      if (!s->vary.empty() || s->plan || !s->shard.empty() || !s->eval_tracks.empty() || s->resume) {
+        throw std::runtime_error("--vary, --plan, --shard, --resume and --eval-tracks belong to a sweep: add --sweep DIR");
+      }
+      learn_once(*a);
+      return;
+    }
+    if (!a->out.empty() || !a->eval_dir.empty() || !a->calib_out.empty()) {
+      throw std::runtime_error("--sweep names its outputs itself (DIR/<configuration>/seed-<s>/): drop --out, --calib-out, --eval");
+    }
+    run_sweep(*a, *s);
+  });
 }
 
 const cfn::cli::Registrar registrar{&register_learn_commands};

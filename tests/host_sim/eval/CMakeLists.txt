@@ -36,3 +36,7 @@ if(TARGET cfn_physics AND TARGET cfn_bridge)
   cfn_host_test(eval_failsafe_closed_loop_test SOURCES test_failsafe_closed_loop.cpp
                 LIBS cfn_core cfn_physics cfn_bridge)
 endif()
+# Job grids for clusters: shares, job files, merges that refuse missing or duplicated shards.
+if(TARGET cfn_eval)
+  cfn_host_test(eval_job_file_test SOURCES test_job_file.cpp LIBS cfn_eval)
+endif()
