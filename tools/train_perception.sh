@@ -5,18 +5,20 @@
 # truth, frames only inside the corridor), retrain on everything so far, repeat.
 #
 # Usage: tools/train_perception.sh CFN DATA OUT_MODEL OUT_CALIB
-#   env: EPOCHS0 (first training), ROUNDS (DAgger rounds), EPOCHS (per round), DROPOUT.
+#   env: EPOCHS0 (first training), ROUNDS (DAgger rounds), EPOCHS (per round), DROPOUT,
+#        CAMERA_INPUT (the frame's channel the network sees: luma | red).
 # Every step is seeded; the files of one machine and build are the same on every run.
 set -euo pipefail
 cfn=$1 data=$2 model=$3 calib=$4
 EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-3} EPOCHS=${EPOCHS:-3} DROPOUT=${DROPOUT:-0.1}
+CAMERA_INPUT=${CAMERA_INPUT:-luma}
 mkdir -p "$data" "$(dirname "$model")"
 
 "$cfn" dataset --tracks host_sim/tracks/train --pilot pid1,pid2 --conditions grass \
-  --frame-stride 4 --perturbed-views 2 --out "$data/grass-train.ds" --calib-out "$calib" \
+  --frame-stride 4 --perturbed-views 2 --camera-input "$CAMERA_INPUT" --out "$data/grass-train.ds" --calib-out "$calib" \
   --log-dir out/dataset-train
 "$cfn" dataset --tracks host_sim/tracks/test --pilot pid1 --conditions grass --frame-stride 6 \
-  --out "$data/grass-test.ds" --log-dir out/dataset-test
+  --camera-input "$CAMERA_INPUT" --out "$data/grass-test.ds" --log-dir out/dataset-test
 train_sets="$data/grass-train.ds"
 "$cfn" train --net perception --data "$train_sets" --val-data "$data/grass-test.ds" \
   --dropout "$DROPOUT" --epochs "$EPOCHS0" --batch 32 --out "$model"
@@ -24,7 +26,7 @@ for ((r = 0; r < ROUNDS; r++)); do
   "$cfn" export --net perception --model "$model" --calib "$calib" \
     --blob-out "$data/perception-round$r.qmodel" --blob-only
   "$cfn" dataset --tracks host_sim/tracks/train --pilot pid1,pid2 --conditions grass --frame-stride 3 \
-    --perception --perception-model "$data/perception-round$r.qmodel" --frames-on-track \
+    --perception --perception-model "$data/perception-round$r.qmodel" --frames-on-track --camera-input "$CAMERA_INPUT" \
     --out "$data/dagger$r.ds" --log-dir "out/dagger$r"
   train_sets="$train_sets,$data/dagger$r.ds"
   "$cfn" train --net perception --data "$train_sets" --val-data "$data/grass-test.ds" --init "$model" \

@@ -8,6 +8,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 namespace cfn::eval {
 namespace {
 
@@ -106,6 +109,70 @@ TrajectoryDeviation trajectory_deviation(const std::filesystem::path& log_a, con
   d.rms_m = std::sqrt(sq / static_cast<double>(n));
   d.common_s = static_cast<double>(last) * 1e-6;
   return d;
+}
+
+void write_trajectory_sheet(const EvalTable& t, const std::filesystem::path& file) {
+  constexpr int kTileW = 272, kTileH = 232, kLabelW = 200, kPad = 4;
+  const int cols = static_cast<int>(t.tracks.size());
+  const int rows = static_cast<int>(t.rows.size());
+  cv::Mat sheet(rows * (kTileH + kPad) + kPad, kLabelW + cols * (kTileW + kPad) + kPad, CV_8UC3,
+                cv::Scalar(255, 255, 255));
+  auto grey_tile = [&](int r, int c, const std::string& why) {
+    const cv::Rect box(kLabelW + kPad + c * (kTileW + kPad), kPad + r * (kTileH + kPad), kTileW, kTileH);
+    sheet(box).setTo(cv::Scalar(225, 225, 225));
+    const std::string text = why.size() > 40 ? why.substr(0, 37) + "..." : why;
+    cv::putText(sheet, "not flown", box.tl() + cv::Point(8, 24), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+    cv::putText(sheet, text, box.tl() + cv::Point(8, 44), cv::FONT_HERSHEY_SIMPLEX, 0.33, cv::Scalar(60, 60, 60), 1,
+                cv::LINE_AA);
+  };
+  for (int r = 0; r < rows; ++r) {
+    const EvalRow& row = t.rows[static_cast<std::size_t>(r)];
+    // The row's label, in lines of at most 24 characters; OpenCV's fonts are ASCII, so the
+    // table's "·" becomes "/".
+    std::string label;
+    for (std::size_t i = 0; i < row.policy.size(); ++i) {
+      if (row.policy.compare(i, 2, "\xC2\xB7") == 0) {
+        label += '/';
+        ++i;
+      } else {
+        label += row.policy[i];
+      }
+    }
+    int y = kPad + r * (kTileH + kPad) + kTileH / 2;
+    while (!label.empty()) {
+      std::size_t cut = std::min<std::size_t>(label.size(), 24);
+      if (cut < label.size()) {
+        const std::size_t space = label.rfind(' ', cut);
+        if (space != std::string::npos && space > 0) cut = space;
+      }
+      cv::putText(sheet, label.substr(0, cut), cv::Point(kPad + 4, y), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      label = cut < label.size() ? label.substr(cut + (label[cut] == ' ')) : std::string();
+      y += 20;
+    }
+    for (int c = 0; c < cols; ++c) {
+      if (!row.why_not.empty()) {
+        grey_tile(r, c, row.why_not);
+        continue;
+      }
+      const EvalEntry& e = row.tracks[static_cast<std::size_t>(c)];
+      if (!e.flown) {
+        grey_tile(r, c, e.why_not);
+        continue;
+      }
+      const cv::Mat plot = cv::imread(e.result.plot.string(), cv::IMREAD_COLOR);
+      if (plot.empty()) throw std::runtime_error(e.result.plot.string() + ": cannot read the trajectory plot");
+      // Fitted into the tile, its aspect kept, centred.
+      const double f = std::min(static_cast<double>(kTileW) / plot.cols, static_cast<double>(kTileH) / plot.rows);
+      const cv::Size size(std::max(1, static_cast<int>(plot.cols * f)), std::max(1, static_cast<int>(plot.rows * f)));
+      cv::Mat tile;
+      cv::resize(plot, tile, size, 0, 0, cv::INTER_AREA);
+      tile.copyTo(sheet(cv::Rect(kLabelW + kPad + c * (kTileW + kPad) + (kTileW - size.width) / 2,
+                                 kPad + r * (kTileH + kPad) + (kTileH - size.height) / 2, size.width, size.height)));
+    }
+  }
+  if (!cv::imwrite(file.string(), sheet)) throw std::runtime_error(file.string() + ": cannot write the trajectory sheet");
 }
 
 }  // namespace cfn::eval

@@ -35,6 +35,11 @@ struct EvalTable {
 // over the flown tracks, resets summed; "n/a" unless every track was flown).
 std::string eval_markdown(const EvalTable& table);
 
+// One picture of the whole table: a row per policy row, a column per track, each tile the cell's
+// trajectory plot (scaled to one size), a grey tile saying why where a cell was not flown. Writes
+// a PNG; throws std::runtime_error when a flown cell's plot cannot be read or the file written.
+void write_trajectory_sheet(const EvalTable& table, const std::filesystem::path& file);
+
 // Position difference of two flights of the same track at equal simulated times, from their
 // flight logs (the firmware-step rows): RMS and max over the common time span (m).
 struct TrajectoryDeviation {

@@ -47,8 +47,9 @@ logs=$(ls "$work/eval/logs" | wc -l)
 [ "$logs" -eq 3 ] || fail "expected a log per task (3), found $logs"
 "$cfn" eval merge "$work/eval" > "$work/eval.md"
 cmp "$work/eval-single/cells.tsv" "$work/eval/cells.tsv" || fail "merged cells.tsv differs from the single run's"
-diff <(grep -v '^Cells:' "$work/eval-single.md") <(grep -v '^Cells:' "$work/eval.md") \
+diff <(grep -v -e '^Cells:' -e '^All of them' "$work/eval-single.md") <(grep -v -e '^Cells:' -e '^All of them' "$work/eval.md") \
   || fail "the merged table differs from the single run's"
+cmp "$work/eval-single/trajectories.png" "$work/eval/trajectories.png" || fail "the merged trajectory sheet differs"
 step "merged: $cells cells, cells.tsv and the table equal the single run's"
 
 # 2. A failed task, found and re-run.

@@ -57,11 +57,12 @@ double firmware_max_tilt_rad() {
 std::string eval_report(const ev::EvalTable& table, const std::string& out, double scale,
                         const std::vector<std::string>& compare) {
   std::string md = ev::eval_markdown(table);
-  char note[256];
+  ev::write_trajectory_sheet(table, fs::path(out) / "trajectories.png");
+  char note[320];
   std::snprintf(note, sizeof note,
                 "\nCells: score · time · resets. Trajectory plots: %s/<track>-<policy>.png, speed colour scale 0–%.0f m/s "
-                "for all of them.\n",
-                out.c_str(), scale);
+                "for all of them.\nAll of them on one sheet: %s/trajectories.png.\n",
+                out.c_str(), scale, out.c_str());
   md += note;
   if (compare.size() == 2) {
     const ev::EvalRow* ra = nullptr;

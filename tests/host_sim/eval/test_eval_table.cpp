@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include <unistd.h>
 
 namespace {
@@ -76,6 +78,40 @@ TEST(EvalTable, RowOfARefusedPolicyStaysAndSaysWhy) {
   EXPECT_TRUE(contains(md, "| reference (time-optimal, centerline) | 100 % · 10.00 s · 0 | 100 % · 20.00 s · 0 | 100 % | 15.00 | 0 |")) << md;
   EXPECT_TRUE(contains(md, "| pid1 | 75 % · 30.00 s · 1 | 75 % · 50.00 s · 1 | 75.0 % | 40.00 | 2 |")) << md;
   EXPECT_TRUE(contains(md, "| cfn | not flown: policy cfn: model file data/cfn.cfnm is absent |")) << md;
+}
+
+TEST(EvalTable, TheTrajectorySheetHasATilePerCellAndNamesAnUnreadablePlot) {
+  const fs::path dir = fs::temp_directory_path() / ("cfn_sheet_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  EvalTable t;
+  t.tracks = {"a", "b"};
+  t.reference_time_s = {1, 1};
+  t.reference_max_speed = {1, 1};
+  EvalRow flown;
+  flown.policy = "pid1 · seed 2";
+  EvalEntry e;
+  e.flown = true;
+  e.result.plot = dir / "absent.png";
+  flown.tracks = {e, EvalEntry{}};
+  flown.tracks[1].why_not = "the race threw";
+  t.rows = {flown};
+  std::string what;
+  try {
+    write_trajectory_sheet(t, dir / "sheet.png");
+  } catch (const std::runtime_error& err) {
+    what = err.what();
+  }
+  EXPECT_TRUE(contains(what, "absent.png: cannot read the trajectory plot")) << what;
+  EXPECT_FALSE(fs::exists(dir / "sheet.png"));
+  EvalRow refused;
+  refused.policy = "cfn";
+  refused.why_not = "policy cfn: model file absent";
+  t.rows = {refused, refused};
+  write_trajectory_sheet(t, dir / "sheet.png");
+  const cv::Mat sheet = cv::imread((dir / "sheet.png").string());
+  EXPECT_EQ(sheet.rows, 2 * (232 + 4) + 4);  // a row of tiles per table row
+  EXPECT_EQ(sheet.cols, 200 + 2 * (272 + 4) + 4);  // the labels, then a tile per track
+  fs::remove_all(dir);
 }
 
 }  // namespace

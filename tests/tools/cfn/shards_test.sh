@@ -16,8 +16,9 @@ for k in 0 1 2; do "$cfn" eval "${grid[@]}" --out "$work/sharded" --shard "$k/3"
 [ "$("$cfn" eval "${grid[@]}" --plan --shard 2/3 | grep -vc -e '^#' -e '^job')" -eq 2 ] || fail "--plan --shard 2/3 lists other than 2 of 6 cells"
 "$cfn" eval merge "$work/sharded" > "$work/sharded.md"
 cmp "$work/single/cells.tsv" "$work/sharded/cells.tsv" || fail "merged cells.tsv differs from the single run's"
-diff <(grep -v '^Cells:' "$work/single.md") <(grep -v '^Cells:' "$work/sharded.md") || fail "merged table differs"
+diff <(grep -v -e '^Cells:' -e '^All of them' "$work/single.md") <(grep -v -e '^Cells:' -e '^All of them' "$work/sharded.md") || fail "merged table differs"
 grep -q "not flown: policy cfn: model file /nonexistent/cfn.cfnm is absent" "$work/sharded.md" || fail "the unloadable policy's row lost its reason"
+cmp "$work/single/trajectories.png" "$work/sharded/trajectories.png" || fail "the merged trajectory sheet differs"
 
 out=$("$cfn" eval "${grid[@]}" --out "$work/sharded" --shard 1/3 --resume 2>/dev/null)
 grep -q "is whole for this grid already" <<<"$out" || fail "--resume flew a whole shard again: $out"
