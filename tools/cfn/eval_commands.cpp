@@ -129,6 +129,9 @@ void run_eval(const EvalArgs& a) {
   }
 
   if (a.resume && !shard) throw std::runtime_error("--resume belongs to --shard K/N");
+  if (shard && !a.plan && (!a.markdown.empty() || !a.compare.empty())) {
+    throw std::runtime_error("--markdown and --compare belong to the whole table: give them to `cfn eval merge`");
+  }
   if (shard && a.resume) {
     const fs::path file = ev::shard_file_name(a.out, ev::kEvalCellsStem, *shard);
     if (ev::shard_done(file, ev::kEvalCellsKind, grid.fingerprint(), *shard)) {

@@ -16,12 +16,3 @@ target_link_libraries(fc_sil PRIVATE cfn_sil cfn_weights_file CLI11::CLI11)
 target_compile_options(fc_sil PRIVATE ${CFN_HOST_WARNINGS})
 # Next to `cfn` (built in <build>/tools), where `cfn race --sil` looks for it.
 set_target_properties(fc_sil PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
-
-# bench_sil: real-time factor over udp vs in-process (a bench, not a test; see docs/sil.md).
-if(TARGET cfn_eval)
-  add_executable(bench_sil bench_sil.cpp)
-  target_link_libraries(bench_sil PRIVATE cfn_bridge cfn_eval CLI11::CLI11)
-  target_compile_options(bench_sil PRIVATE ${CFN_HOST_WARNINGS})
-  set_target_properties(bench_sil PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
-  add_dependencies(bench_sil fc_sil)
-endif()
