@@ -1,4 +1,4 @@
-foreach(dir export bench_sil)
+foreach(dir export bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
