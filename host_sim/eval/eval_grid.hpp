@@ -37,7 +37,7 @@ struct EvalGridOptions {
   std::vector<uint64_t> seeds{1};
   bool perception = false;
   std::filesystem::path perception_model;  // "" = the compiled-in network
-  std::string camera_input = "luma";
+  std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   VehicleLimits limits;                    // for the reference laps
 };
 

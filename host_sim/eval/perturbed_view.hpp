@@ -70,7 +70,7 @@ PerturbedView render_perturbed_view(const render::Camera& camera, const world::C
 class TrackViews {
  public:
   TrackViews(const std::filesystem::path& track_file, const std::string& condition, uint64_t seed,
-             render::NetworkInput input = render::NetworkInput::Luma);
+             render::NetworkInput input = render::kShippedPerceptionInput);
   const render::Camera& camera() const { return *camera_; }
   const world::Centerline& centerline() const { return *centerline_; }
 

@@ -45,7 +45,7 @@ struct RaceOptions {
   std::filesystem::path track_file;
   std::string pilot = "pid1";         // pid1 | pid2 | cfn
   std::string condition = "grass";    // camera condition (used when the camera runs)
-  render::NetworkInput camera_input = render::NetworkInput::Luma;  // the frame's single channel
+  render::NetworkInput camera_input = render::kShippedPerceptionInput;  // the frame's single channel
   bool camera = false;                // render the onboard camera at 60 Hz
   bool perception = false;            // the firmware's perception CNN finds the waypoints in
                                       // the camera frames (implies camera); else ground truth

@@ -627,4 +627,6 @@ NetworkInput parse_network_input(const std::string& text) {
   throw RenderError("camera input '" + text + "': expected luma or red");
 }
 
+const char* network_input_name(NetworkInput input) { return input == NetworkInput::Red ? "red" : "luma"; }
+
 }  // namespace cfn::render

@@ -32,6 +32,10 @@ namespace cfn::render {
 enum class NetworkInput : std::uint8_t { Luma, Red };
 // "luma" | "red"; throws RenderError naming the text otherwise.
 NetworkInput parse_network_input(const std::string& text);
+const char* network_input_name(NetworkInput input);
+// The input the shipped perception network (firmware/weights) was trained on: the default of
+// every race, dataset and evaluation, so that the compiled-in network sees what it learned on.
+inline constexpr NetworkInput kShippedPerceptionInput = NetworkInput::Luma;
 
 struct CameraParams {
   int width = 64;              // output pixels

@@ -45,7 +45,8 @@ struct EvalArgs {
   bool perception = false;       // waypoints from the firmware's perception CNN, not ground truth
   std::string perception_model;  // run-time perception weights file; "" = compiled in
   std::vector<std::string> conditions{"grass"};
-  std::string camera_input = "luma";  // the frame's single channel (the perception network's input)
+  // The frame's single channel (the perception network's input).
+  std::string camera_input = cfn::render::network_input_name(cfn::render::kShippedPerceptionInput);
 };
 
 double firmware_max_tilt_rad() {

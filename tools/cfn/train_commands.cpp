@@ -65,7 +65,8 @@ struct DatasetArgs {
   bool perception = false;
   std::string perception_model;  // run-time perception weights file; "" = compiled in
   bool frames_on_track = false;  // perception frames only while on track (RecorderOptions)
-  std::string camera_input = "luma";  // the frame's single channel: luma | red
+  // The frame's single channel: luma | red.
+  std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
 };
 
 void run_dataset(const DatasetArgs& a) {
