@@ -29,6 +29,14 @@ echo "bootstrap: installing ${#missing[@]} Debian package(s): ${missing[*]}" >&2
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
+# The daemons of slurm-wlm and munge must not start as system services (the tests start their
+# own, configured in a temporary folder; slurmd's postinst fails without /etc/slurm/slurm.conf):
+# where the machine has no policy-rc.d, one that refuses every start is in place for the install.
+if [ "${1:-}" = slurm ] && [ ! -e /usr/sbin/policy-rc.d ]; then
+  printf '#!/bin/sh\nexit 101\n' | $SUDO tee /usr/sbin/policy-rc.d >/dev/null
+  $SUDO chmod +x /usr/sbin/policy-rc.d
+  trap '$SUDO rm -f /usr/sbin/policy-rc.d' EXIT
+fi
 $SUDO apt-get update -qq </dev/null
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" </dev/null >/dev/null
 echo "bootstrap: done" >&2
