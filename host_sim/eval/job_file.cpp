@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -14,13 +13,39 @@ namespace cfn::eval {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// A run of 1..max_digits decimal digits, the whole of `s` (std::regex is avoided: GCC 12 warns
+// inside <regex> under the sanitizers).
+bool all_digits(std::string_view s, std::size_t max_digits) {
+  if (s.empty() || s.size() > max_digits) return false;
+  for (char c : s) {
+    if (c < '0' || c > '9') return false;
+  }
+  return true;
+}
+
+// "<stem>-<K>-of-<N>.tsv"
+bool is_shard_file_name(const std::string& name, const std::string& stem) {
+  const std::string head = stem + "-", tail = ".tsv";
+  if (name.size() <= head.size() + tail.size() || name.compare(0, head.size(), head) != 0 ||
+      name.compare(name.size() - tail.size(), tail.size(), tail) != 0) {
+    return false;
+  }
+  const std::string_view mid = std::string_view(name).substr(head.size(), name.size() - head.size() - tail.size());
+  const std::size_t of = mid.find("-of-");
+  return of != std::string_view::npos && all_digits(mid.substr(0, of), 9) && all_digits(mid.substr(of + 4), 9);
+}
+
+}  // namespace
+
 Shard parse_shard(const std::string& text) {
-  const std::regex re(R"(^([0-9]{1,9})/([0-9]{1,9})$)");
-  std::smatch m;
-  if (!std::regex_match(text, m, re)) {
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos || !all_digits(std::string_view(text).substr(0, slash), 9) ||
+      !all_digits(std::string_view(text).substr(slash + 1), 9)) {
     throw JobFileError("--shard '" + text + "': expected K/N, the share K (from 0) of N shares");
   }
-  Shard s{std::stoul(m[1]), std::stoul(m[2])};
+  Shard s{std::stoul(text.substr(0, slash)), std::stoul(text.substr(slash + 1))};
   if (s.n == 0) throw JobFileError("--shard '" + text + "': N must be at least 1");
   if (s.k >= s.n) {
     throw JobFileError("--shard '" + text + "': K counts from 0, so it must be below N (" + std::to_string(s.n) + ")");
@@ -169,11 +194,13 @@ JobFile read_job_file(const fs::path& file, const std::string& kind) {
   if (!next() || line != "# " + kind + " 1") throw fail(1, "not a '" + kind + "' job file (first line)");
   f.kind = kind;
   {
-    const std::regex re(R"(^# grid ([0-9a-f]{16}) jobs ([0-9]{1,12})$)");
-    std::smatch m;
-    if (!next() || !std::regex_match(line, m, re)) throw fail(2, "expected '# grid <fingerprint> jobs <n>'");
-    f.grid = m[1];
-    f.jobs = std::stoull(m[2]);
+    // "# grid <16 lowercase hex digits> jobs <n>"
+    const bool ok = next() && line.size() >= 30 && line.compare(0, 7, "# grid ") == 0 &&
+                    line.find_first_not_of("0123456789abcdef", 7) == 23 && line.compare(23, 6, " jobs ") == 0 &&
+                    all_digits(std::string_view(line).substr(29), 12);
+    if (!ok) throw fail(2, "expected '# grid <fingerprint> jobs <n>'");
+    f.grid = line.substr(7, 16);
+    f.jobs = std::stoull(line.substr(29));
   }
   // Header lines up to the column line.
   for (;;) {
@@ -234,9 +261,8 @@ bool shard_done(const fs::path& file, const std::string& kind, const std::string
 ShardScan scan_shards(const fs::path& dir, const std::string& stem, const std::string& kind) {
   ShardScan scan;
   if (!fs::is_directory(dir)) throw JobFileError(dir.string() + ": not a folder");
-  const std::regex re("^" + stem + R"(-[0-9]+-of-[0-9]+\.tsv$)");
   for (const auto& e : fs::directory_iterator(dir)) {
-    if (e.is_regular_file() && std::regex_match(e.path().filename().string(), re)) scan.files.push_back(e.path());
+    if (e.is_regular_file() && is_shard_file_name(e.path().filename().string(), stem)) scan.files.push_back(e.path());
   }
   std::sort(scan.files.begin(), scan.files.end());
   if (scan.files.empty()) {

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <limits>
-#include <regex>
 #include <sstream>
 
 namespace cfn::eval {
@@ -13,7 +12,9 @@ SweepAxis parse_axis(const std::string& text) {
   if (eq == std::string::npos) throw JobFileError("--vary '" + text + "': expected NAME=V1,V2,...");
   SweepAxis a;
   a.name = text.substr(0, eq);
-  if (!std::regex_match(a.name, std::regex("^[a-z0-9][a-z0-9-]*$"))) {
+  const bool ok = !a.name.empty() && a.name[0] != '-' &&
+                  a.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789-") == std::string::npos;
+  if (!ok) {
     throw JobFileError("--vary '" + text + "': '" + a.name + "' is not a cfn learn option name (k2, lr, dropout, ...)");
   }
   std::string rest = text.substr(eq + 1);
