@@ -111,11 +111,7 @@ std::string EvalGrid::plan(const std::optional<Shard>& shard) const {
 }
 
 JobFile EvalGrid::job_file(const std::optional<Shard>& shard) const {
-  JobFile f;
-  f.kind = kEvalCellsKind;
-  f.grid = fingerprint_;
-  f.jobs = cells_.size();
-  f.shard = shard;
+  JobFile f = job_file_header(kEvalCellsKind, fingerprint_, cells_.size(), shard, kCellColumns);
   f.meta.push_back("scale " + exact(scale_));
   for (std::size_t t = 0; t < track_names_.size(); ++t) {
     f.meta.push_back("track " + join_fields({track_names_[t], exact(references_[t].time_s),
@@ -123,7 +119,6 @@ JobFile EvalGrid::job_file(const std::optional<Shard>& shard) const {
   }
   const std::size_t rows = cells_.empty() ? 0 : cells_.back().row + 1;
   for (std::size_t r = 0; r < rows; ++r) f.meta.push_back("row " + escape_field(row_label(r)));
-  f.columns = kCellColumns;
   return f;
 }
 

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <utility>
 
 namespace cfn::eval {
 
@@ -151,6 +152,17 @@ long long parse_integer(const std::string& s, const std::string& what) {
     throw JobFileError(what + ": '" + s + "' is not an integer");
   }
   return v;
+}
+
+JobFile job_file_header(const std::string& kind, const std::string& grid, std::size_t jobs,
+                        const std::optional<Shard>& shard, std::string columns) {
+  JobFile f;
+  f.kind = kind;
+  f.grid = grid;
+  f.jobs = jobs;
+  f.shard = shard;
+  f.columns = std::move(columns);
+  return f;
 }
 
 std::string format_job_file(const JobFile& f) {

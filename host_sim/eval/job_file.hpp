@@ -72,6 +72,10 @@ struct JobFile {
   std::map<std::size_t, std::string> rows;  // job index -> its whole line (index included)
 };
 
+// A job file's header with no rows yet: what every grid's job_file() starts from.
+JobFile job_file_header(const std::string& kind, const std::string& grid, std::size_t jobs,
+                        const std::optional<Shard>& shard, std::string columns);
+
 std::string format_job_file(const JobFile& f);
 // Writes to <file>.partial, then renames: a file under its name is whole.
 void write_job_file(const JobFile& f, const std::filesystem::path& file);

@@ -106,11 +106,7 @@ std::string Sweep::plan(const std::optional<Shard>& shard) const {
 }
 
 JobFile Sweep::job_file(const std::optional<Shard>& shard) const {
-  JobFile f;
-  f.kind = kSweepKind;
-  f.grid = fingerprint_;
-  f.jobs = jobs_.size();
-  f.shard = shard;
+  JobFile f = job_file_header(kSweepKind, fingerprint_, jobs_.size(), shard, kSweepColumns);
   for (const auto& a : axes_) {
     std::vector<std::string> fields{a.name};
     fields.insert(fields.end(), a.values.begin(), a.values.end());
@@ -120,7 +116,6 @@ JobFile Sweep::job_file(const std::optional<Shard>& shard) const {
   for (const uint64_t s : seeds_) seeds += (seeds.empty() ? "" : " ") + std::to_string(s);
   f.meta.push_back("seeds " + seeds);
   for (std::size_t c = 0; c < configs_; ++c) f.meta.push_back("config " + escape_field(config_label(c)));
-  f.columns = kSweepColumns;
   return f;
 }
 

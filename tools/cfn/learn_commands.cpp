@@ -45,11 +45,10 @@ struct SweepArgs {
   bool resume = false;
 };
 
-// What one learning run learned, and how the float CFN flew afterwards (when eval_dir is set).
+// What one learning run learned.
 struct LearnOutcome {
   eval::EpisodeReport last;
   std::size_t d_size = 0;
-  std::vector<eval::RaceResult> flights;
   learn::NetworkWeights weights;  // as written to the model file
 };
 
@@ -110,7 +109,6 @@ LearnOutcome learn_once(LearnArgs a) {
       r.pilot = "cfn (float)";
       std::printf("%s\n", eval::result_row(r).c_str());
       std::fflush(stdout);
-      outcome.flights.push_back(r);
     }
   }
   return outcome;
