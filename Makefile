@@ -82,8 +82,9 @@ bench: build
 	@tests/transport/netns_run.sh build/host/tools/bench_sil
 
 # The training pipeline (docs/training.md): the perception recipe (tools/train_perception.sh:
-# clean flights with perturbed views, then DAgger rounds on the network's own flights; its
-# EPOCHS0, ROUNDS, EPOCHS, DROPOUT come from the environment), shipped in firmware/weights;
+# clean flights with perturbed views on red frames, optional DAgger rounds on the network's own
+# flights; its EPOCHS0, ROUNDS, EPOCHS, DROPOUT, CAMERA_INPUT come from the environment),
+# shipped in firmware/weights;
 # then the CFN learned online (Algorithm 1, cfn learn) and exported.
 DATA ?= data
 # The CFN is learned online (cfn learn, docs/training.md "Online learning"); its calibration

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The perception network's training recipe (docs/training.md, "The shipped perception network"):
-# record the pilots' clean flights with perturbed views, train, then DAgger rounds: fly the
-# pilots on the network's own waypoints, record what that vehicle sees (labels stay ground
-# truth, frames only inside the corridor), retrain on everything so far, repeat.
+# record the pilots' clean flights with perturbed views and train on them. Optional DAgger
+# rounds (ROUNDS > 0) then fly the pilots on the network's own waypoints, record what that
+# vehicle sees (labels stay ground truth, frames only inside the corridor), retrain on
+# everything so far, and repeat. The shipped network is the defaults' output: red frames, no
+# DAgger round (the rounds did not raise its flight score, docs/training.md).
 #
 # Usage: tools/train_perception.sh CFN DATA OUT_MODEL OUT_CALIB
 #   env: EPOCHS0 (first training), ROUNDS (DAgger rounds), EPOCHS (per round), DROPOUT,
@@ -10,8 +12,8 @@
 # Every step is seeded; the files of one machine and build are the same on every run.
 set -euo pipefail
 cfn=$1 data=$2 model=$3 calib=$4
-EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-3} EPOCHS=${EPOCHS:-3} DROPOUT=${DROPOUT:-0.1}
-CAMERA_INPUT=${CAMERA_INPUT:-luma}
+EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-0} EPOCHS=${EPOCHS:-3} DROPOUT=${DROPOUT:-0.1}
+CAMERA_INPUT=${CAMERA_INPUT:-red}
 mkdir -p "$data" "$(dirname "$model")"
 
 "$cfn" dataset --tracks host_sim/tracks/train --pilot pid1,pid2 --conditions grass \

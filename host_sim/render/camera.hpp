@@ -26,16 +26,17 @@
 
 namespace cfn::render {
 
-// The single 8-bit channel the networks see (render_gray). Luma is the default and what the
-// shipped networks were trained on; red shows the orange gates and poles with about twice
-// luma's contrast in six of the eight conditions (docs/training.md, "The input").
+// The single 8-bit channel the networks see (render_gray). Luma is the camera's default (the
+// contact sheets, the camera's own tests); red shows the orange gates and poles with about
+// twice luma's contrast in six of the eight conditions, and is what the shipped perception
+// network sees (docs/training.md, "The input").
 enum class NetworkInput : std::uint8_t { Luma, Red };
 // "luma" | "red"; throws RenderError naming the text otherwise.
 NetworkInput parse_network_input(const std::string& text);
 const char* network_input_name(NetworkInput input);
 // The input the shipped perception network (firmware/weights) was trained on: the default of
 // every race, dataset and evaluation, so that the compiled-in network sees what it learned on.
-inline constexpr NetworkInput kShippedPerceptionInput = NetworkInput::Luma;
+inline constexpr NetworkInput kShippedPerceptionInput = NetworkInput::Red;
 
 struct CameraParams {
   int width = 64;              // output pixels

@@ -36,6 +36,9 @@ struct RecordArgs {
   std::string tracks = "host_sim/tracks/train";
   std::vector<std::string> pilots{"pid1", "pid2"};
   std::string condition = "grass";
+  // The frame's single channel; flights of the trained model must see the same (cfn eval's
+  // --camera-input has the same default).
+  std::string camera_input = cfn::render::network_input_name(cfn::render::kShippedPerceptionInput);
   std::string out = "data/end2end.ds";
   std::string calib_out = "data/end2end_calib.ds";
   int calib_count = 64;
@@ -52,7 +55,9 @@ void run_record(const RecordArgs& a) {
     const auto track = cfn::world::load_track(file);
     const cfn::world::Centerline centerline(track.points());
     const cfn::world::Referee referee(track, centerline);
-    const cfn::render::Camera camera(ev::scene_of(track, centerline, referee.gates()), cfn::render::CameraParams{},
+    cfn::render::CameraParams params;
+    params.network_input = cfn::render::parse_network_input(a.camera_input);
+    const cfn::render::Camera camera(ev::scene_of(track, centerline, referee.gates()), params,
                                      cfn::render::parse_condition(a.condition), a.seed + 1);
     for (const auto& pilot : a.pilots) {
       ev::End2EndRecorderOptions ro = a.rec;
@@ -64,6 +69,7 @@ void run_record(const RecordArgs& a) {
       o.pilot = pilot;
       o.condition = a.condition;
       o.camera = true;
+      o.camera_input = params.network_input;
       o.out_dir = a.log_dir;
       o.run_name = track.name + "-" + pilot;
       o.time_limit_s = a.time_limit_s;
@@ -144,6 +150,9 @@ void register_end2end(CLI::App& app) {
   rec->add_option("--tracks", r->tracks, "track file or folder")->capture_default_str();
   rec->add_option("--pilot", r->pilots, "PID pilots to imitate")->delimiter(',')->capture_default_str();
   rec->add_option("--condition", r->condition, "camera condition")->capture_default_str();
+  rec->add_option("--camera-input", r->camera_input, "the frames' single channel: luma or red")
+      ->check(CLI::IsMember({"luma", "red"}))
+      ->capture_default_str();
   rec->add_option("--out", r->out, "dataset file")->capture_default_str();
   rec->add_option("--calib-out", r->calib_out, "calibration rows (a dataset file) for the int8 policy")
       ->capture_default_str();

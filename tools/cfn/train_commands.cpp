@@ -475,7 +475,7 @@ void register_train_commands(CLI::App& app) {
   ds->add_flag("--perception", d->perception,
                "the pilots fly on the firmware's perception waypoints (labels stay ground truth)");
   ds->add_option("--camera-input", d->camera_input,
-                 "the frames' single channel: luma (the shipped networks') or red (docs/training.md, \"The input\")");
+                 "the frames' single channel: luma or red (red is the shipped perception network's; docs/training.md, \"The input\")");
   ds->add_flag("--frames-on-track", d->frames_on_track,
                "perception frames only while the vehicle is inside the corridor (for --perception flights)");
   ds->add_option("--perception-model", d->perception_model,
