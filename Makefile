@@ -17,7 +17,7 @@ CONFIGURE = @mkdir -p build && cmake --preset $(1) -Wno-dev > build/$(1).configu
 # Ninja's per-file progress lines are dropped; warnings and errors stay visible.
 BUILD     = @cmake --build --preset $(1) -j $(JOBS) $(if $(2),--target $(2)) 2>&1 | { grep -vE '^\[[0-9]+/[0-9]+\] ' || true; }
 
-.PHONY: help bootstrap build race race-in-process train train-end2end eval test test-host test-asan test-arm test-slurm firmware-arm bench clean
+.PHONY: help bootstrap build race race-in-process train train-end2end eval test test-host test-asan test-arm test-slurm firmware-arm bench bench-detail clean
 
 help:
 	@echo "make race          fly the paper's system: perception + CFN in fc_sil over the udp CAN bus, PID1 and PID2 beside"
@@ -29,7 +29,8 @@ help:
 	@echo "make test-arm      firmware core tests on an emulated Cortex-M7, and the link check"
 	@echo "make test-slurm    a one-node Slurm cluster runs the eval and learn-sweep job arrays (docs/cluster.md)"
 	@echo "make firmware-arm  cross-build the firmware core for Cortex-M7"
-	@echo "make bench         benchmarks (firmware step, physics, camera, int8 vs float, SIL real-time factor)"
+	@echo "make bench         the speed table: every figure against its goal (docs/performance.md)"
+	@echo "make bench-detail  each benchmark's own output (firmware step, physics, camera, int8 vs float, SIL)"
 	@echo "make train         record datasets, train the CFN and perception nets, export int8 C arrays"
 	@echo "make train-end2end record and train the End2End baseline (data/end2end.cfnm)"
 	@echo "make eval          the results table (docs/results.md): every test track x policy, plots in out/eval"
@@ -72,7 +73,12 @@ firmware-arm: bootstrap
 test-arm: firmware-arm
 	@ctest --preset cortex-m7
 
+# One table, every speed figure against its goal (docs/performance.md); bench-detail prints
+# each benchmark's own output.
 bench: build
+	@python3 tools/bench/bench_table.py build/host
+
+bench-detail: build
 	@build/host/tests/firmware/core/bench_core_step
 	@build/host/tests/host_sim/physics/bench_physics
 	@build/host/tests/host_sim/render/bench_render

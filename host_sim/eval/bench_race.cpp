@@ -1,16 +1,21 @@
 // Real-time factors of the simulator (simulated seconds per wall second, the "sim_s" rate
-// counter): physics alone, physics with the camera at 60 Hz, and a whole in-process race
-// with and without the camera. A benchmark, not a test: compare the rows of one run.
+// counter): physics alone, physics with the camera at 60 Hz, a whole in-process race with and
+// without the camera, and the paper's system (camera + int8 perception + CFN in the firmware);
+// and the trajectory plot of a 20 s race, to compare with the race itself.
+// A benchmark, not a test: compare the rows of one run (tools/bench/bench_table.py does).
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/eval/scene.hpp"
+#include "host_sim/eval/trajectory_plot.hpp"
 #include "host_sim/physics/quadrotor.hpp"
 #include "host_sim/render/camera.hpp"
 #include "host_sim/world/referee.hpp"
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <filesystem>
+#include <vector>
 
 namespace {
 
@@ -42,14 +47,21 @@ void fly_hover(benchmark::State& state, bool camera_on) {
 void BM_PhysicsAlone(benchmark::State& state) { fly_hover(state, false); }
 void BM_PhysicsWithCamera60Hz(benchmark::State& state) { fly_hover(state, true); }
 
-void race(benchmark::State& state, bool camera_on) {
+constexpr double kRaceSeconds = 20.0;
+
+// pid2 on ground truth (with or without the camera rendered), or the paper's system: the CFN
+// flying on the perception network's waypoints.
+enum class Flown { GroundTruth, GroundTruthWithCamera, PaperSystem };
+
+void race(benchmark::State& state, Flown flown) {
   double sim_s = 0.0;
   for (auto _ : state) {
     cfn::eval::RaceOptions o;
     o.track_file = kTrack;
-    o.pilot = "pid2";
-    o.camera = camera_on;
-    o.time_limit_s = 20.0;
+    o.pilot = flown == Flown::PaperSystem ? "cfn" : "pid2";
+    o.camera = flown != Flown::GroundTruth;
+    o.perception = flown == Flown::PaperSystem;
+    o.time_limit_s = kRaceSeconds;  // ends the race before its plot is drawn
     o.time_limit_ends_race = true;
     o.show_progress = false;
     o.out_dir = fs::temp_directory_path() / "cfn-bench-race";
@@ -59,8 +71,27 @@ void race(benchmark::State& state, bool camera_on) {
   state.counters["sim_s"] = benchmark::Counter(sim_s, benchmark::Counter::kIsRate);
 }
 
-void BM_RaceInProcess(benchmark::State& state) { race(state, false); }
-void BM_RaceInProcessWithCamera(benchmark::State& state) { race(state, true); }
+void BM_RaceInProcess(benchmark::State& state) { race(state, Flown::GroundTruth); }
+void BM_RaceInProcessWithCamera(benchmark::State& state) { race(state, Flown::GroundTruthWithCamera); }
+void BM_RacePaperSystemInProcess(benchmark::State& state) { race(state, Flown::PaperSystem); }
+
+// The plot of a 20 s race: one sample per 500 Hz firmware step, as the flight log has them,
+// along the track's centerline at a varying speed.
+void BM_TrajectoryPlot20s(benchmark::State& state) {
+  const auto track = cfn::world::load_track(kTrack);
+  const cfn::world::Centerline centerline(track.points());
+  const cfn::world::Referee referee(track, centerline);
+  const auto plot_track = cfn::eval::plot_track_of(track, centerline, referee.gates());
+  std::vector<cfn::eval::PlotSample> samples;
+  const int n = static_cast<int>(kRaceSeconds * 500);
+  for (int i = 0; i < n; ++i) {
+    const double t = i / 500.0, speed = 8.0 + 4.0 * std::sin(0.5 * t);
+    samples.push_back({centerline.position(speed * t), speed, true});
+  }
+  const auto path = fs::temp_directory_path() / "cfn-bench-plot.png";
+  for (auto _ : state) cfn::eval::write_trajectory_png(path, plot_track, samples, {}, "bench", 25.0);
+  state.counters["sim_s"] = benchmark::Counter(kRaceSeconds * state.iterations(), benchmark::Counter::kIsRate);
+}
 
 }  // namespace
 
@@ -68,4 +99,6 @@ BENCHMARK(BM_PhysicsAlone)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PhysicsWithCamera60Hz)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RaceInProcess)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RaceInProcessWithCamera)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RacePaperSystemInProcess)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TrajectoryPlot20s)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -2,6 +2,8 @@
 // bus against a separate fc_sil process, and of the same race in-process, plus the bus frame
 // rate, measured in one run. The udp bus only on loopback in a private network namespace:
 //   tests/transport/netns_run.sh build/<dir>/tools/bench_sil [--track FILE] [--time-limit S]
+//       [--pilot pid1|pid2|cfn] [--perception]
+// (--pilot cfn --perception is the paper's system: the CFN on the perception network's waypoints.)
 #include "host_sim/bridge/bus_link.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
@@ -46,10 +48,14 @@ int main(int argc, char** argv) {
   std::string spec = "udp://239.74.163.2:43113";
   std::string out = "out/bench-sil";
   double time_limit_s = 600;
+  std::string pilot = "pid1";
+  bool perception = false;
   app.add_option("--track", track, "track file")->capture_default_str();
   app.add_option("--can", spec, "bus")->capture_default_str();
   app.add_option("--out", out, "folder for the flight logs")->capture_default_str();
   app.add_option("--time-limit", time_limit_s, "simulated seconds at most")->capture_default_str();
+  app.add_option("--pilot", pilot, "pid1 | pid2 | cfn")->check(CLI::IsMember({"pid1", "pid2", "cfn"}))->capture_default_str();
+  app.add_flag("--perception", perception, "waypoints from the firmware's perception CNN (the camera runs)");
   CLI11_PARSE(app, argc, argv);
   try {
     if (spec.rfind("udp", 0) == 0 && !cfn::transport::only_loopback_interfaces())
@@ -61,6 +67,8 @@ int main(int argc, char** argv) {
     o.out_dir = out;
     o.time_limit_s = time_limit_s;
     o.show_progress = false;
+    o.pilot = pilot;
+    o.perception = perception;
 
     o.run_name = "in-process";
     cfn::bridge::InProcessLink in_process;
@@ -85,7 +93,8 @@ int main(int argc, char** argv) {
     cfn::bridge::BusLink faulty_link(std::move(faulty_bus), fo);
     const Run c = fly(o, faulty_link);
 
-    std::printf("track %s, %.2f s simulated\n", track.c_str(), a.sim_s);
+    std::printf("track %s, pilot %s on %s waypoints, %.2f s simulated\n", track.c_str(), pilot.c_str(),
+                perception ? "perception" : "ground-truth", a.sim_s);
     std::printf("in-process      %8.2f s wall  %7.1fx real time\n", a.wall_s, a.sim_s / a.wall_s);
     std::printf("udp + fc_sil    %8.2f s wall  %7.1fx real time  (%.2f of in-process)\n", b.wall_s,
                 b.sim_s / b.wall_s, a.wall_s / b.wall_s);
