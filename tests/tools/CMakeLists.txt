@@ -6,4 +6,6 @@ endif()
 # cfn eval / cfn learn shards and merges, without a cluster (make test-slurm runs them on Slurm).
 if(TARGET cfn)
   add_test(NAME cfn_shards COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/shards_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
+  # cfn end2end record's frames are the channel the policy flies with (the shipped one by default).
+  add_test(NAME cfn_end2end_camera COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/end2end_camera_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
 endif()
