@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # The perception network's training recipe (docs/training.md, "The shipped perception network"):
-# record the pilots' clean flights with perturbed views and train on them. Optional DAgger
-# rounds (ROUNDS > 0) then fly the pilots on the network's own waypoints, record what that
-# vehicle sees (labels stay ground truth, frames only inside the corridor), retrain on
-# everything so far, and repeat. The shipped network is the defaults' output: red frames, no
-# DAgger round (the rounds did not raise its flight score, docs/training.md).
+# record the pilots' clean flights with perturbed views and train on them (the epoch with the
+# lowest validation loss is kept). Then DAgger rounds: fly the pilots on the network's own
+# waypoints, record what that vehicle sees (labels stay ground truth, frames only inside the
+# corridor), retrain on everything so far for EPOCHS epochs and keep the last one (the last
+# epoch flew best on the training tracks; the validation loss on the clean views chose the
+# first, which flew worse), repeat. The shipped network is the defaults' output: red frames,
+# one DAgger round (docs/training.md).
 #
 # Usage: tools/train_perception.sh CFN DATA OUT_MODEL OUT_CALIB
 #   env: EPOCHS0 (first training), ROUNDS (DAgger rounds), EPOCHS (per round), DROPOUT,
@@ -12,7 +14,7 @@
 # Every step is seeded; the files of one machine and build are the same on every run.
 set -euo pipefail
 cfn=$1 data=$2 model=$3 calib=$4
-EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-0} EPOCHS=${EPOCHS:-3} DROPOUT=${DROPOUT:-0.1}
+EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-1} EPOCHS=${EPOCHS:-3} DROPOUT=${DROPOUT:-0.1}
 CAMERA_INPUT=${CAMERA_INPUT:-red}
 mkdir -p "$data" "$(dirname "$model")"
 
@@ -32,5 +34,5 @@ for ((r = 0; r < ROUNDS; r++)); do
     --out "$data/dagger$r.ds" --log-dir "out/dagger$r"
   train_sets="$train_sets,$data/dagger$r.ds"
   "$cfn" train --net perception --data "$train_sets" --val-data "$data/grass-test.ds" --init "$model" \
-    --dropout "$DROPOUT" --epochs "$EPOCHS" --batch 32 --out "$model"
+    --dropout "$DROPOUT" --epochs "$EPOCHS" --batch 32 --keep-last --out "$model"
 done
