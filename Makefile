@@ -88,7 +88,7 @@ bench-detail: build
 	@tests/transport/netns_run.sh build/host/tools/bench_sil
 
 # The training pipeline (docs/training.md): the perception recipe (tools/train_perception.sh:
-# clean flights with perturbed views on red frames, optional DAgger rounds on the network's own
+# clean flights with perturbed views on red frames, then one DAgger round on the network's own
 # flights; its EPOCHS0, ROUNDS, EPOCHS, DROPOUT, CAMERA_INPUT come from the environment),
 # shipped in firmware/weights;
 # then the CFN learned online (Algorithm 1, cfn learn) and exported.

@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   app.add_option("--can", spec, "bus")->capture_default_str();
   app.add_option("--out", out, "folder for the flight logs")->capture_default_str();
   app.add_option("--time-limit", time_limit_s, "simulated seconds at most")->capture_default_str();
-  app.add_option("--pilot", pilot, "pid1 | pid2 | cfn")->check(CLI::IsMember({"pid1", "pid2", "cfn"}))->capture_default_str();
+  app.add_option("--pilot", pilot, "pid1 | pid2 | cfn")->capture_default_str();
   app.add_flag("--perception", perception, "waypoints from the firmware's perception CNN (the camera runs)");
   CLI11_PARSE(app, argc, argv);
   try {

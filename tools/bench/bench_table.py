@@ -133,9 +133,10 @@ def main():
     race_gt = rt("BM_RaceInProcess")
     race_cam = rt("BM_RaceInProcessWithCamera")
     paper = rt("BM_RacePaperSystemInProcess")
-    # The plot's share of a race: wall time of the 20 s race's plot over the race's wall time.
-    plot_share = rt("BM_TrajectoryPlot20s") ** -1 / race_gt ** -1
-    frames = [seconds(r, "cpu_time") for n, r in sorted(render.items())]
+    # The plot's share of a race: both "real-time factors" are of the same 20 s, so the ratio of
+    # wall times is the inverse ratio of the factors.
+    plot_share = race_gt / rt("BM_TrajectoryPlot20s")
+    frames = [seconds(r, "cpu_time") for r in render.values()]
     frame_mean, frame_max = statistics.mean(frames), max(frames)
     int8 = seconds(need(nn, "BM_PerceptionInt8Firmware"), "cpu_time")
     eigen = nn.get("BM_PerceptionFloatEigen")

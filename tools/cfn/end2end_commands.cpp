@@ -50,13 +50,14 @@ struct RecordArgs {
 
 void run_record(const RecordArgs& a) {
   learn::Dataset data(static_cast<int>(spec::perception::c1.in_size()) + spec::kStateValues, spec::kStickValues);
+  // Parsed before anything is flown: a wrong channel name is refused with no output written.
+  cfn::render::CameraParams params;
+  params.network_input = cfn::render::parse_network_input(a.camera_input);
   fs::create_directories(a.log_dir);
   for (const auto& file : cfn::world::resolve_track_files(a.tracks)) {
     const auto track = cfn::world::load_track(file);
     const cfn::world::Centerline centerline(track.points());
     const cfn::world::Referee referee(track, centerline);
-    cfn::render::CameraParams params;
-    params.network_input = cfn::render::parse_network_input(a.camera_input);
     const cfn::render::Camera camera(ev::scene_of(track, centerline, referee.gates()), params,
                                      cfn::render::parse_condition(a.condition), a.seed + 1);
     for (const auto& pilot : a.pilots) {
@@ -151,7 +152,6 @@ void register_end2end(CLI::App& app) {
   rec->add_option("--pilot", r->pilots, "PID pilots to imitate")->delimiter(',')->capture_default_str();
   rec->add_option("--condition", r->condition, "camera condition")->capture_default_str();
   rec->add_option("--camera-input", r->camera_input, "the frames' single channel: luma or red")
-      ->check(CLI::IsMember({"luma", "red"}))
       ->capture_default_str();
   rec->add_option("--out", r->out, "dataset file")->capture_default_str();
   rec->add_option("--calib-out", r->calib_out, "calibration rows (a dataset file) for the int8 policy")
