@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Writes the 14 cfn-track-1 files in train/ and test/ (the JSON files are the product; this
-script only records how they were designed). Deterministic: no randomness.
+"""Writes the 14 designed cfn-track-1 files in train/ and test/, and the seeded random ones in
+gen-train/ and gen-val/ (the JSON files are the product; this script only records how they
+were made). Deterministic: the random tracks come from fixed seeds.
 
 Each track is a closed curve (turtle lines and arcs, or a parametric curve), sampled densely,
 then resampled with point spacing that shrinks in tight turns (so the Catmull-Rom spline keeps
@@ -11,6 +12,7 @@ Run: python3 host_sim/tracks/generate_tracks.py   (from the repository root)
 import json
 import math
 import os
+import random
 
 FIELD_X, FIELD_Y = 55.0, 35.0  # football-stadium-sized field, metres, centred on the origin
 DENSE_STEP = 0.2
@@ -212,6 +214,48 @@ def belt(c1, r1, c2, r2):
     return densify(hull(circle(c1, r1) + circle(c2, r2)))
 
 
+def generated(split, count, seed):
+    """Seeded random tracks for the perception network's data only (docs/training.md): more
+    shapes than the 7 designed training tracks, so the network learns gates and turns rather
+    than the views of 7 particular courses. A star-shaped loop r(t) = 1 + sum a_k cos(k t + p_k)
+    (never self-crossing) or, every fourth from the second, a figure-eight crossing itself 5 m apart in height;
+    drawn again until its tightest turn is at least 8 m and it fits the field."""
+    rng = random.Random(seed)
+    out = []
+    while len(out) < count:
+        eight = len(out) % 4 == 1
+        sx, sy = rng.uniform(36, 50), rng.uniform(18, 30)
+        if eight:
+            pts = parametric(lambda t: sx * math.sin(t), lambda t: sy * math.sin(2 * t))
+            amp = rng.uniform(2.2, 2.5)
+            z_of_f = (lambda a: lambda f: 4.5 + a * math.cos(2 * math.pi * f))(amp)
+        else:
+            harm = [(k, rng.uniform(0.0, 0.32 / k ** 0.5), rng.uniform(0, 2 * math.pi)) for k in (2, 3, 4, 5)]
+            r = lambda t: 1 + sum(a * math.cos(k * t + p) for k, a, p in harm)
+            pts = parametric(lambda t: sx * r(t) * math.cos(t), lambda t: sy * r(t) * math.sin(t))
+            z_mid = rng.uniform(2.8, 4.5)
+            amp = rng.uniform(0.0, min(2.5, z_mid - 2.0))
+            z_of_f = wave(z_mid, amp, rng.choice([1, 2, 3]), rng.random())
+        xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+        if max(xs) - min(xs) > 2 * (FIELD_X - 4) or max(ys) - min(ys) > 2 * (FIELD_Y - 4):
+            continue
+        if min(local_radius(pts, i, 25) for i in range(0, len(pts), 5)) < 7.0:
+            continue
+        coarse = pts[::30]  # no two parts more than 20 m apart along the loop within 8 m
+        arc = math.dist(coarse[0], coarse[1])
+        gap = min((math.dist(a, b) for i, a in enumerate(coarse) for j, b in enumerate(coarse)
+                   if min(j - i, len(coarse) - (j - i)) * arc > 20 and j > i), default=1e9)
+        if not eight and gap < 8.0:
+            continue
+        length = sum(math.dist(pts[i - 1], pts[i]) for i in range(len(pts)))
+        gates = sizes(W, min(15, max(6, int(round(length / 22)))))
+        name = f"{split}-{len(out) + 1:02d}-{'eight' if eight else 'loop'}"
+        start = 0.0 if eight else rng.random()  # an eight's crossing at its highest and lowest
+        out.append(build(name, pts, z_of_f, gates, corridor=rng.choice([3.0, 3.5, 4.0]),
+                         start_fraction=start))
+    return out
+
+
 R90 = turn_offset(9, 90)[0]  # forward offset of an eased 90-degree turn of radius 9
 W = [(2.5, 2.5), (2.0, 2.0), (3.0, 2.5), (2.5, 2.0), (2.0, 2.5), (3.0, 3.0)]
 
@@ -271,6 +315,10 @@ TRACKS = {
                      ("line", 6)] + weave(10, 20, 1) + [("line", 6), ("arc", 14, 180)]),
               wave(3.0, 1.0, 1), sizes(W, 15), corridor=3.0, start_fraction=0.01),
     ],
+    # Seeded random tracks (generated()): data for the perception network, and held-out tracks
+    # to choose its DAgger epochs by flight without looking at the test tracks.
+    "gen-train": generated("gen-train", 10, 101),
+    "gen-val": generated("gen-val", 4, 202),
 }
 
 

@@ -1,4 +1,4 @@
-// The 14 track files satisfy the design constraints: 7 train + 7 test, 6-15 gates a lap, inside
+// The track files satisfy the design constraints: 7 train + 7 test (+ the generated ones), 6-15 gates a lap, inside
 // the football-stadium field, flyable turns, no self-crossing at one height, gates above ground.
 #include "host_sim/world/gate.hpp"
 
@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <string>
+#include <utility>
 
 namespace {
 
@@ -33,9 +34,20 @@ TEST(TrackDesign, SevenTrainingAndSevenTestTracksNamedAfterTheirSplit) {
   EXPECT_TRUE(fs::exists(fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/test/test-01-oval.json"));
 }
 
+// The seeded random tracks the perception network's data also comes from (docs/training.md):
+// 10 to record on, 4 held out to choose its DAgger epochs by flight.
+TEST(TrackDesign, TenGeneratedTrainingAndFourGeneratedValidationTracks) {
+  for (const auto& [split, count] : {std::pair<const char*, std::size_t>{"gen-train", 10u}, {"gen-val", 4u}}) {
+    const auto files = split_files(split);
+    EXPECT_EQ(files.size(), count) << split;
+    for (const auto& f : files)
+      EXPECT_EQ(f.stem().string().rfind(std::string(split) + "-", 0), 0u) << f.string();
+  }
+}
+
 TEST(TrackDesign, EveryTrackMeetsTheConstraints) {
   double test_min_radius = 1e9, test_max_radius = 0.0;
-  for (const char* split : {"train", "test"}) {
+  for (const char* split : {"train", "test", "gen-train", "gen-val"}) {
     for (const auto& f : split_files(split)) {
       SCOPED_TRACE(f.string());
       const auto track = cfn::world::load_track(f);
