@@ -165,6 +165,23 @@ std::vector<std::filesystem::path> list_track_files(const std::filesystem::path&
 }
 
 std::vector<std::filesystem::path> resolve_track_files(const std::filesystem::path& file_or_dir) {
+  const std::string list = file_or_dir.string();
+  if (list.find(',') != std::string::npos) {
+    std::vector<std::filesystem::path> all;
+    std::size_t begin = 0;
+    while (begin <= list.size()) {
+      const std::size_t end = std::min(list.find(',', begin), list.size());
+      if (end == begin) throw TrackError("'" + list + "': an empty entry in the track list");
+      for (auto& f : resolve_track_files(list.substr(begin, end - begin))) {
+        for (const auto& seen : all)
+          if (std::filesystem::equivalent(seen, f))
+            throw TrackError(f.string() + ": named twice in the track list '" + list + "'");
+        all.push_back(std::move(f));
+      }
+      begin = end + 1;
+    }
+    return all;
+  }
   if (std::filesystem::is_directory(file_or_dir)) {
     auto files = list_track_files(file_or_dir);
     if (files.empty()) throw TrackError(file_or_dir.string() + ": no .json track files in this folder");

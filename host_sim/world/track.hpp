@@ -57,7 +57,9 @@ Track load_track(const std::filesystem::path& file);
 std::vector<std::filesystem::path> list_track_files(const std::filesystem::path& dir);
 
 // What a command's --track argument names: that file, or every track file of that folder
-// (sorted). Throws TrackError if it does not exist or the folder holds no track file.
+// (sorted), or a comma-separated list of such files and folders, concatenated in the order
+// given (e.g. "host_sim/tracks/gen-train,host_sim/tracks/train"). Throws TrackError if one
+// does not exist, a folder holds no track file, or a track file appears twice.
 std::vector<std::filesystem::path> resolve_track_files(const std::filesystem::path& file_or_dir);
 
 }  // namespace cfn::world

@@ -148,7 +148,7 @@ void register_end2end(CLI::App& app) {
   e2e->require_subcommand(1);
   auto r = std::make_shared<RecordArgs>();
   auto* rec = e2e->add_subcommand("record", "fly PID races with the camera: flown + perturbed views -> sticks");
-  rec->add_option("--tracks", r->tracks, "track file or folder")->capture_default_str();
+  rec->add_option("--tracks", r->tracks, "track file or folder, or a comma-separated list of them")->capture_default_str();
   rec->add_option("--pilot", r->pilots, "PID pilots to imitate")->delimiter(',')->capture_default_str();
   rec->add_option("--condition", r->condition, "camera condition")->capture_default_str();
   rec->add_option("--camera-input", r->camera_input, "the frames' single channel: luma or red")

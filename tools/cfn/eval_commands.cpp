@@ -198,7 +198,7 @@ void run_merge(const MergeArgs& m) {
 void register_eval(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   auto* eval = app.add_subcommand("eval", "the results table: every track × policy, the reference row, the plots");
-  eval->add_option("--tracks", args->tracks, "track file or folder of track files")->capture_default_str();
+  eval->add_option("--tracks", args->tracks, "track file or folder, or a comma-separated list of them")->capture_default_str();
   eval->add_option("--policy", args->policies,
                    "policies: pid1, pid2, cfn*=FILE (int8), cfn-float=FILE, end2end=FILE")
       ->delimiter(',')

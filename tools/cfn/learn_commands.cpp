@@ -123,7 +123,7 @@ LearnOutcome learn_once(LearnArgs a) {
 }
 
 void add_learn_options(CLI::App* c, LearnArgs* a) {
-  c->add_option("--tracks", a->tracks, "track file or folder (the training tracks)");
+  c->add_option("--tracks", a->tracks, "track file or folder, or a comma-separated list of them (the training tracks)");
   c->add_option("--out", a->out, "model file to write (.cfnm, normalisation folded in)");
   c->add_option("--calib-out", a->calib_out, "also write CFN calibration inputs from D (cfn export --calib)");
   c->add_option("--calib-count", a->calib_count, "calibration inputs to write")->check(CLI::PositiveNumber);

@@ -422,7 +422,7 @@ void register_train_commands(CLI::App& app) {
   auto ic_tracks = std::make_shared<std::string>("host_sim/tracks/test");
   auto ic_views = std::make_shared<int>(6);
   auto* ic = app.add_subcommand("input-contrast", "gate/pole contrast of candidate single-channel camera inputs");
-  ic->add_option("--tracks", *ic_tracks, "track file or folder");
+  ic->add_option("--tracks", *ic_tracks, "track file or folder, or a comma-separated list of them");
   ic->add_option("--views", *ic_views, "views per track")->check(CLI::PositiveNumber);
   ic->callback([ic_tracks, ic_views] { run_input_contrast(*ic_tracks, *ic_views); });
 
@@ -453,7 +453,7 @@ void register_train_commands(CLI::App& app) {
 
   auto d = std::make_shared<DatasetArgs>();
   auto* ds = app.add_subcommand("dataset", "fly races with the camera on and record training sets");
-  ds->add_option("--tracks", d->tracks, "track file or folder of .json tracks");
+  ds->add_option("--tracks", d->tracks, "track file or folder, or a comma-separated list of them");
   ds->add_option("--pilot", d->pilots, "comma-separated pilots (pid1,pid2)");
   ds->add_option("--conditions", d->conditions, "comma-separated camera conditions");
   ds->add_option("--out", d->out, "perception dataset (frame/255 -> 15 waypoint values)");

@@ -117,6 +117,24 @@ TEST(TrackFiles, AFolderResolvesToItsSortedTracksAndAFileToItself) {
   EXPECT_EQ(one.front().filename(), "test-03-hairpin.json");
 }
 
+TEST(TrackFiles, ACommaListConcatenatesItsEntriesInTheOrderGivenAndRefusesARepeat) {
+  const fs::path tracks = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks";
+  const auto both = cfn::world::resolve_track_files((tracks / "gen-val").string() + "," +
+                                                    (tracks / "test/test-03-hairpin.json").string());
+  ASSERT_EQ(both.size(), 5u);
+  EXPECT_EQ(both.front().filename(), "gen-val-01-loop.json");
+  EXPECT_EQ(both[3].filename(), "gen-val-04-loop.json");
+  EXPECT_EQ(both.back().filename(), "test-03-hairpin.json");
+  const std::string twice = (tracks / "gen-val").string() + "," + (tracks / "gen-val/gen-val-02-eight.json").string();
+  try {
+    cfn::world::resolve_track_files(twice);
+    FAIL() << "expected TrackError";
+  } catch (const cfn::world::TrackError& e) {
+    EXPECT_NE(std::string(e.what()).find("gen-val-02-eight.json: named twice"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(cfn::world::resolve_track_files((tracks / "gen-val").string() + ","), cfn::world::TrackError);
+}
+
 TEST(TrackFiles, AMissingPathOrAnEmptyFolderIsAnErrorNamingIt) {
   const fs::path missing = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/no-such-track.json";
   try {
