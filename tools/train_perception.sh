@@ -5,16 +5,20 @@
 # waypoints, record what that vehicle sees (labels stay ground truth, frames only inside the
 # corridor), retrain on everything so far for EPOCHS epochs and keep the last one (the last
 # epoch flew best on the training tracks; the validation loss on the clean views chose the
-# first, which flew worse), repeat. The shipped network is the defaults' output: red frames,
-# one DAgger round (docs/training.md).
+# first, which flew worse), repeat. Then the round on the generated tracks (host_sim/tracks/
+# gen-train): their clean flights with perturbed views and the network's own flights there,
+# retrained on everything for GEN_EPOCHS epochs, the last kept (chosen by flights on the
+# held-out gen-val tracks, docs/training.md). The shipped network is the defaults' output: red
+# frames, one DAgger round, one generated-tracks round (docs/training.md).
 #
 # Usage: tools/train_perception.sh CFN DATA OUT_MODEL OUT_CALIB
-#   env: EPOCHS0 (first training), ROUNDS (DAgger rounds), EPOCHS (per round), DROPOUT,
-#        CAMERA_INPUT (the frame's channel the network sees: luma | red).
+#   env: EPOCHS0 (first training), ROUNDS (DAgger rounds), EPOCHS (per round), GEN_EPOCHS
+#        (the generated-tracks round; 0 skips it), DROPOUT, CAMERA_INPUT (the frame's channel
+#        the network sees: luma | red).
 # Every step is seeded; the files of one machine and build are the same on every run.
 set -euo pipefail
 cfn=$1 data=$2 model=$3 calib=$4
-EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-1} EPOCHS=${EPOCHS:-3} DROPOUT=${DROPOUT:-0.1}
+EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-1} EPOCHS=${EPOCHS:-3} GEN_EPOCHS=${GEN_EPOCHS:-1} DROPOUT=${DROPOUT:-0.1}
 CAMERA_INPUT=${CAMERA_INPUT:-red}
 mkdir -p "$data" "$(dirname "$model")"
 
@@ -36,3 +40,16 @@ for ((r = 0; r < ROUNDS; r++)); do
   "$cfn" train --net perception --data "$train_sets" --val-data "$data/grass-test.ds" --init "$model" \
     --dropout "$DROPOUT" --epochs "$EPOCHS" --batch 32 --keep-last --out "$model"
 done
+if ((GEN_EPOCHS > 0)); then
+  "$cfn" export --net perception --model "$model" --calib "$calib" \
+    --blob-out "$data/perception-gen.qmodel" --blob-only
+  "$cfn" dataset --tracks host_sim/tracks/gen-train --pilot pid1,pid2 --conditions grass \
+    --frame-stride 4 --perturbed-views 2 --camera-input "$CAMERA_INPUT" --out "$data/gen-train.ds" \
+    --log-dir out/dataset-gen-train
+  "$cfn" dataset --tracks host_sim/tracks/gen-train --pilot pid1,pid2 --conditions grass --frame-stride 3 \
+    --perception --perception-model "$data/perception-gen.qmodel" --frames-on-track --camera-input "$CAMERA_INPUT" \
+    --out "$data/gen-dagger.ds" --log-dir out/dagger-gen
+  "$cfn" train --net perception --data "$train_sets,$data/gen-train.ds,$data/gen-dagger.ds" \
+    --val-data "$data/grass-test.ds" --init "$model" \
+    --dropout "$DROPOUT" --epochs "$GEN_EPOCHS" --batch 32 --keep-last --out "$model"
+fi

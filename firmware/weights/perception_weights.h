@@ -4,17 +4,17 @@
 //
 // Float scales, for reference only (the firmware uses the integers in the .cpp):
 //   input:    scale 0.00392156863, zero point -128
-//   layer 0: output scale 0.00599721647, zero point -128
-//   layer 1: output scale 0.00768414619, zero point -128
-//   layer 2: output scale 0.00770863224, zero point -128
-//   layer 3: output scale 0.00601741005, zero point -128
-//   layer 4: output scale 0.00543942592, zero point -128
-//   layer 5: output scale 0.00370280041, zero point -128
-//   layer 6: output scale 0.00672629955, zero point -128
-//   layer 7: output scale 0.0193452349, zero point -128
-//   layer 8: output scale 0.102525857, zero point 4
+//   layer 0: output scale 0.00606842742, zero point -128
+//   layer 1: output scale 0.0082010185, zero point -128
+//   layer 2: output scale 0.00754624909, zero point -128
+//   layer 3: output scale 0.00830271291, zero point -128
+//   layer 4: output scale 0.00589849107, zero point -128
+//   layer 5: output scale 0.00459816316, zero point -128
+//   layer 6: output scale 0.00915505746, zero point -128
+//   layer 7: output scale 0.0247915567, zero point -128
+//   layer 8: output scale 0.106019069, zero point 2
 //   Q16.16 -> input int8: multiplier 2139095040 shift -8 (= 1 / (65536 * 0.00392156863))
-//   output int8 -> Q16.16: multiplier 1761380810 shift 13 (= 0.102525857 * 65536)
+//   output int8 -> Q16.16: multiplier 1821393731 shift 13 (= 0.106019069 * 65536)
 #pragma once
 
 #include <array>
@@ -29,7 +29,7 @@ namespace cfn::weights::perception {
 constexpr uint32_t kFormatVersion = 2;
 static_assert(kFormatVersion == cfn::nn::kWeightsFormatVersion,
               "firmware/weights/perception_weights.h has another format version than firmware/core/nn: re-run cfn export");
-constexpr uint64_t kModelHash = 0xA32637541F3F5045ULL;  // FNV-1a 64, docs/nn-int8.md
+constexpr uint64_t kModelHash = 0x8C4BCF518F2BFBFFULL;  // FNV-1a 64, docs/nn-int8.md
 constexpr std::size_t kLayerCount = 9;
 
 constexpr std::array<cfn::nn::LayerShape, kLayerCount> kShapes{{
