@@ -218,8 +218,9 @@ def generated(split, count, seed):
     """Seeded random tracks for the perception network's data only (docs/training.md): more
     shapes than the 7 designed training tracks, so the network learns gates and turns rather
     than the views of 7 particular courses. A star-shaped loop r(t) = 1 + sum a_k cos(k t + p_k)
-    (never self-crossing) or, every fourth from the second, a figure-eight crossing itself 5 m apart in height;
-    drawn again until its tightest turn is at least 8 m and it fits the field."""
+    (never self-crossing) or, every fourth from the second, a figure-eight crossing itself 5 m
+    apart in height; drawn again until its tightest turn is at least 7 m, no two parts of a loop
+    come within 8 m, and it fits the field."""
     rng = random.Random(seed)
     out = []
     while len(out) < count:
@@ -253,6 +254,34 @@ def generated(split, count, seed):
         start = 0.0 if eight else rng.random()  # an eight's crossing at its highest and lowest
         out.append(build(name, pts, z_of_f, gates, corridor=rng.choice([3.0, 3.5, 4.0]),
                          start_fraction=start))
+    return out
+
+
+def generated_tight(split, count, seed, first):
+    """The harder family, numbered from `first`: tight turns (radius 6-11 m, the design limit
+    is 6) and steep climbs (up to 3 m either side of the middle height, 2 or 3 waves a lap).
+    Alternately a teardrop (the belt around two circles) and a stadium (two straights, two
+    half turns)."""
+    rng = random.Random(seed)
+    out = []
+    while len(out) < count:
+        k = first + len(out)
+        if len(out) % 2 == 0:
+            r1, r2 = rng.uniform(7, 11), rng.uniform(7, 18)  # no easing: the spline tightens it
+            d = rng.uniform(45, 100 - r1 - r2)
+            pts, kind = belt((-d / 2, 0), r1, (d / 2, 0), r2), "teardrop"
+        else:
+            r, length = rng.uniform(6, 11), rng.uniform(35, 80)
+            pts, kind = turtle([("line", length), ("arc", r, 180), ("line", length), ("arc", r, 180)]), "stadium"
+        z_mid = rng.uniform(3.5, 4.75)
+        z_of_f = wave(z_mid, rng.uniform(1.5, z_mid - 1.75), rng.choice([2, 3]), rng.random())
+        xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+        if max(xs) - min(xs) > 2 * (FIELD_X - 4) or max(ys) - min(ys) > 2 * (FIELD_Y - 4):
+            continue
+        length = sum(math.dist(pts[i - 1], pts[i]) for i in range(len(pts)))
+        gates = sizes(W, min(15, max(6, int(round(length / 22)))))
+        out.append(build(f"{split}-{k:02d}-{kind}", pts, z_of_f, gates,
+                         corridor=rng.choice([3.0, 3.5, 4.0]), start_fraction=rng.random()))
     return out
 
 
@@ -317,8 +346,8 @@ TRACKS = {
     ],
     # Seeded random tracks (generated()): data for the perception network, and held-out tracks
     # to choose its DAgger epochs by flight without looking at the test tracks.
-    "gen-train": generated("gen-train", 10, 101),
-    "gen-val": generated("gen-val", 4, 202),
+    "gen-train": generated("gen-train", 10, 101) + generated_tight("gen-train", 10, 303, 11),
+    "gen-val": generated("gen-val", 4, 202) + generated_tight("gen-val", 2, 404, 5),
 }
 
 

@@ -35,9 +35,9 @@ TEST(TrackDesign, SevenTrainingAndSevenTestTracksNamedAfterTheirSplit) {
 }
 
 // The seeded random tracks the perception network's data also comes from (docs/training.md):
-// 10 to record on, 4 held out to choose its DAgger epochs by flight.
-TEST(TrackDesign, TenGeneratedTrainingAndFourGeneratedValidationTracks) {
-  for (const auto& [split, count] : {std::pair<const char*, std::size_t>{"gen-train", 10u}, {"gen-val", 4u}}) {
+// 20 to record on, 6 held out to choose its epochs by flight.
+TEST(TrackDesign, TwentyGeneratedTrainingAndSixGeneratedValidationTracks) {
+  for (const auto& [split, count] : {std::pair<const char*, std::size_t>{"gen-train", 20u}, {"gen-val", 6u}}) {
     const auto files = split_files(split);
     EXPECT_EQ(files.size(), count) << split;
     for (const auto& f : files)
@@ -121,9 +121,9 @@ TEST(TrackFiles, ACommaListConcatenatesItsEntriesInTheOrderGivenAndRefusesARepea
   const fs::path tracks = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks";
   const auto both = cfn::world::resolve_track_files((tracks / "gen-val").string() + "," +
                                                     (tracks / "test/test-03-hairpin.json").string());
-  ASSERT_EQ(both.size(), 5u);
+  ASSERT_EQ(both.size(), 7u);
   EXPECT_EQ(both.front().filename(), "gen-val-01-loop.json");
-  EXPECT_EQ(both[3].filename(), "gen-val-04-loop.json");
+  EXPECT_EQ(both[5].filename(), "gen-val-06-stadium.json");
   EXPECT_EQ(both.back().filename(), "test-03-hairpin.json");
   const std::string twice = (tracks / "gen-val").string() + "," + (tracks / "gen-val/gen-val-02-eight.json").string();
   try {
