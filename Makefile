@@ -88,11 +88,13 @@ bench-detail: build
 	@tests/transport/netns_run.sh build/host/tools/bench_sil
 
 # The training pipeline (docs/training.md): the perception recipe (tools/train_perception.sh:
-# clean flights with perturbed views on red frames, then one DAgger round on the network's own
-# flights; its EPOCHS0, ROUNDS, EPOCHS, DROPOUT, CAMERA_INPUT come from the environment),
+# clean flights with perturbed views on red frames, one DAgger round on the network's own
+# flights, then a round on the generated tracks; its EPOCHS0, ROUNDS, EPOCHS, GEN_EPOCHS,
+# DROPOUT, CAMERA_INPUT come from the environment),
 # shipped in firmware/weights;
 # then the CFN learned online (Algorithm 1, cfn learn) and exported, and the CFN learned with
-# CFN-flown episodes (cfn_flown, docs/training.md; committed beside the shipped CFN).
+# CFN-flown episodes on the training and the generated tracks (cfn_flown, docs/training.md;
+# committed beside the shipped CFN).
 DATA ?= data
 # The CFN is learned online (cfn learn, docs/training.md "Online learning"); its calibration
 # inputs come from its database D.
@@ -107,8 +109,9 @@ train: build
 	  --out $(DATA)/cfn.cfnm --calib-out $(DATA)/cfn_calib.txt --checkpoint-dir $(DATA)/cfn-checkpoints --checkpoint-every 7
 	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights \
 	  --blob-out $(DATA)/cfn.qmodel
-	@build/host/tools/cfn learn --tracks host_sim/tracks/train --dropout $(LEARN_DROPOUT) --waypoints ground-truth \
-	  --episodes 63 --cfn-episodes 28 --exit-copies 30 --out $(DATA)/cfn_flown.cfnm --calib-out $(DATA)/cfn_flown_calib.txt
+	@build/host/tools/cfn learn --tracks host_sim/tracks/gen-train,host_sim/tracks/train --dropout $(LEARN_DROPOUT) \
+	  --waypoints ground-truth --episodes 143 --cfn-episodes 68 --exit-copies 30 \
+	  --out $(DATA)/cfn_flown.cfnm --calib-out $(DATA)/cfn_flown_calib.txt
 	@build/host/tools/cfn nn golden
 	@echo "perception shipped in firmware/weights (rebuild); the learned CFN is in $(DATA)/weights and $(DATA)/cfn.qmodel"
 	@echo "(to ship the CFN: copy $(DATA)/cfn.cfnm and cfn_calib.txt to firmware/weights/models/ and re-export, docs/training.md)"

@@ -18,7 +18,7 @@
 # Every step is seeded; the files of one machine and build are the same on every run.
 set -euo pipefail
 cfn=$1 data=$2 model=$3 calib=$4
-EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-1} EPOCHS=${EPOCHS:-3} GEN_EPOCHS=${GEN_EPOCHS:-1} DROPOUT=${DROPOUT:-0.1}
+EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-1} EPOCHS=${EPOCHS:-3} GEN_EPOCHS=${GEN_EPOCHS:-2} DROPOUT=${DROPOUT:-0.1}
 CAMERA_INPUT=${CAMERA_INPUT:-red}
 mkdir -p "$data" "$(dirname "$model")"
 
