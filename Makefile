@@ -110,7 +110,7 @@ train: build
 	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights \
 	  --blob-out $(DATA)/cfn.qmodel
 	@build/host/tools/cfn learn --tracks host_sim/tracks/gen-train,host_sim/tracks/train --dropout $(LEARN_DROPOUT) \
-	  --waypoints ground-truth --episodes 143 --cfn-episodes 68 --exit-copies 30 \
+	  --waypoints ground-truth --episodes 223 --cfn-episodes 108 --exit-copies 30 \
 	  --out $(DATA)/cfn_flown.cfnm --calib-out $(DATA)/cfn_flown_calib.txt
 	@build/host/tools/cfn nn golden
 	@echo "perception shipped in firmware/weights (rebuild); the learned CFN is in $(DATA)/weights and $(DATA)/cfn.qmodel"
