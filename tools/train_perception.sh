@@ -22,34 +22,40 @@ EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-1} EPOCHS=${EPOCHS:-3} GEN_EPOCHS=${GEN_E
 CAMERA_INPUT=${CAMERA_INPUT:-red}
 mkdir -p "$data" "$(dirname "$model")"
 
-"$cfn" dataset --tracks host_sim/tracks/train --pilot pid1,pid2 --conditions grass \
-  --frame-stride 4 --perturbed-views 2 --camera-input "$CAMERA_INPUT" --out "$data/grass-train.ds" --calib-out "$calib" \
-  --log-dir out/dataset-train
+# The pilots' clean flights with perturbed views on TRACKS, into OUT (more dataset flags after).
+clean_flights() {
+  local tracks=$1 out=$2 log=$3; shift 3
+  "$cfn" dataset --tracks "$tracks" --pilot pid1,pid2 --conditions grass \
+    --frame-stride 4 --perturbed-views 2 --camera-input "$CAMERA_INPUT" --out "$out" "$@" --log-dir "$log"
+}
+# The pilots flown on the current network's waypoints on TRACKS (labels stay ground truth,
+# frames only inside the corridor), into OUT; the network's run-time weights go to BLOB.
+own_flights() {
+  local tracks=$1 blob=$2 out=$3 log=$4
+  "$cfn" export --net perception --model "$model" --calib "$calib" --blob-out "$blob" --blob-only
+  "$cfn" dataset --tracks "$tracks" --pilot pid1,pid2 --conditions grass --frame-stride 3 \
+    --perception --perception-model "$blob" --frames-on-track --camera-input "$CAMERA_INPUT" \
+    --out "$out" --log-dir "$log"
+}
+# Fine-tunes the current network on SETS for EPOCHS epochs, keeping the last.
+retrain() {
+  "$cfn" train --net perception --data "$1" --val-data "$data/grass-test.ds" --init "$model" \
+    --dropout "$DROPOUT" --epochs "$2" --batch 32 --keep-last --out "$model"
+}
+
+clean_flights host_sim/tracks/train "$data/grass-train.ds" out/dataset-train --calib-out "$calib"
 "$cfn" dataset --tracks host_sim/tracks/test --pilot pid1 --conditions grass --frame-stride 6 \
   --camera-input "$CAMERA_INPUT" --out "$data/grass-test.ds" --log-dir out/dataset-test
 train_sets="$data/grass-train.ds"
 "$cfn" train --net perception --data "$train_sets" --val-data "$data/grass-test.ds" \
   --dropout "$DROPOUT" --epochs "$EPOCHS0" --batch 32 --out "$model"
 for ((r = 0; r < ROUNDS; r++)); do
-  "$cfn" export --net perception --model "$model" --calib "$calib" \
-    --blob-out "$data/perception-round$r.qmodel" --blob-only
-  "$cfn" dataset --tracks host_sim/tracks/train --pilot pid1,pid2 --conditions grass --frame-stride 3 \
-    --perception --perception-model "$data/perception-round$r.qmodel" --frames-on-track --camera-input "$CAMERA_INPUT" \
-    --out "$data/dagger$r.ds" --log-dir "out/dagger$r"
+  own_flights host_sim/tracks/train "$data/perception-round$r.qmodel" "$data/dagger$r.ds" "out/dagger$r"
   train_sets="$train_sets,$data/dagger$r.ds"
-  "$cfn" train --net perception --data "$train_sets" --val-data "$data/grass-test.ds" --init "$model" \
-    --dropout "$DROPOUT" --epochs "$EPOCHS" --batch 32 --keep-last --out "$model"
+  retrain "$train_sets" "$EPOCHS"
 done
 if ((GEN_EPOCHS > 0)); then
-  "$cfn" export --net perception --model "$model" --calib "$calib" \
-    --blob-out "$data/perception-gen.qmodel" --blob-only
-  "$cfn" dataset --tracks host_sim/tracks/gen-train --pilot pid1,pid2 --conditions grass \
-    --frame-stride 4 --perturbed-views 2 --camera-input "$CAMERA_INPUT" --out "$data/gen-train.ds" \
-    --log-dir out/dataset-gen-train
-  "$cfn" dataset --tracks host_sim/tracks/gen-train --pilot pid1,pid2 --conditions grass --frame-stride 3 \
-    --perception --perception-model "$data/perception-gen.qmodel" --frames-on-track --camera-input "$CAMERA_INPUT" \
-    --out "$data/gen-dagger.ds" --log-dir out/dagger-gen
-  "$cfn" train --net perception --data "$train_sets,$data/gen-train.ds,$data/gen-dagger.ds" \
-    --val-data "$data/grass-test.ds" --init "$model" \
-    --dropout "$DROPOUT" --epochs "$GEN_EPOCHS" --batch 32 --keep-last --out "$model"
+  clean_flights host_sim/tracks/gen-train "$data/gen-train.ds" out/dataset-gen-train
+  own_flights host_sim/tracks/gen-train "$data/perception-gen.qmodel" "$data/gen-dagger.ds" out/dagger-gen
+  retrain "$train_sets,$data/gen-train.ds,$data/gen-dagger.ds" "$GEN_EPOCHS"
 fi

@@ -214,6 +214,18 @@ def belt(c1, r1, c2, r2):
     return densify(hull(circle(c1, r1) + circle(c2, r2)))
 
 
+def fits_field(pts):
+    """A random loop's drawing fits the field with 4 m to spare on each side."""
+    xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+    return max(xs) - min(xs) <= 2 * (FIELD_X - 4) and max(ys) - min(ys) <= 2 * (FIELD_Y - 4)
+
+
+def gates_for(pts):
+    """About one gate per 22 m of a random loop, 6 to 15 of them."""
+    length = sum(math.dist(pts[i - 1], pts[i]) for i in range(len(pts)))
+    return sizes(W, min(15, max(6, int(round(length / 22)))))
+
+
 def generated(split, count, seed):
     """Seeded random tracks for the perception network's data only (docs/training.md): more
     shapes than the 7 designed training tracks, so the network learns gates and turns rather
@@ -237,8 +249,7 @@ def generated(split, count, seed):
             z_mid = rng.uniform(2.8, 4.5)
             amp = rng.uniform(0.0, min(2.5, z_mid - 2.0))
             z_of_f = wave(z_mid, amp, rng.choice([1, 2, 3]), rng.random())
-        xs, ys = [p[0] for p in pts], [p[1] for p in pts]
-        if max(xs) - min(xs) > 2 * (FIELD_X - 4) or max(ys) - min(ys) > 2 * (FIELD_Y - 4):
+        if not fits_field(pts):
             continue
         if min(local_radius(pts, i, 25) for i in range(0, len(pts), 5)) < 7.0:
             continue
@@ -248,8 +259,7 @@ def generated(split, count, seed):
                    if min(j - i, len(coarse) - (j - i)) * arc > 20 and j > i), default=1e9)
         if not eight and gap < 8.0:
             continue
-        length = sum(math.dist(pts[i - 1], pts[i]) for i in range(len(pts)))
-        gates = sizes(W, min(15, max(6, int(round(length / 22)))))
+        gates = gates_for(pts)
         name = f"{split}-{len(out) + 1:02d}-{'eight' if eight else 'loop'}"
         start = 0.0 if eight else rng.random()  # an eight's crossing at its highest and lowest
         out.append(build(name, pts, z_of_f, gates, corridor=rng.choice([3.0, 3.5, 4.0]),
@@ -275,11 +285,9 @@ def generated_tight(split, count, seed, first):
             pts, kind = turtle([("line", length), ("arc", r, 180), ("line", length), ("arc", r, 180)]), "stadium"
         z_mid = rng.uniform(3.5, 4.75)
         z_of_f = wave(z_mid, rng.uniform(1.5, z_mid - 1.75), rng.choice([2, 3]), rng.random())
-        xs, ys = [p[0] for p in pts], [p[1] for p in pts]
-        if max(xs) - min(xs) > 2 * (FIELD_X - 4) or max(ys) - min(ys) > 2 * (FIELD_Y - 4):
+        if not fits_field(pts):
             continue
-        length = sum(math.dist(pts[i - 1], pts[i]) for i in range(len(pts)))
-        gates = sizes(W, min(15, max(6, int(round(length / 22)))))
+        gates = gates_for(pts)
         out.append(build(f"{split}-{k:02d}-{kind}", pts, z_of_f, gates,
                          corridor=rng.choice([3.0, 3.5, 4.0]), start_fraction=rng.random()))
     return out
