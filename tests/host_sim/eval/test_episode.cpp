@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
 
 namespace fs = std::filesystem;
 using cfn::eval::classify_leave;
@@ -19,8 +20,11 @@ namespace {
 class LeaveTrack : public ::testing::Test {
  protected:
   void SetUp() override {
-    const fs::path file =
-        cfn::world::testing::write_small_loop_track(fs::temp_directory_path() / "cfn-episode-leave");
+    // One folder per test: ctest runs these tests in parallel processes, and a shared file
+    // could be read by one while another rewrites it.
+    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    const fs::path file = cfn::world::testing::write_small_loop_track(fs::temp_directory_path() /
+                                                                      ("cfn-episode-leave-" + name));
     track_ = cfn::world::load_track(file);
     centerline_ = std::make_unique<cfn::world::Centerline>(track_.points());
     referee_ = std::make_unique<cfn::world::Referee>(track_, *centerline_);
