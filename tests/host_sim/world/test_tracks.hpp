@@ -8,6 +8,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <string>
+
+#include <unistd.h>
 
 namespace cfn::world::testing {
 
@@ -50,7 +53,11 @@ inline Track stadium_track() {
 inline std::filesystem::path write_small_loop_track(const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
   const std::filesystem::path file = dir / "small-loop.json";
-  std::ofstream(file) << R"({
+  // Written beside it under this process's name, then renamed into place (atomic): ctest runs
+  // tests of one fixture in parallel processes, and one must never read the file half written
+  // by another.
+  const std::filesystem::path part = dir / ("small-loop.json.part-" + std::to_string(::getpid()));
+  std::ofstream(part) << R"({
     "format": "cfn-track-1", "name": "small-loop", "laps": 1, "corridor_half_width_m": 3.0,
     "path": [
       {"pos": [0.0, 0.0, 2.5]},
@@ -60,6 +67,7 @@ inline std::filesystem::path write_small_loop_track(const std::filesystem::path&
       {"pos": [0.0, 16.0, 2.5]},
       {"pos": [-10.0, 8.0, 2.5]}
     ]})";
+  std::filesystem::rename(part, file);
   return file;
 }
 
