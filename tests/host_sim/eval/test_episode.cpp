@@ -8,7 +8,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <string>
 
 namespace fs = std::filesystem;
 using cfn::eval::classify_leave;
@@ -20,11 +19,8 @@ namespace {
 class LeaveTrack : public ::testing::Test {
  protected:
   void SetUp() override {
-    // One folder per test: ctest runs these tests in parallel processes, and a shared file
-    // could be read by one while another rewrites it.
-    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    const fs::path file = cfn::world::testing::write_small_loop_track(fs::temp_directory_path() /
-                                                                      ("cfn-episode-leave-" + name));
+    const fs::path file =
+        cfn::world::testing::write_small_loop_track(fs::temp_directory_path() / "cfn-episode-leave");
     track_ = cfn::world::load_track(file);
     centerline_ = std::make_unique<cfn::world::Centerline>(track_.points());
     referee_ = std::make_unique<cfn::world::Referee>(track_, *centerline_);
