@@ -51,6 +51,26 @@ void BM_PerceptionInt8Firmware(benchmark::State& state) {
 }
 BENCHMARK(BM_PerceptionInt8Firmware);
 
+// One perception layer of the committed weights on a fixed pseudo-random input (the kernels'
+// time does not depend on the values): where the frame's time goes, layer by layer.
+void BM_PerceptionLayerInt8(benchmark::State& state) {
+  const auto index = static_cast<std::size_t>(state.range(0));
+  const spec::Layer& layer = spec::perception::kLayers[index];
+  std::vector<int8_t> in(static_cast<std::size_t>(layer.in_size()));
+  std::vector<int8_t> out(static_cast<std::size_t>(layer.out_size()));
+  uint32_t x = 12345;
+  for (auto& v : in) {
+    x = x * 1664525U + 1013904223U;
+    v = static_cast<int8_t>(x >> 24);
+  }
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nn::run_layer(layer, weights::perception::kModel.layers[index], in.data(), out.data()));
+    benchmark::DoNotOptimize(out.data());
+  }
+  set_rates(state, static_cast<double>(layer.macs()));
+}
+BENCHMARK(BM_PerceptionLayerInt8)->DenseRange(0, static_cast<int>(spec::perception::kLayers.size()) - 1);
+
 void BM_PerceptionFloatPlain(benchmark::State& state) {
   const auto net = exporter::random_model(exporter::NetId::Perception, 1);
   std::vector<std::vector<float>> in;

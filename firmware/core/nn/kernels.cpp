@@ -71,6 +71,72 @@ OutputStage output_stage(const spec::Layer& layer, const QuantizedLayer& q) {
                      layer.relu ? q.output_zero_point : kInt8Min};
 }
 
+#if !defined(__ARM_FEATURE_DSP)
+// On x86-64 the host's layer loops are compiled twice, for the baseline (SSE2) and for AVX2,
+// and the loader picks one per CPU (GCC's target_clones, an ifunc): the sums are exact
+// integers, so both give the same bits and flights stay identical across machines.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define CFN_HOST_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define CFN_HOST_CLONES
+#endif
+
+// The host's output stage over a run of channels, written without branches so that the
+// compiler vectorises it (vpmuldq, vpsravd with AVX2). It gives OutputStage's value for a
+// layer whose shifts are all <= 0 and whose multipliers are not INT32_MIN (channels_vectorisable
+// checks; the trained models are so): the saturating bias as 32-bit lane arithmetic, the high
+// multiply as floor((s m + 2^30) / 2^31) (gemmlowp's rounding, see the M7 branch above), the
+// rounding right shift with gemmlowp's ties away from zero.
+bool channels_vectorisable(const QuantizedLayer& q, int32_t out_c) {
+  for (int32_t c = 0; c < out_c; ++c) {
+    if (q.shift[c] > 0 || q.multiplier[c] == std::numeric_limits<int32_t>::min()) return false;
+  }
+  return true;
+}
+
+__attribute__((always_inline)) inline void emit_channels(const OutputStage& stage, const int32_t* acc, int32_t first,
+                                                         int32_t count, int8_t* dst) {
+  // Locals, so that the int8 stores (which may alias anything) do not reload them per lane.
+  const int32_t* __restrict bias = stage.bias + first;
+  const int32_t* __restrict multiplier = stage.multiplier + first;
+  const int32_t* __restrict shift = stage.shift + first;
+  const int32_t zero_point = stage.zero_point;
+  const int32_t activation_min = stage.activation_min;
+  for (int32_t i = 0; i < count; ++i) {
+    const int32_t a = acc[i];
+    const int32_t b = bias[i];
+    const int32_t wrapped = static_cast<int32_t>(static_cast<uint32_t>(a) + static_cast<uint32_t>(b));
+    const bool overflow = ((a ^ wrapped) & (b ^ wrapped)) < 0;  // a, b of one sign, the sum of the other
+    const int32_t sum = overflow ? (a < 0 ? std::numeric_limits<int32_t>::min() : std::numeric_limits<int32_t>::max())
+                                 : wrapped;
+    const int32_t high =
+        static_cast<int32_t>((int64_t{sum} * int64_t{multiplier[i]} + (int64_t{1} << 30)) >> 31);
+    const int32_t e = -shift[i];  // [0, 31]
+    const uint32_t mask = (uint32_t{1} << static_cast<uint32_t>(e)) - 1U;
+    const uint32_t remainder = static_cast<uint32_t>(high) & mask;
+    const uint32_t threshold = (mask >> 1) + (high < 0 ? 1U : 0U);
+    int32_t v = (high >> e) + (remainder > threshold ? 1 : 0);
+    v = v > 1024 ? 1024 : v;
+    v = v < -1024 ? -1024 : v;
+    v += zero_point;
+    v = v < activation_min ? activation_min : v;
+    v = v > kInt8Max ? kInt8Max : v;
+    dst[i] = static_cast<int8_t>(v);
+  }
+}
+
+constexpr int32_t kEmitChunk = 64;  // channels whose sums are held before their output stage
+
+__attribute__((always_inline)) inline void emit_run(const OutputStage& stage, bool vector_emit, const int32_t* acc,
+                                                    int32_t first, int32_t count, int8_t* dst) {
+  if (vector_emit) {
+    emit_channels(stage, acc, first, count, dst);
+  } else {
+    for (int32_t i = 0; i < count; ++i) dst[i] = stage(acc[i], first + i);
+  }
+}
+#endif
+
 }  // namespace
 
 Status check_layer(const spec::Layer& layer, const QuantizedLayer& q) {
@@ -320,14 +386,14 @@ __attribute__((always_inline)) inline int32_t dot1_widened(const int16_t* xw, co
 constexpr int32_t kMaxWidened = 4096;
 constexpr int32_t kWidenBlock = 16;  // int16 lanes of one vectorised step (two 128-bit pmaddwd)
 
-int32_t dot_widened(const int16_t* x, const int8_t* w, int32_t n) {
+__attribute__((always_inline)) inline int32_t dot_widened(const int16_t* x, const int8_t* w, int32_t n) {
   int32_t acc = 0;
   for (int32_t i = 0; i < n; ++i) acc += int32_t{x[i]} * int32_t{w[i]};
   return acc;
 }
 
 // Four filters at a stride against one column: the column is loaded once for all four.
-void dot_widened4(const int16_t* x, const int8_t* w, int32_t stride, int32_t n, int32_t* acc) {
+__attribute__((always_inline)) inline void dot_widened4(const int16_t* x, const int8_t* w, int32_t stride, int32_t n, int32_t* acc) {
   const int8_t* w0 = w;
   const int8_t* w1 = w0 + stride;
   const int8_t* w2 = w1 + stride;
@@ -346,12 +412,179 @@ void dot_widened4(const int16_t* x, const int8_t* w, int32_t stride, int32_t n, 
   acc[3] = a3;
 }
 
-int32_t dot_direct(const int8_t* x, const int8_t* w, int32_t n, int32_t offset) {
+// Widened weights: on the host a conv layer's filters are widened once per call to int16, each
+// zero-padded to a whole number of vector blocks, and reused by every output pixel; the inner
+// loop is then int16 x int16 (one pmaddwd per 8 MACs) with no sign extension of a weight per
+// use, which was most of its time. Layers with more weights take the int8 path above.
+constexpr int32_t kMaxWidenedWeights = 16384;  // int16 entries: 32 KiB of stack
+
+// Two output pixels (columns x0, x1) against four widened filters: every weight load serves
+// two pixels and every column load four filters. acc = {p0 f0..f3, p1 f0..f3}.
+__attribute__((always_inline)) inline void dot_widened_2x4(const int16_t* x0, const int16_t* x1, const int16_t* w, int32_t stride, int32_t n,
+                     int32_t* acc) {
+  const int16_t* w0 = w;
+  const int16_t* w1 = w0 + stride;
+  const int16_t* w2 = w1 + stride;
+  const int16_t* w3 = w2 + stride;
+  int32_t a0 = 0, a1 = 0, a2 = 0, a3 = 0, b0 = 0, b1 = 0, b2 = 0, b3 = 0;
+  for (int32_t i = 0; i < n; ++i) {
+    const int32_t xa = x0[i];
+    const int32_t xb = x1[i];
+    a0 += xa * int32_t{w0[i]};
+    a1 += xa * int32_t{w1[i]};
+    a2 += xa * int32_t{w2[i]};
+    a3 += xa * int32_t{w3[i]};
+    b0 += xb * int32_t{w0[i]};
+    b1 += xb * int32_t{w1[i]};
+    b2 += xb * int32_t{w2[i]};
+    b3 += xb * int32_t{w3[i]};
+  }
+  acc[0] = a0;
+  acc[1] = a1;
+  acc[2] = a2;
+  acc[3] = a3;
+  acc[4] = b0;
+  acc[5] = b1;
+  acc[6] = b2;
+  acc[7] = b3;
+}
+
+__attribute__((always_inline)) inline int32_t dot_widened_both(const int16_t* x, const int16_t* w, int32_t n) {
+  int32_t acc = 0;
+  for (int32_t i = 0; i < n; ++i) acc += int32_t{x[i]} * int32_t{w[i]};
+  return acc;
+}
+
+__attribute__((always_inline)) inline int32_t dot_direct(const int8_t* x, const int8_t* w, int32_t n, int32_t offset) {
   int32_t acc = 0;
   for (int32_t i = 0; i < n; ++i) acc += (int32_t{x[i]} + offset) * int32_t{w[i]};
   return acc;
 }
 
+#endif
+
+#if !defined(__ARM_FEATURE_DSP)
+// im2col of output pixel (oy, ox): the whole window as int16 (x + offset), 0 for padded taps,
+// in OHWI order (filter_size values).
+__attribute__((always_inline)) inline void im2col_widened(const spec::Layer& layer, const int8_t* in, int32_t oy, int32_t ox, int32_t input_offset,
+                    int16_t* column) {
+  const int32_t k = layer.kernel;
+  const int32_t in_c = layer.in_c;
+  const int32_t y0 = oy * layer.stride - layer.pad;
+  const int32_t x0 = ox * layer.stride - layer.pad;
+  const int32_t ky_begin = y0 < 0 ? -y0 : 0;
+  const int32_t ky_end = (y0 + k > layer.in_h) ? layer.in_h - y0 : k;
+  const int32_t kx_begin = x0 < 0 ? -x0 : 0;
+  const int32_t kx_end = (x0 + k > layer.in_w) ? layer.in_w - x0 : k;
+  const int32_t seg_begin = kx_begin * in_c;
+  const int32_t seg_len = (kx_end - kx_begin) * in_c;
+  const int32_t row_len = k * in_c;
+  for (int32_t ky = 0; ky < k; ++ky) {
+    int16_t* col = column + ky * row_len;
+    if (ky < ky_begin || ky >= ky_end) {
+      for (int32_t i = 0; i < row_len; ++i) col[i] = 0;
+      continue;
+    }
+    const int8_t* src = in + ((y0 + ky) * layer.in_w + x0) * in_c + seg_begin;
+    for (int32_t i = 0; i < seg_begin; ++i) col[i] = 0;
+    for (int32_t i = 0; i < seg_len; ++i) col[seg_begin + i] = static_cast<int16_t>(int32_t{src[i]} + input_offset);
+    for (int32_t i = seg_begin + seg_len; i < row_len; ++i) col[i] = 0;
+  }
+}
+
+// The whole conv layer with widened weights (the caller checked filter_size <= kMaxWidened
+// and out_c * padded_size <= kMaxWidenedWeights): output pixels in pairs, filters in fours.
+CFN_HOST_CLONES void conv2d_widened_weights(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit,
+                            const int8_t* in, int8_t* out, int32_t padded_size) {
+  const int32_t filter_size = layer.kernel * layer.kernel * layer.in_c;
+  const int32_t out_c = layer.out_c;
+  const int32_t input_offset = -q.input_zero_point;
+  const bool vector_emit = channels_vectorisable(q, out_c);
+  int16_t weights[kMaxWidenedWeights];
+  for (int32_t oc = 0; oc < out_c; ++oc) {
+    const int8_t* src = q.weights + static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size);
+    int16_t* row = weights + oc * padded_size;
+    for (int32_t i = 0; i < filter_size; ++i) row[i] = src[i];
+    for (int32_t i = filter_size; i < padded_size; ++i) row[i] = 0;
+  }
+  // Two columns, 0 beyond filter_size (im2col writes only the first filter_size values).
+  int16_t columns[2][kMaxWidened + kWidenBlock];
+  for (int32_t c = 0; c < 2; ++c) {
+    for (int32_t i = filter_size; i < padded_size; ++i) columns[c][i] = 0;
+  }
+  const int32_t out_w = layer.out_w();
+  const int32_t pixels = layer.out_h() * out_w;
+  for (int32_t p = 0; p < pixels; p += 2) {
+    const bool pair = p + 1 < pixels;
+    im2col_widened(layer, in, p / out_w, p % out_w, input_offset, columns[0]);
+    // The last pixel of an odd count pairs with itself: its second result is dropped.
+    if (pair) im2col_widened(layer, in, (p + 1) / out_w, (p + 1) % out_w, input_offset, columns[1]);
+    const int16_t* second = pair ? columns[1] : columns[0];
+    int8_t* dst0 = out + static_cast<std::size_t>(p) * static_cast<std::size_t>(out_c);
+    int8_t* dst1 = dst0 + out_c;
+    // Channels in chunks: the sums of a chunk first, then its output stage in one pass.
+    for (int32_t first = 0; first < out_c; first += kEmitChunk) {
+      const int32_t count = out_c - first < kEmitChunk ? out_c - first : kEmitChunk;
+      int32_t acc0[kEmitChunk], acc1[kEmitChunk];
+      int32_t i = 0;
+      for (; i + 4 <= count; i += 4) {
+        int32_t acc[8];
+        dot_widened_2x4(columns[0], second, weights + (first + i) * padded_size, padded_size, padded_size, acc);
+        for (int32_t r = 0; r < 4; ++r) {
+          acc0[i + r] = acc[r];
+          acc1[i + r] = acc[4 + r];
+        }
+      }
+      for (; i < count; ++i) {
+        const int16_t* row = weights + (first + i) * padded_size;
+        acc0[i] = dot_widened_both(columns[0], row, padded_size);
+        acc1[i] = dot_widened_both(second, row, padded_size);
+      }
+      emit_run(emit, vector_emit, acc0, first, count, dst0 + first);
+      if (pair) emit_run(emit, vector_emit, acc1, first, count, dst1 + first);
+    }
+  }
+}
+#endif
+
+#if !defined(__ARM_FEATURE_DSP)
+// The host's dense layer: the input widened once, then rows in fours against it.
+CFN_HOST_CLONES void dense_host(const spec::Layer& layer, const QuantizedLayer& q,
+                                                                   const OutputStage& emit, const int8_t* in,
+                                                                   int8_t* out) {
+  const int32_t n = layer.in_c;
+  const int32_t input_offset = -q.input_zero_point;
+  const bool vector_emit = channels_vectorisable(q, layer.out_c);
+  const bool widen = n <= kMaxWidened;
+  int16_t widened[kMaxWidened + kWidenBlock];
+  const int32_t padded_n = (n + kWidenBlock - 1) / kWidenBlock * kWidenBlock;
+  if (widen) {
+    for (int32_t i = 0; i < n; ++i) widened[i] = static_cast<int16_t>(int32_t{in[i]} + input_offset);
+    for (int32_t i = n; i < padded_n; ++i) widened[i] = 0;
+  }
+  // A row's dot product runs on to the padded length only while the bytes it reads past the
+  // row lie inside the weights array.
+  const int64_t weights_end = int64_t{layer.out_c} * n;
+  // Rows in chunks: the sums of a chunk first, then its output stage in one pass.
+  for (int32_t first = 0; first < layer.out_c; first += kEmitChunk) {
+    const int32_t count = layer.out_c - first < kEmitChunk ? layer.out_c - first : kEmitChunk;
+    int32_t acc[kEmitChunk];
+    int32_t i = 0;
+    if (widen) {
+      for (; i + 4 <= count; i += 4) {
+        const int32_t row = first + i;
+        const bool pad_ok = int64_t{row + 3} * n + padded_n <= weights_end;
+        dot_widened4(widened, q.weights + static_cast<std::size_t>(row) * static_cast<std::size_t>(n), n,
+                     pad_ok ? padded_n : n, acc + i);
+      }
+    }
+    for (; i < count; ++i) {
+      const int8_t* w = q.weights + static_cast<std::size_t>(first + i) * static_cast<std::size_t>(n);
+      acc[i] = widen ? dot_widened(widened, w, n) : dot_direct(in, w, n, input_offset);
+    }
+    emit_run(emit, vector_emit, acc, first, count, out + first);
+  }
+}
 #endif
 
 }  // namespace
@@ -380,6 +613,10 @@ Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* i
   const bool widen = filter_size <= kMaxWidened;
   // filter_size rounded up to the vector block; the column is 0 beyond filter_size.
   const int32_t padded_size = (filter_size + kWidenBlock - 1) / kWidenBlock * kWidenBlock;
+  if (widen && int64_t{out_c} * padded_size <= kMaxWidenedWeights) {
+    conv2d_widened_weights(layer, q, emit, in, out, padded_size);
+    return Status::Ok;
+  }
   if (widen) {
     for (int32_t i = filter_size; i < padded_size; ++i) column[i] = 0;
   }
@@ -454,19 +691,7 @@ Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* i
       }
 #else
       if (widen) {
-        // im2col: the whole window as int16 (x + offset), 0 for padded taps, in OHWI order.
-        const int32_t row_len = k * in_c;
-        for (int32_t ky = 0; ky < k; ++ky) {
-          int16_t* col = column + ky * row_len;
-          if (ky < ky_begin || ky >= ky_end) {
-            for (int32_t i = 0; i < row_len; ++i) col[i] = 0;
-            continue;
-          }
-          const int8_t* src = in + ((y0 + ky) * layer.in_w + x0) * in_c + seg_begin;
-          for (int32_t i = 0; i < seg_begin; ++i) col[i] = 0;
-          for (int32_t i = 0; i < seg_len; ++i) col[seg_begin + i] = static_cast<int16_t>(int32_t{src[i]} + input_offset);
-          for (int32_t i = seg_begin + seg_len; i < row_len; ++i) col[i] = 0;
-        }
+        im2col_widened(layer, in, oy, ox, input_offset, column);
         // A dot product may run on to the padded length (the column is 0 there: no scalar
         // tail) while the bytes it reads past its filter still lie inside the weights array
         // (the next filters); otherwise it takes the exact length.
@@ -509,12 +734,12 @@ Status dense(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* in
   const Status s = check_layer(layer, q);
   if (s != Status::Ok) return s;
 
+  const OutputStage emit = output_stage(layer, q);
+#if defined(__ARM_FEATURE_DSP)
   const int32_t n = layer.in_c;
   const int32_t input_offset = -q.input_zero_point;
-  const OutputStage emit = output_stage(layer, q);
   const int8_t* w = q.weights;
   int32_t o = 0;
-#if defined(__ARM_FEATURE_DSP)
   if (n <= kMaxWidened) {
     alignas(8) int16_t widened[kMaxWidened];
     widen_reordered(in, n, input_offset, widened);
@@ -542,26 +767,7 @@ Status dense(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* in
     w += n;
   }
 #else
-  int16_t widened[kMaxWidened + kWidenBlock];
-  const int32_t padded_n = (n + kWidenBlock - 1) / kWidenBlock * kWidenBlock;
-  if (n <= kMaxWidened) {
-    for (int32_t i = 0; i < n; ++i) widened[i] = static_cast<int16_t>(int32_t{in[i]} + input_offset);
-    for (int32_t i = n; i < padded_n; ++i) widened[i] = 0;
-    // The padded length only while the bytes read past a row lie inside the weights array.
-    const int64_t weights_end = int64_t{layer.out_c} * n;
-    for (; o + 4 <= layer.out_c; o += 4) {
-      const bool pad_ok = int64_t{o + 3} * n + padded_n <= weights_end;
-      int32_t acc[4];
-      dot_widened4(widened, w, n, pad_ok ? padded_n : n, acc);
-      w += 4 * n;
-      for (int32_t r = 0; r < 4; ++r) out[o + r] = emit(acc[r], o + r);
-    }
-  }
-  for (; o < layer.out_c; ++o) {
-    const int32_t acc = n <= kMaxWidened ? dot_widened(widened, w, n) : dot_direct(in, w, n, input_offset);
-    out[o] = emit(acc, o);
-    w += n;
-  }
+  dense_host(layer, q, emit, in, out);
 #endif
   return Status::Ok;
 }

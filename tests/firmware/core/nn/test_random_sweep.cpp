@@ -77,7 +77,7 @@ TEST(NnRandomSweep, RequantizeEqualsReferenceOnRandomOperands) {
   EXPECT_EQ(mismatches, 0);
 }
 
-constexpr int kMaxIn = 2048, kMaxWeights = 4096, kMaxOut = 1024, kMaxOutC = 12;
+constexpr int kMaxIn = 2048, kMaxWeights = 20000, kMaxOut = 1024, kMaxOutC = 80;
 int8_t g_in[kMaxIn], g_w[kMaxWeights], g_out[kMaxOut], g_ref[kMaxOut];
 int32_t g_bias[kMaxOutC], g_mult[kMaxOutC], g_shift[kMaxOutC];
 
@@ -137,7 +137,7 @@ TEST(NnRandomSweep, RandomConvShapesStridesAndPaddingMatchReference) {
   int layers = 0, mismatches = 0;
   while (layers < 300) {
     const int32_t k = rng.integer(1, 5);
-    const Layer s{Op::Conv2d, rng.integer(1, 9), rng.integer(1, 9), rng.integer(1, 13), rng.integer(1, kMaxOutC),
+    const Layer s{Op::Conv2d, rng.integer(1, 9), rng.integer(1, 9), rng.integer(1, 13), rng.integer(1, 12),
                   k, rng.integer(1, 3), rng.integer(0, k - 1), rng.integer(0, 1) == 1, false};
     if (s.out_h() <= 0 || s.out_w() <= 0 || s.out_size() > kMaxOut || s.in_size() > kMaxIn || s.weight_count() > kMaxWeights) continue;
     const int bad = sweep_one(rng, s, layers % 4 == 3);
@@ -151,11 +151,31 @@ TEST(NnRandomSweep, RandomConvShapesStridesAndPaddingMatchReference) {
   EXPECT_EQ(mismatches, 0);
 }
 
+// Shapes the random sweep does not reach, one per branch of the host kernels: more channels
+// than one output-stage chunk (64), and more weights than the host widens on its stack (16384
+// int16), which takes the int8 path.
+TEST(NnRandomSweep, WideAndLargeConvLayersMatchReference) {
+  Rng rng{4242};
+  const Layer wide{Op::Conv2d, 5, 5, 3, 70, 3, 2, 1, true, false};
+  const Layer large{Op::Conv2d, 4, 4, 40, 17, 5, 2, 2, true, false};
+  ASSERT_GT(int64_t{large.out_c} * 1008, 16384);  // filter 1000 taps, padded to 1008
+  for (int round = 0; round < 4; ++round) {
+    EXPECT_EQ(sweep_one(rng, wide, round % 2 == 1), 0) << "wide conv, round " << round;
+    EXPECT_EQ(sweep_one(rng, large, round % 2 == 1), 0) << "large conv, round " << round;
+  }
+}
+
+TEST(NnRandomSweep, DenseLayerWiderThanOneOutputChunkMatchesReference) {
+  Rng rng{99};
+  const Layer s{Op::Dense, 1, 1, 150, 75, 1, 1, 0, true, false};
+  for (int round = 0; round < 4; ++round) EXPECT_EQ(sweep_one(rng, s, round % 2 == 1), 0) << "round " << round;
+}
+
 TEST(NnRandomSweep, RandomDenseSizesAndSaturatingValuesMatchReference) {
   Rng rng{777};
   int mismatches = 0;
   for (int layers = 0; layers < 300; ++layers) {
-    const Layer s{Op::Dense, 1, 1, rng.integer(1, 300), rng.integer(1, kMaxOutC), 1, 1, 0, rng.integer(0, 1) == 1, false};
+    const Layer s{Op::Dense, 1, 1, rng.integer(1, 300), rng.integer(1, 12), 1, 1, 0, rng.integer(0, 1) == 1, false};
     const int bad = sweep_one(rng, s, layers % 4 == 3);
     if (bad != 0 && mismatches == 0) {
       EXPECT_EQ(bad, 0) << "dense " << s.in_c << " -> " << s.out_c;
