@@ -5,12 +5,17 @@
 #include "transport/socketcan.hpp"
 #include "transport/udp_multicast.hpp"
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 
 namespace cfn::transport {
 
 Bus::~Bus() = default;
+
+void Bus::send_batch(const CanFrame* frames, std::size_t count) {
+  for (std::size_t i = 0; i < count; ++i) send(frames[i]);
+}
 
 bool operator==(const CanFrame& a, const CanFrame& b) {
   if (a.id != b.id || a.len != b.len || a.fd != b.fd || a.extended != b.extended) return false;
@@ -54,6 +59,16 @@ proto::Frame to_protocol(const CanFrame& f) {
 
 namespace {
 
+std::int64_t parse_spin_us(const std::string& spec, const std::string& value) {
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(value.c_str(), &end, 10);
+  if (value.empty() || *end != '\0' || errno != 0 || v < 0 || v > 1000000) {
+    throw TransportError("bus spec '" + spec + "': spin_us '" + value + "' is not a whole number of microseconds in 0..1000000");
+  }
+  return v;
+}
+
 std::unique_ptr<Bus> open_mem(const std::string& spec) {
   std::string rest = spec.size() > 3 ? spec.substr(4) : std::string();  // after "mem:"
   std::string name = rest.substr(0, rest.find('?'));
@@ -67,11 +82,29 @@ std::unique_ptr<Bus> open_mem(const std::string& spec) {
 
 std::unique_ptr<Bus> open_bus(const std::string& spec) {
   if (spec == "udp" || spec.rfind("udp://", 0) == 0) {
-    // udp://GROUP:PORT?drop=0.01&...: the same fault model as the mem bus, on what we send.
+    // udp://GROUP:PORT?spin_us=N&drop=0.01&...: spin_us belongs to the udp bus itself; the
+    // other keys are the same fault model as the mem bus, on what we send.
     const std::size_t q = spec.find('?');
-    auto bus = std::make_unique<UdpMulticastBus>(parse_udp_spec(spec.substr(0, q)));
-    if (q == std::string::npos) return bus;
-    return std::make_unique<FaultyBus>(std::move(bus), parse_faults(spec, spec.substr(q + 1)));
+    UdpConfig config = parse_udp_spec(spec.substr(0, q));
+    std::string fault_query;
+    if (q != std::string::npos) {
+      const std::string query = spec.substr(q + 1);
+      std::size_t start = 0;
+      for (;;) {
+        const std::size_t amp = query.find('&', start);
+        const std::string item = query.substr(start, amp == std::string::npos ? std::string::npos : amp - start);
+        if (item.rfind("spin_us=", 0) == 0) {
+          config.spin_us = parse_spin_us(spec, item.substr(8));
+        } else {
+          fault_query += (fault_query.empty() ? "" : "&") + item;
+        }
+        if (amp == std::string::npos) break;
+        start = amp + 1;
+      }
+    }
+    auto bus = std::make_unique<UdpMulticastBus>(config);
+    if (fault_query.empty()) return bus;
+    return std::make_unique<FaultyBus>(std::move(bus), parse_faults(spec, fault_query));
   }
   if (spec.rfind("socketcan:", 0) == 0) return std::make_unique<SocketCanBus>(spec.substr(10));
   if (spec == "mem" || spec.rfind("mem:", 0) == 0) return open_mem(spec);

@@ -13,6 +13,7 @@
 
 #include <array>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -58,6 +59,10 @@ class Bus {
   virtual ~Bus();
   // Sends one frame; throws TransportError when the frame is invalid or the OS refuses.
   virtual void send(const CanFrame& frame) = 0;
+  // Sends frames[0..count) in order, as `count` calls of send() would (the default); a bus
+  // that can hand several frames to the OS in one call (udp: sendmmsg) does so. On an error
+  // the frames before the failing one have been sent.
+  virtual void send_batch(const CanFrame* frames, std::size_t count);
   // The next frame from another endpoint, or nullopt after `timeout` without one.
   virtual std::optional<CanFrame> receive(std::chrono::microseconds timeout) = 0;
   virtual BusStats stats() const = 0;

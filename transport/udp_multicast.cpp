@@ -4,11 +4,15 @@
 #include <net/if.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <sched.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cstring>
+#include <string_view>
 #include <msgpack.hpp>
 
 namespace cfn::transport {
@@ -54,34 +58,69 @@ UdpConfig parse_udp_spec(const std::string& spec) {
   return c;
 }
 
-std::vector<std::uint8_t> pack_python_can(const CanFrame& f) {
-  msgpack::sbuffer buffer;
-  msgpack::packer<msgpack::sbuffer> pk(&buffer);
+namespace {
+
+// A msgpack output stream over a caller's fixed buffer: no allocation per frame.
+struct FixedWriter {
+  std::uint8_t* out;
+  std::size_t capacity;
+  std::size_t size = 0;
+  bool overflow = false;
+  void write(const char* data, std::size_t n) {
+    if (overflow || n > capacity - size) {
+      overflow = true;
+      return;
+    }
+    std::memcpy(out + size, data, n);
+    size += n;
+  }
+};
+
+template <std::size_t N>
+void pack_key(msgpack::packer<FixedWriter>& pk, const char (&key)[N]) {
+  pk.pack_str(static_cast<std::uint32_t>(N - 1));
+  pk.pack_str_body(key, static_cast<std::uint32_t>(N - 1));
+}
+
+}  // namespace
+
+std::size_t pack_python_can(const CanFrame& f, std::uint8_t* out, std::size_t capacity) {
+  FixedWriter buffer{out, capacity};
+  msgpack::packer<FixedWriter> pk(&buffer);
   pk.pack_map(11);  // same keys and order as python-can's pack_message
-  pk.pack(std::string("timestamp"));
+  pack_key(pk, "timestamp");
   pk.pack_double(0.0);
-  pk.pack(std::string("arbitration_id"));
+  pack_key(pk, "arbitration_id");
   pk.pack_uint32(f.id);
-  pk.pack(std::string("is_extended_id"));
+  pack_key(pk, "is_extended_id");
   pk.pack(f.extended);
-  pk.pack(std::string("is_remote_frame"));
+  pack_key(pk, "is_remote_frame");
   pk.pack_false();
-  pk.pack(std::string("is_error_frame"));
+  pack_key(pk, "is_error_frame");
   pk.pack_false();
-  pk.pack(std::string("channel"));
+  pack_key(pk, "channel");
   pk.pack_nil();
-  pk.pack(std::string("dlc"));
+  pack_key(pk, "dlc");
   pk.pack_uint8(f.len);
-  pk.pack(std::string("data"));
+  pack_key(pk, "data");
   pk.pack_bin(f.len);
   pk.pack_bin_body(reinterpret_cast<const char*>(f.data.data()), f.len);
-  pk.pack(std::string("is_fd"));
+  pack_key(pk, "is_fd");
   pk.pack(f.fd);
-  pk.pack(std::string("bitrate_switch"));
+  pack_key(pk, "bitrate_switch");
   pk.pack(f.fd && f.brs);
-  pk.pack(std::string("error_state_indicator"));
+  pack_key(pk, "error_state_indicator");
   pk.pack_false();
-  return std::vector<std::uint8_t>(buffer.data(), buffer.data() + buffer.size());
+  if (buffer.overflow) {
+    throw TransportError("udp datagram: the frame does not fit in " + std::to_string(capacity) + " bytes");
+  }
+  return buffer.size;
+}
+
+std::vector<std::uint8_t> pack_python_can(const CanFrame& f) {
+  std::array<std::uint8_t, kMaxDatagramBytes> buffer{};
+  const std::size_t n = pack_python_can(f, buffer.data(), buffer.size());
+  return std::vector<std::uint8_t>(buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(n));
 }
 
 std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t size, std::string* why) {
@@ -98,15 +137,18 @@ std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t 
   }
   const msgpack::unpack_limit limit(/*array=*/16, /*map=*/32, /*str=*/64, /*bin=*/64, /*ext=*/16,
                                     /*depth=*/4);
-  msgpack::object_handle handle;
+  // One zone per thread, cleared per datagram: it keeps its first chunk, so decoding a frame
+  // allocates nothing once warm.
+  thread_local msgpack::zone zone;
+  zone.clear();
+  msgpack::object root;
   std::size_t used = 0;
   try {
-    handle = msgpack::unpack(reinterpret_cast<const char*>(data), size, used, nullptr, nullptr, limit);
+    root = msgpack::unpack(zone, reinterpret_cast<const char*>(data), size, used, nullptr, nullptr, limit);
   } catch (const std::exception& e) {
     return reject(std::string("not msgpack: ") + e.what());
   }
   if (used != size) return reject("trailing bytes after the msgpack map");
-  const msgpack::object& root = handle.get();
   if (root.type != msgpack::type::MAP) return reject("datagram is not a msgpack map");
   CanFrame f;
   bool have_id = false, have_data = false, have_ext = false, have_fd = false;
@@ -116,7 +158,7 @@ std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t 
       const msgpack::object& k = root.via.map.ptr[i].key;
       const msgpack::object& v = root.via.map.ptr[i].val;
       if (k.type != msgpack::type::STR) return reject("map key is not a string");
-      const std::string key = k.as<std::string>();
+      const std::string_view key(k.via.str.ptr, k.via.str.size);
       if (key == "arbitration_id") {
         const std::uint64_t id = v.as<std::uint64_t>();
         if (id > proto::kCanExtIdMask) return reject("arbitration_id above 29 bits");
@@ -131,7 +173,7 @@ std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t 
       } else if (key == "bitrate_switch") {
         f.brs = v.as<bool>();
       } else if (key == "is_remote_frame" || key == "is_error_frame") {
-        if (v.as<bool>()) return reject(key + " frames are not carried");
+        if (v.as<bool>()) return reject(std::string(key) + " frames are not carried");
       } else if (key == "dlc") {
         dlc = v.as<std::int64_t>();
       } else if (key == "data") {
@@ -157,7 +199,26 @@ std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t 
   return f;
 }
 
-UdpMulticastBus::UdpMulticastBus(const UdpConfig& config) : config_(config) {
+// The buffers of one sendmmsg and one recvmmsg call, allocated with the bus.
+struct UdpMulticastBus::Batches {
+  static constexpr std::size_t kFrames = 32;
+  static constexpr std::size_t kRxBytes = 2048;  // larger than any datagram we accept
+  std::array<std::array<std::uint8_t, kMaxDatagramBytes>, kFrames> tx{};
+  std::array<mmsghdr, kFrames> tx_msgs{};
+  std::array<iovec, kFrames> tx_iov{};
+  std::array<std::array<std::uint8_t, kRxBytes>, kFrames> rx{};
+  std::array<sockaddr_in, kFrames> rx_from{};
+  std::array<std::array<char, CMSG_SPACE(sizeof(in_pktinfo))>, kFrames> rx_control{};
+  std::array<mmsghdr, kFrames> rx_msgs{};
+  std::array<iovec, kFrames> rx_iov{};
+  std::size_t rx_next = 0;   // the next buffered datagram to hand out
+  std::size_t rx_count = 0;  // datagrams buffered by the last recvmmsg
+};
+
+UdpMulticastBus::UdpMulticastBus(const UdpConfig& config)
+    : config_(config),
+      spec_("udp://" + config_.group + ":" + std::to_string(config_.port)),
+      batches_(std::make_unique<Batches>()) {
   in_addr group{};
   if (inet_pton(AF_INET, config_.group.c_str(), &group) != 1) fail(config_, "group is not an IPv4 address");
   group_be_ = group.s_addr;
@@ -227,27 +288,129 @@ UdpMulticastBus::~UdpMulticastBus() {
   ::close(rx_fd_);
 }
 
-std::string UdpMulticastBus::spec() const {
-  return "udp://" + config_.group + ":" + std::to_string(config_.port);
-}
+std::string UdpMulticastBus::spec() const { return spec_; }
 
-void UdpMulticastBus::send(const CanFrame& frame) {
-  validate_frame(frame, spec());
-  const std::vector<std::uint8_t> datagram = pack_python_can(frame);
+void UdpMulticastBus::send(const CanFrame& frame) { send_batch(&frame, 1); }
+
+void UdpMulticastBus::send_batch(const CanFrame* frames, std::size_t count) {
+  Batches& b = *batches_;
   sockaddr_in to{};
   to.sin_family = AF_INET;
   to.sin_port = htons(config_.port);
   to.sin_addr.s_addr = group_be_;  // always the multicast group, never a unicast address
-  const ssize_t n = ::sendto(tx_fd_, datagram.data(), datagram.size(), 0,
-                             reinterpret_cast<const sockaddr*>(&to), sizeof to);
-  if (n != static_cast<ssize_t>(datagram.size())) fail(config_, "sendto(): " + errno_text());
-  ++stats_.sent;
+  std::size_t done = 0;
+  while (done < count) {
+    // Pack up to kFrames; an invalid frame ends the batch before it, and is reported once the
+    // valid frames ahead of it are out.
+    std::size_t n = 0;
+    std::string invalid;
+    for (; n < Batches::kFrames && done + n < count; ++n) {
+      const CanFrame& f = frames[done + n];
+      try {
+        validate_frame(f, spec_);
+      } catch (const TransportError& e) {
+        invalid = e.what();
+        break;
+      }
+      const std::size_t size = pack_python_can(f, b.tx[n].data(), b.tx[n].size());
+      b.tx_iov[n] = iovec{b.tx[n].data(), size};
+      b.tx_msgs[n] = mmsghdr{};
+      b.tx_msgs[n].msg_hdr.msg_name = &to;
+      b.tx_msgs[n].msg_hdr.msg_namelen = sizeof to;
+      b.tx_msgs[n].msg_hdr.msg_iov = &b.tx_iov[n];
+      b.tx_msgs[n].msg_hdr.msg_iovlen = 1;
+    }
+    std::size_t sent = 0;
+    while (sent < n) {
+      const int r = ::sendmmsg(tx_fd_, b.tx_msgs.data() + sent, static_cast<unsigned>(n - sent), 0);
+      if (r < 0) {
+        if (errno == EINTR) continue;
+        fail(config_, "sendmmsg(): " + errno_text());
+      }
+      for (int i = 0; i < r; ++i) {
+        if (b.tx_msgs[sent + static_cast<std::size_t>(i)].msg_len != b.tx_iov[sent + static_cast<std::size_t>(i)].iov_len)
+          fail(config_, "sendmmsg(): a datagram went out short");
+      }
+      sent += static_cast<std::size_t>(r);
+      stats_.sent += static_cast<std::uint64_t>(r);
+    }
+    done += n;
+    if (!invalid.empty()) throw TransportError(invalid);
+  }
+}
+
+// Hands out the next buffered datagram that is a frame for us, counting the others.
+std::optional<CanFrame> UdpMulticastBus::next_buffered() {
+  Batches& b = *batches_;
+  while (b.rx_next < b.rx_count) {
+    const std::size_t i = b.rx_next++;
+    msghdr& msg = b.rx_msgs[i].msg_hdr;
+    const sockaddr_in& from = b.rx_from[i];
+    const std::uint32_t source = ntohl(from.sin_addr.s_addr);
+    int arrived_on = -1;
+    std::uint32_t sent_to_be = 0;  // the datagram's destination address (the group)
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level == IPPROTO_IP && c->cmsg_type == IP_PKTINFO) {
+        in_pktinfo info{};
+        std::memcpy(&info, CMSG_DATA(c), sizeof info);
+        arrived_on = info.ipi_ifindex;
+        sent_to_be = info.ipi_addr.s_addr;
+      }
+    }
+    // Local: arrived on loopback, from 127.0.0.0/8 or from 0.0.0.0 (what a sender that sets
+    // no IP_MULTICAST_IF, like python-can, gets when the group's route on lo names no source
+    // address, as in tests/transport/netns_run.sh).
+    const bool local = arrived_on == loopback_index_ && ((source >> 24) == 127U || source == 0U);
+    if (!local) {
+      ++stats_.dropped_foreign;
+    } else if (sent_to_be != group_be_) {
+      ++stats_.dropped_other_group;
+    } else if (from.sin_port == tx_port_be_ && source == kLoopbackBe) {
+      ++stats_.dropped_own;
+    } else if (auto frame = unpack_python_can(b.rx[i].data(), b.rx_msgs[i].msg_len)) {
+      ++stats_.received;
+      return frame;
+    } else {
+      ++stats_.dropped_malformed;
+    }
+  }
+  return std::nullopt;
+}
+
+// Reads what is waiting, up to kFrames datagrams, without blocking; returns how many.
+std::size_t UdpMulticastBus::read_batch() {
+  Batches& b = *batches_;
+  for (std::size_t i = 0; i < Batches::kFrames; ++i) {
+    b.rx_iov[i] = iovec{b.rx[i].data(), b.rx[i].size()};
+    b.rx_msgs[i] = mmsghdr{};
+    msghdr& msg = b.rx_msgs[i].msg_hdr;
+    msg.msg_name = &b.rx_from[i];
+    msg.msg_namelen = sizeof b.rx_from[i];
+    msg.msg_iov = &b.rx_iov[i];
+    msg.msg_iovlen = 1;
+    msg.msg_control = b.rx_control[i].data();
+    msg.msg_controllen = b.rx_control[i].size();
+  }
+  const int n = ::recvmmsg(rx_fd_, b.rx_msgs.data(), static_cast<unsigned>(Batches::kFrames), MSG_DONTWAIT, nullptr);
+  if (n < 0) {
+    if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return 0;
+    fail(config_, "recvmmsg(): " + errno_text());
+  }
+  b.rx_next = 0;
+  b.rx_count = static_cast<std::size_t>(n);
+  return b.rx_count;
 }
 
 std::optional<CanFrame> UdpMulticastBus::receive(std::chrono::microseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  std::array<std::uint8_t, 2048> buffer{};
+  const auto start = std::chrono::steady_clock::now();
+  const auto deadline = start + timeout;
+  const auto spin_until = std::min(deadline, start + std::chrono::microseconds(config_.spin_us));
   for (;;) {
+    if (auto frame = next_buffered()) return frame;
+    if (std::chrono::steady_clock::now() < spin_until) {
+      if (read_batch() == 0) ::sched_yield();
+      continue;
+    }
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());
     pollfd p{rx_fd_, POLLIN, 0};
@@ -255,48 +418,9 @@ std::optional<CanFrame> UdpMulticastBus::receive(std::chrono::microseconds timeo
     const int wait_ms = left.count() < 0 ? 0 : static_cast<int>(left.count()) + 1;
     const int ready = ::poll(&p, 1, wait_ms);
     if (ready < 0 && errno != EINTR) fail(config_, "poll(): " + errno_text());
-    if (ready > 0) {
-      sockaddr_in from{};
-      std::array<char, CMSG_SPACE(sizeof(in_pktinfo))> control{};
-      iovec iov{buffer.data(), buffer.size()};
-      msghdr msg{};
-      msg.msg_name = &from;
-      msg.msg_namelen = sizeof from;
-      msg.msg_iov = &iov;
-      msg.msg_iovlen = 1;
-      msg.msg_control = control.data();
-      msg.msg_controllen = control.size();
-      const ssize_t n = ::recvmsg(rx_fd_, &msg, MSG_DONTWAIT);
-      if (n >= 0) {
-        const std::uint32_t source = ntohl(from.sin_addr.s_addr);
-        int arrived_on = -1;
-        std::uint32_t sent_to_be = 0;  // the datagram's destination address (the group)
-        for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-          if (c->cmsg_level == IPPROTO_IP && c->cmsg_type == IP_PKTINFO) {
-            in_pktinfo info{};
-            std::memcpy(&info, CMSG_DATA(c), sizeof info);
-            arrived_on = info.ipi_ifindex;
-            sent_to_be = info.ipi_addr.s_addr;
-          }
-        }
-        // Local: arrived on loopback, from 127.0.0.0/8 or from 0.0.0.0 (what a sender that
-        // sets no IP_MULTICAST_IF, like python-can, gets when the group's route on lo names no
-        // source address, as in tests/transport/netns_run.sh).
-        const bool local = arrived_on == loopback_index_ && ((source >> 24) == 127U || source == 0U);
-        if (!local) {
-          ++stats_.dropped_foreign;
-        } else if (sent_to_be != group_be_) {
-          ++stats_.dropped_other_group;
-        } else if (from.sin_port == tx_port_be_ && source == kLoopbackBe) {
-          ++stats_.dropped_own;
-        } else if (auto frame = unpack_python_can(buffer.data(), static_cast<std::size_t>(n))) {
-          ++stats_.received;
-          return frame;
-        } else {
-          ++stats_.dropped_malformed;
-        }
-        continue;  // something arrived but not for us: look again within the same deadline
-      }
+    if (ready > 0 && read_batch() > 0) {
+      if (auto frame = next_buffered()) return frame;
+      continue;  // something arrived but not for us: look again within the same deadline
     }
     if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
   }

@@ -19,6 +19,7 @@
 #include "transport/bus.hpp"
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,6 +29,11 @@ namespace cfn::transport {
 struct UdpConfig {
   std::string group = "239.74.163.2";  // IPv4 multicast group (python-can's default v4 group)
   std::uint16_t port = 43113;
+  // How long receive() keeps reading (yielding the core between reads) before it sleeps in
+  // poll(). A lockstep peer usually answers within this, and on a virtual machine waking a
+  // sleeping process costs ~100 us per frame: measured 0.42 -> 0.8 of in-process for the SIL
+  // race (docs/performance.md). 0 sleeps at once (no busy CPU while idle).
+  std::int64_t spin_us = 1000;
 };
 
 // Parses "udp", "udp://", "udp://GROUP", "udp://GROUP:PORT"; throws TransportError.
@@ -37,6 +43,10 @@ UdpConfig parse_udp_spec(const std::string& spec);
 constexpr std::size_t kMaxDatagramBytes = 512;
 
 // python-can msgpack encoding of one frame.
+// The frame as python-can's udp_multicast datagram (a msgpack map), written into `out`
+// without allocating; returns its size. Throws TransportError if `capacity` is too small
+// (kMaxDatagramBytes always suffices).
+std::size_t pack_python_can(const CanFrame& frame, std::uint8_t* out, std::size_t capacity);
 std::vector<std::uint8_t> pack_python_can(const CanFrame& frame);
 // Decodes one datagram; nullopt (with `why` set) if it is not a valid data frame. Bounded:
 // datagrams over kMaxDatagramBytes, containers or strings beyond python-can's frame map and
@@ -52,18 +62,26 @@ class UdpMulticastBus final : public Bus {
   UdpMulticastBus& operator=(const UdpMulticastBus&) = delete;
 
   void send(const CanFrame& frame) override;
+  void send_batch(const CanFrame* frames, std::size_t count) override;  // sendmmsg, 32 at a time
+  // Datagrams are read in batches (recvmmsg, up to 32 per call) and handed out one by one.
   std::optional<CanFrame> receive(std::chrono::microseconds timeout) override;
   BusStats stats() const override { return stats_; }
   std::string spec() const override;
 
  private:
   UdpConfig config_;
+  std::string spec_;  // "udp://GROUP:PORT", built once (frame errors name it)
   int rx_fd_ = -1;
   int tx_fd_ = -1;
   std::uint32_t group_be_ = 0;
   std::uint16_t tx_port_be_ = 0;
-  int loopback_index_ = 0;        // datagrams must arrive on this interface  // our sending port, to drop our own datagrams
+  int loopback_index_ = 0;        // datagrams must arrive on this interface
   BusStats stats_;
+  struct Batches;                  // the datagram buffers of sendmmsg and recvmmsg, allocated once
+  std::unique_ptr<Batches> batches_;
+
+  std::optional<CanFrame> next_buffered();
+  std::size_t read_batch();
 };
 
 // Network safety guard for tests and benchmarks of the udp bus: true when the only network

@@ -96,15 +96,25 @@ void BusLink::connect() {
 }
 
 void BusLink::send(const proto::Frame& frame) {
-  const transport::CanFrame f = transport::from_protocol(frame);
-  bus_->send(f);
+  outgoing_.push_back(transport::from_protocol(frame));
   ++frames_sent_;
-  if (recorder_) recorder_->write(stamp_us_, f);
+  if (recorder_) recorder_->write(stamp_us_, outgoing_.back());
+}
+
+void BusLink::flush() {
+  // One system call for a step's frames on the udp bus (a camera frame alone is 49 frames).
+  // The queue is emptied even when the bus throws; it keeps its capacity (no allocation per
+  // step).
+  struct Empty {
+    std::vector<transport::CanFrame>& queue;
+    ~Empty() { queue.clear(); }
+  } empty{outgoing_};
+  bus_->send_batch(outgoing_.data(), outgoing_.size());
 }
 
 template <typename Msg>
 void BusLink::publish(const Msg& msg) {
-  std::vector<std::uint8_t> payload(Msg::kPayloadSize);
+  std::array<std::uint8_t, Msg::kPayloadSize> payload{};
   const std::size_t size = proto::encode(msg, payload.data(), payload.size());
   proto::TransferSegmenter seg =
       proto::make_segmenter<Msg>(tid_[tid_slot<Msg>()].next(), payload.data(), size);
@@ -150,6 +160,7 @@ void BusLink::publish_step(const HostMessages& m, bool with_mode) {
   if (m.waypoints) publish(*m.waypoints);
   if (m.camera) publish(*m.camera);
   publish(m.clock);
+  flush();
 }
 
 bool BusLink::answer_complete(std::uint32_t step, std::uint64_t time_us) const {
@@ -192,8 +203,10 @@ FcResponse BusLink::step(const FcRequest& request) {
   const auto give_up = Clock::now() + options_.answer_timeout;
   auto interval = options_.retry_after;
   auto next_retry = Clock::now() + interval;
+  // The child is looked at before the wait and whenever a poll slice passes without a frame
+  // (a dead child sends nothing), not once per frame: waitpid is a system call.
+  check_peer();
   for (;;) {
-    check_peer();
     const auto now = Clock::now();
     if (now >= give_up) break;
     if (now >= next_retry) {
@@ -206,7 +219,10 @@ FcResponse BusLink::step(const FcRequest& request) {
     const auto until = std::min({next_retry, give_up, now + kPeerPoll});
     const auto f = bus_->receive(std::max(std::chrono::duration_cast<std::chrono::microseconds>(until - now),
                                           std::chrono::microseconds(1)));
-    if (!f) continue;
+    if (!f) {
+      check_peer();
+      continue;
+    }
     on_frame(*f);
     if (motors_ && motors_->step_echo != request.step) {
       ++lockstep_.stale_answers;  // a late copy of an earlier answer
@@ -237,6 +253,7 @@ void BusLink::end_run() {
   end.end_of_run = true;
   // Sent a few times: nothing answers it, and fc_sil's exit must not hang on one lost frame.
   for (int i = 0; i < 3; ++i) publish(end);
+  flush();
   if (recording_file_.is_open()) recording_file_.flush();
 }
 

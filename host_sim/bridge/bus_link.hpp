@@ -95,7 +95,8 @@ class BusLink : public FcLink {
 
  private:
   void connect();
-  void send(const proto::Frame& frame);
+  void send(const proto::Frame& frame);  // queues the frame (and records it)
+  void flush();                          // hands the queued frames to the bus in one batch
   template <typename Msg>
   void publish(const Msg& msg);
   void on_frame(const transport::CanFrame& frame);
@@ -123,6 +124,7 @@ class BusLink : public FcLink {
   uint32_t camera_frames_ = 0;
   proto::TransferIdCounter tid_[6];
   std::uint64_t frames_sent_ = 0, frames_received_ = 0;
+  std::vector<transport::CanFrame> outgoing_;  // one step's frames, sent by flush()
 };
 
 // fc_sil as a child process of the host (`cfn race --sil`): started with `--can SPEC`, stopped

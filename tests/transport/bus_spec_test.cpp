@@ -7,6 +7,8 @@
 
 #include <msgpack.hpp>
 
+#include <algorithm>
+#include <array>
 #include <set>
 #include <vector>
 #include <string>
@@ -29,6 +31,10 @@ TEST(BusSpec, UnknownOrMalformedSpecsAreRejectedWithTheReason) {
   expect_error("udp://239.74.163.2:0", "port '0'");
   expect_error("udp://239.74.163.2:70000", "port '70000'");
   expect_error("udp://not-an-ip", "not an IPv4 address");
+  expect_error("udp://239.74.163.2:43113?spin_us=abc", "spin_us 'abc'");
+  expect_error("udp://239.74.163.2:43113?spin_us=-5", "spin_us '-5'");
+  expect_error("udp://239.74.163.2:43113?drop=0.1&spin_us=2000000", "spin_us '2000000'");
+  expect_error("udp://239.74.163.2:43113?spin_us=0&spin=5", "unknown fault 'spin'");
 }
 
 TEST(BusSpec, UdpDefaultsAreTheGroupAndPortOfPythonCan) {
@@ -75,6 +81,22 @@ TEST(PythonCanCodec, DatagramIsAMapWithExactlyPythonCansKeys) {
   const auto back = unpack_python_can(bytes.data(), bytes.size());
   ASSERT_TRUE(back.has_value());
   EXPECT_EQ(*back, f);
+}
+
+TEST(PythonCanCodec, PacksIntoAFixedBufferAndRefusesOneTooSmall) {
+  CanFrame f;
+  f.id = 0x1460820A;
+  f.len = 64;
+  const auto bytes = pack_python_can(f);
+  std::array<std::uint8_t, kMaxDatagramBytes> buffer{};
+  ASSERT_EQ(pack_python_can(f, buffer.data(), buffer.size()), bytes.size());
+  EXPECT_TRUE(std::equal(bytes.begin(), bytes.end(), buffer.begin()));
+  try {
+    pack_python_can(f, buffer.data(), bytes.size() - 1);
+    ADD_FAILURE() << "a datagram was written past its buffer";
+  } catch (const TransportError& e) {
+    EXPECT_NE(std::string(e.what()).find("does not fit"), std::string::npos) << e.what();
+  }
 }
 
 TEST(PythonCanCodec, RejectsDatagramsThatAreNotDataFrames) {

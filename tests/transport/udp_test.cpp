@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 namespace cfn::transport {
 namespace {
@@ -78,6 +79,36 @@ TEST_F(UdpMulticast, TwoEndpointsExchangeFramesAndNeverHearThemselves) {
   const auto back = a->receive(2'000'000us);
   ASSERT_TRUE(back.has_value());
   EXPECT_EQ(*back, frame(0x123, 8));
+}
+
+// A batch longer than one sendmmsg / recvmmsg call (32 datagrams) arrives whole and in order;
+// an invalid frame in a batch is refused by name after the frames before it went out.
+TEST_F(UdpMulticast, BatchesArriveWholeAndInOrderAcrossSystemCallBatches) {
+  auto a = open_bus(kDefaultSpec);
+  auto b = open_bus(kDefaultSpec + std::string("?spin_us=0"));  // poll() at once
+  std::vector<CanFrame> frames;
+  for (std::uint32_t i = 0; i < 75; ++i) frames.push_back(frame(0x08606400U + i, static_cast<std::uint8_t>(i % 9)));
+  a->send_batch(frames.data(), frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto got = b->receive(2'000'000us);
+    ASSERT_TRUE(got.has_value()) << "frame " << i;
+    EXPECT_EQ(*got, frames[i]) << "frame " << i;
+  }
+  EXPECT_EQ(a->stats().sent, 75U);
+  EXPECT_EQ(b->stats().received, 75U);
+
+  std::vector<CanFrame> with_bad{frame(0x100, 8), frame(0x101, 8), frame(0x102, 8)};
+  with_bad[1].len = 9;  // not a CAN FD length
+  try {
+    a->send_batch(with_bad.data(), with_bad.size());
+    ADD_FAILURE() << "an invalid frame in a batch was sent";
+  } catch (const TransportError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame length 9"), std::string::npos) << e.what();
+  }
+  const auto first = b->receive(2'000'000us);
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(*first, with_bad[0]);
+  EXPECT_FALSE(b->receive(200'000us).has_value());  // nothing from or after the invalid one
 }
 
 TEST_F(UdpMulticast, OtherGroupsAndPortsAreSeparateBuses) {

@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <optional>
 #include <filesystem>
 #include <string>
 
@@ -50,12 +51,15 @@ int main(int argc, char** argv) {
   double time_limit_s = 600;
   std::string pilot = "pid1";
   bool perception = false;
+  bool faults = true;
   app.add_option("--track", track, "track file")->capture_default_str();
   app.add_option("--can", spec, "bus")->capture_default_str();
   app.add_option("--out", out, "folder for the flight logs")->capture_default_str();
   app.add_option("--time-limit", time_limit_s, "simulated seconds at most")->capture_default_str();
   app.add_option("--pilot", pilot, "pid1 | pid2 | cfn")->capture_default_str();
   app.add_flag("--perception", perception, "waypoints from the firmware's perception CNN (the camera runs)");
+  app.add_flag("--faults,!--no-faults", faults, "also fly the race with 1 % bus faults (slow: re-sends wait)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     if (spec.rfind("udp", 0) == 0 && !cfn::transport::only_loopback_interfaces())
@@ -83,15 +87,20 @@ int main(int argc, char** argv) {
 
     // The cost of the fault tolerance: the same race with 1 % of the frames each side sends
     // dropped, duplicated, reordered and delayed (each), re-sent by the lockstep until whole.
-    o.run_name = "sil-faults";
-    const std::string faults = "drop=0.01&duplicate=0.01&reorder=0.01&delay=0.01";
-    const std::string base = spec.substr(0, spec.find('?'));
-    auto faulty_bus = cfn::transport::open_bus(base + "?seed=21&" + faults);
-    cfn::bridge::FcSilProcess faulty_fc_sil(cfn::bridge::find_fc_sil_next_to_self(), base + "?seed=22&" + faults);
-    cfn::bridge::BusLinkOptions fo;
-    fo.peer_exited = [&faulty_fc_sil] { return faulty_fc_sil.exited(); };
-    cfn::bridge::BusLink faulty_link(std::move(faulty_bus), fo);
-    const Run c = fly(o, faulty_link);
+    std::optional<Run> c;
+    std::uint64_t retries = 0;
+    if (faults) {
+      o.run_name = "sil-faults";
+      const std::string fault_rates = "drop=0.01&duplicate=0.01&reorder=0.01&delay=0.01";
+      const std::string base = spec.substr(0, spec.find('?'));
+      auto faulty_bus = cfn::transport::open_bus(base + "?seed=21&" + fault_rates);
+      cfn::bridge::FcSilProcess faulty_fc_sil(cfn::bridge::find_fc_sil_next_to_self(), base + "?seed=22&" + fault_rates);
+      cfn::bridge::BusLinkOptions fo;
+      fo.peer_exited = [&faulty_fc_sil] { return faulty_fc_sil.exited(); };
+      cfn::bridge::BusLink faulty_link(std::move(faulty_bus), fo);
+      c = fly(o, faulty_link);
+      retries = faulty_link.lockstep().retries;
+    }
 
     std::printf("track %s, pilot %s on %s waypoints, %.2f s simulated\n", track.c_str(), pilot.c_str(),
                 perception ? "perception" : "ground-truth", a.sim_s);
@@ -100,9 +109,10 @@ int main(int argc, char** argv) {
                 b.sim_s / b.wall_s, a.wall_s / b.wall_s);
     std::printf("bus             %8.0f frames  %9.0f frames/s wall  (%.0f sent, %.0f received)\n",
                 frames, frames / b.wall_s, double(link.frames_sent()), double(link.frames_received()));
-    std::printf("udp, 1%% faults  %8.2f s wall  %7.1fx real time  (%.2f of fault-free udp; %llu step re-sends)\n",
-                c.wall_s, c.sim_s / c.wall_s, b.wall_s / c.wall_s,
-                static_cast<unsigned long long>(faulty_link.lockstep().retries));
+    if (c) {
+      std::printf("udp, 1%% faults  %8.2f s wall  %7.1fx real time  (%.2f of fault-free udp; %llu step re-sends)\n",
+                  c->wall_s, c->sim_s / c->wall_s, b.wall_s / c->wall_s, static_cast<unsigned long long>(retries));
+    }
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_sil: %s\n", e.what());

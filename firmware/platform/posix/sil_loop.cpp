@@ -3,6 +3,7 @@
 #include "firmware/node/fc_node_frames.hpp"
 #include "transport/candump.hpp"
 
+#include <array>
 #include <memory>
 
 namespace cfn::sil {
@@ -28,11 +29,13 @@ SilResult run_sil(transport::Bus& bus, const SilOptions& opt, const std::atomic<
   std::unique_ptr<transport::CandumpWriter> recorder;
   if (opt.record != nullptr) recorder = std::make_unique<transport::CandumpWriter>(*opt.record);
   const auto stamp = [&] { return node->node().status().uptime_us; };
+  // A step's answer goes to the bus in one batch (one sendmmsg on udp).
+  std::array<transport::CanFrame, node::Outbox::kCapacity> batch{};
   auto send_all = [&](const node::Outbox& out) {
+    for (std::size_t i = 0; i < out.count; ++i) batch[i] = transport::from_protocol(out.frames[i]);
+    bus.send_batch(batch.data(), out.count);
     for (std::size_t i = 0; i < out.count; ++i) {
-      const transport::CanFrame f = transport::from_protocol(out.frames[i]);
-      bus.send(f);
-      if (recorder && in_run) recorder->write(stamp(), f);
+      if (recorder && in_run) recorder->write(stamp(), batch[i]);
       ++result.frames_out;
     }
     if (recorder && out.count > 0) opt.record->flush();  // whole steps on disk
