@@ -1,5 +1,6 @@
 #include "host_sim/eval/flight_log.hpp"
 
+#include <charconv>
 #include <cstdio>
 #include <stdexcept>
 
@@ -17,21 +18,47 @@ FlightLog::~FlightLog() {
   if (!closed_) close_incomplete("the race did not finish");
 }
 
+namespace {
+
+// One CSV field and its comma. std::to_chars with a precision writes exactly what printf's
+// %.{precision}g / %.{precision}f write, without the locale and format-string machinery
+// (the log's formatting was 4 % of a ground-truth race).
+char* field(char* p, char* end, double v, std::chars_format format, int precision) {
+  p = std::to_chars(p, end, v, format, precision).ptr;
+  *p++ = ',';
+  return p;
+}
+
+template <typename Int>
+char* field(char* p, char* end, Int v) {
+  p = std::to_chars(p, end, v).ptr;
+  *p++ = ',';
+  return p;
+}
+
+}  // namespace
+
 void FlightLog::write(const FlightLogRow& r) {
-  char line[512];
+  // Each number takes at most 24 characters (%.9g of a double: sign, 9 digits, point,
+  // exponent), so 24 fields fit with room to spare.
+  char line[1024];
+  char* const end = line + sizeof line - 1;
   const auto& p = r.position_m;
   const auto& q = r.attitude;
   const auto& v = r.velocity_world_m_s;
-  // %.9g keeps doubles round-trippable enough for bit-level determinism checks of the run,
-  // while staying readable.
-  std::snprintf(line, sizeof line,
-                "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,"
-                "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%u,%d,",
-                static_cast<double>(r.time_us) * 1e-6, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(),
-                q.z(), v.x(), v.y(), v.z(), v.norm(), r.sticks[0], r.sticks[1], r.sticks[2],
-                r.sticks[3], r.motors[0], r.motors[1], r.motors[2], r.motors[3], r.mode, r.failsafe_flags,
-                r.on_track ? 1 : 0);
-  out_ << line << r.event << '\n';
+  // 9 significant digits keep doubles round-trippable enough for bit-level determinism checks
+  // of the run, while staying readable.
+  constexpr auto g = std::chars_format::general;
+  char* c = field(line, end, static_cast<double>(r.time_us) * 1e-6, std::chars_format::fixed, 6);
+  for (const double x : {p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), v.x(), v.y(), v.z(), v.norm()})
+    c = field(c, end, x, g, 9);
+  for (const double x : r.sticks) c = field(c, end, x, g, 6);
+  for (const double x : r.motors) c = field(c, end, x, g, 6);
+  c = field(c, end, r.mode);
+  c = field(c, end, r.failsafe_flags);
+  c = field(c, end, r.on_track ? 1 : 0);
+  out_.write(line, c - line);
+  out_ << r.event << '\n';
 }
 
 void FlightLog::close_complete() {

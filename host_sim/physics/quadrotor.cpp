@@ -89,12 +89,15 @@ public:
   void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
                  SimTK::Vector_<SimTK::Vec3>&, SimTK::Vector&) const override {
     const SimTK::MobilizedBody& mobod = matter_.getMobilizedBody(body_);
-    const SimTK::Rotation& r_wb = mobod.getBodyRotation(s);
+    // One cache look-up for the pose and one for both velocities (each look-up is a
+    // dynamic_cast inside Simbody, the largest single cost of a step).
+    const SimTK::Rotation& r_wb = mobod.getBodyTransform(s).R();
     Eigen::Vector3d force_body;
     Eigen::Vector3d torque_body;
     rotor_wrench(params_, rotors_.speeds_at(s.getTime()), force_body, torque_body);
-    const SimTK::Vec3 v_world = mobod.getBodyOriginVelocity(s);
-    const SimTK::Vec3 w_world = mobod.getBodyAngularVelocity(s);
+    const SimTK::SpatialVec& velocity = mobod.getBodyVelocity(s);
+    const SimTK::Vec3& w_world = velocity[0];
+    const SimTK::Vec3& v_world = velocity[1];
     const SimTK::Vec3 force_world =
         r_wb * to_simtk(force_body) + to_simtk(drag_force_world(params_, to_eigen(v_world)));
     const SimTK::Vec3 torque_world = r_wb * to_simtk(torque_body) - params_.drag_angular * w_world;

@@ -62,8 +62,13 @@ Referee::Event Referee::step(double t_s, const Eigen::Vector3d& prev, const Eige
 
 bool Referee::on_track(const Eigen::Vector3d& pos, bool crashed) const {
   if (crashed || !(pos.z() > 0.0)) return false;
-  const double s = centerline_.project(pos, progress_s_);
-  return (pos - centerline_.position(s)).norm() <= track_.corridor_half_width_m;
+  if (!corridor_cached_ || pos != corridor_pos_ || progress_s_ != corridor_hint_s_) {
+    corridor_s_ = centerline_.project(pos, progress_s_);
+    corridor_pos_ = pos;
+    corridor_hint_s_ = progress_s_;
+    corridor_cached_ = true;
+  }
+  return (pos - centerline_.position(corridor_s_)).norm() <= track_.corridor_half_width_m;
 }
 
 }  // namespace cfn::world

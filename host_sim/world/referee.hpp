@@ -83,6 +83,14 @@ class Referee {
   double time_s_;
   double progress_s_ = 0.0;
   bool finished_ = false;
+  // on_track()'s last projection: a step asks it several times for one position (the episode,
+  // its leave classifier, the observers), and the projection is a pure function of the
+  // position and progress_s_, so the answer is reused while both are the same (a referee
+  // belongs to one thread).
+  mutable bool corridor_cached_ = false;
+  mutable Eigen::Vector3d corridor_pos_{Eigen::Vector3d::Zero()};
+  mutable double corridor_hint_s_ = 0.0;
+  mutable double corridor_s_ = 0.0;
 };
 
 }  // namespace cfn::world
