@@ -87,7 +87,7 @@ def bench_sil(build, netns_run):
     binary = os.path.join(build, "tools", "bench_sil")
     if not os.access(binary, os.X_OK):
         raise BenchError(f"{binary} is missing: build it first (make build)")
-    out = run([netns_run, binary, "--pilot", "cfn", "--perception", "--time-limit", "20",
+    out = run([netns_run, binary, "--pilot", "cfn", "--perception", "--time-limit", "20", "--no-faults",
                "--out", "out/bench-sil"], "bench_sil (the paper's system over the udp bus)")
     m_in = re.search(r"^in-process\s+([\d.]+) s wall\s+([\d.]+)x real time", out, re.M)
     m_udp = re.search(r"^udp \+ fc_sil\s+([\d.]+) s wall\s+([\d.]+)x real time\s+\(([\d.]+) of in-process\)", out, re.M)
@@ -121,7 +121,7 @@ def main():
                             "bench_race (physics, races, plot)")
     render = google_benchmark(os.path.join(b, "tests/host_sim/render/bench_render"),
                               "BM_Gray64x48_RaceCourse", reps, "bench_render (64x48 frames, 8 conditions)")
-    nn = google_benchmark(os.path.join(b, "tools/export/bench_nn"), "BM_Perception", reps,
+    nn = google_benchmark(os.path.join(b, "tools/export/bench_nn"), "BM_Perception(Int8Firmware|FloatEigen)$", reps,
                           "bench_nn (int8 and float perception)")
     sil_in, sil_udp, sil_ratio = bench_sil(b, a.netns_run)
     progress("")
