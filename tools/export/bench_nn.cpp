@@ -51,6 +51,22 @@ void BM_PerceptionInt8Firmware(benchmark::State& state) {
 }
 BENCHMARK(BM_PerceptionInt8Firmware);
 
+// The same with the kernels' baseline x86-64 build forced (SSE2 only): what a CPU without
+// AVX2 gets, and the gain of the AVX2 build on this one (the same bits either way).
+void BM_PerceptionInt8FirmwareBaseline(benchmark::State& state) {
+  nn::set_host_kernels(nn::HostKernels::Baseline);
+  auto p = std::make_unique<nn::Perception>(weights::perception::kModel);
+  int32_t wp[spec::kWaypointValues];
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(p->infer(frames()[k++ % kFrames].data(), wp));
+    benchmark::DoNotOptimize(wp);
+  }
+  nn::set_host_kernels(nn::HostKernels::Auto);
+  set_rates(state, kPerceptionMacs);
+}
+BENCHMARK(BM_PerceptionInt8FirmwareBaseline);
+
 // One perception layer of the committed weights on a fixed pseudo-random input (the kernels'
 // time does not depend on the values): where the frame's time goes, layer by layer.
 void BM_PerceptionLayerInt8(benchmark::State& state) {

@@ -73,12 +73,13 @@ OutputStage output_stage(const spec::Layer& layer, const QuantizedLayer& q) {
 
 #if !defined(__ARM_FEATURE_DSP)
 // On x86-64 the host's layer loops are compiled twice, for the baseline (SSE2) and for AVX2,
-// and the loader picks one per CPU (GCC's target_clones, an ifunc): the sums are exact
-// integers, so both give the same bits and flights stay identical across machines.
+// and each call takes the AVX2 build when the CPU has it (set_host_kernels can force the
+// baseline, so that tests check both on any machine). The sums are exact integers, so both
+// give the same bits and flights stay identical across machines.
 #if defined(__x86_64__) && defined(__GNUC__)
-#define CFN_HOST_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define CFN_HOST_CLONES
+#define CFN_HOST_AVX2 1
+bool g_force_baseline = false;  // set_host_kernels(HostKernels::Baseline)
+bool use_avx2() { return !g_force_baseline && __builtin_cpu_supports("avx2"); }
 #endif
 
 // The host's output stage over a run of channels, written without branches so that the
@@ -494,8 +495,9 @@ __attribute__((always_inline)) inline void im2col_widened(const spec::Layer& lay
 
 // The whole conv layer with widened weights (the caller checked filter_size <= kMaxWidened
 // and out_c * padded_size <= kMaxWidenedWeights): output pixels in pairs, filters in fours.
-CFN_HOST_CLONES void conv2d_widened_weights(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit,
-                            const int8_t* in, int8_t* out, int32_t padded_size) {
+__attribute__((always_inline)) inline void conv2d_widened_weights_body(const spec::Layer& layer, const QuantizedLayer& q,
+                                                                        const OutputStage& emit, const int8_t* in,
+                                                                        int8_t* out, int32_t padded_size) {
   const int32_t filter_size = layer.kernel * layer.kernel * layer.in_c;
   const int32_t out_c = layer.out_c;
   const int32_t input_offset = -q.input_zero_point;
@@ -549,9 +551,8 @@ CFN_HOST_CLONES void conv2d_widened_weights(const spec::Layer& layer, const Quan
 
 #if !defined(__ARM_FEATURE_DSP)
 // The host's dense layer: the input widened once, then rows in fours against it.
-CFN_HOST_CLONES void dense_host(const spec::Layer& layer, const QuantizedLayer& q,
-                                                                   const OutputStage& emit, const int8_t* in,
-                                                                   int8_t* out) {
+__attribute__((always_inline)) inline void dense_host_body(const spec::Layer& layer, const QuantizedLayer& q,
+                                                          const OutputStage& emit, const int8_t* in, int8_t* out) {
   const int32_t n = layer.in_c;
   const int32_t input_offset = -q.input_zero_point;
   const bool vector_emit = channels_vectorisable(q, layer.out_c);
@@ -585,9 +586,56 @@ CFN_HOST_CLONES void dense_host(const spec::Layer& layer, const QuantizedLayer& 
     emit_run(emit, vector_emit, acc, first, count, out + first);
   }
 }
+
+// The two builds of each layer loop (see use_avx2) and the call that picks one.
+#if defined(CFN_HOST_AVX2)
+__attribute__((target("avx2"))) void conv2d_widened_weights_avx2(const spec::Layer& layer, const QuantizedLayer& q,
+                                                                  const OutputStage& emit, const int8_t* in,
+                                                                  int8_t* out, int32_t padded_size) {
+  conv2d_widened_weights_body(layer, q, emit, in, out, padded_size);
+}
+__attribute__((target("avx2"))) void dense_host_avx2(const spec::Layer& layer, const QuantizedLayer& q,
+                                                      const OutputStage& emit, const int8_t* in, int8_t* out) {
+  dense_host_body(layer, q, emit, in, out);
+}
+#endif
+
+void conv2d_widened_weights(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit,
+                            const int8_t* in, int8_t* out, int32_t padded_size) {
+#if defined(CFN_HOST_AVX2)
+  if (use_avx2()) return conv2d_widened_weights_avx2(layer, q, emit, in, out, padded_size);
+#endif
+  conv2d_widened_weights_body(layer, q, emit, in, out, padded_size);
+}
+
+void dense_host(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit, const int8_t* in,
+                int8_t* out) {
+#if defined(CFN_HOST_AVX2)
+  if (use_avx2()) return dense_host_avx2(layer, q, emit, in, out);
+#endif
+  dense_host_body(layer, q, emit, in, out);
+}
 #endif
 
 }  // namespace
+
+#if !defined(__ARM_FEATURE_DSP)
+void set_host_kernels(HostKernels kernels) {
+#if defined(CFN_HOST_AVX2)
+  g_force_baseline = kernels == HostKernels::Baseline;
+#else
+  (void)kernels;
+#endif
+}
+
+HostKernels host_kernels() {
+#if defined(CFN_HOST_AVX2)
+  return use_avx2() ? HostKernels::Avx2 : HostKernels::Baseline;
+#else
+  return HostKernels::Baseline;
+#endif
+}
+#endif
 
 Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* in, int8_t* out) {
   if (in == nullptr || out == nullptr) return Status::NullPointer;

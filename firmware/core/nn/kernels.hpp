@@ -102,4 +102,13 @@ void relu(int8_t* data, int32_t count, int32_t zero_point);
 // Dispatches on layer.op.
 Status run_layer(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* in, int8_t* out);
 
+#if !defined(__ARM_FEATURE_DSP)
+// Host builds: the instruction set of the layer loops. On x86-64 they are built for the
+// baseline (SSE2) and for AVX2, and AVX2 is used when the CPU has it; both give the same bits.
+// Forcing the baseline lets a test check that build on any machine; Auto restores the choice.
+enum class HostKernels : uint8_t { Auto, Baseline, Avx2 };
+void set_host_kernels(HostKernels kernels);  // Auto or Baseline
+HostKernels host_kernels();                   // the build in use: Baseline or Avx2
+#endif
+
 }  // namespace cfn::nn

@@ -132,7 +132,7 @@ int sweep_one(Rng& rng, const Layer& s, bool extreme) {
   return bad;
 }
 
-TEST(NnRandomSweep, RandomConvShapesStridesAndPaddingMatchReference) {
+void conv_sweep() {
   Rng rng{12345};
   int layers = 0, mismatches = 0;
   while (layers < 300) {
@@ -154,7 +154,7 @@ TEST(NnRandomSweep, RandomConvShapesStridesAndPaddingMatchReference) {
 // Shapes the random sweep does not reach, one per branch of the host kernels: more channels
 // than one output-stage chunk (64), and more weights than the host widens on its stack (16384
 // int16), which takes the int8 path.
-TEST(NnRandomSweep, WideAndLargeConvLayersMatchReference) {
+void wide_and_large_convs() {
   Rng rng{4242};
   const Layer wide{Op::Conv2d, 5, 5, 3, 70, 3, 2, 1, true, false};
   const Layer large{Op::Conv2d, 4, 4, 40, 17, 5, 2, 2, true, false};
@@ -165,13 +165,13 @@ TEST(NnRandomSweep, WideAndLargeConvLayersMatchReference) {
   }
 }
 
-TEST(NnRandomSweep, DenseLayerWiderThanOneOutputChunkMatchesReference) {
+void wide_dense() {
   Rng rng{99};
   const Layer s{Op::Dense, 1, 1, 150, 75, 1, 1, 0, true, false};
   for (int round = 0; round < 4; ++round) EXPECT_EQ(sweep_one(rng, s, round % 2 == 1), 0) << "round " << round;
 }
 
-TEST(NnRandomSweep, RandomDenseSizesAndSaturatingValuesMatchReference) {
+void dense_sweep() {
   Rng rng{777};
   int mismatches = 0;
   for (int layers = 0; layers < 300; ++layers) {
@@ -184,5 +184,24 @@ TEST(NnRandomSweep, RandomDenseSizesAndSaturatingValuesMatchReference) {
   }
   EXPECT_EQ(mismatches, 0);
 }
+
+TEST(NnRandomSweep, RandomConvShapesStridesAndPaddingMatchReference) { conv_sweep(); }
+TEST(NnRandomSweep, WideAndLargeConvLayersMatchReference) { wide_and_large_convs(); }
+TEST(NnRandomSweep, DenseLayerWiderThanOneOutputChunkMatchesReference) { wide_dense(); }
+TEST(NnRandomSweep, RandomDenseSizesAndSaturatingValuesMatchReference) { dense_sweep(); }
+
+#if !defined(__ARM_FEATURE_DSP)
+// The host kernels' baseline build (SSE2 on x86-64) forced: a CPU without AVX2 runs it, so it
+// is checked on every machine, not only where it would be picked.
+TEST(NnRandomSweep, BaselineHostKernelsMatchReference) {
+  cfn::nn::set_host_kernels(cfn::nn::HostKernels::Baseline);
+  EXPECT_EQ(cfn::nn::host_kernels(), cfn::nn::HostKernels::Baseline);
+  conv_sweep();
+  wide_and_large_convs();
+  wide_dense();
+  dense_sweep();
+  cfn::nn::set_host_kernels(cfn::nn::HostKernels::Auto);
+}
+#endif
 
 }  // namespace
