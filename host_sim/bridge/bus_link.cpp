@@ -203,11 +203,16 @@ FcResponse BusLink::step(const FcRequest& request) {
   const auto give_up = Clock::now() + options_.answer_timeout;
   auto interval = options_.retry_after;
   auto next_retry = Clock::now() + interval;
-  // The child is looked at before the wait and whenever a poll slice passes without a frame
-  // (a dead child sends nothing), not once per frame: waitpid is a system call.
+  // The child is looked at before the wait and then once per poll slice (20 ms), however many
+  // frames arrive meanwhile, not once per frame: waitpid is a system call.
   check_peer();
+  auto next_peer_check = Clock::now() + kPeerPoll;
   for (;;) {
     const auto now = Clock::now();
+    if (now >= next_peer_check) {
+      check_peer();
+      next_peer_check = now + kPeerPoll;
+    }
     if (now >= give_up) break;
     if (now >= next_retry) {
       ++lockstep_.retries;
@@ -219,10 +224,7 @@ FcResponse BusLink::step(const FcRequest& request) {
     const auto until = std::min({next_retry, give_up, now + kPeerPoll});
     const auto f = bus_->receive(std::max(std::chrono::duration_cast<std::chrono::microseconds>(until - now),
                                           std::chrono::microseconds(1)));
-    if (!f) {
-      check_peer();
-      continue;
-    }
+    if (!f) continue;
     on_frame(*f);
     if (motors_ && motors_->step_echo != request.step) {
       ++lockstep_.stale_answers;  // a late copy of an earlier answer
