@@ -1,7 +1,8 @@
 // Measures the integration error of the physics step: the manoeuvre of manoeuvre.hpp flown for
 // 5 s with commands at 1 kHz, once per integration method and step size, against a reference
 // flown with 0.05 ms steps (RungeKuttaMerson). Prints the largest position error in mm and
-// the cost in CPU time. Usage: physics_convergence
+// the cost in CPU time. A second table holds the commands for 2 ms (the firmware's 500 Hz), the
+// candidates for a larger physics step. Usage: physics_convergence
 #include "manoeuvre.hpp"
 
 #include <ctime>
@@ -22,14 +23,14 @@ struct Run {
   double cpu_s = 0;  // process CPU time: the machine is shared, wall time is noisy
 };
 
-Run fly(IntegrationMethod method, int substeps) {
+Run fly(IntegrationMethod method, int substeps, double control_period_s = kControlPeriodS) {
   SimOptions options;
   options.method = method;
-  options.max_internal_step_s = kControlPeriodS / substeps;
+  options.max_internal_step_s = control_period_s / substeps;
   Quadrotor quad(QuadParams::racing_5inch(), options);
   Run run;
   const std::clock_t start = std::clock();
-  testing::fly_manoeuvre(quad, kDurationS, kControlPeriodS, substeps,
+  testing::fly_manoeuvre(quad, kDurationS, control_period_s, substeps,
                          [&](long, const RigidState& s) {
                            run.positions.push_back(s.position_m);
                            run.max_speed_m_s = std::max(run.max_speed_m_s,
@@ -70,6 +71,22 @@ int main() {
       const Run run = fly(m.method, substeps);
       std::printf("%-20s %8.3f %16.6f %14.1f\n", m.name, kControlPeriodS / substeps * 1e3,
                   max_error_mm(run, reference), kDurationS / run.cpu_s);
+    }
+  }
+
+  // Commands held 2 ms, as the firmware's 500 Hz step holds them in a race: one step per
+  // command (2 ms) against two (1 ms, what races fly today), against the same schedule flown
+  // with RungeKuttaMerson at 0.05 ms.
+  constexpr double kFirmwarePeriodS = 2e-3;
+  const Run reference_2ms = fly(IntegrationMethod::RungeKuttaMerson, 40, kFirmwarePeriodS);
+  std::printf("\ncommands held 2 ms; reference: RungeKuttaMerson 0.05 ms\n");
+  std::printf("%-20s %8s %16s %14s\n", "method", "step_ms", "max_pos_err_mm", "sim_s_per_cpu_s");
+  for (const auto& m : methods) {
+    if (m.method == IntegrationMethod::RungeKuttaMerson) continue;
+    for (int substeps : {1, 2}) {
+      const Run run = fly(m.method, substeps, kFirmwarePeriodS);
+      std::printf("%-20s %8.3f %16.6f %14.1f\n", m.name, kFirmwarePeriodS / substeps * 1e3,
+                  max_error_mm(run, reference_2ms), kDurationS / run.cpu_s);
     }
   }
   return 0;
