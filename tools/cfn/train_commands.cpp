@@ -64,6 +64,7 @@ struct DatasetArgs {
   // of the states a perception-flown vehicle reaches, for retraining on them (docs/training.md).
   bool perception = false;
   std::string perception_model;  // run-time perception weights file; "" = compiled in
+  std::string cfn_model;         // run-time CFN weights file for pilot cfn; "" = compiled in
   bool frames_on_track = false;  // perception frames only while on track (RecorderOptions)
   // The frame's single channel: luma | red.
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
@@ -88,6 +89,15 @@ void run_dataset(const DatasetArgs& a) {
     if (!a.perception) throw std::runtime_error("--perception-model needs --perception");
     perception_storage = std::make_unique<nn::PerceptionStorage>();
     networks.perception = &sil::load_weights_file(a.perception_model, *perception_storage);
+  }
+  // Pilot cfn flies this CFN (e.g. cfn_flown exported with cfn export --blob-out): the frames a
+  // faster, CFN-flown vehicle sees, for perception trained on its own flights.
+  std::unique_ptr<nn::CfnStorage> cfn_storage;
+  if (!a.cfn_model.empty()) {
+    if (std::find(pilots.begin(), pilots.end(), "cfn") == pilots.end())
+      throw std::runtime_error("--cfn-model is flown by pilot cfn, and --pilot does not name it");
+    cfn_storage = std::make_unique<nn::CfnStorage>();
+    networks.cfn = &sil::load_weights_file(a.cfn_model, *cfn_storage);
   }
   for (const auto& track : cfn::world::resolve_track_files(a.tracks))
     for (const auto& pilot : pilots)
@@ -454,7 +464,7 @@ void register_train_commands(CLI::App& app) {
   auto d = std::make_shared<DatasetArgs>();
   auto* ds = app.add_subcommand("dataset", "fly races with the camera on and record training sets");
   ds->add_option("--tracks", d->tracks, "track file or folder, or a comma-separated list of them");
-  ds->add_option("--pilot", d->pilots, "comma-separated pilots (pid1,pid2)");
+  ds->add_option("--pilot", d->pilots, "comma-separated pilots (pid1, pid2, cfn)");
   ds->add_option("--conditions", d->conditions, "comma-separated camera conditions");
   ds->add_option("--out", d->out, "perception dataset (frame/255 -> 15 waypoint values)");
   ds->add_option("--cfn-out", d->cfn_out, "also write the CFN dataset (15 waypoints + 5 state -> TAER)");
@@ -480,6 +490,8 @@ void register_train_commands(CLI::App& app) {
                "perception frames only while the vehicle is inside the corridor (for --perception flights)");
   ds->add_option("--perception-model", d->perception_model,
                  "with --perception: this run-time perception weights file (cfn export --blob-out)");
+  ds->add_option("--cfn-model", d->cfn_model,
+                 "pilot cfn flies this run-time CFN weights file (cfn export --net cfn --blob-out), not the compiled-in one");
   ds->callback([d] { run_dataset(*d); });
 
   auto t = std::make_shared<TrainArgs>();
