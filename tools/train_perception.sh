@@ -39,15 +39,17 @@ own_flights() {
 }
 # Fine-tunes the current network on SETS for EPOCHS epochs, keeping the last.
 retrain() {
-  "$cfn" train --net perception --data "$1" --val-data "$data/grass-test.ds" --init "$model" \
+  "$cfn" train --net perception --data "$1" --val-data "$data/grass-val.ds" --init "$model" \
     --dropout "$DROPOUT" --epochs "$2" --batch 32 --keep-last --out "$model"
 }
 
 clean_flights host_sim/tracks/train "$data/grass-train.ds" out/dataset-train --calib-out "$calib"
-"$cfn" dataset --tracks host_sim/tracks/test --pilot pid1 --conditions grass --frame-stride 6 \
-  --camera-input "$CAMERA_INPUT" --out "$data/grass-test.ds" --log-dir out/dataset-test
+# The validation set: PID1's clean flights on the held-out generated tracks (gen-val). Never
+# the test tracks: the first training keeps its best-validation epoch, so this set chooses.
+"$cfn" dataset --tracks host_sim/tracks/gen-val --pilot pid1 --conditions grass --frame-stride 6 \
+  --camera-input "$CAMERA_INPUT" --out "$data/grass-val.ds" --log-dir out/dataset-val
 train_sets="$data/grass-train.ds"
-"$cfn" train --net perception --data "$train_sets" --val-data "$data/grass-test.ds" \
+"$cfn" train --net perception --data "$train_sets" --val-data "$data/grass-val.ds" \
   --dropout "$DROPOUT" --epochs "$EPOCHS0" --batch 32 --out "$model"
 for ((r = 0; r < ROUNDS; r++)); do
   own_flights host_sim/tracks/train "$data/perception-round$r.qmodel" "$data/dagger$r.ds" "out/dagger$r"
