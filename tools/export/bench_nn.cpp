@@ -39,22 +39,10 @@ void set_rates(benchmark::State& state, double macs) {
   state.counters["MAC/s"] = benchmark::Counter(static_cast<double>(state.iterations()) * macs, benchmark::Counter::kIsRate);
 }
 
-void BM_PerceptionInt8Firmware(benchmark::State& state) {
-  auto p = std::make_unique<nn::Perception>(weights::perception::kModel);
-  int32_t wp[spec::kWaypointValues];
-  std::size_t k = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(p->infer(frames()[k++ % kFrames].data(), wp));
-    benchmark::DoNotOptimize(wp);
-  }
-  set_rates(state, kPerceptionMacs);
-}
-BENCHMARK(BM_PerceptionInt8Firmware);
-
-// The same with the kernels' baseline x86-64 build forced (SSE2 only): what a CPU without
-// AVX2 gets, and the gain of the AVX2 build on this one (the same bits either way).
-void BM_PerceptionInt8FirmwareBaseline(benchmark::State& state) {
-  nn::set_host_kernels(nn::HostKernels::Baseline);
+// The committed perception network through the firmware's int8 kernels, one frame per
+// iteration, with the host kernels' build `kernels` (Auto: AVX2 where the CPU has it).
+void perception_int8(benchmark::State& state, nn::HostKernels kernels) {
+  nn::set_host_kernels(kernels);
   auto p = std::make_unique<nn::Perception>(weights::perception::kModel);
   int32_t wp[spec::kWaypointValues];
   std::size_t k = 0;
@@ -65,6 +53,13 @@ void BM_PerceptionInt8FirmwareBaseline(benchmark::State& state) {
   nn::set_host_kernels(nn::HostKernels::Auto);
   set_rates(state, kPerceptionMacs);
 }
+
+void BM_PerceptionInt8Firmware(benchmark::State& state) { perception_int8(state, nn::HostKernels::Auto); }
+BENCHMARK(BM_PerceptionInt8Firmware);
+
+// The same with the kernels' baseline x86-64 build forced (SSE2 only): what a CPU without
+// AVX2 gets, and the gain of the AVX2 build on this one (the same bits either way).
+void BM_PerceptionInt8FirmwareBaseline(benchmark::State& state) { perception_int8(state, nn::HostKernels::Baseline); }
 BENCHMARK(BM_PerceptionInt8FirmwareBaseline);
 
 // One perception layer of the committed weights on a fixed pseudo-random input (the kernels'
