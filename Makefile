@@ -112,6 +112,8 @@ train: build
 	@build/host/tools/cfn learn --tracks host_sim/tracks/gen-train,host_sim/tracks/train --dropout $(LEARN_DROPOUT) \
 	  --waypoints ground-truth --episodes 223 --cfn-episodes 108 --exit-copies 30 \
 	  --out $(DATA)/cfn_flown.cfnm --calib-out $(DATA)/cfn_flown_calib.txt
+	@# The golden vectors come from the compiled-in arrays: build with the new export first.
+	$(call BUILD,host)
 	@build/host/tools/cfn nn golden
 	@echo "perception shipped in firmware/weights (rebuild); the learned CFN is in $(DATA)/weights and $(DATA)/cfn.qmodel"
 	@echo "(to ship the CFN: copy $(DATA)/cfn.cfnm and cfn_calib.txt to firmware/weights/models/ and re-export, docs/training.md)"

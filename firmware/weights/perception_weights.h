@@ -4,17 +4,17 @@
 //
 // Float scales, for reference only (the firmware uses the integers in the .cpp):
 //   input:    scale 0.00392156863, zero point -128
-//   layer 0: output scale 0.00652245727, zero point -128
-//   layer 1: output scale 0.00937310668, zero point -128
-//   layer 2: output scale 0.00786524006, zero point -128
-//   layer 3: output scale 0.00720116671, zero point -128
-//   layer 4: output scale 0.00607844661, zero point -128
-//   layer 5: output scale 0.0059132562, zero point -128
-//   layer 6: output scale 0.00876980389, zero point -128
-//   layer 7: output scale 0.0226503578, zero point -128
-//   layer 8: output scale 0.10322652, zero point 4
+//   layer 0: output scale 0.00629231229, zero point -128
+//   layer 1: output scale 0.00935870058, zero point -128
+//   layer 2: output scale 0.00950127957, zero point -128
+//   layer 3: output scale 0.00863107326, zero point -128
+//   layer 4: output scale 0.00816296877, zero point -128
+//   layer 5: output scale 0.00728647054, zero point -128
+//   layer 6: output scale 0.0114784446, zero point -128
+//   layer 7: output scale 0.0239389775, zero point -128
+//   layer 8: output scale 0.101443564, zero point 4
 //   Q16.16 -> input int8: multiplier 2139095040 shift -8 (= 1 / (65536 * 0.00392156863))
-//   output int8 -> Q16.16: multiplier 1773418102 shift 13 (= 0.10322652 * 65536)
+//   output int8 -> Q16.16: multiplier 1742787154 shift 13 (= 0.101443564 * 65536)
 #pragma once
 
 #include <array>
@@ -29,7 +29,7 @@ namespace cfn::weights::perception {
 constexpr uint32_t kFormatVersion = 2;
 static_assert(kFormatVersion == cfn::nn::kWeightsFormatVersion,
               "firmware/weights/perception_weights.h has another format version than firmware/core/nn: re-run cfn export");
-constexpr uint64_t kModelHash = 0x749BCFE832406207ULL;  // FNV-1a 64, docs/nn-int8.md
+constexpr uint64_t kModelHash = 0xC5EA0C5BA6E56F12ULL;  // FNV-1a 64, docs/nn-int8.md
 constexpr std::size_t kLayerCount = 9;
 
 constexpr std::array<cfn::nn::LayerShape, kLayerCount> kShapes{{
