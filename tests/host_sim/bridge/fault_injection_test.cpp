@@ -67,7 +67,9 @@ TEST(FaultInjection, DropsOnlyTheNamedInputsFromTheirTimeOn) {
     FcRequest r;
     r.time_us = t;
     r.camera_frame = &frame;
-    r.waypoints_body = std::array<Eigen::Vector3d, 5>{};
+    std::array<Eigen::Vector3d, 5> waypoints;  // Eigen's default constructor leaves them unset
+    waypoints.fill(Eigen::Vector3d::Zero());
+    r.waypoints_body = waypoints;
     link.step(r);
   }
   ASSERT_EQ(inner.seen.size(), 4U);

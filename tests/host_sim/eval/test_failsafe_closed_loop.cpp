@@ -119,7 +119,9 @@ void expect_safe_descent(const Flight& f, bool levels) {
   EXPECT_LE(f.max_climb_m, kMaxClimbM) << "climbed";
   EXPECT_LE(f.max_descent_rate, kMaxDescentRateMS) << "descent too fast";
   EXPECT_LE(f.max_rotation_rad, kMaxRotationRad) << "rotated too far (rad)";
-  if (levels) EXPECT_LE(f.max_tilt_after_level_rad, kLevelTiltRad) << "did not level (rad)";
+  if (levels) {
+    EXPECT_LE(f.max_tilt_after_level_rad, kLevelTiltRad) << "did not level (rad)";
+  }
   EXPECT_GT(f.touchdown_s, 0.0) << "never reached the ground";
   // Disarmed (motors 0, latched) no later than stale limit + failsafe time after the loss.
   const double disarm_by_s = (kLossAtUs + config.stale_limit_us + config.failsafe_disarm_after_us) * 1e-6 + 0.01;
