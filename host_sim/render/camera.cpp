@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -85,7 +86,12 @@ Eigen::Matrix3d body_from_camera(double uptilt_rad) {
   return r;
 }
 
-cv::Vec3d lerp(const cv::Vec3d& a, const cv::Vec3d& b, double t) { return a + (b - a) * t; }
+// Written per component (the same operations, in the same order, as cv::Vec's a + (b - a) * t,
+// so the same bits) because OpenCV's expression operators kept this out of line: the call and
+// its return through memory cost a fifth of a frame in the sky loop (perf, 2026-12-18).
+[[gnu::always_inline]] inline cv::Vec3d lerp(const cv::Vec3d& a, const cv::Vec3d& b, double t) {
+  return {a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, a[2] + (b[2] - a[2]) * t};
+}
 
 // One convex polygon after clipping, in camera coordinates.
 struct Polygon {
@@ -143,6 +149,25 @@ int clip(const Eigen::Vector3d* in, int n, const View& view, Polygon& out) {
   out.n = na < 3 ? 0 : na;
   for (int i = 0; i < out.n; ++i) out.v[i] = a[i];
   return out.n;
+}
+
+// The working images of render_color, per thread and kept from frame to frame. Fresh images
+// each frame (about 300 KB at 3x supersampling) cost page faults, and cv::Mat::zeros fills
+// through cv::Mat::operator=(Scalar): together about a sixth of a frame (perf, 2026-12-18).
+// Only the returned image is allocated per frame.
+struct Scratch {
+  cv::Mat img, ground_mask, ground_fog, warped, shadow, streaks;
+};
+
+Scratch& scratch() {
+  thread_local Scratch s;
+  return s;
+}
+
+cv::Mat& zeroed(cv::Mat& m, int rows, int cols, int type) {
+  m.create(rows, cols, type);  // a no-op when the size and type are unchanged
+  std::memset(m.data, 0, m.total() * m.elemSize());  // create() makes a continuous image
+  return m;
 }
 
 }  // namespace
@@ -335,9 +360,12 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
   view.centre = position_m + world_from_body * params_.offset_body_m;
   const Eigen::Vector3d& C = view.centre;
 
-  cv::Mat img(view.h, view.w, CV_8UC3);
-  cv::Mat ground_mask = cv::Mat::zeros(view.h, view.w, CV_8U);
-  cv::Mat ground_fog(view.h, view.w, CV_32F);
+  Scratch& scr = scratch();
+  cv::Mat& img = scr.img;
+  img.create(view.h, view.w, CV_8UC3);
+  cv::Mat& ground_mask = zeroed(scr.ground_mask, view.h, view.w, CV_8U);
+  cv::Mat& ground_fog = scr.ground_fog;
+  ground_fog.create(view.h, view.w, CV_32F);
 
   // 1. Background, per pixel: the ray of pixel (x, y) is d = d0 + x * dx + y * dy (world).
   //    Above the horizon: sky gradient, sun, clouds. Below it: where the ray meets the field
@@ -350,6 +378,8 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
   const cv::Vec3d outside_fogged = lerp(env.outside_ground, env.fog_colour, 0.5 * (1 + env.sky_fog));
   const double fx0 = scene_.field_x_min, fx1 = scene_.field_x_max, fy0 = scene_.field_y_min, fy1 = scene_.field_y_max;
   const double cloud_scale = 1.0 / im.cloud_texel_m;
+  const bool clouds = !im.clouds.empty();
+  const cv::Vec3d cloud_colour = lerp(env.sky_horizon, cv::Vec3d(245, 245, 245), 0.6);
   for (int y = 0; y < view.h; ++y) {
     auto* px = img.ptr<cv::Vec3b>(y);
     auto* mask = ground_mask.ptr<std::uint8_t>(y);
@@ -378,7 +408,7 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
       const double s = std::min(1.0, std::max(0.0, rz / len));
       const double k = 1.0 - (1.0 - s) * (1.0 - s) * (1.0 - s);
       cv::Vec3d c = lerp(env.sky_horizon, env.sky_zenith, k);
-      if (!im.clouds.empty() && rz > 1e-3) {
+      if (clouds && rz > 1e-3) {
         const double r = (kCloudHeight_m - C.z()) / rz;
         // Bilinear lookup in the tiling cloud layer.
         const double u = (C.x() + r * rx) * cloud_scale, v = (C.y() + r * ry) * cloud_scale;
@@ -390,7 +420,7 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
         const float* row1 = im.clouds.ptr<float>(v1);
         const double cover_raw = (row0[u0] * (1 - au) + row0[u1] * au) * (1 - av) + (row1[u0] * (1 - au) + row1[u1] * au) * av;
         const double cover = cover_raw * std::min(1.0, s * 6.0);
-        c = lerp(c, lerp(env.sky_horizon, cv::Vec3d(245, 245, 245), 0.6) * (1.0 - 0.25 * cover), cover * 0.85);
+        c = lerp(c, cloud_colour * (1.0 - 0.25 * cover), cover * 0.85);
       }
       if (env.sun_disc) {
         const double cs = (rx * env.sun_dir.x() + ry * env.sun_dir.y() + rz * env.sun_dir.z()) / len;
@@ -434,13 +464,14 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) Hcv.at<double>(r, c) = H(r, c);
     const cv::Rect roi(gx0, gy0, gx1 - gx0 + 1, gy1 - gy0 + 1);
-    cv::Mat warped;
+    scr.warped.create(view.h, view.w, CV_8UC3);
+    cv::Mat warped = scr.warped(cv::Rect(0, 0, roi.width, roi.height));  // create() keeps it
     cv::warpPerspective(tex.bgr, warped, Hcv, roi.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
 
     // Cast shadows of gates and markers on the ground (union of projected faces).
-    cv::Mat shadow;
+    cv::Mat shadow;  // empty: no shadows
     if (env.shadow > 0 && env.sun_dir.z() > 0.05) {
-      shadow = cv::Mat::zeros(view.h, view.w, CV_8U);
+      shadow = zeroed(scr.shadow, view.h, view.w, CV_8U);
       const Eigen::Vector3d L = env.sun_dir;
       const auto onto_ground = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(p - L * (p.z() / L.z())); };
       std::vector<Box> bars, posts;
@@ -584,7 +615,7 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
     const auto frame = static_cast<std::uint64_t>(std::floor(t_s * 60.0 + 1e-6));
     std::uint64_t s = seed_ * 0xD1B54A32D192ED03ull + frame;
     const int count = static_cast<int>(std::lround(env.rain_streaks_per_kpx * params_.width * params_.height / 1000.0));
-    cv::Mat streaks = cv::Mat::zeros(view.h, view.w, CV_8U);
+    cv::Mat& streaks = zeroed(scr.streaks, view.h, view.w, CV_8U);
     const int thickness = std::max(1, ss / 2);
     for (int i = 0; i < count; ++i) {
       const double x = uniform01(s) * view.w * 1.2 - 0.1 * view.w, y = uniform01(s) * view.h * 1.1 - 0.1 * view.h;
@@ -606,7 +637,7 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
     }
   }
 
-  if (ss == 1) return img;
+  if (ss == 1) return img.clone();  // img is this thread's scratch
   cv::Mat out;
   cv::resize(img, out, cv::Size(params_.width, params_.height), 0, 0, cv::INTER_AREA);
   return out;
