@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 namespace {
@@ -405,6 +407,39 @@ TEST(RenderCamera, FieldGrowsToHoldTheCourseWithAMargin) {
   EXPECT_NEAR(s.field_y_min, -85.0, 1e-12);
   EXPECT_EQ(s.field_x_min, -60.0);  // never shrinks
   EXPECT_EQ(s.field_y_max, 40.0);
+}
+
+// The shipped perception networks were trained on these exact pixels, so a change to the
+// renderer that moves any of them (a cheaper anti-aliasing, another rounding, an OpenCV call
+// swapped) invalidates every trained network and every perception figure in docs/results.md.
+// This pins a hash of the colour frames of 12 poses in each condition at the production camera
+// parameters. If it fails on purpose: retrain (make train), re-measure docs/results.md's
+// perception sections, then update the hashes here. Pinned on an AMD EPYC; the perception
+// flights measured on an Intel Xeon reproduce on it, so the pixels agree across the two.
+TEST(RenderCamera, PixelsArePinnedForTheShippedPerceptionNetworks) {
+  constexpr std::array<std::uint64_t, 8> kPinned = {
+      0x958116178376c137ull, 0xdcb5a2d87449cd97ull, 0xf523a4e2bdc10043ull, 0xe6b925cb53b9f26cull,
+      0x0cfa90a0d7b5e693ull, 0x6a0f38416339ce0bull, 0x16561640f194c676ull, 0x6ac491c028b996d9ull};
+  const auto pose = cfn::render::demo_pose();
+  for (std::size_t c = 0; c < cfn::render::kAllConditions.size(); ++c) {
+    const Condition condition = cfn::render::kAllConditions[c];
+    const Camera cam(cfn::render::demo_scene(), CameraParams{}, condition, 1);
+    std::uint64_t hash = 1469598103934665603ull;  // FNV-1a, 64 bit
+    for (int k = 0; k < 12; ++k) {
+      // Along the corridor, climbing and pitching, so sky, clouds, sun, ground and gates all
+      // appear; t moves the rain's streaks.
+      const Eigen::Vector3d p = pose.position_m + Eigen::Vector3d(1.5 * k, 0.2 * k, 0.25 * (k % 5));
+      const Eigen::Quaterniond q = pose.attitude * yaw_pitch(6.0 * (k % 4) - 9.0, 12.0 - 4.0 * k);
+      const cv::Mat frame = cam.render_color(p, q, k / 60.0);
+      ASSERT_TRUE(frame.isContinuous());
+      for (std::size_t i = 0; i < frame.total() * frame.elemSize(); ++i) {
+        hash = (hash ^ frame.data[i]) * 1099511628211ull;
+      }
+    }
+    EXPECT_EQ(hash, kPinned[c]) << "camera pixels changed in " << cfn::render::condition_name(condition)
+                                << " (hash 0x" << std::hex << hash << std::dec
+                                << "): see the comment above this test";
+  }
 }
 
 }  // namespace
