@@ -1,5 +1,6 @@
 // The camera's geometry: pinhole projection, uptilt, occlusion, clipping, frame format.
 #include "host_sim/render/camera.hpp"
+#include "host_sim/eval/job_file.hpp"
 
 #include <gtest/gtest.h>
 
@@ -7,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace {
 
@@ -418,13 +420,13 @@ TEST(RenderCamera, FieldGrowsToHoldTheCourseWithAMargin) {
 // flights measured on an Intel Xeon reproduce on it, so the pixels agree across the two.
 TEST(RenderCamera, PixelsArePinnedForTheShippedPerceptionNetworks) {
   constexpr std::array<std::uint64_t, 8> kPinned = {
-      0x958116178376c137ull, 0xdcb5a2d87449cd97ull, 0xf523a4e2bdc10043ull, 0xe6b925cb53b9f26cull,
-      0x0cfa90a0d7b5e693ull, 0x6a0f38416339ce0bull, 0x16561640f194c676ull, 0x6ac491c028b996d9ull};
+      0x15ce1b894e2b1c65ull, 0x9d5f423e8f337d85ull, 0x186a18b48846e321ull, 0x7a5a2215f0ee5a2eull,
+      0x7d60bfedd7963a49ull, 0x81d2b25c9db59d49ull, 0x1a988e7553c04ff8ull, 0x4ce286ae41550707ull};
   const auto pose = cfn::render::demo_pose();
   for (std::size_t c = 0; c < cfn::render::kAllConditions.size(); ++c) {
     const Condition condition = cfn::render::kAllConditions[c];
     const Camera cam(cfn::render::demo_scene(), CameraParams{}, condition, 1);
-    std::uint64_t hash = 1469598103934665603ull;  // FNV-1a, 64 bit
+    std::uint64_t hash = 14695981039346656037ull;  // FNV-1a's offset basis (cfn::eval::fnv1a's default)
     for (int k = 0; k < 12; ++k) {
       // Along the corridor, climbing and pitching, so sky, clouds, sun, ground and gates all
       // appear; t moves the rain's streaks.
@@ -432,9 +434,8 @@ TEST(RenderCamera, PixelsArePinnedForTheShippedPerceptionNetworks) {
       const Eigen::Quaterniond q = pose.attitude * yaw_pitch(6.0 * (k % 4) - 9.0, 12.0 - 4.0 * k);
       const cv::Mat frame = cam.render_color(p, q, k / 60.0);
       ASSERT_TRUE(frame.isContinuous());
-      for (std::size_t i = 0; i < frame.total() * frame.elemSize(); ++i) {
-        hash = (hash ^ frame.data[i]) * 1099511628211ull;
-      }
+      hash = cfn::eval::fnv1a(
+          std::string_view(reinterpret_cast<const char*>(frame.data), frame.total() * frame.elemSize()), hash);
     }
     EXPECT_EQ(hash, kPinned[c]) << "camera pixels changed in " << cfn::render::condition_name(condition)
                                 << " (hash 0x" << std::hex << hash << std::dec
