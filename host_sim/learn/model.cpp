@@ -105,6 +105,8 @@ void BasicModel<S>::validate(const std::string& name, const std::vector<spec::La
   }
 }
 
+void pin_gemm_blocking() { Eigen::setCpuCacheSizes(kGemmL1Bytes, kGemmL2Bytes, kGemmL3Bytes); }
+
 // ---------------------------------------------------------------------------------------------
 // Model
 
@@ -158,6 +160,7 @@ typename BasicModel<S>::Matrix BasicModel<S>::forward_features(const Matrix& x, 
   if (x.rows() != input_size())
     throw ShapeError("network '" + name_ + "' forward: input has " + std::to_string(x.rows()) +
                      " features, the network takes " + std::to_string(input_size()));
+  pin_gemm_blocking();  // before the first product of a training or an inference
   Matrix a = x;
   for (Stage& st : stages_) a = stage_forward(st, a, training);
   have_training_forward_ = training;

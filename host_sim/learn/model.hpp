@@ -31,6 +31,17 @@
 
 namespace cfn::learn {
 
+// Eigen blocks a matrix product's depth by the L1 data cache it reads off the CPU, and the
+// float sums round block by block, so the same training gave other weights on a CPU whose L1 is
+// 48 KiB than with 32 KiB (docs/training.md, "Across machines"). Every forward pass pins the
+// sizes Eigen blocks for to these, so weights depend on the code, the data and the seed, not on
+// the CPU's caches. L2 and L3 only split rows and columns, which changes no sum; they are pinned
+// as well so every product is blocked alike.
+inline constexpr std::ptrdiff_t kGemmL1Bytes = 48 * 1024;
+inline constexpr std::ptrdiff_t kGemmL2Bytes = 1024 * 1024;
+inline constexpr std::ptrdiff_t kGemmL3Bytes = 2 * 1024 * 1024;
+void pin_gemm_blocking();
+
 template <typename S>
 using MatrixT = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
 template <typename S>

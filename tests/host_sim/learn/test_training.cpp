@@ -119,6 +119,34 @@ TEST(LearnTraining, SameSeedGivesIdenticalWeightsAndADifferentSeedDoesNot) {
   (void)val;
 }
 
+// Eigen sizes a product's depth blocks from the CPU's L1 data cache, and the float sums round
+// block by block. A CPU whose L1 is 32 KiB and one with 48 KiB are told apart here by setting
+// the sizes Eigen reads before each run: the model pins its own, so the weights are the same.
+// A 700-input layer (the depth of the perception head's products) is split into blocks of 504
+// with 32 KiB and not at all with 48 KiB, so without the pin the weights differ.
+TEST(LearnTraining, WeightsDoNotDependOnTheCpuCacheSizesEigenBlocksFor) {
+  const std::vector<spec::Layer> layers{spec::dense(700, 48, true), spec::dense(48, 4, false)};
+  const Eigen::MatrixXf x = random_mat(64, 700, 21), y = random_mat(64, 4, 22);
+  Dataset d(700, 4);
+  d.append_rows(x, y);
+  auto run = [&](std::ptrdiff_t l1_bytes) {
+    Eigen::setCpuCacheSizes(l1_bytes, 512 * 1024, 8 * 1024 * 1024);
+    Model m("wide", layers, 5);
+    TrainOptions o;
+    o.epochs = 2;
+    o.batch = 32;
+    o.seed = 3;
+    train_regression(m, d, Dataset(), o);
+    return m.weights();
+  };
+  const NetworkWeights small_l1 = run(32 * 1024), large_l1 = run(48 * 1024);
+  pin_gemm_blocking();
+  for (std::size_t i = 0; i < small_l1.layers.size(); ++i) {
+    EXPECT_EQ(small_l1.layers[i].weights, large_l1.layers[i].weights) << "layer " << i;
+    EXPECT_EQ(small_l1.layers[i].bias, large_l1.layers[i].bias) << "layer " << i;
+  }
+}
+
 TEST(LearnTraining, TrainerReportsEveryEpochAndWeightedL1Falls) {
   const Dataset train = linear_problem(64, 11), val = linear_problem(32, 12);
   Model m = make_model(std::array<spec::Layer, 2>{spec::dense(8, 16, true), spec::dense(16, 3, false)}, 13);
