@@ -215,6 +215,8 @@ struct CfnLearner::Impl : EpisodeObserver {
     const bool cfn_flies = slot.flying == LearnerSlot::Flying::Cfn;
 
     fc::Config config;
+    config.pilots.pid1 = o.pid1_gains;
+    config.pilots.pid2 = o.pid2_gains;
     slot.bank = config.pilots;
     config.pilots.cfn = pilot::NetworkLink{&slot_step, &slot};
     bridge::InProcessLink link(config);  // a fresh firmware per episode

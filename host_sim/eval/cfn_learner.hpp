@@ -58,6 +58,7 @@
 #include "host_sim/learn/adam.hpp"
 #include "host_sim/learn/model.hpp"
 #include "host_sim/learn/trajectory_filter.hpp"
+#include "firmware/core/pilot/racing_pilot.hpp"
 
 #include <array>
 #include <cstdint>
@@ -90,6 +91,11 @@ struct LearnOptions {
   // Minibatches half from PID1's pairs, half from PID2's (PairDatabase::sample_balanced) rather
   // than uniform over D, where PID1's pairs outnumber PID2's about 3 : 1.
   bool balance_teachers = false;
+  // The teachers' gains: the firmware's pilots, or a retuned one (`--pid1-gains`,
+  // `--pid2-gains`, host_sim/eval/pilot_gains.hpp). They fly the teacher episodes and label
+  // every pair.
+  pilot::RacingPilotGains pid1_gains = pilot::default_pid1_gains();
+  pilot::RacingPilotGains pid2_gains = pilot::default_pid2_gains();
   WaypointInput waypoints = kDefaultLearnWaypoints;
   float lr = 1e-3f;
   int batch = 64;

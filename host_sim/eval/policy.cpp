@@ -3,6 +3,7 @@
 #include "firmware/core/nn/network.hpp"
 #include "firmware/node/network_pilots.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
+#include "host_sim/eval/pilot_gains.hpp"
 #include "host_sim/learn/dataset.hpp"
 #include "host_sim/learn/model_file.hpp"
 #include "tools/export/exporter.hpp"
@@ -34,13 +35,28 @@ learn::NetworkWeights load_cfn_weights(const PolicySpec& s) {
   }
 }
 
+// The firmware's PID1 or PID2, with its gains from a pilot gains file when the policy names one.
 class PidPolicy final : public Policy {
  public:
-  explicit PidPolicy(PolicySpec s) : Policy(std::move(s)) {}
+  explicit PidPolicy(PolicySpec s) : Policy(std::move(s)) {
+    if (spec().model.empty()) return;
+    require_file(spec(), spec().model, "pilot gains file");
+    try {
+      if (spec().kind == PolicyKind::Pid1)
+        config_.pilots.pid1 = read_pilot_gains(spec().model, pilot::default_pid1_gains());
+      else
+        config_.pilots.pid2 = read_pilot_gains(spec().model, pilot::default_pid2_gains());
+    } catch (const PilotGainsError& e) {
+      throw PolicyError("policy " + spec().name + ": " + e.what());
+    }
+  }
   std::string pilot() const override { return spec().kind == PolicyKind::Pid1 ? "pid1" : "pid2"; }
   std::unique_ptr<bridge::FcLink> firmware(const node::Networks& networks) const override {
-    return std::make_unique<bridge::InProcessLink>(fc::Config{}, node::Networks{networks.perception, nullptr});
+    return std::make_unique<bridge::InProcessLink>(config_, node::Networks{networks.perception, nullptr});
   }
+
+ private:
+  fc::Config config_;
 };
 
 // An in-process firmware whose Cfn slot runs `State` (declared before the node that points at it).
@@ -278,9 +294,12 @@ PolicySpec parse_policy(const std::string& text, const fs::path& cfn_calib, cons
   s.name = text.substr(0, eq);
   if (eq != std::string::npos) s.model = text.substr(eq + 1);
   s.calib = cfn_calib;
-  if (s.name == "pid1" || s.name == "pid2") {
-    s.kind = s.name == "pid1" ? PolicyKind::Pid1 : PolicyKind::Pid2;
-    if (!s.model.empty()) throw PolicyError("policy " + s.name + ": the PID pilots take no model file");
+  if (s.name.rfind("pid1", 0) == 0 || s.name.rfind("pid2", 0) == 0) {  // pid1*[=GAINS], pid2*[=GAINS]
+    s.kind = s.name.rfind("pid1", 0) == 0 ? PolicyKind::Pid1 : PolicyKind::Pid2;
+    if (eq != std::string::npos && s.model.empty())
+      throw PolicyError("policy " + s.name + ": give its pilot gains file as " + s.name + "=FILE, or no '='");
+    if (s.model.empty() && s.name != "pid1" && s.name != "pid2")
+      throw PolicyError("policy " + s.name + ": a renamed PID pilot flies retuned gains: " + s.name + "=GAINS_FILE");
     return s;
   }
   if (s.name == "cfn-float") s.kind = PolicyKind::CfnFloat;
@@ -289,7 +308,7 @@ PolicySpec parse_policy(const std::string& text, const fs::path& cfn_calib, cons
     s.calib = end2end_calib;
   }
   else if (s.name.rfind("cfn", 0) == 0) s.kind = PolicyKind::CfnInt8;
-  else throw PolicyError("unknown policy '" + s.name + "' (expected pid1, pid2, cfn*=FILE, cfn-float=FILE, end2end=FILE)");
+  else throw PolicyError("unknown policy '" + s.name + "' (expected pid1, pid2, pid1*=GAINS, pid2*=GAINS, cfn*=FILE, cfn-float=FILE, end2end=FILE)");
   if (eq == std::string::npos || s.model.empty()) throw PolicyError("policy " + s.name + ": give its model as " + s.name + "=FILE");
   if (s.kind == PolicyKind::CfnInt8) {  // cfn*=MODEL:CALIB: this model's own calibration inputs
     const std::string m = s.model.string();

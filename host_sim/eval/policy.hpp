@@ -49,11 +49,12 @@ enum class PolicyKind { Pid1, Pid2, CfnInt8, CfnFloat, End2End };
 struct PolicySpec {
   std::string name;  // the table's label
   PolicyKind kind = PolicyKind::Pid1;
-  std::filesystem::path model;  // empty for the PID pilots
+  std::filesystem::path model;  // the PID pilots: a pilot gains file, or empty for the firmware's
   std::filesystem::path calib;  // int8 CFN: calibration text; End2End: a dataset file
 };
 
-// "pid1", "pid2", "NAME=FILE" with NAME cfn-float, end2end or starting with cfn (int8).
+// "pid1", "pid2", "NAME=FILE" with NAME cfn-float, end2end or starting with cfn (int8), or
+// starting with pid1 or pid2 (FILE then a pilot gains file, host_sim/eval/pilot_gains.hpp).
 // Throws PolicyError on an unknown name or a missing "=FILE".
 PolicySpec parse_policy(const std::string& text, const std::filesystem::path& cfn_calib,
                         const std::filesystem::path& end2end_calib = {});

@@ -200,7 +200,7 @@ void register_eval(CLI::App& app) {
   auto* eval = app.add_subcommand("eval", "the results table: every track × policy, the reference row, the plots");
   eval->add_option("--tracks", args->tracks, "track file or folder, or a comma-separated list of them")->capture_default_str();
   eval->add_option("--policy", args->policies,
-                   "policies: pid1, pid2, cfn*=FILE (int8), cfn-float=FILE, end2end=FILE")
+                   "policies: pid1, pid2, pid1*=GAINS / pid2*=GAINS (a retuned pilot), cfn*=FILE (int8), cfn-float=FILE, end2end=FILE")
       ->delimiter(',')
       ->capture_default_str();
   eval->add_option("--cfn-calib", args->cfn_calib, "CFN calibration inputs for the int8 CFN policies")

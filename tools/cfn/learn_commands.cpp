@@ -5,6 +5,7 @@
 #include "host_sim/eval/cfn_learner.hpp"
 #include "host_sim/eval/dataset_recorder.hpp"
 #include "host_sim/eval/learn_sweep.hpp"
+#include "host_sim/eval/pilot_gains.hpp"
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/world/track.hpp"
 #include "tools/cfn/registry.hpp"
@@ -17,6 +18,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace {
 
@@ -32,6 +34,7 @@ struct LearnArgs {
   std::string waypoints = eval::kDefaultLearnWaypoints == eval::WaypointInput::Perception ? "perception"
                                                                                          : "ground-truth";
   eval::LearnOptions o;
+  std::string pid1_gains, pid2_gains;  // the teachers' gain files, "" for the firmware's
 };
 
 // A sweep of learning runs (host_sim/eval/learn_sweep.hpp, docs/cluster.md).
@@ -70,6 +73,8 @@ LearnOutcome learn_once(LearnArgs a) {
               a.waypoints.c_str(), a.o.dropout, static_cast<double>(a.o.lr), a.o.batch,
               a.o.balance_teachers ? " (balanced across teachers)" : "", a.o.cfn_episodes, a.o.k_cfn,
               static_cast<unsigned long long>(a.o.seed));
+  for (const auto& [teacher, file] : {std::pair{"pid1", &a.pid1_gains}, std::pair{"pid2", &a.pid2_gains}})
+    if (!file->empty()) std::printf("teacher %s: gains from %s\n", teacher, file->c_str());
   std::fflush(stdout);
   eval::CfnLearner learner(a.o);
   learner.run([](const eval::EpisodeReport& r) {
@@ -143,6 +148,21 @@ void add_learn_options(CLI::App* c, LearnArgs* a) {
       ->check(CLI::PositiveNumber);
   c->add_flag("--balance-teachers", a->o.balance_teachers,
               "minibatches half from PID1's pairs, half from PID2's (else uniform over D)");
+  // --pid1-gains / --pid2-gains: a teacher's gains read (and checked) from a pilot gain file.
+  auto add_teacher_gains = [c](const char* flag, pilot::RacingPilotGains* gains, std::string* file,
+                               pilot::RacingPilotGains (*firmware)(), const char* help) {
+    c->add_option_function<std::string>(
+        flag,
+        [gains, file, firmware](const std::string& f) {
+          *gains = eval::read_pilot_gains(f, firmware());
+          *file = f;
+        },
+        help);
+  };
+  add_teacher_gains("--pid1-gains", &a->o.pid1_gains, &a->pid1_gains, &pilot::default_pid1_gains,
+                    "teacher PID1's gains from this file, over the firmware's (host_sim/eval/pilot_gains.hpp)");
+  add_teacher_gains("--pid2-gains", &a->o.pid2_gains, &a->pid2_gains, &pilot::default_pid2_gains,
+                    "teacher PID2's gains from this file, over the firmware's");
   c->add_option("--waypoints", a->waypoints, "perception | ground-truth");
   c->add_option("--lr", a->o.lr, "Adam learning rate")->check(CLI::PositiveNumber);
   c->add_option("--batch", a->o.batch, "minibatch size")->check(CLI::PositiveNumber);
@@ -190,6 +210,10 @@ std::string describe(const LearnArgs& a) {
   d << "\nnorm_freeze " << o.norm_freeze << "\n";
   if (o.cfn_episodes > 0)  // only then, so the sweeps made before these options keep their text
     d << "cfn_episodes " << o.cfn_episodes << " k_cfn " << o.k_cfn << " exit_copies " << o.exit_copies << "\n";
+  // Retuned teachers likewise only when they differ from the firmware's.
+  const std::string pid1 = eval::format_pilot_gains(o.pid1_gains), pid2 = eval::format_pilot_gains(o.pid2_gains);
+  if (pid1 != eval::format_pilot_gains(pilot::default_pid1_gains())) d << "pid1_gains\n" << pid1;
+  if (pid2 != eval::format_pilot_gains(pilot::default_pid2_gains())) d << "pid2_gains\n" << pid2;
   return d.str();
 }
 

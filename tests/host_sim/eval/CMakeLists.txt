@@ -40,3 +40,7 @@ endif()
 if(TARGET cfn_eval)
   cfn_host_test(eval_job_file_test SOURCES test_job_file.cpp LIBS cfn_eval)
 endif()
+# Pilot gain files: parsing, refusals, and a retuned PID2 flown as an eval policy.
+if(TARGET cfn_eval)
+  cfn_host_test(eval_pilot_gains_test SOURCES test_pilot_gains.cpp LIBS cfn_eval)
+endif()

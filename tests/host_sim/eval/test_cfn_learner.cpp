@@ -155,3 +155,34 @@ TEST(CfnLearner, ACfnFlownEpisodeLearnsPid2OnTrackAndPid1OnlyBeforeItsExits) {
   EXPECT_GT(checked, 100u);
   EXPECT_GT(teachers_differ, checked / 2) << "the teachers' elevators differ, so the check tells them apart";
 }
+
+// A retuned teacher (--pid2-gains) flies PID2's episode and labels its pairs: each PID2 pair's
+// sticks are the retuned pilot's on the pair's state, not the firmware's PID2's.
+TEST(CfnLearner, ARetunedPid2FliesAndLabelsItsEpisode) {
+  eval::LearnOptions o = small_options(3);  // explore, PID1, PID2
+  o.pid2_gains.cruise_speed_m_s = fx::Q16::from_int(7);
+  o.pid2_gains.cruise_elevator = fx::Q16::from_milli(300);
+  eval::CfnLearner learner(o);
+  learner.run();
+  ASSERT_EQ(learner.reports().back().controller, "pid2");
+  const auto input_of = [](const learn::StatePair& p) {
+    const auto q = [&](std::size_t j) { return fx::Q16::from_raw(static_cast<int32_t>(std::lround(p.state[j] * 65536.0f))); };
+    pilot::PilotInput in{};
+    for (std::size_t w = 0; w < pilot::kWaypointCount; ++w) in.waypoints_body_m[w] = {q(3 * w), q(3 * w + 1), q(3 * w + 2)};
+    in.attitude = math::from_euler(math::Euler{q(15), q(16), fx::Q16{}});
+    in.velocity_body_m_s = {q(17), q(18), q(19)};
+    return in;
+  };
+  std::size_t checked = 0, firmware_differs = 0;
+  for (const auto& p : learner.database().pairs()) {
+    if (p.controller != 1) continue;
+    const pilot::PilotInput in = input_of(p);
+    const ctl::Sticks retuned = pilot::fly_racing_pilot(o.pid2_gains, in);
+    const ctl::Sticks firmware = pilot::fly_racing_pilot(pilot::default_pid2_gains(), in);
+    ASSERT_NEAR(p.sticks[2], retuned.elevator.raw() / 65536.0f, 2e-3) << "PID2 pair " << checked;
+    firmware_differs += std::abs(firmware.elevator.raw() - retuned.elevator.raw()) > 0.05 * 65536;
+    ++checked;
+  }
+  EXPECT_GT(checked, 100u);
+  EXPECT_GT(firmware_differs, checked / 2) << "the retuned and the firmware's PID2 differ, so the check tells them apart";
+}

@@ -1,0 +1,110 @@
+#include "host_sim/eval/pilot_gains.hpp"
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace cfn::eval {
+namespace {
+
+using fx::Q16;
+
+struct Field {
+  const char* name;
+  Q16 pilot::RacingPilotGains::*q16;  // null for target_waypoint
+  double lowest, highest;             // the accepted range, in the field's units
+};
+
+// Every Q16 field of RacingPilotGains, in declaration order, with a range that keeps the pilot
+// law's products inside Q16.16 (gains up to 100, speeds up to 50 m/s).
+constexpr std::array<Field, 11> kFields{{
+    {"target_waypoint", nullptr, 0, static_cast<double>(pilot::kWaypointCount - 1)},
+    {"cruise_speed_m_s", &pilot::RacingPilotGains::cruise_speed_m_s, 0, 50},
+    {"heading_gain", &pilot::RacingPilotGains::heading_gain, 0, 100},
+    {"lateral_offset_gain", &pilot::RacingPilotGains::lateral_offset_gain, 0, 100},
+    {"lateral_velocity_gain", &pilot::RacingPilotGains::lateral_velocity_gain, 0, 100},
+    {"speed_gain", &pilot::RacingPilotGains::speed_gain, 0, 100},
+    {"cruise_elevator", &pilot::RacingPilotGains::cruise_elevator, -1, 1},
+    {"height_gain", &pilot::RacingPilotGains::height_gain, 0, 100},
+    {"vertical_velocity_gain", &pilot::RacingPilotGains::vertical_velocity_gain, 0, 100},
+    {"hover_throttle", &pilot::RacingPilotGains::hover_throttle, 0, 1},
+    {"min_cos_tilt", &pilot::RacingPilotGains::min_cos_tilt, 0.01, 1},
+}};
+
+[[noreturn]] void fail(const std::string& where, int line, const std::string& what) {
+  throw PilotGainsError(where + ":" + std::to_string(line) + ": " + what);
+}
+
+}  // namespace
+
+pilot::RacingPilotGains parse_pilot_gains(const std::string& text, const pilot::RacingPilotGains& base,
+                                          const std::string& where) {
+  pilot::RacingPilotGains g = base;
+  std::array<bool, kFields.size()> seen{};
+  std::istringstream lines(text);
+  int n = 0;
+  for (std::string line; std::getline(lines, line);) {
+    ++n;
+    if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
+    std::istringstream words(line);
+    std::string name, value, extra;
+    if (!(words >> name)) continue;  // blank or comment
+    if (!(words >> value)) fail(where, n, "'" + name + "' has no value");
+    if (words >> extra) fail(where, n, "'" + name + "': one value expected, also got '" + extra + "'");
+    std::size_t f = 0;
+    while (f < kFields.size() && name != kFields[f].name) ++f;
+    if (f == kFields.size()) {
+      std::string known;
+      for (const Field& k : kFields) known += std::string(known.empty() ? "" : ", ") + k.name;
+      fail(where, n, "unknown gain '" + name + "' (known: " + known + ")");
+    }
+    if (seen[f]) fail(where, n, "'" + name + "' is set twice");
+    seen[f] = true;
+    const Field& field = kFields[f];
+    std::size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != value.size() || !std::isfinite(v)) fail(where, n, "'" + name + "': '" + value + "' is not a number");
+    if (v < field.lowest || v > field.highest) {
+      std::ostringstream range;
+      range << "'" << name << "' = " << value << " is outside [" << field.lowest << ", " << field.highest << "]";
+      fail(where, n, range.str());
+    }
+    if (field.q16 == nullptr) {
+      if (v != std::floor(v)) fail(where, n, "'" + name + "' is a waypoint index (a whole number)");
+      g.target_waypoint = static_cast<std::size_t>(v);
+    } else {
+      g.*field.q16 = Q16::from_raw(static_cast<std::int32_t>(std::llround(v * Q16::kOneRaw)));
+    }
+  }
+  return g;
+}
+
+pilot::RacingPilotGains read_pilot_gains(const std::filesystem::path& file, const pilot::RacingPilotGains& base) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw PilotGainsError(file.string() + ": cannot read the pilot gains file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_pilot_gains(text.str(), base, file.string());
+}
+
+std::string format_pilot_gains(const pilot::RacingPilotGains& gains) {
+  std::string out;
+  char line[96];
+  for (const Field& f : kFields) {
+    if (f.q16 == nullptr)
+      std::snprintf(line, sizeof line, "%s %zu\n", f.name, gains.target_waypoint);
+    else
+      std::snprintf(line, sizeof line, "%s %.17g\n", f.name, static_cast<double>((gains.*f.q16).raw()) / Q16::kOneRaw);
+    out += line;
+  }
+  return out;
+}
+
+}  // namespace cfn::eval
