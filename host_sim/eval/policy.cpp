@@ -300,6 +300,9 @@ PolicySpec parse_policy(const std::string& text, const fs::path& cfn_calib, cons
       throw PolicyError("policy " + s.name + ": give its pilot gains file as " + s.name + "=FILE, or no '='");
     if (s.model.empty() && s.name != "pid1" && s.name != "pid2")
       throw PolicyError("policy " + s.name + ": a renamed PID pilot flies retuned gains: " + s.name + "=GAINS_FILE");
+    if (!s.model.empty() && (s.name == "pid1" || s.name == "pid2"))  // a table row "pid2" is the firmware's
+      throw PolicyError("policy " + s.name + ": give a retuned pilot its own name, e.g. " + s.name + "-fast=" +
+                        s.model.string());
     return s;
   }
   if (s.name == "cfn-float") s.kind = PolicyKind::CfnFloat;

@@ -111,6 +111,7 @@ TEST(PilotGains, AnEvalPolicyFliesTheRetunedPilotAndRefusesABrokenFile) {
   EXPECT_TRUE(contains(bad, broken.string() + ":1: 'cruise_speed_m_s': 'fast' is not a number")) << bad;
   EXPECT_TRUE(contains(load_error("pid2-x=" + (dir / "absent.gains").string()), "pilot gains file"));
   EXPECT_TRUE(contains(load_error("pid2-x"), "pid2-x=GAINS_FILE"));
+  EXPECT_TRUE(contains(load_error("pid2=" + slow.string()), "give a retuned pilot its own name"));
   fs::remove_all(dir);
 }
 
