@@ -1,5 +1,7 @@
 #include "host_sim/eval/pilot_gains.hpp"
 
+#include "host_sim/bridge/sim_messages.hpp"
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -80,7 +82,7 @@ pilot::RacingPilotGains parse_pilot_gains(const std::string& text, const pilot::
       if (v != std::floor(v)) fail(where, n, "'" + name + "' is a waypoint index (a whole number)");
       g.target_waypoint = static_cast<std::size_t>(v);
     } else {
-      g.*field.q16 = Q16::from_raw(static_cast<std::int32_t>(std::llround(v * Q16::kOneRaw)));
+      g.*field.q16 = Q16::from_raw(bridge::to_q16(v));
     }
   }
   return g;
@@ -101,7 +103,7 @@ std::string format_pilot_gains(const pilot::RacingPilotGains& gains) {
     if (f.q16 == nullptr)
       std::snprintf(line, sizeof line, "%s %zu\n", f.name, gains.target_waypoint);
     else
-      std::snprintf(line, sizeof line, "%s %.17g\n", f.name, static_cast<double>((gains.*f.q16).raw()) / Q16::kOneRaw);
+      std::snprintf(line, sizeof line, "%s %.17g\n", f.name, bridge::from_q16((gains.*f.q16).raw()));
     out += line;
   }
   return out;

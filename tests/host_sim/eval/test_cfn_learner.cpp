@@ -41,6 +41,17 @@ eval::LearnOptions small_options(int episodes) {
   return o;
 }
 
+// The pilots' input rebuilt from a pair's 20 state values. The pilots read the attitude only
+// through world-frame z (roll and pitch), so yaw 0 serves, up to the Euler round trip's last bits.
+pilot::PilotInput pilot_input_of(const learn::StatePair& p) {
+  const auto q = [&](std::size_t j) { return fx::Q16::from_raw(static_cast<int32_t>(std::lround(p.state[j] * 65536.0f))); };
+  pilot::PilotInput in{};
+  for (std::size_t w = 0; w < pilot::kWaypointCount; ++w) in.waypoints_body_m[w] = {q(3 * w), q(3 * w + 1), q(3 * w + 2)};
+  in.attitude = math::from_euler(math::Euler{q(15), q(16), fx::Q16{}});
+  in.velocity_body_m_s = {q(17), q(18), q(19)};
+  return in;
+}
+
 // A run-time int8 CfnModel over the quantizer's arrays (the same constants the exporter
 // writes into firmware/weights).
 struct RuntimeCfn {
@@ -121,19 +132,9 @@ TEST(CfnLearner, ACfnFlownEpisodeLearnsPid2OnTrackAndPid1OnlyBeforeItsExits) {
   EXPECT_GE(fast + (own.exit_labelled - before.exit_labelled) / 2 + o.k_cfn + 1, own.ticks);
   EXPECT_GT(fast, own.ticks / 2) << "the CFN flew on track most of its episode";
 
-  // The labels themselves: each pair's sticks are its teacher's on its state. The pilots read
-  // the attitude only through world-frame z (roll and pitch), so the state's 20 values rebuild
-  // their input (yaw 0), up to the Euler round trip's last bits.
+  // The labels themselves: each pair's sticks are its teacher's on its state (pilot_input_of).
   const auto teacher_sticks = [](const learn::StatePair& p, pilot::PilotId id) {
-    pilot::PilotInput in{};
-    for (std::size_t w = 0; w < pilot::kWaypointCount; ++w) {
-      in.waypoints_body_m[w] = {fx::Q16::from_raw(static_cast<int32_t>(std::lround(p.state[3 * w] * 65536.0f))),
-                                fx::Q16::from_raw(static_cast<int32_t>(std::lround(p.state[3 * w + 1] * 65536.0f))),
-                                fx::Q16::from_raw(static_cast<int32_t>(std::lround(p.state[3 * w + 2] * 65536.0f)))};
-    }
-    const auto q = [&](std::size_t j) { return fx::Q16::from_raw(static_cast<int32_t>(std::lround(p.state[j] * 65536.0f))); };
-    in.attitude = math::from_euler(math::Euler{q(15), q(16), fx::Q16{}});
-    in.velocity_body_m_s = {q(17), q(18), q(19)};
+    const pilot::PilotInput in = pilot_input_of(p);
     ctl::Sticks s{};
     fc::Config config;
     pilot::pilot_for(id)(config.pilots, in, s);
@@ -165,18 +166,10 @@ TEST(CfnLearner, ARetunedPid2FliesAndLabelsItsEpisode) {
   eval::CfnLearner learner(o);
   learner.run();
   ASSERT_EQ(learner.reports().back().controller, "pid2");
-  const auto input_of = [](const learn::StatePair& p) {
-    const auto q = [&](std::size_t j) { return fx::Q16::from_raw(static_cast<int32_t>(std::lround(p.state[j] * 65536.0f))); };
-    pilot::PilotInput in{};
-    for (std::size_t w = 0; w < pilot::kWaypointCount; ++w) in.waypoints_body_m[w] = {q(3 * w), q(3 * w + 1), q(3 * w + 2)};
-    in.attitude = math::from_euler(math::Euler{q(15), q(16), fx::Q16{}});
-    in.velocity_body_m_s = {q(17), q(18), q(19)};
-    return in;
-  };
   std::size_t checked = 0, firmware_differs = 0;
   for (const auto& p : learner.database().pairs()) {
     if (p.controller != 1) continue;
-    const pilot::PilotInput in = input_of(p);
+    const pilot::PilotInput in = pilot_input_of(p);
     const ctl::Sticks retuned = pilot::fly_racing_pilot(o.pid2_gains, in);
     const ctl::Sticks firmware = pilot::fly_racing_pilot(pilot::default_pid2_gains(), in);
     ASSERT_NEAR(p.sticks[2], retuned.elevator.raw() / 65536.0f, 2e-3) << "PID2 pair " << checked;
