@@ -127,7 +127,10 @@ def resample(pts, start_fraction=0.0):
     return out, length
 
 
-def build(name, pts2d, z_of_f, gates, laps=2, corridor=3.5, start_fraction=0.0):
+def build(name, pts2d, z_of_f, gates, laps=2, corridor=3.5, start_fraction=0.0,
+          min_gate_radius=0.0):
+    """min_gate_radius: no gate where the path turns tighter than this (radius over a 5 m
+    chord); each goes to the nearest point that does not."""
     pts, _ = resample(pts2d, start_fraction)
     # Centre the bounding box on the field's origin.
     xs = [p[0] for p in pts]
@@ -142,9 +145,11 @@ def build(name, pts2d, z_of_f, gates, laps=2, corridor=3.5, start_fraction=0.0):
     length = cum[-1] + math.dist(pts[-1], pts[0])
     gate_at = {}
     g = len(gates)
+    chord = max(1, round(2.5 / (length / n)))
+    straight_enough = [i for i in range(1, n) if local_radius(pts, i, chord) >= min_gate_radius]
     for k, (w, h) in enumerate(gates):
         target = (k + 0.5) / g * length
-        best = min((i for i in range(1, n) if i not in gate_at), key=lambda i: abs(cum[i] - target))
+        best = min((i for i in straight_enough if i not in gate_at), key=lambda i: abs(cum[i] - target))
         gate_at[best] = (w, h)
     path = []
     for i, (x, y) in enumerate(pts):
@@ -293,6 +298,80 @@ def generated_tight(split, count, seed, first):
     return out
 
 
+def notch(r, width, depth, inward):
+    """Four 90-degree turns of radius r off a straight and back onto it: into the loop (inward,
+    the path turns left first, the loop being counter-clockwise) or out of it. The two legs are
+    `width` apart, the far side `depth` from the straight. Moves the turtle width + 2 a forward
+    (a = the turn's offset), none sideways."""
+    a = turn_offset(r, 90)[0]
+    s = 1 if inward else -1
+    return [("arc", r, 90 * s), ("line", depth - 2 * a), ("arc", r, -90 * s),
+            ("line", width - 2 * a), ("arc", r, -90 * s), ("line", depth - 2 * a),
+            ("arc", r, 90 * s)]
+
+
+def far_apart(pts, min_gap=8.0, along=20.0):
+    """No two parts of a loop more than `along` metres apart along it come within `min_gap`."""
+    coarse = pts[::30]
+    arc = math.dist(coarse[0], coarse[1])
+    return all(math.dist(a, b) >= min_gap
+               for i, a in enumerate(coarse) for j, b in enumerate(coarse)
+               if j > i and min(j - i, len(coarse) - (j - i)) * arc > along)
+
+
+def generated_courses(split, count, seed):
+    """The third family, for the CFN's learning and its held-out checks (docs/training.md):
+    race courses built from the elements a course designer uses. A rectangle with eased
+    90-degree corners (radius 6.5-11 m), each side carrying up to two of: a notch into the
+    loop or a tab out of it (four tight turns: a hairpin pair with an S between), a chicane
+    (three arcs, 25-40 degrees), a slalom; the rest straight. Heights: 1-3 waves of up to
+    2.5 m. Drawn again until it fits the field and no two parts of it come within 8 m. Its
+    gates stand where the path turns no tighter than 15 m (a gate in the apex of a tight
+    corner is hit by a pilot cutting it: PID1 crashed into 14 such frames of 32 courses)."""
+    rng = random.Random(seed)
+    out = []
+    while len(out) < count:
+        r = rng.uniform(6.5, 11)
+        a = turn_offset(r, 90)[0]
+        sides = [rng.uniform(60, 100), rng.uniform(36, 60)]
+        commands = []
+        ok = True
+        for k in range(4):
+            length = sides[k % 2] - 2 * a  # forward room between this side's two corners
+            feats = []
+            for _ in range(2 if k % 2 == 0 else 1):
+                kind = rng.choice(["none", "none", "notch", "tab", "chicane", "slalom"])
+                if kind in ("notch", "tab"):
+                    width = rng.uniform(2 * a + 2, 2 * a + 14)
+                    depth = rng.uniform(2 * a + 2, 2 * a + (12 if kind == "tab" else 18))
+                    feats.append(notch(r, width, depth, kind == "notch"))
+                elif kind == "chicane":
+                    feats.append(bump(rng.uniform(8, 12), rng.uniform(25, 40)))
+                elif kind == "slalom":
+                    feats.append(weave(rng.uniform(9, 12), 20, 1))
+            free = length - sum(turtle_open(f)[-1][0] for f in feats)
+            gap = free / (len(feats) + 1)
+            if gap < 4.0:
+                ok = False
+                break
+            side = [("line", gap)]
+            for f in feats:
+                side += f + [("line", gap)]
+            commands += side + [("arc", r, 90)]
+        if not ok:
+            continue
+        pts = turtle(commands)
+        if not fits_field(pts) or not far_apart(pts):
+            continue
+        z_mid = rng.uniform(3.0, 4.5)
+        z_of_f = wave(z_mid, rng.uniform(0.0, min(2.5, z_mid - 1.75)), rng.choice([1, 2, 3]),
+                      rng.random())
+        out.append(build(f"{split}-{len(out) + 1:02d}-course", pts, z_of_f, gates_for(pts),
+                         corridor=rng.choice([3.0, 3.5, 4.0]), start_fraction=rng.random(),
+                         min_gate_radius=15.0))
+    return out
+
+
 R90 = turn_offset(9, 90)[0]  # forward offset of an eased 90-degree turn of radius 9
 W = [(2.5, 2.5), (2.0, 2.0), (3.0, 2.5), (2.5, 2.0), (2.0, 2.5), (3.0, 3.0)]
 
@@ -356,6 +435,10 @@ TRACKS = {
     # to choose its DAgger epochs by flight without looking at the test tracks.
     "gen-train": generated("gen-train", 10, 101) + generated_tight("gen-train", 10, 303, 11),
     "gen-val": generated("gen-val", 4, 202) + generated_tight("gen-val", 2, 404, 5),
+    # Generated courses (generated_courses()): more courses for the CFN to fly its own episodes
+    # on, and held-out ones to choose by; the perception recipe does not use them.
+    "gen-course-train": generated_courses("gen-course-train", 24, 505),
+    "gen-course-val": generated_courses("gen-course-val", 8, 606),
 }
 
 

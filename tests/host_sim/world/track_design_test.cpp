@@ -34,10 +34,12 @@ TEST(TrackDesign, SevenTrainingAndSevenTestTracksNamedAfterTheirSplit) {
   EXPECT_TRUE(fs::exists(fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/test/test-01-oval.json"));
 }
 
-// The seeded random tracks the perception network's data also comes from (docs/training.md):
-// 20 to record on, 6 held out to choose its epochs by flight.
-TEST(TrackDesign, TwentyGeneratedTrainingAndSixGeneratedValidationTracks) {
-  for (const auto& [split, count] : {std::pair<const char*, std::size_t>{"gen-train", 20u}, {"gen-val", 6u}}) {
+// The seeded random tracks (docs/training.md): the perception network's data also comes from
+// 20 and chooses its epochs by flight on 6 held out; the CFN's learning has 24 generated
+// courses more, and 8 held out.
+TEST(TrackDesign, TheGeneratedTrainingAndValidationSplitsHoldTheirCounts) {
+  for (const auto& [split, count] : {std::pair<const char*, std::size_t>{"gen-train", 20u}, {"gen-val", 6u},
+                                     {"gen-course-train", 24u}, {"gen-course-val", 8u}}) {
     const auto files = split_files(split);
     EXPECT_EQ(files.size(), count) << split;
     for (const auto& f : files)
@@ -47,7 +49,7 @@ TEST(TrackDesign, TwentyGeneratedTrainingAndSixGeneratedValidationTracks) {
 
 TEST(TrackDesign, EveryTrackMeetsTheConstraints) {
   double test_min_radius = 1e9, test_max_radius = 0.0;
-  for (const char* split : {"train", "test", "gen-train", "gen-val"}) {
+  for (const char* split : {"train", "test", "gen-train", "gen-val", "gen-course-train", "gen-course-val"}) {
     for (const auto& f : split_files(split)) {
       SCOPED_TRACE(f.string());
       const auto track = cfn::world::load_track(f);
