@@ -327,7 +327,9 @@ def generated_courses(split, count, seed):
     (three arcs, 25-40 degrees), a slalom; the rest straight. Heights: 1-3 waves of up to
     2.5 m. Drawn again until it fits the field and no two parts of it come within 8 m. Its
     gates stand where the path turns no tighter than 15 m (a gate in the apex of a tight
-    corner is hit by a pilot cutting it: PID1 crashed into 14 such frames of 32 courses)."""
+    corner is hit by a pilot cutting it: with gates anywhere, PID1 on ground truth reset 20
+    times on 7 of the 32 courses, each of the three looked at in a corner's gate; with the rule,
+    it passes every gate)."""
     rng = random.Random(seed)
     out = []
     while len(out) < count:
