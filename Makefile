@@ -93,8 +93,8 @@ bench-detail: build
 # DROPOUT, CAMERA_INPUT come from the environment),
 # shipped in firmware/weights;
 # then the CFN learned online (Algorithm 1, cfn learn) and exported, and the CFN learned with
-# CFN-flown episodes on the training and the generated tracks (cfn_flown, docs/training.md;
-# committed beside the shipped CFN).
+# CFN-flown episodes on the training and the generated tracks, PID2 retuned to 8 m/s as its fast
+# teacher (cfn_flown, docs/training.md; committed beside the shipped CFN).
 DATA ?= data
 # The CFN is learned online (cfn learn, docs/training.md "Online learning"); its calibration
 # inputs come from its database D.
@@ -110,8 +110,8 @@ train: build
 	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights \
 	  --blob-out $(DATA)/cfn.qmodel
 	@build/host/tools/cfn learn --tracks host_sim/tracks/gen-train,host_sim/tracks/train --dropout $(LEARN_DROPOUT) \
-	  --waypoints ground-truth --episodes 223 --cfn-episodes 108 --exit-copies 30 \
-	  --out $(DATA)/cfn_flown.cfnm --calib-out $(DATA)/cfn_flown_calib.txt
+	  --waypoints ground-truth --episodes 223 --cfn-episodes 108 --exit-copies 3 \
+	  --pid2-gains host_sim/pilots/pid2-8.gains --seed 3 --out $(DATA)/cfn_flown.cfnm --calib-out $(DATA)/cfn_flown_calib.txt
 	@# The golden vectors come from the compiled-in arrays: build with the new export first.
 	$(call BUILD,host)
 	@build/host/tools/cfn nn golden
