@@ -159,7 +159,11 @@ struct CfnLearner::Impl : EpisodeObserver {
     else
       L.d_.sample(static_cast<std::size_t>(L.opt_.batch), L.batch_rng_, x, y);
     L.model_.zero_grad();
-    const Eigen::MatrixXf pred = L.model_.forward(L.norm_.apply(x), true);
+    Eigen::MatrixXf input = L.norm_.apply(x);
+    if (L.opt_.input_noise > 0.0)
+      for (Eigen::Index i = 0; i < input.size(); ++i)
+        input.data()[i] += static_cast<float>(L.opt_.input_noise * L.input_noise_rng_.normal());
+    const Eigen::MatrixXf pred = L.model_.forward(input, true);
     const float loss = learn::weighted_l1_loss(pred, y, loss_weights, &grad);
     L.model_.backward(grad, false);
     L.adam_.step(L.model_);
@@ -291,7 +295,9 @@ CfnLearner::CfnLearner(LearnOptions options)
     : opt_(std::move(options)),
       model_(learn::make_model(spec::cfn_net::kLayers, opt_.seed, "cfn")),
       adam_(opt_.lr),
-      batch_rng_(opt_.seed ^ 0xBA7C4E5000000001ULL) {
+      batch_rng_(opt_.seed ^ 0xBA7C4E5000000001ULL),
+      input_noise_rng_(opt_.seed ^ 0x1A9E7705E0000001ULL) {
+  if (!(opt_.input_noise >= 0.0)) throw std::invalid_argument("cfn learn: --input-noise must be >= 0");
   if (opt_.tracks.empty()) throw std::invalid_argument("cfn learn: no training tracks");
   if (opt_.batch < 1) throw std::invalid_argument("cfn learn: --batch must be >= 1");
   if (opt_.episodes < 1) throw std::invalid_argument("cfn learn: --episodes must be >= 1");

@@ -106,6 +106,11 @@ struct LearnOptions {
   double ou_theta_per_s = 2.0;                            // mean reversion, 1/s
   std::array<double, 4> ou_sigma{0.15, 0.4, 0.4, 0.4};    // per stick (T, A, E, R), 1/sqrt(s)
   std::size_t norm_freeze = 5000;
+  // Gaussian noise of this standard deviation added to every normalised input of each
+  // minibatch (labels unchanged): the learned function may not change much within sigma
+  // input standard deviations, which smooths sharp switches (docs/training.md, "Input noise").
+  // 0: none (and no random numbers drawn, so older runs reproduce).
+  double input_noise = 0.0;
   uint64_t seed = 1;
   std::filesystem::path checkpoint_dir;                   // empty: no checkpoints
   int checkpoint_every = 0;                               // episodes; 0: none
@@ -157,6 +162,7 @@ class CfnLearner {
   learn::Model model_;
   learn::Adam adam_;
   learn::Rng batch_rng_;
+  learn::Rng input_noise_rng_;
   InputNormalizer norm_;
   learn::PairDatabase d_;
   std::vector<EpisodeReport> reports_;

@@ -67,10 +67,10 @@ LearnOutcome learn_once(LearnArgs a) {
   if (!(a.o.dropout >= 0.0 && a.o.dropout < 1.0)) throw std::runtime_error("--dropout must be in [0, 1)");
   a.o.tracks = world::resolve_track_files(a.tracks);
   std::printf("learn: %zu tracks, %d episodes (%d exploring), k = %zu / %zu ticks at %llu Hz%s, %s waypoints, "
-              "dropout %.2f, lr %g, batch %d%s, %d CFN-flown (k %zu), seed %llu\n",
+              "dropout %.2f, input noise %.3g, lr %g, batch %d%s, %d CFN-flown (k %zu), seed %llu\n",
               a.o.tracks.size(), a.o.episodes, a.o.explore_episodes, a.o.k[0], a.o.k[1],
               static_cast<unsigned long long>(eval::kCameraHz), a.o.no_buffer ? " (no buffer)" : "",
-              a.waypoints.c_str(), a.o.dropout, static_cast<double>(a.o.lr), a.o.batch,
+              a.waypoints.c_str(), a.o.dropout, a.o.input_noise, static_cast<double>(a.o.lr), a.o.batch,
               a.o.balance_teachers ? " (balanced across teachers)" : "", a.o.cfn_episodes, a.o.k_cfn,
               static_cast<unsigned long long>(a.o.seed));
   for (const auto& [teacher, file] : {std::pair{"pid1", &a.pid1_gains}, std::pair{"pid2", &a.pid2_gains}})
@@ -169,6 +169,8 @@ void add_learn_options(CLI::App* c, LearnArgs* a) {
   c->add_option("--dropout", a->o.dropout, "dropout rate on layer 2 (0: none)");
   c->add_option("--ou-theta", a->o.ou_theta_per_s, "OU mean reversion (1/s)")->check(CLI::PositiveNumber);
   c->add_option("--norm-freeze", a->o.norm_freeze, "|D| at which the input normalisation freezes");
+  c->add_option("--input-noise", a->o.input_noise,
+                "std of Gaussian noise on the normalised minibatch inputs (0: none)");
   c->add_option("--seed", a->o.seed, "init, dropout, minibatch, noise and camera seed");
   c->add_option("--checkpoint-dir", a->o.checkpoint_dir, "write model snapshots here");
   c->add_option("--checkpoint-every", a->o.checkpoint_every, "episodes between snapshots");
@@ -210,6 +212,7 @@ std::string describe(const LearnArgs& a) {
   d << "\nnorm_freeze " << o.norm_freeze << "\n";
   if (o.cfn_episodes > 0)  // only then, so the sweeps made before these options keep their text
     d << "cfn_episodes " << o.cfn_episodes << " k_cfn " << o.k_cfn << " exit_copies " << o.exit_copies << "\n";
+  if (o.input_noise > 0) d << "input_noise " << o.input_noise << "\n";  // likewise
   // Retuned teachers likewise only when they differ from the firmware's.
   const std::string pid1 = eval::format_pilot_gains(o.pid1_gains), pid2 = eval::format_pilot_gains(o.pid2_gains);
   if (pid1 != eval::format_pilot_gains(pilot::default_pid1_gains())) d << "pid1_gains\n" << pid1;

@@ -116,6 +116,73 @@ void run_compare(const std::string& net_name, long long seed, int count) {
               "(%.2f %% of range), max %.5f\n", net_name.c_str(), seed, count, lo, hi, rms, 100 * rms / (hi - lo), worst);
 }
 
+// Where the int8 network's error comes from: the float network with one quantization step
+// applied at a time (the others left in float), on the same inputs.
+void print_error_sources(const learn::NetworkWeights& net, const exporter::QuantizedNetwork& q,
+                         const std::vector<std::vector<float>>& validation) {
+  using namespace exporter;
+  auto round_trip = [](double v, const TensorQuantization& t) {
+    const double r = std::clamp(std::round(v / t.scale) + t.zero_point, -128.0, 127.0);
+    return static_cast<float>(t.scale * (r - t.zero_point));
+  };
+  // The float network with the int8 weights (dequantized; layer 0's folded input scales undone).
+  // wq_layer[i]: only layer i's weights quantized.
+  learn::NetworkWeights wq = net;
+  std::vector<learn::NetworkWeights> wq_layer(net.layers.size(), net);
+  for (std::size_t i = 0; i < wq.layers.size(); ++i) {
+    auto& l = wq.layers[i];
+    const std::size_t per = l.weights.size() / static_cast<std::size_t>(l.out_c);
+    for (std::size_t c = 0; c < static_cast<std::size_t>(l.out_c); ++c)
+      for (std::size_t j = 0; j < per; ++j) {
+        const double fold = i == 0 && !q.inputs.empty() ? q.inputs[j].quant.scale : 1.0;
+        l.weights[c * per + j] =
+            static_cast<float>(q.layers[i].weights[c * per + j] * q.layers[i].weight_scale[c] / fold);
+      }
+    wq_layer[i].layers[i] = l;
+  }
+  // One layer at a time, rounding the outputs of the layers in `rounded` to their int8 grid.
+  auto run = [&](const learn::NetworkWeights& w, const std::vector<float>& x, bool hidden, bool output) {
+    std::vector<float> a = x;
+    for (std::size_t i = 0; i < w.layers.size(); ++i) {
+      learn::NetworkWeights one;
+      one.name = w.name;
+      one.layers = {w.layers[i]};
+      a = forward(one, a);
+      const bool last = i + 1 == w.layers.size();
+      if ((last && output) || (!last && hidden))
+        for (float& v : a) v = round_trip(v, q.layers[i].output);
+    }
+    return a;
+  };
+  struct Source {
+    const char* name;
+    double sq = 0, mx = 0;
+  } sources[] = {{"int8 weights (and their folded input scales) alone"},
+                 {"int8 hidden activations alone"},
+                 {"int8 output alone"}};
+  std::vector<Source> layer_sources(net.layers.size(), Source{"int8 weights of layer"});
+  std::size_t count = 0;
+  for (const auto& x : validation) {
+    const auto f = forward(net, x);
+    const std::vector<float> y[] = {run(wq, x, false, false), run(net, x, true, false), run(net, x, false, true)};
+    std::vector<std::vector<float>> yl;
+    for (const auto& w : wq_layer) yl.push_back(forward(w, x));
+    for (std::size_t i = 0; i < f.size(); ++i, ++count) {
+      auto add = [&](Source& s, double e) {
+        s.sq += e * e;
+        s.mx = std::max(s.mx, std::fabs(e));
+      };
+      for (std::size_t k = 0; k < 3; ++k) add(sources[k], y[k][i] - f[i]);
+      for (std::size_t k = 0; k < yl.size(); ++k) add(layer_sources[k], yl[k][i] - f[i]);
+    }
+  }
+  const double n = static_cast<double>(count);
+  for (const auto& s : sources) std::printf("  float net with %s: RMS %.5f, max %.5f\n", s.name, std::sqrt(s.sq / n), s.mx);
+  for (std::size_t k = 0; k < layer_sources.size(); ++k)
+    std::printf("    of which layer %zu's weights alone: RMS %.5f, max %.5f\n", k, std::sqrt(layer_sources[k].sq / n),
+                layer_sources[k].mx);
+}
+
 // Per-input quantization error of the CFN inputs: the single tensor scale (format 1) against
 // one scale per input (format 2), on `validation` (default: the calibration inputs). With a
 // model, also the float output error caused by the input quantization alone, and the whole
@@ -161,7 +228,10 @@ void run_input_error(const std::string& calib_path, const std::string& validatio
   const auto net = load_model_weights(NetId::Cfn, model_path);
   const auto q = quantize_for_firmware(NetId::Cfn, net, calib);
   double sq_one = 0, sq_per = 0, sq_int8 = 0, mx_one = 0, mx_per = 0, mx_int8 = 0;
-  std::size_t count = 0;
+  std::size_t count = 0, far_off = 0;
+  // An input whose int8 sticks are this far from float on some stick (normalised units) is
+  // counted apart: a few such inputs (a sharp switch of the float network) make most of the RMS.
+  constexpr double kFarOff = 0.1;
   for (const auto& x : validation) {
     std::vector<float> x1 = x, x2 = x;
     for (std::size_t j = 0; j < n_in; ++j) {
@@ -170,6 +240,9 @@ void run_input_error(const std::string& calib_path, const std::string& validatio
     }
     const auto f = forward(net, x), f1 = forward(net, x1), f2 = forward(net, x2);
     const auto y = dequantize_output(q, reference_network(q, quantize_input(q, x)));
+    double worst_stick = 0;
+    for (std::size_t i = 0; i < f.size(); ++i) worst_stick = std::max(worst_stick, std::fabs(y[i] - f[i]));
+    if (worst_stick > kFarOff) ++far_off;
     for (std::size_t i = 0; i < f.size(); ++i) {
       const double e1 = f1[i] - f[i], e2 = f2[i] - f[i], e3 = y[i] - f[i];
       sq_one += e1 * e1, sq_per += e2 * e2, sq_int8 += e3 * e3;
@@ -185,6 +258,9 @@ void run_input_error(const std::string& calib_path, const std::string& validatio
               "  int8 network (per-input, integer reference = firmware): RMS %.5f, max %.5f\n",
               model_path.c_str(), std::sqrt(sq_one / n), mx_one, std::sqrt(sq_per / n), mx_per, std::sqrt(sq_int8 / n),
               mx_int8);
+  std::printf("  inputs where an int8 stick is more than %.2f from float: %zu of %zu\n", kFarOff, far_off,
+              validation.size());
+  print_error_sources(net, q, validation);
 }
 
 void register_nn_commands(CLI::App& app) {

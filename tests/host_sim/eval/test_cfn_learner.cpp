@@ -8,6 +8,7 @@
 #include "host_sim/eval/cfn_learner.hpp"
 #include "tools/export/exporter.hpp"
 #include "tools/export/firmware_view.hpp"
+#include "tools/export/float_forward.hpp"
 #include "tools/export/quantizer.hpp"
 
 #include "tests/host_sim/world/test_tracks.hpp"
@@ -178,4 +179,42 @@ TEST(CfnLearner, ARetunedPid2FliesAndLabelsItsEpisode) {
   }
   EXPECT_GT(checked, 100u);
   EXPECT_GT(firmware_differs, checked / 2) << "the retuned and the firmware's PID2 differ, so the check tells them apart";
+}
+
+// --input-noise smooths what is learned: the mean change of the learned sticks when every input
+// moves by a small step (its own spread over D times 0.05) is smaller with the noise than
+// without, on the same run otherwise.
+TEST(CfnLearner, InputNoiseMakesTheLearnedSticksLessSensitiveToSmallInputChanges) {
+  auto sensitivity = [](double noise) {
+    eval::LearnOptions o = small_options(3);
+    o.input_noise = noise;
+    eval::CfnLearner learner(o);
+    learner.run();
+    const auto net = learner.weights();
+    const auto& pairs = learner.database().pairs();
+    const std::size_t n_in = static_cast<std::size_t>(spec::cfn_net::kInputs);
+    std::vector<double> mean(n_in, 0.0), sq(n_in, 0.0);
+    for (const auto& p : pairs)
+      for (std::size_t j = 0; j < n_in; ++j) mean[j] += p.state[j] / static_cast<double>(pairs.size());
+    for (const auto& p : pairs)
+      for (std::size_t j = 0; j < n_in; ++j) sq[j] += std::pow(p.state[j] - mean[j], 2) / static_cast<double>(pairs.size());
+    learn::Rng rng(7);
+    double change = 0;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < pairs.size(); i += 10) {
+      std::vector<float> x(pairs[i].state.begin(), pairs[i].state.end()), moved = x;
+      for (std::size_t j = 0; j < n_in; ++j) moved[j] += static_cast<float>(0.05 * std::sqrt(sq[j]) * (rng.uniform() < 0.5 ? -1 : 1));
+      const auto a = exporter::forward(net, x), b = exporter::forward(net, moved);
+      for (std::size_t k = 0; k < a.size(); ++k, ++count) change += std::fabs(a[k] - b[k]);
+    }
+    return change / static_cast<double>(count);
+  };
+  const double plain = sensitivity(0.0), noisy = sensitivity(0.3);
+  EXPECT_LT(noisy, 0.8 * plain) << "mean stick change: without noise " << plain << ", with " << noisy;
+}
+
+TEST(CfnLearner, ANegativeInputNoiseIsRefused) {
+  eval::LearnOptions o = small_options(1);
+  o.input_noise = -0.1;
+  EXPECT_THROW(eval::CfnLearner{o}, std::invalid_argument);
 }
