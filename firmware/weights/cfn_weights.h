@@ -4,32 +4,32 @@
 //
 // Float scales, for reference only (the firmware uses the integers in the .cpp):
 //   input:    scale 1, zero point 0
-//   layer 0: output scale 0.0280561485, zero point -128
-//   layer 1: output scale 0.027933476, zero point -128
-//   layer 2: output scale 0.0154809596, zero point -128
-//   layer 3: output scale 0.00726731198, zero point -1
+//   layer 0: output scale 0.0449769824, zero point -128
+//   layer 1: output scale 0.0399848003, zero point -128
+//   layer 2: output scale 0.0292598837, zero point -128
+//   layer 3: output scale 0.00741580701, zero point -5
 //   per-input scales (folded into layer 0; kInputQuantization holds the Q16.16 -> int8 conversions):
-//     input 0: scale 0.011297009, zero point -128
-//     input 1: scale 0.0115871654, zero point 9
-//     input 2: scale 0.0125444001, zero point -65
-//     input 3: scale 0.0204224231, zero point -128
-//     input 4: scale 0.0186394785, zero point 9
-//     input 5: scale 0.0196993959, zero point -96
-//     input 6: scale 0.0298931645, zero point -128
-//     input 7: scale 0.0308863621, zero point 9
-//     input 8: scale 0.02803985, zero point -109
-//     input 9: scale 0.0394042969, zero point -128
-//     input 10: scale 0.0452170578, zero point 4
-//     input 11: scale 0.0366579542, zero point -114
-//     input 12: scale 0.0490394742, zero point -128
-//     input 13: scale 0.0595504462, zero point 2
-//     input 14: scale 0.0459662942, zero point -114
-//     input 15: scale 0.0060278799, zero point 41
-//     input 16: scale 0.00385472915, zero point -128
+//     input 0: scale 0.0114159678, zero point -128
+//     input 1: scale 0.0116148107, zero point 9
+//     input 2: scale 0.0132819681, zero point -54
+//     input 3: scale 0.0201515347, zero point -128
+//     input 4: scale 0.0186530618, zero point 9
+//     input 5: scale 0.0232062845, zero point -63
+//     input 6: scale 0.0296247894, zero point -128
+//     input 7: scale 0.0296527339, zero point 12
+//     input 8: scale 0.0353361242, zero point -60
+//     input 9: scale 0.0393437404, zero point -128
+//     input 10: scale 0.0422374651, zero point 11
+//     input 11: scale 0.047378181, zero point -60
+//     input 12: scale 0.0490196078, zero point -128
+//     input 13: scale 0.0576612884, zero point 3
+//     input 14: scale 0.0591692756, zero point -60
+//     input 15: scale 0.00613373401, zero point 39
+//     input 16: scale 0.00426641726, zero point -103
 //     input 17: scale 0.0485477223, zero point -128
-//     input 18: scale 0.0740623923, zero point 28
-//     input 19: scale 0.0546410056, zero point -116
-//   output int8 -> Q16.16: multiplier 1997623505 shift 9 (= 0.00726731198 * 65536)
+//     input 18: scale 0.0721910664, zero point 25
+//     input 19: scale 0.0558690688, zero point -110
+//   output int8 -> Q16.16: multiplier 2038441510 shift 9 (= 0.00741580701 * 65536)
 #pragma once
 
 #include <array>
@@ -44,7 +44,7 @@ namespace cfn::weights::cfn_net {
 constexpr uint32_t kFormatVersion = 2;
 static_assert(kFormatVersion == cfn::nn::kWeightsFormatVersion,
               "firmware/weights/cfn_weights.h has another format version than firmware/core/nn: re-run cfn export");
-constexpr uint64_t kModelHash = 0xE3A3C61A5835F230ULL;  // FNV-1a 64, docs/nn-int8.md
+constexpr uint64_t kModelHash = 0x7B6D2041FA8C004DULL;  // FNV-1a 64, docs/nn-int8.md
 constexpr std::size_t kLayerCount = 4;
 
 constexpr std::array<cfn::nn::LayerShape, kLayerCount> kShapes{{
