@@ -116,15 +116,17 @@ void run_compare(const std::string& net_name, long long seed, int count) {
               "(%.2f %% of range), max %.5f\n", net_name.c_str(), seed, count, lo, hi, rms, 100 * rms / (hi - lo), worst);
 }
 
+// A real value through int8 and back (the quantizer's rounding and clamping).
+double round_trip(double v, const exporter::TensorQuantization& t) {
+  const double q = std::clamp(std::round(v / t.scale) + t.zero_point, -128.0, 127.0);
+  return t.scale * (q - t.zero_point);
+}
+
 // Where the int8 network's error comes from: the float network with one quantization step
 // applied at a time (the others left in float), on the same inputs.
 void print_error_sources(const learn::NetworkWeights& net, const exporter::QuantizedNetwork& q,
                          const std::vector<std::vector<float>>& validation) {
   using namespace exporter;
-  auto round_trip = [](double v, const TensorQuantization& t) {
-    const double r = std::clamp(std::round(v / t.scale) + t.zero_point, -128.0, 127.0);
-    return static_cast<float>(t.scale * (r - t.zero_point));
-  };
   // The float network with the int8 weights (dequantized; layer 0's folded input scales undone).
   // wq_layer[i]: only layer i's weights quantized.
   learn::NetworkWeights wq = net;
@@ -140,17 +142,17 @@ void print_error_sources(const learn::NetworkWeights& net, const exporter::Quant
       }
     wq_layer[i].layers[i] = l;
   }
-  // One layer at a time, rounding the outputs of the layers in `rounded` to their int8 grid.
-  auto run = [&](const learn::NetworkWeights& w, const std::vector<float>& x, bool hidden, bool output) {
+  // The float network one layer at a time, rounding the hidden layers' outputs (hidden) or the
+  // network output (not hidden) to their int8 grid.
+  auto run_rounded = [&](const std::vector<float>& x, bool hidden) {
     std::vector<float> a = x;
-    for (std::size_t i = 0; i < w.layers.size(); ++i) {
+    for (std::size_t i = 0; i < net.layers.size(); ++i) {
       learn::NetworkWeights one;
-      one.name = w.name;
-      one.layers = {w.layers[i]};
+      one.name = net.name;
+      one.layers = {net.layers[i]};
       a = forward(one, a);
-      const bool last = i + 1 == w.layers.size();
-      if ((last && output) || (!last && hidden))
-        for (float& v : a) v = round_trip(v, q.layers[i].output);
+      if ((i + 1 < net.layers.size()) == hidden)
+        for (float& v : a) v = static_cast<float>(round_trip(v, q.layers[i].output));
     }
     return a;
   };
@@ -164,7 +166,7 @@ void print_error_sources(const learn::NetworkWeights& net, const exporter::Quant
   std::size_t count = 0;
   for (const auto& x : validation) {
     const auto f = forward(net, x);
-    const std::vector<float> y[] = {run(wq, x, false, false), run(net, x, true, false), run(net, x, false, true)};
+    const std::vector<float> y[] = {forward(wq, x), run_rounded(x, true), run_rounded(x, false)};
     std::vector<std::vector<float>> yl;
     for (const auto& w : wq_layer) yl.push_back(forward(w, x));
     for (std::size_t i = 0; i < f.size(); ++i, ++count) {
@@ -202,10 +204,6 @@ void run_input_error(const std::string& calib_path, const std::string& validatio
   const TensorQuantization one = activation_quantization(lo, hi);
   std::vector<TensorQuantization> per(n_in);
   for (std::size_t j = 0; j < n_in; ++j) per[j] = activation_quantization(in_lo[j], in_hi[j]);
-  auto round_trip = [](double v, const TensorQuantization& t) {
-    const double q = std::clamp(std::round(v / t.scale) + t.zero_point, -128.0, 127.0);
-    return t.scale * (q - t.zero_point);
-  };
   const char* names[] = {"wp1.x", "wp1.y", "wp1.z", "wp2.x", "wp2.y", "wp2.z", "wp3.x", "wp3.y", "wp3.z", "wp4.x",
                          "wp4.y", "wp4.z", "wp5.x", "wp5.y", "wp5.z", "roll",  "pitch", "vx",    "vy",    "vz"};
   std::printf("CFN input quantization, calibration %s (%zu inputs), validation %zu inputs\n", calib_path.c_str(),

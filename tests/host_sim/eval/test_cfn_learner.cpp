@@ -193,17 +193,14 @@ TEST(CfnLearner, InputNoiseMakesTheLearnedSticksLessSensitiveToSmallInputChanges
     const auto net = learner.weights();
     const auto& pairs = learner.database().pairs();
     const std::size_t n_in = static_cast<std::size_t>(spec::cfn_net::kInputs);
-    std::vector<double> mean(n_in, 0.0), sq(n_in, 0.0);
-    for (const auto& p : pairs)
-      for (std::size_t j = 0; j < n_in; ++j) mean[j] += p.state[j] / static_cast<double>(pairs.size());
-    for (const auto& p : pairs)
-      for (std::size_t j = 0; j < n_in; ++j) sq[j] += std::pow(p.state[j] - mean[j], 2) / static_cast<double>(pairs.size());
+    eval::InputNormalizer spread;
+    for (const auto& p : pairs) spread.add(p.state);
     learn::Rng rng(7);
     double change = 0;
     std::size_t count = 0;
     for (std::size_t i = 0; i < pairs.size(); i += 10) {
       std::vector<float> x(pairs[i].state.begin(), pairs[i].state.end()), moved = x;
-      for (std::size_t j = 0; j < n_in; ++j) moved[j] += static_cast<float>(0.05 * std::sqrt(sq[j]) * (rng.uniform() < 0.5 ? -1 : 1));
+      for (std::size_t j = 0; j < n_in; ++j) moved[j] += 0.05f * spread.std_of(j) * (rng.uniform() < 0.5 ? -1.0f : 1.0f);
       const auto a = exporter::forward(net, x), b = exporter::forward(net, moved);
       for (std::size_t k = 0; k < a.size(); ++k, ++count) change += std::fabs(a[k] - b[k]);
     }
