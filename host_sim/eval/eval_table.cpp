@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -85,6 +86,104 @@ std::string eval_markdown(const EvalTable& t) {
     } else {
       o << " n/a | n/a | n/a |\n";
     }
+  }
+  return o.str();
+}
+
+namespace {
+
+// "name-s12" -> ("name", 12); "name · seed 12" -> ("name", 12); otherwise nullopt.
+std::optional<std::pair<std::string, uint64_t>> seed_member(const std::string& policy) {
+  for (const std::string suffix : {"-s", " · seed "}) {
+    const std::size_t at = policy.rfind(suffix);
+    if (at == std::string::npos || at == 0) continue;
+    const std::string digits = policy.substr(at + suffix.size());
+    if (digits.empty() || digits.size() > 18 ||
+        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      continue;
+    }
+    return std::make_pair(policy.substr(0, at), static_cast<uint64_t>(std::stoull(digits)));
+  }
+  return std::nullopt;
+}
+
+struct SeedAverages {
+  uint64_t seed = 0;
+  double score = 0, time_s = 0;
+  int resets = 0;
+};
+
+}  // namespace
+
+std::string seed_group_markdown(const EvalTable& t) {
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<SeedAverages>> groups;
+  std::map<std::string, std::vector<std::string>> left_out;
+  for (const auto& r : t.rows) {
+    const auto m = seed_member(r.policy);
+    if (!m) continue;
+    if (!groups.count(m->first) && !left_out.count(m->first)) order.push_back(m->first);
+    bool whole = r.why_not.empty() && r.tracks.size() == t.tracks.size() && !t.tracks.empty();
+    SeedAverages a;
+    a.seed = m->second;
+    for (const auto& e : r.tracks) {
+      whole = whole && e.flown;
+      a.score += e.result.score();
+      a.time_s += e.result.time_s;
+      a.resets += e.result.resets;
+    }
+    if (!whole) {
+      left_out[m->first].push_back(r.policy);
+      groups[m->first];  // keep the group's place
+      continue;
+    }
+    a.score /= static_cast<double>(r.tracks.size());
+    a.time_s /= static_cast<double>(r.tracks.size());
+    groups[m->first].push_back(a);
+  }
+  std::ostringstream o;
+  char b[160];
+  bool any = false;
+  for (const auto& name : order) {
+    const auto& g = groups[name];
+    if (g.size() < 2) continue;
+    if (!any) {
+      o << "| seed group | seeds | average score per seed | mean score | sd | min | max | mean time (s) | resets per seed "
+           "| mean resets |\n|---|---|---|---|---|---|---|---|---|---|\n";
+      any = true;
+    }
+    double sum = 0, time = 0, resets = 0, lo = 1e9, hi = -1e9;
+    std::string seeds, scores, resets_each;
+    for (const auto& a : g) {
+      sum += a.score;
+      time += a.time_s;
+      resets += a.resets;
+      lo = std::min(lo, a.score);
+      hi = std::max(hi, a.score);
+      const std::string sep = seeds.empty() ? "" : ", ";
+      seeds += sep + std::to_string(a.seed);
+      std::snprintf(b, sizeof b, "%.1f", 100.0 * a.score);
+      scores += sep + b;
+      resets_each += sep + std::to_string(a.resets);
+    }
+    const double n = static_cast<double>(g.size()), mean = sum / n;
+    double var = 0;
+    for (const auto& a : g) var += (a.score - mean) * (a.score - mean);
+    const double sd = std::sqrt(var / (n - 1.0));
+    o << "| " << name << " | " << seeds << " | " << scores << " % |";
+    std::snprintf(b, sizeof b, " %.1f %% | %.1f | %.1f %% | %.1f %% | %.2f | ", 100.0 * mean, 100.0 * sd, 100.0 * lo,
+                  100.0 * hi, time / n);
+    o << b << resets_each;
+    std::snprintf(b, sizeof b, " | %.1f |\n", resets / n);
+    o << b;
+  }
+  if (!any) return "";
+  for (const auto& name : order) {
+    const auto it = left_out.find(name);
+    if (it == left_out.end()) continue;
+    o << "\nLeft out of " << name << " (a cell not flown):";
+    for (const auto& p : it->second) o << " " << p;
+    o << "\n";
   }
   return o.str();
 }

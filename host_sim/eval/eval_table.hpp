@@ -35,6 +35,17 @@ struct EvalTable {
 // over the flown tracks, resets summed; "n/a" unless every track was flown).
 std::string eval_markdown(const EvalTable& table);
 
+// Seed groups: the rows of one policy flown, or learned, with several seeds, summarised across
+// the seeds (a difference between two recipes is only worth reading against the spread of one
+// recipe's seeds). A row whose policy ends in "-s<N>" (a model learned with seed N, the naming of
+// docs/training.md) or " · seed <N>" (a race seed of the grid, `cfn eval --seeds`) is seed N of
+// the group named by the rest; groups in the order of their first row. One row per group with at
+// least two fully flown seeds: the seeds, each seed's average score, the mean, sample standard
+// deviation, minimum and maximum of those, the mean of the seeds' average times, each seed's
+// resets and their mean. A member with an unflown cell is left out and named. "" when no group
+// has two seeds.
+std::string seed_group_markdown(const EvalTable& table);
+
 // One picture of the whole table: a row per policy row, a column per track, each tile the cell's
 // trajectory plot (scaled to one size), a grey tile saying why where a cell was not flown. Writes
 // a PNG; throws std::runtime_error when a flown cell's plot cannot be read or the file written.

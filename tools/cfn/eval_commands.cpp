@@ -38,6 +38,7 @@ struct EvalArgs {
   std::string out = "out/eval";
   std::string markdown;
   std::vector<std::string> compare;
+  bool seed_groups = false;
   std::vector<uint64_t> seeds{1};
   bool plan = false;
   std::string shard;             // "K/N"; "" = the whole grid
@@ -56,7 +57,7 @@ double firmware_max_tilt_rad() {
 // The table's words after its rows, and the --compare section: the same for a single run and
 // for a merge of shards, both built from the whole cells file.
 std::string eval_report(const ev::EvalTable& table, const std::string& out, double scale,
-                        const std::vector<std::string>& compare) {
+                        const std::vector<std::string>& compare, bool seed_groups) {
   std::string md = ev::eval_markdown(table);
   ev::write_trajectory_sheet(table, fs::path(out) / "trajectories.png");
   char note[320];
@@ -65,6 +66,11 @@ std::string eval_report(const ev::EvalTable& table, const std::string& out, doub
                 "for all of them.\nAll of them on one sheet: %s/trajectories.png.\n",
                 out.c_str(), scale, out.c_str());
   md += note;
+  if (seed_groups) {
+    const std::string groups = ev::seed_group_markdown(table);
+    md += groups.empty() ? "\nSeed groups: none (no policy has rows NAME-s<N> or NAME · seed <N> for two seeds).\n"
+                         : "\nBy seed group (rows NAME-s<N> or NAME · seed <N>; scores are each seed's average over the tracks):\n\n" + groups;
+  }
   if (compare.size() == 2) {
     const ev::EvalRow* ra = nullptr;
     const ev::EvalRow* rb = nullptr;
@@ -130,8 +136,8 @@ void run_eval(const EvalArgs& a) {
   }
 
   if (a.resume && !shard) throw std::runtime_error("--resume belongs to --shard K/N");
-  if (shard && !a.plan && (!a.markdown.empty() || !a.compare.empty())) {
-    throw std::runtime_error("--markdown and --compare belong to the whole table: give them to `cfn eval merge`");
+  if (shard && !a.plan && (!a.markdown.empty() || !a.compare.empty() || a.seed_groups)) {
+    throw std::runtime_error("--markdown, --compare and --seed-groups belong to the whole table: give them to `cfn eval merge`");
   }
   if (shard && a.resume) {
     const fs::path file = ev::shard_file_name(a.out, ev::kEvalCellsStem, *shard);
@@ -172,13 +178,14 @@ void run_eval(const EvalArgs& a) {
     return;
   }
   ev::write_job_file(cells, fs::path(a.out) / (std::string(ev::kEvalCellsStem) + ".tsv"));
-  print_report(eval_report(ev::eval_table_of(cells, a.out), a.out, ev::plot_scale_of(cells), a.compare), a.markdown);
+  print_report(eval_report(ev::eval_table_of(cells, a.out), a.out, ev::plot_scale_of(cells), a.compare, a.seed_groups), a.markdown);
 }
 
 struct MergeArgs {
   std::string dir = "out/eval";
   std::string markdown;
   std::vector<std::string> compare;
+  bool seed_groups = false;
   bool missing = false;
 };
 
@@ -192,7 +199,7 @@ void run_merge(const MergeArgs& m) {
   }
   const ev::JobFile merged = ev::merge_shards(scan);
   ev::write_job_file(merged, fs::path(m.dir) / (std::string(ev::kEvalCellsStem) + ".tsv"));
-  print_report(eval_report(ev::eval_table_of(merged, m.dir), m.dir, ev::plot_scale_of(merged), m.compare), m.markdown);
+  print_report(eval_report(ev::eval_table_of(merged, m.dir), m.dir, ev::plot_scale_of(merged), m.compare, m.seed_groups), m.markdown);
 }
 
 void register_eval(CLI::App& app) {
@@ -212,6 +219,8 @@ void register_eval(CLI::App& app) {
   eval->add_option("--compare", args->compare, "two policies: their per-track trajectory difference")
       ->delimiter(',')
       ->expected(2);
+  eval->add_flag("--seed-groups", args->seed_groups,
+                 "also summarise rows NAME-s<N> / NAME · seed <N> across their seeds (mean, sd, min, max)");
   eval->add_option("--seed,--seeds", args->seeds, "race seed(s), comma-separated: several give a row per policy and seed")
       ->delimiter(',')
       ->capture_default_str();
@@ -236,6 +245,8 @@ void register_eval(CLI::App& app) {
   merge->add_option("--compare", margs->compare, "two policies: their per-track trajectory difference")
       ->delimiter(',')
       ->expected(2);
+  merge->add_flag("--seed-groups", margs->seed_groups,
+                 "also summarise rows NAME-s<N> / NAME · seed <N> across their seeds (mean, sd, min, max)");
   merge->add_flag("--missing", margs->missing,
                   "print only the shards to re-run (comma-separated K, for sbatch --array), empty when none");
   merge->callback([margs] { run_merge(*margs); });

@@ -125,3 +125,52 @@ TEST(EvalTable, TheTrajectorySheetHasATilePerCellAndNamesAnUnreadablePlot) {
 }
 
 }  // namespace
+
+namespace {
+
+EvalRow seed_row(const std::string& policy, std::vector<std::pair<int, int>> passed_resets, double time_s) {
+  EvalRow r;
+  r.policy = policy;
+  for (const auto& [passed, resets] : passed_resets) {
+    EvalEntry e;
+    e.flown = true;
+    e.result.gates_passed = passed;
+    e.result.gates_total = 10;
+    e.result.resets = resets;
+    e.result.time_s = time_s;
+    r.tracks.push_back(e);
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST(EvalTable, SeedGroupsSummariseOnePolicyAcrossItsSeeds) {
+  EvalTable t;
+  t.tracks = {"a", "b"};
+  t.reference_time_s = {1, 1};
+  t.reference_max_speed = {1, 1};
+  t.rows = {seed_row("pid1", {{10, 0}, {10, 0}}, 50),          // no seed: no group
+            seed_row("cfn-s1", {{10, 0}, {8, 2}}, 40),         // 90 %
+            seed_row("pid2-8", {{5, 3}, {5, 3}}, 30),          // "-8" is not a seed
+            seed_row("cfn-s2", {{6, 4}, {8, 2}}, 60),          // 70 %
+            seed_row("cfn-s3", {{10, 0}, {10, 0}}, 50),        // 100 %
+            seed_row("nb-s1", {{10, 0}, {10, 0}}, 45),         // one seed only: no row
+            seed_row("pid1 · seed 2", {{9, 1}, {9, 1}}, 50),   // race seeds group too
+            seed_row("pid1 · seed 3", {{7, 1}, {7, 1}}, 50)};
+  EvalRow broken = seed_row("cfn-s4", {{10, 0}}, 40);
+  broken.tracks.push_back(EvalEntry{});
+  broken.tracks.back().why_not = "the race threw";
+  t.rows.push_back(broken);
+  const std::string md = seed_group_markdown(t);
+  // cfn: 90, 70, 100 -> mean 86.7, sample sd 15.3, time (40 + 60 + 50) / 3, resets 2, 6, 0.
+  EXPECT_TRUE(contains(md, "| cfn | 1, 2, 3 | 90.0, 70.0, 100.0 % | 86.7 % | 15.3 | 70.0 % | 100.0 % | 50.00 | 2, 6, 0 | 2.7 |"))
+      << md;
+  // pid1 · seed 2 and 3: 90 and 70 -> mean 80, sd 14.1.
+  EXPECT_TRUE(contains(md, "| pid1 | 2, 3 | 90.0, 70.0 % | 80.0 % | 14.1 | 70.0 % | 90.0 % | 50.00 | 2, 2 | 2.0 |")) << md;
+  EXPECT_FALSE(contains(md, "| nb |")) << md;
+  EXPECT_FALSE(contains(md, "| pid2 |")) << md;
+  EXPECT_TRUE(contains(md, "Left out of cfn (a cell not flown): cfn-s4")) << md;
+  t.rows = {seed_row("cfn-s1", {{10, 0}, {8, 2}}, 40), seed_row("pid1", {{10, 0}, {10, 0}}, 50)};
+  EXPECT_EQ(seed_group_markdown(t), "") << "one seed is not a group";
+}
