@@ -113,16 +113,19 @@ struct SeedAverages {
   int resets = 0;
 };
 
-}  // namespace
+struct SeedGroups {
+  std::vector<std::string> order;                               // by first row
+  std::map<std::string, std::vector<SeedAverages>> flown;       // fully flown members, row order
+  std::map<std::string, std::vector<std::string>> left_out;     // members with an unflown cell
+};
 
-std::string seed_group_markdown(const EvalTable& t) {
-  std::vector<std::string> order;
-  std::map<std::string, std::vector<SeedAverages>> groups;
-  std::map<std::string, std::vector<std::string>> left_out;
+SeedGroups seed_groups_of(const EvalTable& t) {
+  SeedGroups g;
   for (const auto& r : t.rows) {
     const auto m = seed_member(r.policy);
     if (!m) continue;
-    if (!groups.count(m->first) && !left_out.count(m->first)) order.push_back(m->first);
+    if (!g.flown.count(m->first)) g.order.push_back(m->first);
+    auto& members = g.flown[m->first];
     bool whole = r.why_not.empty() && r.tracks.size() == t.tracks.size() && !t.tracks.empty();
     SeedAverages a;
     a.seed = m->second;
@@ -133,54 +136,114 @@ std::string seed_group_markdown(const EvalTable& t) {
       a.resets += e.result.resets;
     }
     if (!whole) {
-      left_out[m->first].push_back(r.policy);
-      groups[m->first];  // keep the group's place
+      g.left_out[m->first].push_back(r.policy);
       continue;
     }
     a.score /= static_cast<double>(r.tracks.size());
     a.time_s /= static_cast<double>(r.tracks.size());
-    groups[m->first].push_back(a);
+    members.push_back(a);
   }
+  return g;
+}
+
+double sample_sd(const std::vector<double>& v, double mean) {
+  double var = 0;
+  for (const double x : v) var += (x - mean) * (x - mean);
+  return std::sqrt(var / (static_cast<double>(v.size()) - 1.0));
+}
+
+std::string joined(const std::vector<std::string>& parts) {
+  std::string s;
+  for (const auto& p : parts) s += (s.empty() ? "" : ", ") + p;
+  return s;
+}
+
+std::string fixed(double v, const char* format) {
+  char b[64];
+  std::snprintf(b, sizeof b, format, v);
+  return b;
+}
+
+}  // namespace
+
+std::string seed_group_markdown(const EvalTable& t, const std::vector<std::pair<std::string, std::string>>& pairs) {
+  const SeedGroups g = seed_groups_of(t);
   std::ostringstream o;
-  char b[160];
   bool any = false;
-  for (const auto& name : order) {
-    const auto& g = groups[name];
-    if (g.size() < 2) continue;
+  for (const auto& name : g.order) {
+    const auto& members = g.flown.at(name);
+    if (members.size() < 2) continue;
     if (!any) {
       o << "| seed group | seeds | average score per seed | mean score | sd | min | max | mean time (s) | resets per seed "
            "| mean resets |\n|---|---|---|---|---|---|---|---|---|---|\n";
       any = true;
     }
-    double sum = 0, time = 0, resets = 0, lo = 1e9, hi = -1e9;
-    std::string seeds, scores, resets_each;
-    for (const auto& a : g) {
-      sum += a.score;
+    std::vector<std::string> seeds, scores, resets_each;
+    std::vector<double> score;
+    double time = 0, resets = 0;
+    for (const auto& a : members) {
+      seeds.push_back(std::to_string(a.seed));
+      scores.push_back(fixed(100.0 * a.score, "%.1f"));
+      resets_each.push_back(std::to_string(a.resets));
+      score.push_back(100.0 * a.score);
       time += a.time_s;
       resets += a.resets;
-      lo = std::min(lo, a.score);
-      hi = std::max(hi, a.score);
-      const std::string sep = seeds.empty() ? "" : ", ";
-      seeds += sep + std::to_string(a.seed);
-      std::snprintf(b, sizeof b, "%.1f", 100.0 * a.score);
-      scores += sep + b;
-      resets_each += sep + std::to_string(a.resets);
     }
-    const double n = static_cast<double>(g.size()), mean = sum / n;
-    double var = 0;
-    for (const auto& a : g) var += (a.score - mean) * (a.score - mean);
-    const double sd = std::sqrt(var / (n - 1.0));
-    o << "| " << name << " | " << seeds << " | " << scores << " % |";
-    std::snprintf(b, sizeof b, " %.1f %% | %.1f | %.1f %% | %.1f %% | %.2f | ", 100.0 * mean, 100.0 * sd, 100.0 * lo,
-                  100.0 * hi, time / n);
-    o << b << resets_each;
-    std::snprintf(b, sizeof b, " | %.1f |\n", resets / n);
-    o << b;
+    const double n = static_cast<double>(members.size());
+    double mean = 0;
+    for (const double x : score) mean += x / n;
+    o << "| " << name << " | " << joined(seeds) << " | " << joined(scores) << " % | " << fixed(mean, "%.1f") << " % | "
+      << fixed(sample_sd(score, mean), "%.1f") << " | " << fixed(*std::min_element(score.begin(), score.end()), "%.1f")
+      << " % | " << fixed(*std::max_element(score.begin(), score.end()), "%.1f") << " % | " << fixed(time / n, "%.2f")
+      << " | " << joined(resets_each) << " | " << fixed(resets / n, "%.1f") << " |\n";
+  }
+  bool any_pair = false;
+  for (const auto& [a_name, b_name] : pairs) {
+    const auto ia = g.flown.find(a_name), ib = g.flown.find(b_name);
+    std::vector<std::string> seeds, diffs, reset_diffs;
+    std::vector<double> d;
+    int ahead = 0, tied = 0, behind = 0;
+    double reset_sum = 0;
+    if (ia != g.flown.end() && ib != g.flown.end()) {
+      for (const auto& a : ia->second) {
+        for (const auto& b : ib->second) {
+          if (a.seed != b.seed) continue;
+          const double diff = 100.0 * (a.score - b.score);
+          const std::string shown = fixed(diff, "%+.1f");
+          seeds.push_back(std::to_string(a.seed));
+          diffs.push_back(shown);
+          d.push_back(diff);
+          // Ahead or behind as the table shows it (to 0.1 point), so a tie reads as one.
+          if (shown == "+0.0" || shown == "-0.0") ++tied;
+          else if (diff > 0) ++ahead;
+          else ++behind;
+          reset_diffs.push_back(fixed(a.resets - b.resets, "%+.0f"));
+          reset_sum += a.resets - b.resets;
+        }
+      }
+    }
+    if (!any_pair) {
+      o << (any ? "\n" : "")
+        << "| paired by seed: A − B | seeds | score difference per seed (points) | mean | sd | A ahead · tied · behind "
+           "| resets difference per seed | mean |\n|---|---|---|---|---|---|---|---|\n";
+      any_pair = true;
+      any = true;
+    }
+    if (d.size() < 2) {
+      o << "| " << a_name << " − " << b_name << " | fewer than two common fully flown seeds | — | — | — | — | — | — |\n";
+      continue;
+    }
+    const double n = static_cast<double>(d.size());
+    double mean = 0;
+    for (const double x : d) mean += x / n;
+    o << "| " << a_name << " − " << b_name << " | " << joined(seeds) << " | " << joined(diffs) << " | "
+      << fixed(mean, "%+.1f") << " | " << fixed(sample_sd(d, mean), "%.1f") << " | " << ahead << " · " << tied << " · "
+      << behind << " | " << joined(reset_diffs) << " | " << fixed(reset_sum / n, "%+.1f") << " |\n";
   }
   if (!any) return "";
-  for (const auto& name : order) {
-    const auto it = left_out.find(name);
-    if (it == left_out.end()) continue;
+  for (const auto& name : g.order) {
+    const auto it = g.left_out.find(name);
+    if (it == g.left_out.end()) continue;
     o << "\nLeft out of " << name << " (a cell not flown):";
     for (const auto& p : it->second) o << " " << p;
     o << "\n";

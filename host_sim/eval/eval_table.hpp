@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace cfn::eval {
@@ -42,9 +43,13 @@ std::string eval_markdown(const EvalTable& table);
 // the group named by the rest; groups in the order of their first row. One row per group with at
 // least two fully flown seeds: the seeds, each seed's average score, the mean, sample standard
 // deviation, minimum and maximum of those, the mean of the seeds' average times, each seed's
-// resets and their mean. A member with an unflown cell is left out and named. "" when no group
-// has two seeds.
-std::string seed_group_markdown(const EvalTable& table);
+// resets and their mean. A member with an unflown cell is left out and named. Then, for each
+// (A, B) of pairs, the two groups paired by seed (recipes A and B learned or flown with the same
+// seeds): each common seed's score difference A − B in points, their mean and sample standard
+// deviation, on how many seeds A is ahead, tied (to the 0.1 point shown) or behind, and the
+// resets difference. "" when there is neither a group of two seeds nor a pair.
+std::string seed_group_markdown(const EvalTable& table,
+                                const std::vector<std::pair<std::string, std::string>>& pairs = {});
 
 // One picture of the whole table: a row per policy row, a column per track, each tile the cell's
 // trajectory plot (scaled to one size), a grey tile saying why where a cell was not flown. Writes

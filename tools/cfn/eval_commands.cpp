@@ -39,6 +39,7 @@ struct EvalArgs {
   std::string markdown;
   std::vector<std::string> compare;
   bool seed_groups = false;
+  std::vector<std::string> seed_pairs;  // "A:B"
   std::vector<uint64_t> seeds{1};
   bool plan = false;
   std::string shard;             // "K/N"; "" = the whole grid
@@ -57,7 +58,8 @@ double firmware_max_tilt_rad() {
 // The table's words after its rows, and the --compare section: the same for a single run and
 // for a merge of shards, both built from the whole cells file.
 std::string eval_report(const ev::EvalTable& table, const std::string& out, double scale,
-                        const std::vector<std::string>& compare, bool seed_groups) {
+                        const std::vector<std::string>& compare, bool seed_groups,
+                        const std::vector<std::pair<std::string, std::string>>& seed_pairs) {
   std::string md = ev::eval_markdown(table);
   ev::write_trajectory_sheet(table, fs::path(out) / "trajectories.png");
   char note[320];
@@ -66,8 +68,8 @@ std::string eval_report(const ev::EvalTable& table, const std::string& out, doub
                 "for all of them.\nAll of them on one sheet: %s/trajectories.png.\n",
                 out.c_str(), scale, out.c_str());
   md += note;
-  if (seed_groups) {
-    const std::string groups = ev::seed_group_markdown(table);
+  if (seed_groups || !seed_pairs.empty()) {
+    const std::string groups = ev::seed_group_markdown(table, seed_pairs);
     md += groups.empty() ? "\nSeed groups: none (no policy has rows NAME-s<N> or NAME · seed <N> for two seeds).\n"
                          : "\nBy seed group (rows NAME-s<N> or NAME · seed <N>; scores are each seed's average over the tracks):\n\n" + groups;
   }
@@ -102,6 +104,19 @@ std::string eval_report(const ev::EvalTable& table, const std::string& out, doub
   return md;
 }
 
+// --seed-pair A:B[,C:D...]: two seed groups to compare seed by seed.
+std::vector<std::pair<std::string, std::string>> parse_seed_pairs(const std::vector<std::string>& texts) {
+  std::vector<std::pair<std::string, std::string>> pairs;
+  for (const auto& t : texts) {
+    const std::size_t colon = t.find(':');
+    if (colon == std::string::npos || colon == 0 || colon + 1 == t.size() || t.find(':', colon + 1) != std::string::npos) {
+      throw std::runtime_error("--seed-pair '" + t + "': expected A:B, two seed group names (rows A-s<N> and B-s<N>)");
+    }
+    pairs.emplace_back(t.substr(0, colon), t.substr(colon + 1));
+  }
+  return pairs;
+}
+
 void print_report(const std::string& md, const std::string& markdown) {
   std::printf("%s", md.c_str());
   std::fflush(stdout);
@@ -127,6 +142,7 @@ void run_eval(const EvalArgs& a) {
   g.camera_input = a.camera_input;
   g.limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
   cfn::render::parse_network_input(a.camera_input);  // a wrong --camera-input fails before any race
+  parse_seed_pairs(a.seed_pairs);                      // so does a malformed --seed-pair
   const ev::EvalGrid grid(g);
   const std::optional<ev::Shard> shard =
       a.shard.empty() ? std::nullopt : std::optional<ev::Shard>(ev::parse_shard(a.shard));
@@ -136,8 +152,8 @@ void run_eval(const EvalArgs& a) {
   }
 
   if (a.resume && !shard) throw std::runtime_error("--resume belongs to --shard K/N");
-  if (shard && !a.plan && (!a.markdown.empty() || !a.compare.empty() || a.seed_groups)) {
-    throw std::runtime_error("--markdown, --compare and --seed-groups belong to the whole table: give them to `cfn eval merge`");
+  if (shard && !a.plan && (!a.markdown.empty() || !a.compare.empty() || a.seed_groups || !a.seed_pairs.empty())) {
+    throw std::runtime_error("--markdown, --compare, --seed-groups and --seed-pair belong to the whole table: give them to `cfn eval merge`");
   }
   if (shard && a.resume) {
     const fs::path file = ev::shard_file_name(a.out, ev::kEvalCellsStem, *shard);
@@ -178,7 +194,7 @@ void run_eval(const EvalArgs& a) {
     return;
   }
   ev::write_job_file(cells, fs::path(a.out) / (std::string(ev::kEvalCellsStem) + ".tsv"));
-  print_report(eval_report(ev::eval_table_of(cells, a.out), a.out, ev::plot_scale_of(cells), a.compare, a.seed_groups), a.markdown);
+  print_report(eval_report(ev::eval_table_of(cells, a.out), a.out, ev::plot_scale_of(cells), a.compare, a.seed_groups, parse_seed_pairs(a.seed_pairs)), a.markdown);
 }
 
 struct MergeArgs {
@@ -186,6 +202,7 @@ struct MergeArgs {
   std::string markdown;
   std::vector<std::string> compare;
   bool seed_groups = false;
+  std::vector<std::string> seed_pairs;  // "A:B"
   bool missing = false;
 };
 
@@ -199,7 +216,7 @@ void run_merge(const MergeArgs& m) {
   }
   const ev::JobFile merged = ev::merge_shards(scan);
   ev::write_job_file(merged, fs::path(m.dir) / (std::string(ev::kEvalCellsStem) + ".tsv"));
-  print_report(eval_report(ev::eval_table_of(merged, m.dir), m.dir, ev::plot_scale_of(merged), m.compare, m.seed_groups), m.markdown);
+  print_report(eval_report(ev::eval_table_of(merged, m.dir), m.dir, ev::plot_scale_of(merged), m.compare, m.seed_groups, parse_seed_pairs(m.seed_pairs)), m.markdown);
 }
 
 void register_eval(CLI::App& app) {
@@ -221,6 +238,9 @@ void register_eval(CLI::App& app) {
       ->expected(2);
   eval->add_flag("--seed-groups", args->seed_groups,
                  "also summarise rows NAME-s<N> / NAME · seed <N> across their seeds (mean, sd, min, max)");
+  eval->add_option("--seed-pair", args->seed_pairs,
+                   "A:B (comma-separated for more): seed groups A and B compared seed by seed (score A - B per seed)")
+      ->delimiter(',');
   eval->add_option("--seed,--seeds", args->seeds, "race seed(s), comma-separated: several give a row per policy and seed")
       ->delimiter(',')
       ->capture_default_str();
@@ -247,6 +267,9 @@ void register_eval(CLI::App& app) {
       ->expected(2);
   merge->add_flag("--seed-groups", margs->seed_groups,
                  "also summarise rows NAME-s<N> / NAME · seed <N> across their seeds (mean, sd, min, max)");
+  merge->add_option("--seed-pair", margs->seed_pairs,
+                   "A:B (comma-separated for more): seed groups A and B compared seed by seed (score A - B per seed)")
+      ->delimiter(',');
   merge->add_flag("--missing", margs->missing,
                   "print only the shards to re-run (comma-separated K, for sbatch --array), empty when none");
   merge->callback([margs] { run_merge(*margs); });

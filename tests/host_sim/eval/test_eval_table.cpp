@@ -174,3 +174,22 @@ TEST(EvalTable, SeedGroupsSummariseOnePolicyAcrossItsSeeds) {
   t.rows = {seed_row("cfn-s1", {{10, 0}, {8, 2}}, 40), seed_row("pid1", {{10, 0}, {10, 0}}, 50)};
   EXPECT_EQ(seed_group_markdown(t), "") << "one seed is not a group";
 }
+
+TEST(EvalTable, SeedPairsCompareTwoRecipesSeedBySeed) {
+  EvalTable t;
+  t.tracks = {"a", "b"};
+  t.reference_time_s = {1, 1};
+  t.reference_max_speed = {1, 1};
+  t.rows = {seed_row("b-s1", {{10, 0}, {8, 2}}, 40),    // 90 %
+            seed_row("b-s2", {{6, 4}, {8, 2}}, 60),     // 70 %
+            seed_row("b-s3", {{10, 0}, {10, 0}}, 50),   // 100 %
+            seed_row("b-s9", {{10, 0}, {10, 0}}, 50),   // no partner
+            seed_row("nb-s3", {{9, 1}, {9, 1}}, 50),    // 90 %, listed first: pairs go by seed, not order
+            seed_row("nb-s1", {{10, 0}, {8, 2}}, 50),   // 90 %
+            seed_row("nb-s2", {{10, 0}, {10, 0}}, 50)};  // 100 %
+  const std::string md = seed_group_markdown(t, {{"b", "nb"}, {"b", "absent"}});
+  // Seeds 1, 2, 3: 0, -30, +10 points -> mean -6.7, sd 20.8; resets 2-2, 6-0, 0-2.
+  // Seed 3 ahead, seed 1 tied, seed 2 behind.
+  EXPECT_TRUE(contains(md, "| b − nb | 1, 2, 3 | +0.0, -30.0, +10.0 | -6.7 | 20.8 | 1 · 1 · 1 | +0, +6, -2 | +1.3 |")) << md;
+  EXPECT_TRUE(contains(md, "| b − absent | fewer than two common fully flown seeds |")) << md;
+}
