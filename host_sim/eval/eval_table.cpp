@@ -15,6 +15,24 @@
 namespace cfn::eval {
 namespace {
 
+// A row's flown cells summed: the average columns and the seed groups both start from these.
+struct RowSums {
+  double score = 0, time_s = 0;
+  int resets = 0, flown = 0;
+};
+
+RowSums sums_of(const EvalRow& r) {
+  RowSums s;
+  for (const auto& e : r.tracks) {
+    if (!e.flown) continue;
+    s.score += e.result.score();
+    s.time_s += e.result.time_s;
+    s.resets += e.result.resets;
+    ++s.flown;
+  }
+  return s;
+}
+
 std::string cell(double score, double time_s, int resets) {
   char b[64];
   std::snprintf(b, sizeof b, "%.0f %% · %.2f s · %d", 100.0 * score, time_s, resets);
@@ -67,21 +85,17 @@ std::string eval_markdown(const EvalTable& t) {
       o << " — | — | — |\n";
       continue;
     }
-    double score = 0, time = 0;
-    int resets = 0, flown = 0;
     for (const auto& e : r.tracks) {
       if (!e.flown) {
         o << " not flown: " << e.why_not << " |";
         continue;
       }
       o << " " << cell(e.result.score(), e.result.time_s, e.result.resets) << " |";
-      score += e.result.score();
-      time += e.result.time_s;
-      resets += e.result.resets;
-      ++flown;
     }
-    if (flown == static_cast<int>(t.tracks.size()) && flown > 0) {
-      std::snprintf(avg, sizeof avg, " %.1f %% | %.2f | %d |", 100.0 * score / flown, time / flown, resets);
+    const RowSums sums = sums_of(r);
+    if (sums.flown == static_cast<int>(t.tracks.size()) && sums.flown > 0) {
+      std::snprintf(avg, sizeof avg, " %.1f %% | %.2f | %d |", 100.0 * sums.score / sums.flown, sums.time_s / sums.flown,
+                    sums.resets);
       o << avg << "\n";
     } else {
       o << " n/a | n/a | n/a |\n";
@@ -126,24 +140,20 @@ SeedGroups seed_groups_of(const EvalTable& t) {
     if (!m) continue;
     if (!g.flown.count(m->first)) g.order.push_back(m->first);
     auto& members = g.flown[m->first];
-    bool whole = r.why_not.empty() && r.tracks.size() == t.tracks.size() && !t.tracks.empty();
-    SeedAverages a;
-    a.seed = m->second;
-    for (const auto& e : r.tracks) {
-      whole = whole && e.flown;
-      a.score += e.result.score();
-      a.time_s += e.result.time_s;
-      a.resets += e.result.resets;
-    }
-    if (!whole) {
+    const RowSums sums = sums_of(r);
+    if (!r.why_not.empty() || t.tracks.empty() || sums.flown != static_cast<int>(t.tracks.size())) {
       g.left_out[m->first].push_back(r.policy);
       continue;
     }
-    a.score /= static_cast<double>(r.tracks.size());
-    a.time_s /= static_cast<double>(r.tracks.size());
-    members.push_back(a);
+    members.push_back(SeedAverages{m->second, sums.score / sums.flown, sums.time_s / sums.flown, sums.resets});
   }
   return g;
+}
+
+double mean_of(const std::vector<double>& v) {
+  double sum = 0;
+  for (const double x : v) sum += x;
+  return sum / static_cast<double>(v.size());
 }
 
 double sample_sd(const std::vector<double>& v, double mean) {
@@ -189,9 +199,7 @@ std::string seed_group_markdown(const EvalTable& t, const std::vector<std::pair<
       time += a.time_s;
       resets += a.resets;
     }
-    const double n = static_cast<double>(members.size());
-    double mean = 0;
-    for (const double x : score) mean += x / n;
+    const double n = static_cast<double>(members.size()), mean = mean_of(score);
     o << "| " << name << " | " << joined(seeds) << " | " << joined(scores) << " % | " << fixed(mean, "%.1f") << " % | "
       << fixed(sample_sd(score, mean), "%.1f") << " | " << fixed(*std::min_element(score.begin(), score.end()), "%.1f")
       << " % | " << fixed(*std::max_element(score.begin(), score.end()), "%.1f") << " % | " << fixed(time / n, "%.2f")
@@ -233,9 +241,7 @@ std::string seed_group_markdown(const EvalTable& t, const std::vector<std::pair<
       o << "| " << a_name << " − " << b_name << " | fewer than two common fully flown seeds | — | — | — | — | — | — |\n";
       continue;
     }
-    const double n = static_cast<double>(d.size());
-    double mean = 0;
-    for (const double x : d) mean += x / n;
+    const double n = static_cast<double>(d.size()), mean = mean_of(d);
     o << "| " << a_name << " − " << b_name << " | " << joined(seeds) << " | " << joined(diffs) << " | "
       << fixed(mean, "%+.1f") << " | " << fixed(sample_sd(d, mean), "%.1f") << " | " << ahead << " · " << tied << " · "
       << behind << " | " << joined(reset_diffs) << " | " << fixed(reset_sum / n, "%+.1f") << " |\n";

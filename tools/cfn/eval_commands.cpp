@@ -142,7 +142,7 @@ void run_eval(const EvalArgs& a) {
   g.camera_input = a.camera_input;
   g.limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
   cfn::render::parse_network_input(a.camera_input);  // a wrong --camera-input fails before any race
-  parse_seed_pairs(a.seed_pairs);                      // so does a malformed --seed-pair
+  const auto seed_pairs = parse_seed_pairs(a.seed_pairs);  // so does a malformed --seed-pair
   const ev::EvalGrid grid(g);
   const std::optional<ev::Shard> shard =
       a.shard.empty() ? std::nullopt : std::optional<ev::Shard>(ev::parse_shard(a.shard));
@@ -194,7 +194,7 @@ void run_eval(const EvalArgs& a) {
     return;
   }
   ev::write_job_file(cells, fs::path(a.out) / (std::string(ev::kEvalCellsStem) + ".tsv"));
-  print_report(eval_report(ev::eval_table_of(cells, a.out), a.out, ev::plot_scale_of(cells), a.compare, a.seed_groups, parse_seed_pairs(a.seed_pairs)), a.markdown);
+  print_report(eval_report(ev::eval_table_of(cells, a.out), a.out, ev::plot_scale_of(cells), a.compare, a.seed_groups, seed_pairs), a.markdown);
 }
 
 struct MergeArgs {
@@ -219,6 +219,15 @@ void run_merge(const MergeArgs& m) {
   print_report(eval_report(ev::eval_table_of(merged, m.dir), m.dir, ev::plot_scale_of(merged), m.compare, m.seed_groups, parse_seed_pairs(m.seed_pairs)), m.markdown);
 }
 
+// --seed-groups and --seed-pair, the same on `cfn eval` and `cfn eval merge`.
+void add_seed_group_options(CLI::App& c, bool& groups, std::vector<std::string>& pairs) {
+  c.add_flag("--seed-groups", groups,
+             "also summarise rows NAME-s<N> / NAME · seed <N> across their seeds (mean, sd, min, max)");
+  c.add_option("--seed-pair", pairs,
+               "A:B (comma-separated for more): seed groups A and B compared seed by seed (score A - B per seed)")
+      ->delimiter(',');
+}
+
 void register_eval(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   auto* eval = app.add_subcommand("eval", "the results table: every track × policy, the reference row, the plots");
@@ -236,11 +245,7 @@ void register_eval(CLI::App& app) {
   eval->add_option("--compare", args->compare, "two policies: their per-track trajectory difference")
       ->delimiter(',')
       ->expected(2);
-  eval->add_flag("--seed-groups", args->seed_groups,
-                 "also summarise rows NAME-s<N> / NAME · seed <N> across their seeds (mean, sd, min, max)");
-  eval->add_option("--seed-pair", args->seed_pairs,
-                   "A:B (comma-separated for more): seed groups A and B compared seed by seed (score A - B per seed)")
-      ->delimiter(',');
+  add_seed_group_options(*eval, args->seed_groups, args->seed_pairs);
   eval->add_option("--seed,--seeds", args->seeds, "race seed(s), comma-separated: several give a row per policy and seed")
       ->delimiter(',')
       ->capture_default_str();
@@ -265,11 +270,7 @@ void register_eval(CLI::App& app) {
   merge->add_option("--compare", margs->compare, "two policies: their per-track trajectory difference")
       ->delimiter(',')
       ->expected(2);
-  merge->add_flag("--seed-groups", margs->seed_groups,
-                 "also summarise rows NAME-s<N> / NAME · seed <N> across their seeds (mean, sd, min, max)");
-  merge->add_option("--seed-pair", margs->seed_pairs,
-                   "A:B (comma-separated for more): seed groups A and B compared seed by seed (score A - B per seed)")
-      ->delimiter(',');
+  add_seed_group_options(*merge, margs->seed_groups, margs->seed_pairs);
   merge->add_flag("--missing", margs->missing,
                   "print only the shards to re-run (comma-separated K, for sbatch --array), empty when none");
   merge->callback([margs] { run_merge(*margs); });
