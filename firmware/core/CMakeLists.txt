@@ -8,6 +8,7 @@ add_library(cfn_core STATIC
   control/attitude.cpp
   pilot/racing_pilot.cpp
   pilot/pilot_table.cpp
+  pilot/waypoint_filter.cpp
   fc/flight_controller.cpp)
 # Include root is the repository, so includes read "firmware/core/math/fixed.hpp".
 get_filename_component(CFN_CORE_INCLUDE_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)

@@ -37,6 +37,8 @@ fc::Config FcNode::with_networks(fc::Config config, CfnPilotState& cfn) {
 FcNode::FcNode(const fc::Config& config, const Networks& networks)
     : cfn_pilot_(networks.cfn != nullptr ? *networks.cfn : weights::cfn_net::kModel),
       perception_(networks.perception != nullptr ? *networks.perception : weights::perception::kModel),
+      filter_config_(networks.perception_filter),
+      filter_(networks.perception_filter),
       fc_(with_networks(config, cfn_pilot_)) {}
 
 bool FcNode::hold(Held& held, std::uint32_t step) {
@@ -109,12 +111,16 @@ const Answer* FcNode::on_clock(const proto::ClockTick& tick) {
     const std::uint32_t expected = last_tick_.step + 1U;
     if (tick.step != expected) missed_steps_ += tick.step - expected;  // tick.step > last here
   }
+  const std::uint64_t step_us = has_clock_ ? tick.time_us - last_tick_.time_us : 0U;
   has_clock_ = true;
   last_tick_ = tick;
   uptime_us_ = tick.time_us;
 
   if (mode_held_.have && mode_held_.step <= tick.step) {
     if (next_mode_.arm && !mode_.arm) node_flags_ = 0;  // re-arming clears the latched clock-loss flag
+    if (next_mode_.arm != mode_.arm || next_mode_.pilot != mode_.pilot ||
+        next_mode_.waypoint_source != mode_.waypoint_source)
+      filter_.reset();
     mode_ = next_mode_;
     mode_held_.have = false;
   }
@@ -127,17 +133,7 @@ const Answer* FcNode::on_clock(const proto::ClockTick& tick) {
     input_.waypoints_fresh = true;
   }
 
-  if (camera_fresh_ && mode_.waypoint_source == proto::WaypointSource::Perception) {
-    std::int32_t w[spec::kWaypointValues];
-    if (perception_.infer(camera_.pixels.data(), w) == nn::Status::Ok) {
-      for (std::size_t i = 0; i < proto::kWaypointCount; ++i)
-        input_.waypoints.body_m[i] = {fx::Q16::from_raw(w[3 * i]), fx::Q16::from_raw(w[3 * i + 1]),
-                                      fx::Q16::from_raw(w[3 * i + 2])};
-      input_.waypoints_fresh = true;
-    } else {
-      ++perception_errors_;  // the waypoints go stale and the core's waypoint failsafe acts
-    }
-  }
+  if (mode_.waypoint_source == proto::WaypointSource::Perception) perceive(step_us, tick.time_us);
 
   input_.time_us = static_cast<std::uint32_t>(tick.time_us);  // the core's counter wraps safely
   input_.mode = mode_of(mode_);
@@ -163,6 +159,35 @@ const Answer* FcNode::on_clock(const proto::ClockTick& tick) {
     t.predicted_waypoints_q16[i] = raw_of(input_.waypoints.body_m[i]);
   ++steps_;
   return &answer_;
+}
+
+void FcNode::perceive(std::uint64_t step_us, std::uint64_t now_us) {
+  const bool filtering = filter_config_.enabled;
+  if (filtering && input_.estimate_fresh) {
+    const std::uint64_t dt = step_us < kClockLossLimitUs ? step_us : kClockLossLimitUs;
+    filter_.predict(input_.estimate.attitude, input_.estimate.velocity_body_m_s, static_cast<std::uint32_t>(dt));
+  }
+  if (camera_fresh_) {
+    std::int32_t w[spec::kWaypointValues];
+    if (perception_.infer(camera_.pixels.data(), w) == nn::Status::Ok) {
+      pilot::WaypointSet measured{};
+      for (std::size_t i = 0; i < proto::kWaypointCount; ++i)
+        measured[i] = {fx::Q16::from_raw(w[3 * i]), fx::Q16::from_raw(w[3 * i + 1]), fx::Q16::from_raw(w[3 * i + 2])};
+      if (filtering) {
+        filter_.correct(measured, input_.estimate.attitude);
+        last_frame_us_ = now_us;
+      } else {
+        input_.waypoints.body_m = measured;
+        input_.waypoints_fresh = true;
+      }
+    } else {
+      ++perception_errors_;  // the waypoints go stale and the core's waypoint failsafe acts
+    }
+  }
+  if (filtering && filter_.has_estimate() && now_us - last_frame_us_ <= filter_config_.coast_limit_us) {
+    input_.waypoints.body_m = filter_.body(input_.estimate.attitude);
+    input_.waypoints_fresh = true;
+  }
 }
 
 proto::FirmwareStatus FcNode::status() const {

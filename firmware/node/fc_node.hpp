@@ -27,11 +27,15 @@
 //    already links another network).
 //  - Waypoints: with WaypointSource::GroundTruth they come from GroundTruthWaypoints; with
 //    WaypointSource::Perception the int8 perception CNN infers them from each new CameraFrame
-//    (and GroundTruthWaypoints are ignored).
+//    (and GroundTruthWaypoints are ignored). With Networks::perception_filter enabled the
+//    answers go through a WaypointFilter: predicted every step, corrected by each frame, and
+//    flown as fresh for up to its coast limit after the last frame; a new ModeCommand that
+//    changes arming, pilot or source restarts it.
 #pragma once
 
 #include "firmware/core/fc/flight_controller.hpp"
 #include "firmware/core/nn/network.hpp"
+#include "firmware/core/pilot/waypoint_filter.hpp"
 #include "firmware/node/network_pilots.hpp"
 #include "shared/protocol/messages.hpp"
 
@@ -46,9 +50,12 @@ inline constexpr std::uint32_t kTelemetryDivider = 5;       // 500 Hz steps -> 1
 // The int8 networks a node flies: null means the weights compiled into firmware/weights; else
 // a model the caller keeps alive for the node's lifetime (a run-time weights file,
 // firmware/core/nn/model_blob.hpp).
+// perception_filter: how the perception waypoints are carried between and across frames
+// (firmware/core/pilot/waypoint_filter.hpp); off keeps each frame's answer as it is.
 struct Networks {
   const nn::PerceptionModel* perception = nullptr;
   const nn::CfnModel* cfn = nullptr;
+  pilot::WaypointFilterConfig perception_filter{};
 };
 
 struct Answer {
@@ -86,10 +93,15 @@ class FcNode {
 
  private:
   static fc::Config with_networks(fc::Config config, CfnPilotState& cfn);
+  // Perception mode: this step's waypoints from the camera frame (and the filter, when on).
+  void perceive(std::uint64_t step_us, std::uint64_t now_us);
 
   CfnPilotState cfn_pilot_;       // declared before fc_: fc_'s Cfn slot points at it
   nn::Perception perception_;
   std::uint32_t perception_errors_ = 0;
+  pilot::WaypointFilterConfig filter_config_;
+  pilot::WaypointFilter filter_;
+  std::uint64_t last_frame_us_ = 0;  // time of the last frame the filter took in
   fc::FlightController fc_;
   // Whether an input of this kind is held for `step` (stored, and tagged with that step).
   struct Held {

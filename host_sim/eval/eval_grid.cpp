@@ -64,6 +64,8 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
   d << "perception " << options_.perception << "\ncamera_input " << options_.camera_input << "\n";
   uint64_t h = fnv1a(d.str());
   if (options_.perception) h = fnv1a_file(options_.perception_model, fnv1a("perception_model " + options_.perception_model.string(), h));
+  if (options_.perception && options_.waypoint_filter_milli != 0)  // off leaves older grids' fingerprints as they were
+    h = fnv1a("waypoint_filter " + std::to_string(options_.waypoint_filter_milli) + "\n", h);
   for (const auto& c : options_.conditions) h = fnv1a("condition " + c + "\n", h);
   for (const uint64_t s : options_.seeds) h = fnv1a("seed " + std::to_string(s) + "\n", h);
   for (std::size_t t = 0; t < track_names_.size(); ++t) {

@@ -37,6 +37,7 @@ struct EvalGridOptions {
   std::vector<uint64_t> seeds{1};
   bool perception = false;
   std::filesystem::path perception_model;  // "" = the compiled-in network
+  int waypoint_filter_milli = 0;           // with perception: the waypoint filter's gain x 1000; 0 = off
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   VehicleLimits limits;                    // for the reference laps
 };

@@ -18,6 +18,12 @@ namespace cfn::eval {
 namespace fs = std::filesystem;
 namespace {
 
+// The caller's perception network and filter; a policy brings its own Cfn slot.
+node::Networks perception_only(node::Networks networks) {
+  networks.cfn = nullptr;
+  return networks;
+}
+
 void require_file(const PolicySpec& s, const fs::path& file, const char* what) {
   std::error_code ec;
   if (file.empty()) throw PolicyError("policy " + s.name + ": no " + what + " given");
@@ -52,7 +58,7 @@ class PidPolicy final : public Policy {
   }
   std::string pilot() const override { return spec().kind == PolicyKind::Pid1 ? "pid1" : "pid2"; }
   std::unique_ptr<bridge::FcLink> firmware(const node::Networks& networks) const override {
-    return std::make_unique<bridge::InProcessLink>(config_, node::Networks{networks.perception, nullptr});
+    return std::make_unique<bridge::InProcessLink>(config_, perception_only(networks));
   }
 
  private:
@@ -68,7 +74,7 @@ class SlotLink final : public bridge::FcLink {
       : state_(std::make_unique<State>(std::forward<A>(args)...)) {
     fc::Config config;
     config.pilots.cfn = link_of(*state_);
-    link_ = std::make_unique<bridge::InProcessLink>(config, node::Networks{networks.perception, nullptr});
+    link_ = std::make_unique<bridge::InProcessLink>(config, perception_only(networks));
   }
   bridge::FcResponse step(const bridge::FcRequest& r) override { return link_->step(r); }
   void begin_run(const fs::path& log) override { link_->begin_run(log); }

@@ -15,6 +15,7 @@
 #include "host_sim/world/centerline.hpp"
 #include "host_sim/world/track.hpp"
 #include "tools/cfn/registry.hpp"
+#include "firmware/platform/posix/waypoint_filter_option.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -46,6 +47,7 @@ struct EvalArgs {
   bool resume = false;           // with shard: nothing to do when its file is whole already
   bool perception = false;       // waypoints from the firmware's perception CNN, not ground truth
   std::string perception_model;  // run-time perception weights file; "" = compiled in
+  double waypoint_filter = cfn::sil::default_waypoint_filter_gain();  // 0 = off
   std::vector<std::string> conditions{"grass"};
   // The frame's single channel (the perception network's input).
   std::string camera_input = cfn::render::network_input_name(cfn::render::kShippedPerceptionInput);
@@ -139,6 +141,7 @@ void run_eval(const EvalArgs& a) {
   g.seeds = a.seeds;
   g.perception = a.perception;
   g.perception_model = a.perception_model;
+  g.waypoint_filter_milli = cfn::sil::waypoint_filter_milli(a.waypoint_filter, a.perception);
   g.camera_input = a.camera_input;
   g.limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
   cfn::render::parse_network_input(a.camera_input);  // a wrong --camera-input fails before any race
@@ -170,6 +173,7 @@ void run_eval(const EvalArgs& a) {
     perception_storage = std::make_unique<cfn::nn::PerceptionStorage>();
     networks.perception = &cfn::sil::load_weights_file(a.perception_model, *perception_storage);
   }
+  networks.perception_filter = cfn::sil::waypoint_filter_config(g.waypoint_filter_milli);
   ev::CellRunner runner(grid, a.out, networks);
   ev::JobFile cells = grid.job_file(shard);
   std::size_t share = 0, done = 0;
@@ -256,6 +260,7 @@ void register_eval(CLI::App& app) {
                  "every policy flies on the firmware's perception CNN (camera frames -> waypoints), not ground truth");
   eval->add_option("--perception-model", args->perception_model,
                    "with --perception: this run-time perception weights file (cfn export --blob-out), not the compiled-in one");
+  cfn::sil::add_waypoint_filter_option(*eval, args->waypoint_filter);
   eval->add_option("--camera-input", args->camera_input,
                    "the camera frame's single channel, luma or red (must match the perception network's training)")
       ->capture_default_str();

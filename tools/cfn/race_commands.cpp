@@ -5,6 +5,7 @@
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
 #include "firmware/platform/posix/weights_file.hpp"
+#include "firmware/platform/posix/waypoint_filter_option.hpp"
 #include "host_sim/world/track.hpp"
 #include "tools/cfn/registry.hpp"
 
@@ -38,6 +39,7 @@ struct RaceArgs {
   double time_limit_s = 600.0;
   std::string perception_model;  // run-time weights files (cfn export --blob-out); "" = compiled in
   std::string cfn_model;
+  double waypoint_filter = cfn::sil::default_waypoint_filter_gain();  // 0 = off
 };
 
 // The run-time networks of --perception-model / --cfn-model, read once per command.
@@ -49,6 +51,7 @@ struct RuntimeNetworks {
 
 RuntimeNetworks load_networks(const RaceArgs& a) {
   RuntimeNetworks n;
+  n.view.perception_filter = cfn::sil::waypoint_filter_config(cfn::sil::waypoint_filter_milli(a.waypoint_filter, a.perception));
   if (!a.perception_model.empty()) {
     n.perception = std::make_unique<cfn::nn::PerceptionStorage>();
     n.view.perception = &cfn::sil::load_weights_file(a.perception_model, *n.perception);
@@ -80,6 +83,8 @@ Firmware open_firmware(const RaceArgs& a, const fs::path& recording, const Runti
     std::vector<std::string> extra{"--record", recording.string()};
     if (!a.perception_model.empty()) extra.insert(extra.end(), {"--perception-model", a.perception_model});
     if (!a.cfn_model.empty()) extra.insert(extra.end(), {"--cfn-model", a.cfn_model});
+    if (a.waypoint_filter != cfn::sil::default_waypoint_filter_gain())
+      extra.insert(extra.end(), {"--waypoint-filter", std::to_string(a.waypoint_filter)});
     fw.process = std::make_unique<cfn::bridge::FcSilProcess>(exe, a.can, extra);
   }
   cfn::bridge::BusLinkOptions o;
@@ -200,6 +205,7 @@ void register_race(CLI::App& app) {
   race->add_option("--perception-model", args->perception_model,
                    "fly this run-time perception weights file (cfn export --blob-out), not the compiled-in one");
   race->add_option("--cfn-model", args->cfn_model, "fly this run-time CFN weights file");
+  cfn::sil::add_waypoint_filter_option(*race, args->waypoint_filter);
   race->callback([args] { fly(*args, true); });
 
 }

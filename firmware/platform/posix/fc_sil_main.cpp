@@ -1,6 +1,7 @@
 // fc_sil: the flight controller firmware as its own process on a CAN bus (software in the
 // loop). It steps only on the host's ClockTick frames; see docs/sil.md.
 #include "firmware/platform/posix/sil_loop.hpp"
+#include "firmware/platform/posix/waypoint_filter_option.hpp"
 #include "firmware/platform/posix/weights_file.hpp"
 #include "transport/bus.hpp"
 
@@ -45,9 +46,13 @@ int main(int argc, char** argv) {
   app.add_option("--perception-model", perception_model,
                  "run-time perception weights file (cfn export --blob-out); default: the compiled-in weights");
   app.add_option("--cfn-model", cfn_model, "run-time CFN weights file; default: the compiled-in weights");
+  double waypoint_filter = cfn::sil::default_waypoint_filter_gain();
+  cfn::sil::add_waypoint_filter_option(app, waypoint_filter);
   CLI11_PARSE(app, argc, argv);
   try {
     cfn::node::Networks networks;
+    // The host chooses the waypoint source per run, so the filter applies whenever it is perception.
+    networks.perception_filter = cfn::sil::waypoint_filter_config(cfn::sil::waypoint_filter_milli(waypoint_filter, true));
     if (!perception_model.empty()) networks.perception = &cfn::sil::load_weights_file(perception_model, g_perception);
     if (!cfn_model.empty()) networks.cfn = &cfn::sil::load_weights_file(cfn_model, g_cfn);
     auto bus = cfn::transport::open_bus(spec);

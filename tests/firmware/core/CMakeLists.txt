@@ -7,6 +7,7 @@ cfn_unit_test(core_pid_test SOURCES control/test_pid.cpp LIBS cfn_core)
 cfn_unit_test(core_mixer_test SOURCES control/test_mixer.cpp LIBS cfn_core)
 cfn_unit_test(core_attitude_test SOURCES control/test_attitude.cpp LIBS cfn_core)
 cfn_unit_test(core_pilot_test SOURCES pilot/test_racing_pilot.cpp LIBS cfn_core)
+cfn_unit_test(core_waypoint_filter_test SOURCES pilot/test_waypoint_filter.cpp LIBS cfn_core)
 cfn_unit_test(core_flight_controller_test SOURCES fc/test_flight_controller.cpp LIBS cfn_core)
 
 # The int8 network kernels have their own owner and tests (CFN_CORE_WITHOUT_NN builds the core

@@ -132,3 +132,104 @@ TEST(FcNodeNetworks, GroundTruthSourceIgnoresTheCameraForWaypoints) {
   for (std::size_t i = 0; i < 5; ++i)
     EXPECT_EQ(a.telemetry.predicted_waypoints_q16[i][1], w.points_q16[i][1]);
 }
+
+namespace {
+
+std::array<cfn::math::Vec3, 5> waypoints_of(const proto::PilotTelemetry& t) {
+  std::array<cfn::math::Vec3, 5> w{};
+  for (std::size_t i = 0; i < 5; ++i)
+    w[i] = {Q16::from_raw(t.predicted_waypoints_q16[i][0]), Q16::from_raw(t.predicted_waypoints_q16[i][1]),
+            Q16::from_raw(t.predicted_waypoints_q16[i][2])};
+  return w;
+}
+
+// The network's answer for a frame, as body waypoints.
+std::array<cfn::math::Vec3, 5> inferred(const proto::CameraFrame& frame) {
+  static cfn::nn::Perception perception(cfn::weights::perception::kModel);
+  std::int32_t w[cfn::spec::kWaypointValues];
+  EXPECT_EQ(static_cast<int>(perception.infer(frame.pixels.data(), w)), static_cast<int>(cfn::nn::Status::Ok));
+  std::array<cfn::math::Vec3, 5> out{};
+  for (std::size_t i = 0; i < 5; ++i)
+    out[i] = {Q16::from_raw(w[3 * i]), Q16::from_raw(w[3 * i + 1]), Q16::from_raw(w[3 * i + 2])};
+  return out;
+}
+
+void expect_same(const std::array<cfn::math::Vec3, 5>& got, const std::array<cfn::math::Vec3, 5>& want,
+                 const char* what) {
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(got[i].x.raw(), want[i].x.raw()) << what << ", waypoint " << i + 1;
+    EXPECT_EQ(got[i].y.raw(), want[i].y.raw()) << what << ", waypoint " << i + 1;
+    EXPECT_EQ(got[i].z.raw(), want[i].z.raw()) << what << ", waypoint " << i + 1;
+  }
+}
+
+}  // namespace
+
+TEST(FcNodeNetworks, PerceptionFilterCarriesTheWaypointsBetweenFramesThenLetsThemGoStale) {
+  cfn::node::Networks networks;
+  networks.perception_filter.enabled = true;
+  networks.perception_filter.gain = Q16::from_ratio(1, 2);
+  static cfn::node::FcNode node(cfn::fc::Config{}, networks);
+  cfn::pilot::WaypointFilter by_hand(networks.perception_filter);
+  const cfn::math::Quat att{Q16::from_raw(65470), Q16::from_raw(2600), Q16::zero(), Q16::zero()};  // send_state's
+  const cfn::math::Vec3 vel{Q16::from_int(3), Q16::from_raw(kOne / 4), Q16::zero()};
+
+  static proto::CameraFrame a, b;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    a.pixels[i] = static_cast<std::uint8_t>((i * 7U + (i / 64U) * 13U) & 0xFFU);
+    b.pixels[i] = static_cast<std::uint8_t>((i * 5U + (i / 64U) * 11U) & 0xFFU);
+  }
+  const auto step = [&](std::uint32_t k, const proto::CameraFrame* frame, const proto::ModeCommand* m = nullptr) {
+    if (m != nullptr) {
+      proto::ModeCommand cmd = *m;
+      cmd.step = k;
+      node.on_message(cmd);
+    }
+    send_state(node, k);
+    if (frame != nullptr) {
+      proto::CameraFrame f = *frame;
+      f.step = k;
+      node.on_message(f);
+    }
+    proto::ClockTick tick;
+    tick.step = k;
+    tick.time_us = 2000U * k;
+    const cfn::node::Answer* ans = node.on_clock(tick);
+    EXPECT_NE(ans, nullptr) << "step " << k;
+    return ans != nullptr ? *ans : cfn::node::Answer{};
+  };
+
+  const proto::ModeCommand pid1 = mode(proto::PilotKind::Pid1, proto::WaypointSource::Perception);
+  cfn::node::Answer r = step(0, &a, &pid1);
+  by_hand.correct(inferred(a), att);
+  expect_same(waypoints_of(r.telemetry), by_hand.body(att), "the first frame");
+
+  // Between frames the estimate moves with the vehicle (sideways 0.25 m/s: visibly, in Q16).
+  const std::int32_t first_y = r.telemetry.predicted_waypoints_q16[0][1];
+  r = step(1, nullptr);
+  by_hand.predict(att, vel, 2000);
+  expect_same(waypoints_of(r.telemetry), by_hand.body(att), "one step after the frame");
+  EXPECT_NE(r.telemetry.predicted_waypoints_q16[0][1], first_y) << "not the frame's answer held: the vehicle moved";
+  r = step(2, &b);
+  by_hand.predict(att, vel, 2000);
+  EXPECT_FALSE(by_hand.correct(inferred(b), att)) << "frame b is near enough to be blended, not restarted";
+  expect_same(waypoints_of(r.telemetry), by_hand.body(att), "the second frame, blended at the gain");
+
+  // Coasting: fresh up to the coast limit after the last frame (step 2, 4 ms), then stale.
+  const std::uint32_t last_fresh = 2U + networks.perception_filter.coast_limit_us / 2000U;
+  for (std::uint32_t k = 3; k <= last_fresh; ++k) {
+    r = step(k, nullptr);
+    by_hand.predict(att, vel, 2000);
+    ASSERT_EQ(r.core.waypoints_age_us, 0U) << "step " << k;
+  }
+  expect_same(waypoints_of(r.telemetry), by_hand.body(att), "at the coast limit");
+  r = step(last_fresh + 1U, nullptr);
+  EXPECT_EQ(r.core.waypoints_age_us, 2000U) << "past the coast limit the waypoints age";
+
+  // A new ModeCommand that changes the pilot restarts the filter: the next frame is taken whole.
+  const proto::ModeCommand pid2 = mode(proto::PilotKind::Pid2, proto::WaypointSource::Perception);
+  r = step(last_fresh + 2U, &a, &pid2);
+  cfn::pilot::WaypointFilter restarted(networks.perception_filter);
+  restarted.correct(inferred(a), att);
+  expect_same(waypoints_of(r.telemetry), restarted.body(att), "after the pilot changed");
+}
