@@ -203,6 +203,13 @@ TEST(EvalGrid, CellsNestConditionSeedPolicyTrackAndRowsAreLabelled) {
   o2.seeds = {1, 8};
   EXPECT_NE(EvalGrid(o2).fingerprint(), g.fingerprint());
   EXPECT_EQ(EvalGrid(o).fingerprint(), g.fingerprint());
+  EvalGridOptions perceived = o;
+  perceived.perception = true;
+  EvalGridOptions filtered = perceived;
+  filtered.waypoint_filter_milli = 500;
+  EXPECT_NE(EvalGrid(filtered).fingerprint(), EvalGrid(perceived).fingerprint()) << "the waypoint filter changes flights";
+  filtered.waypoint_filter_milli = 700;
+  EXPECT_NE(EvalGrid(filtered).fingerprint(), EvalGrid(perceived).fingerprint());
   EvalGridOptions bad = o;
   bad.policies = {"pid3"};
   EXPECT_TRUE(contains(error_of([&] { EvalGrid{bad}; }), "pid3"));
