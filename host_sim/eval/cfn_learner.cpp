@@ -223,7 +223,9 @@ struct CfnLearner::Impl : EpisodeObserver {
     config.pilots.pid2 = o.pid2_gains;
     slot.bank = config.pilots;
     config.pilots.cfn = pilot::NetworkLink{&slot_step, &slot};
-    bridge::InProcessLink link(config);  // a fresh firmware per episode
+    node::Networks networks;
+    networks.perception_filter = o.perception_filter;
+    bridge::InProcessLink link(config, networks);  // a fresh firmware per episode
     Episode ep(link);
     RaceOptions ro;
     ro.pilot = "cfn";
@@ -330,7 +332,8 @@ void CfnLearner::run(const std::function<void(const EpisodeReport&)>& on_episode
 
 learn::NetworkWeights CfnLearner::weights() const { return fold_normalisation(model_.weights(), norm_); }
 
-RaceResult fly_float_cfn(const learn::NetworkWeights& weights, RaceOptions options) {
+RaceResult fly_float_cfn(const learn::NetworkWeights& weights, RaceOptions options,
+                         const pilot::WaypointFilterConfig& perception_filter) {
   learn::Model model = learn::Model::from_weights(weights, cfn_layers());
   LearnerSlot slot;
   slot.flying = LearnerSlot::Flying::Cfn;
@@ -338,7 +341,9 @@ RaceResult fly_float_cfn(const learn::NetworkWeights& weights, RaceOptions optio
   fc::Config config;
   slot.bank = config.pilots;
   config.pilots.cfn = pilot::NetworkLink{&slot_step, &slot};
-  bridge::InProcessLink link(config);
+  node::Networks networks;
+  networks.perception_filter = perception_filter;
+  bridge::InProcessLink link(config, networks);
   options.pilot = "cfn";
   return run_race(options, link);
 }

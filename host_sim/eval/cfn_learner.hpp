@@ -59,6 +59,7 @@
 #include "host_sim/learn/model.hpp"
 #include "host_sim/learn/trajectory_filter.hpp"
 #include "firmware/core/pilot/racing_pilot.hpp"
+#include "firmware/core/pilot/waypoint_filter.hpp"
 
 #include <array>
 #include <cstdint>
@@ -97,6 +98,8 @@ struct LearnOptions {
   pilot::RacingPilotGains pid1_gains = pilot::default_pid1_gains();
   pilot::RacingPilotGains pid2_gains = pilot::default_pid2_gains();
   WaypointInput waypoints = kDefaultLearnWaypoints;
+  // With perception waypoints: the firmware node's waypoint filter (the firmware's default).
+  pilot::WaypointFilterConfig perception_filter{};
   float lr = 1e-3f;
   int batch = 64;
   double dropout = 0.1;  // on the spec's dropout_after layer (layer 2); 0.1 measured best (docs/training.md)
@@ -174,6 +177,7 @@ learn::NetworkWeights fold_normalisation(const learn::NetworkWeights& w, const I
 
 // Eval-mode flight of a float CFN (no dropout, no noise) through the firmware's Cfn slot:
 // one full race (the referee's protocol). options.pilot is set to "cfn".
-RaceResult fly_float_cfn(const learn::NetworkWeights& weights, RaceOptions options);
+RaceResult fly_float_cfn(const learn::NetworkWeights& weights, RaceOptions options,
+                         const pilot::WaypointFilterConfig& perception_filter = {});
 
 }  // namespace cfn::eval

@@ -2,6 +2,7 @@
 // host_sim/eval/cfn_learner.hpp, docs/training.md "Online learning"). Writes the model file
 // (normalisation folded in), optionally the CFN calibration inputs for `cfn export --calib`,
 // and with --eval flies the float CFN (eval mode) on the training tracks and prints the rows.
+#include "firmware/platform/posix/waypoint_filter_option.hpp"
 #include "host_sim/eval/cfn_learner.hpp"
 #include "host_sim/eval/dataset_recorder.hpp"
 #include "host_sim/eval/learn_sweep.hpp"
@@ -35,6 +36,7 @@ struct LearnArgs {
                                                                                          : "ground-truth";
   eval::LearnOptions o;
   std::string pid1_gains, pid2_gains;  // the teachers' gain files, "" for the firmware's
+  double waypoint_filter = sil::default_waypoint_filter_gain();  // with perception waypoints; 0 = off
 };
 
 // A sweep of learning runs (host_sim/eval/learn_sweep.hpp, docs/cluster.md).
@@ -64,6 +66,8 @@ LearnOutcome learn_once(LearnArgs a) {
   } else {
     throw std::runtime_error("--waypoints '" + a.waypoints + "': expected perception or ground-truth");
   }
+  a.o.perception_filter = sil::waypoint_filter_config(
+      sil::waypoint_filter_milli(a.waypoint_filter, a.o.waypoints == eval::WaypointInput::Perception));
   if (!(a.o.dropout >= 0.0 && a.o.dropout < 1.0)) throw std::runtime_error("--dropout must be in [0, 1)");
   a.o.tracks = world::resolve_track_files(a.tracks);
   std::printf("learn: %zu tracks, %d episodes (%d exploring), k = %zu / %zu ticks at %llu Hz%s, %s waypoints, "
@@ -118,7 +122,7 @@ LearnOutcome learn_once(LearnArgs a) {
       ro.out_dir = a.eval_dir;
       ro.perception = a.o.waypoints == eval::WaypointInput::Perception;
       ro.run_name = track.stem().string() + "-cfn-float";
-      auto r = eval::fly_float_cfn(w, ro);
+      auto r = eval::fly_float_cfn(w, ro, a.o.perception_filter);
       r.pilot = "cfn (float)";
       std::printf("%s\n", eval::result_row(r).c_str());
       std::fflush(stdout);
@@ -164,6 +168,7 @@ void add_learn_options(CLI::App* c, LearnArgs* a) {
   add_teacher_gains("--pid2-gains", &a->o.pid2_gains, &a->pid2_gains, &pilot::default_pid2_gains,
                     "teacher PID2's gains from this file, over the firmware's");
   c->add_option("--waypoints", a->waypoints, "perception | ground-truth");
+  sil::add_waypoint_filter_option(*c, a->waypoint_filter);
   c->add_option("--lr", a->o.lr, "Adam learning rate")->check(CLI::PositiveNumber);
   c->add_option("--batch", a->o.batch, "minibatch size")->check(CLI::PositiveNumber);
   c->add_option("--dropout", a->o.dropout, "dropout rate on layer 2 (0: none)");

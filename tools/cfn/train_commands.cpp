@@ -14,6 +14,7 @@
 
 #include <unistd.h>
 
+#include "firmware/platform/posix/waypoint_filter_option.hpp"
 #include "firmware/platform/posix/weights_file.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/dataset_recorder.hpp"
@@ -65,6 +66,7 @@ struct DatasetArgs {
   bool perception = false;
   std::string perception_model;  // run-time perception weights file; "" = compiled in
   std::string cfn_model;         // run-time CFN weights file for pilot cfn; "" = compiled in
+  double waypoint_filter = sil::default_waypoint_filter_gain();  // 0 = off
   bool frames_on_track = false;  // perception frames only while on track (RecorderOptions)
   // The frame's single channel: luma | red.
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
@@ -85,6 +87,7 @@ void run_dataset(const DatasetArgs& a) {
   fs::create_directories(a.log_dir);
   std::unique_ptr<nn::PerceptionStorage> perception_storage;
   node::Networks networks;
+  networks.perception_filter = sil::waypoint_filter_config(sil::waypoint_filter_milli(a.waypoint_filter, a.perception));
   if (!a.perception_model.empty()) {
     if (!a.perception) throw std::runtime_error("--perception-model needs --perception");
     perception_storage = std::make_unique<nn::PerceptionStorage>();
@@ -492,6 +495,7 @@ void register_train_commands(CLI::App& app) {
                  "with --perception: this run-time perception weights file (cfn export --blob-out)");
   ds->add_option("--cfn-model", d->cfn_model,
                  "pilot cfn flies this run-time CFN weights file (cfn export --net cfn --blob-out), not the compiled-in one");
+  sil::add_waypoint_filter_option(*ds, d->waypoint_filter);
   ds->callback([d] { run_dataset(*d); });
 
   auto t = std::make_shared<TrainArgs>();
