@@ -14,7 +14,8 @@
 # Usage: tools/train_perception.sh CFN DATA OUT_MODEL OUT_CALIB
 #   env: EPOCHS0 (first training), ROUNDS (DAgger rounds), EPOCHS (per round), GEN_EPOCHS
 #        (the generated-tracks round; 0 skips it), DROPOUT, CAMERA_INPUT (the frame's channel
-#        the network sees: luma | red).
+#        the network sees: luma | red), WAYPOINT_FILTER (the own flights' waypoint filter gain,
+#        0 = off, the default).
 # Every step is seeded; the files of one machine and build are the same on every run.
 set -euo pipefail
 cfn=$1 data=$2 model=$3 calib=$4
@@ -30,12 +31,15 @@ clean_flights() {
 }
 # The pilots flown on the current network's waypoints on TRACKS (labels stay ground truth,
 # frames only inside the corridor), into OUT; the network's run-time weights go to BLOB.
+# WAYPOINT_FILTER: the firmware's waypoint filter in these flights. 0 (off) is how the shipped
+# network's rounds were flown (the filter came after it, docs/training.md).
+WAYPOINT_FILTER=${WAYPOINT_FILTER:-0}
 own_flights() {
   local tracks=$1 blob=$2 out=$3 log=$4
   "$cfn" export --net perception --model "$model" --calib "$calib" --blob-out "$blob" --blob-only
   "$cfn" dataset --tracks "$tracks" --pilot pid1,pid2 --conditions grass --frame-stride 3 \
     --perception --perception-model "$blob" --frames-on-track --camera-input "$CAMERA_INPUT" \
-    --out "$out" --log-dir "$log"
+    --waypoint-filter "$WAYPOINT_FILTER" --out "$out" --log-dir "$log"
 }
 # Fine-tunes the current network on SETS for EPOCHS epochs, keeping the last.
 retrain() {

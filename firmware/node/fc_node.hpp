@@ -27,10 +27,11 @@
 //    already links another network).
 //  - Waypoints: with WaypointSource::GroundTruth they come from GroundTruthWaypoints; with
 //    WaypointSource::Perception the int8 perception CNN infers them from each new CameraFrame
-//    (and GroundTruthWaypoints are ignored). With Networks::perception_filter enabled the
-//    answers go through a WaypointFilter: predicted every step, corrected by each frame, and
-//    flown as fresh for up to its coast limit after the last frame; a new ModeCommand that
-//    changes arming, pilot or source restarts it.
+//    (and GroundTruthWaypoints are ignored). Each frame's answer is flown as it is until the
+//    next frame, unless Networks::perception_filter is enabled: then the answers go through a
+//    WaypointFilter, predicted every step, corrected by each frame, and flown as fresh for up
+//    to its coast limit after the last frame; a new ModeCommand that changes arming, pilot or
+//    source restarts it.
 #pragma once
 
 #include "firmware/core/fc/flight_controller.hpp"

@@ -31,9 +31,12 @@
 
 namespace cfn::pilot {
 
+// Off by default: flown on the held-out and then the test tracks it gained nothing measurable
+// (docs/training.md, "The waypoint filter, flown"). Off flies each frame's answer held in body
+// axes; 0.5 is the gain measured best on the held-out tracks.
 struct WaypointFilterConfig {
-  bool enabled = false;                                    // off: each frame's answer, held in body axes
-  fx::Q16 gain = fx::Q16::one();                           // weight of a new frame, in (0, 1]
+  bool enabled = false;
+  fx::Q16 gain = fx::Q16::from_ratio(1, 2);                // weight of a new frame, in (0, 1]
   fx::Q16 restart_distance_m = fx::Q16::from_int(2);       // |measured - estimate| of waypoint 1 (L1)
   fx::Q16 spacing_m = fx::Q16::from_milli(2500);           // arc length between waypoints
   std::uint32_t coast_limit_us = 50000;                    // how long the estimate flies without a frame

@@ -85,7 +85,9 @@ TEST(FcNodeNetworks, CfnModeFliesTheInt8NetworkAndDoesNotFallBack) {
 }
 
 TEST(FcNodeNetworks, PerceptionSourceTakesTheWaypointsFromTheCameraFrameOnly) {
-  static cfn::node::FcNode node(cfn::fc::Config{});
+  cfn::node::Networks unfiltered;  // each frame's answer as it is (the filter has its own test)
+  unfiltered.perception_filter.enabled = false;
+  static cfn::node::FcNode node(cfn::fc::Config{}, unfiltered);
   node.on_message(mode(proto::PilotKind::Pid1, proto::WaypointSource::Perception));
   send_state(node, 0);
   node.on_message(curve(0));  // ignored: perception is the waypoint source
