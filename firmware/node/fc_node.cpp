@@ -37,7 +37,6 @@ fc::Config FcNode::with_networks(fc::Config config, CfnPilotState& cfn) {
 FcNode::FcNode(const fc::Config& config, const Networks& networks)
     : cfn_pilot_(networks.cfn != nullptr ? *networks.cfn : weights::cfn_net::kModel),
       perception_(networks.perception != nullptr ? *networks.perception : weights::perception::kModel),
-      filter_config_(networks.perception_filter),
       filter_(networks.perception_filter),
       fc_(with_networks(config, cfn_pilot_)) {}
 
@@ -162,8 +161,9 @@ const Answer* FcNode::on_clock(const proto::ClockTick& tick) {
 }
 
 void FcNode::perceive(std::uint64_t step_us, std::uint64_t now_us) {
-  const bool filtering = filter_config_.enabled;
+  const bool filtering = filter_.config().enabled;
   if (filtering && input_.estimate_fresh) {
+    // A gap longer than the clock-loss limit is flown as that limit (the failsafe acts anyway).
     const std::uint64_t dt = step_us < kClockLossLimitUs ? step_us : kClockLossLimitUs;
     filter_.predict(input_.estimate.attitude, input_.estimate.velocity_body_m_s, static_cast<std::uint32_t>(dt));
   }
@@ -184,7 +184,7 @@ void FcNode::perceive(std::uint64_t step_us, std::uint64_t now_us) {
       ++perception_errors_;  // the waypoints go stale and the core's waypoint failsafe acts
     }
   }
-  if (filtering && filter_.has_estimate() && now_us - last_frame_us_ <= filter_config_.coast_limit_us) {
+  if (filtering && filter_.has_estimate() && now_us - last_frame_us_ <= filter_.config().coast_limit_us) {
     input_.waypoints.body_m = filter_.body(input_.estimate.attitude);
     input_.waypoints_fresh = true;
   }

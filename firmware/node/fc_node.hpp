@@ -100,7 +100,6 @@ class FcNode {
   CfnPilotState cfn_pilot_;       // declared before fc_: fc_'s Cfn slot points at it
   nn::Perception perception_;
   std::uint32_t perception_errors_ = 0;
-  pilot::WaypointFilterConfig filter_config_;
   pilot::WaypointFilter filter_;
   std::uint64_t last_frame_us_ = 0;  // time of the last frame the filter took in
   fc::FlightController fc_;

@@ -48,6 +48,7 @@ class WaypointFilter {
  public:
   explicit WaypointFilter(const WaypointFilterConfig& config = {}) : config_(config) {}
 
+  const WaypointFilterConfig& config() const { return config_; }
   void reset() { has_estimate_ = false; }
   bool has_estimate() const { return has_estimate_; }
 

@@ -1,6 +1,7 @@
-// --waypoint-filter GAIN, shared by the programs that fly on perception (fc_sil, cfn race, cfn eval):
-// the firmware node's WaypointFilter (firmware/core/pilot/waypoint_filter.hpp) with this gain;
-// 0 = off (each frame's waypoints held as the CNN gave them).
+// --waypoint-filter GAIN, shared by the programs that fly on perception waypoints (fc_sil,
+// cfn race, cfn eval, cfn dataset, cfn learn): the firmware node's WaypointFilter
+// (firmware/core/pilot/waypoint_filter.hpp) with this gain; 0 = off (each frame's waypoints
+// held as the CNN gave them, the firmware's default).
 #pragma once
 
 #include "firmware/core/pilot/waypoint_filter.hpp"
@@ -21,8 +22,8 @@ inline double default_waypoint_filter_gain() {
 
 inline void add_waypoint_filter_option(CLI::App& app, double& gain) {
   app.add_option("--waypoint-filter", gain,
-                 "with --perception: the firmware's waypoint filter with this gain in (0, 1] (weight of each "
-                 "new frame; between frames the waypoints follow the vehicle's motion); 0 = off")
+                 "on perception waypoints: the firmware's waypoint filter with this gain in (0, 1] (weight of "
+                 "each new frame; between frames the waypoints follow the vehicle's motion); 0 = off")
       ->capture_default_str();
 }
 
