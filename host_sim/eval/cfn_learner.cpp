@@ -16,6 +16,13 @@
 namespace cfn::eval {
 namespace {
 
+// The compiled-in networks with this perception waypoint filter.
+node::Networks with_filter(const pilot::WaypointFilterConfig& filter) {
+  node::Networks n;
+  n.perception_filter = filter;
+  return n;
+}
+
 constexpr int kInputs = spec::cfn_net::kInputs;
 
 // The host end of the firmware's Cfn slot (see the header: who flies, who labels).
@@ -223,9 +230,7 @@ struct CfnLearner::Impl : EpisodeObserver {
     config.pilots.pid2 = o.pid2_gains;
     slot.bank = config.pilots;
     config.pilots.cfn = pilot::NetworkLink{&slot_step, &slot};
-    node::Networks networks;
-    networks.perception_filter = o.perception_filter;
-    bridge::InProcessLink link(config, networks);  // a fresh firmware per episode
+    bridge::InProcessLink link(config, with_filter(o.perception_filter));  // a fresh firmware per episode
     Episode ep(link);
     RaceOptions ro;
     ro.pilot = "cfn";
@@ -341,9 +346,7 @@ RaceResult fly_float_cfn(const learn::NetworkWeights& weights, RaceOptions optio
   fc::Config config;
   slot.bank = config.pilots;
   config.pilots.cfn = pilot::NetworkLink{&slot_step, &slot};
-  node::Networks networks;
-  networks.perception_filter = perception_filter;
-  bridge::InProcessLink link(config, networks);
+  bridge::InProcessLink link(config, with_filter(perception_filter));
   options.pilot = "cfn";
   return run_race(options, link);
 }

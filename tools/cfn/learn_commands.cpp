@@ -66,8 +66,7 @@ LearnOutcome learn_once(LearnArgs a) {
   } else {
     throw std::runtime_error("--waypoints '" + a.waypoints + "': expected perception or ground-truth");
   }
-  a.o.perception_filter = sil::waypoint_filter_config(
-      sil::waypoint_filter_milli(a.waypoint_filter, a.o.waypoints == eval::WaypointInput::Perception));
+  a.o.perception_filter = sil::waypoint_filter_of(a.waypoint_filter, a.o.waypoints == eval::WaypointInput::Perception);
   if (!(a.o.dropout >= 0.0 && a.o.dropout < 1.0)) throw std::runtime_error("--dropout must be in [0, 1)");
   a.o.tracks = world::resolve_track_files(a.tracks);
   std::printf("learn: %zu tracks, %d episodes (%d exploring), k = %zu / %zu ticks at %llu Hz%s, %s waypoints, "

@@ -51,7 +51,7 @@ struct RuntimeNetworks {
 
 RuntimeNetworks load_networks(const RaceArgs& a) {
   RuntimeNetworks n;
-  n.view.perception_filter = cfn::sil::waypoint_filter_config(cfn::sil::waypoint_filter_milli(a.waypoint_filter, a.perception));
+  n.view.perception_filter = cfn::sil::waypoint_filter_of(a.waypoint_filter, a.perception);
   if (!a.perception_model.empty()) {
     n.perception = std::make_unique<cfn::nn::PerceptionStorage>();
     n.view.perception = &cfn::sil::load_weights_file(a.perception_model, *n.perception);

@@ -87,7 +87,7 @@ void run_dataset(const DatasetArgs& a) {
   fs::create_directories(a.log_dir);
   std::unique_ptr<nn::PerceptionStorage> perception_storage;
   node::Networks networks;
-  networks.perception_filter = sil::waypoint_filter_config(sil::waypoint_filter_milli(a.waypoint_filter, a.perception));
+  networks.perception_filter = sil::waypoint_filter_of(a.waypoint_filter, a.perception);
   if (!a.perception_model.empty()) {
     if (!a.perception) throw std::runtime_error("--perception-model needs --perception");
     perception_storage = std::make_unique<nn::PerceptionStorage>();

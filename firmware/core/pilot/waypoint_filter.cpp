@@ -27,13 +27,12 @@ void WaypointFilter::predict(const math::Quat& attitude, const math::Vec3& veloc
   // two ends (a plain chord there would point half a spacing off: tenths of a metre per second
   // in a 20 m turn).
   WaypointSet dir{};
-  const fx::Q16 half_gap = fx::Q16::one() / (config_.spacing_m * fx::Q16::from_int(2));
   const fx::Q16 three = fx::Q16::from_int(3);
   const fx::Q16 four = fx::Q16::from_int(4);
   constexpr std::size_t kLast = kWaypointCount - 1;
-  dir[0] = (o[1] * four - o[0] * three - o[2]) * half_gap;
-  for (std::size_t i = 1; i < kLast; ++i) dir[i] = (o[i + 1] - o[i - 1]) * half_gap;
-  dir[kLast] = (o[kLast] * three - o[kLast - 1] * four + o[kLast - 2]) * half_gap;
+  dir[0] = (o[1] * four - o[0] * three - o[2]) * half_gap_;
+  for (std::size_t i = 1; i < kLast; ++i) dir[i] = (o[i + 1] - o[i - 1]) * half_gap_;
+  dir[kLast] = (o[kLast] * three - o[kLast - 1] * four + o[kLast - 2]) * half_gap_;
   const fx::Q16 along = math::dot(v, dir[0]);  // the vehicle's along-track speed
   for (std::size_t i = 0; i < kWaypointCount; ++i)
     offset_world_m_[i] = offset_world_m_[i] + times_us(dir[i] * along - v, dt_us);

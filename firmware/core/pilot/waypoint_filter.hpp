@@ -46,7 +46,8 @@ using WaypointSet = std::array<math::Vec3, kWaypointCount>;
 
 class WaypointFilter {
  public:
-  explicit WaypointFilter(const WaypointFilterConfig& config = {}) : config_(config) {}
+  explicit WaypointFilter(const WaypointFilterConfig& config = {})
+      : config_(config), half_gap_(fx::Q16::one() / (config.spacing_m * fx::Q16::from_int(2))) {}
 
   const WaypointFilterConfig& config() const { return config_; }
   void reset() { has_estimate_ = false; }
@@ -62,6 +63,7 @@ class WaypointFilter {
 
  private:
   WaypointFilterConfig config_;
+  fx::Q16 half_gap_;  // 1 / (2 spacing): the differences' scale, fixed by the config
   WaypointSet offset_world_m_{};  // waypoint - vehicle, world axes
   bool has_estimate_ = false;
 };

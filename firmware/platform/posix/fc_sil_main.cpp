@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   try {
     cfn::node::Networks networks;
     // The host chooses the waypoint source per run, so the filter applies whenever it is perception.
-    networks.perception_filter = cfn::sil::waypoint_filter_config(cfn::sil::waypoint_filter_milli(waypoint_filter, true));
+    networks.perception_filter = cfn::sil::waypoint_filter_of(waypoint_filter, true);
     if (!perception_model.empty()) networks.perception = &cfn::sil::load_weights_file(perception_model, g_perception);
     if (!cfn_model.empty()) networks.cfn = &cfn::sil::load_weights_file(cfn_model, g_cfn);
     auto bus = cfn::transport::open_bus(spec);

@@ -46,4 +46,9 @@ inline pilot::WaypointFilterConfig waypoint_filter_config(int milli) {
   return c;
 }
 
+// The filter a program's --waypoint-filter asks for (checked as above).
+inline pilot::WaypointFilterConfig waypoint_filter_of(double gain, bool perception) {
+  return waypoint_filter_config(waypoint_filter_milli(gain, perception));
+}
+
 }  // namespace cfn::sil
