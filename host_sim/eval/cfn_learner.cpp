@@ -174,6 +174,7 @@ struct CfnLearner::Impl : EpisodeObserver {
     const float loss = learn::weighted_l1_loss(pred, y, loss_weights, &grad);
     L.model_.backward(grad, false);
     L.adam_.step(L.model_);
+    if (L.average_) L.average_->update(L.model_);
     loss_sum += loss;
     ++loss_count;
   }
@@ -312,6 +313,7 @@ CfnLearner::CfnLearner(LearnOptions options)
     throw std::invalid_argument("cfn learn: --cfn-episodes must be in [0, episodes - explore episodes]");
   model_.set_dropout_rate(opt_.dropout);
   model_.set_dropout_seed(opt_.seed ^ 0xD80F0E7000000001ULL);
+  if (opt_.average_decay != 0.0) average_.emplace(opt_.average_decay);  // checks the decay
 }
 
 CfnLearner::~CfnLearner() = default;
@@ -336,6 +338,11 @@ void CfnLearner::run(const std::function<void(const EpisodeReport&)>& on_episode
 }
 
 learn::NetworkWeights CfnLearner::weights() const { return fold_normalisation(model_.weights(), norm_); }
+
+learn::NetworkWeights CfnLearner::averaged_weights() const {
+  if (!average_) throw std::logic_error("cfn learn: no weight average is kept (average_decay 0)");
+  return fold_normalisation(average_->weights(), norm_);
+}
 
 RaceResult fly_float_cfn(const learn::NetworkWeights& weights, RaceOptions options,
                          const pilot::WaypointFilterConfig& perception_filter) {

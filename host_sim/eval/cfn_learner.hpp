@@ -56,6 +56,7 @@
 #include "host_sim/eval/episode.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/learn/adam.hpp"
+#include "host_sim/learn/weight_average.hpp"
 #include "host_sim/learn/model.hpp"
 #include "host_sim/learn/trajectory_filter.hpp"
 #include "firmware/core/pilot/racing_pilot.hpp"
@@ -65,6 +66,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -114,6 +116,9 @@ struct LearnOptions {
   // input standard deviations, which smooths sharp switches (docs/training.md, "Input noise").
   // 0: none (and no random numbers drawn, so older runs reproduce).
   double input_noise = 0.0;
+  // Keep an exponential moving average of the weights with this decay per Adam step
+  // (learn::WeightAverage), beside the trained weights; 0: none. Training is unchanged by it.
+  double average_decay = 0.0;
   uint64_t seed = 1;
   std::filesystem::path checkpoint_dir;                   // empty: no checkpoints
   int checkpoint_every = 0;                               // episodes; 0: none
@@ -156,6 +161,9 @@ class CfnLearner {
 
   // The learned network on raw inputs (normalisation folded in), named "cfn".
   learn::NetworkWeights weights() const;
+  // The same for the moving average of the weights (LearnOptions::average_decay; throws
+  // std::logic_error when none is kept or no Adam step was taken).
+  learn::NetworkWeights averaged_weights() const;
   const learn::PairDatabase& database() const { return d_; }
   const std::vector<EpisodeReport>& reports() const { return reports_; }
 
@@ -164,6 +172,7 @@ class CfnLearner {
   LearnOptions opt_;
   learn::Model model_;
   learn::Adam adam_;
+  std::optional<learn::WeightAverage> average_;
   learn::Rng batch_rng_;
   learn::Rng input_noise_rng_;
   InputNormalizer norm_;

@@ -30,6 +30,7 @@ struct LearnArgs {
   std::string tracks = "host_sim/tracks/train";
   std::string out;
   std::string calib_out;
+  std::string average_out;  // the moving average of the weights (LearnOptions::average_decay)
   int calib_count = 256;
   std::string eval_dir;  // fly the float CFN on the training tracks afterwards, logs here
   std::string waypoints = eval::kDefaultLearnWaypoints == eval::WaypointInput::Perception ? "perception"
@@ -68,6 +69,8 @@ LearnOutcome learn_once(LearnArgs a) {
   }
   a.o.perception_filter = sil::waypoint_filter_of(a.waypoint_filter, a.o.waypoints == eval::WaypointInput::Perception);
   if (!(a.o.dropout >= 0.0 && a.o.dropout < 1.0)) throw std::runtime_error("--dropout must be in [0, 1)");
+  if (a.average_out.empty() != (a.o.average_decay == 0.0))
+    throw std::runtime_error("--average-decay and --average-out go together (the decay of the average, the file it is written to)");
   a.o.tracks = world::resolve_track_files(a.tracks);
   std::printf("learn: %zu tracks, %d episodes (%d exploring), k = %zu / %zu ticks at %llu Hz%s, %s waypoints, "
               "dropout %.2f, input noise %.3g, lr %g, batch %d%s, %d CFN-flown (k %zu), seed %llu\n",
@@ -104,6 +107,14 @@ LearnOutcome learn_once(LearnArgs a) {
   learn::write_model_file(w, std::vector<spec::Layer>(spec::cfn_net::kLayers.begin(), spec::cfn_net::kLayers.end()),
                           a.out);
   std::printf("wrote %s (%zu pairs in D, %ld Adam steps)\n", a.out.c_str(), outcome.d_size, outcome.last.adam_steps);
+  if (!a.average_out.empty()) {
+    if (!fs::path(a.average_out).parent_path().empty()) fs::create_directories(fs::path(a.average_out).parent_path());
+    learn::write_model_file(learner.averaged_weights(),
+                            std::vector<spec::Layer>(spec::cfn_net::kLayers.begin(), spec::cfn_net::kLayers.end()),
+                            a.average_out);
+    std::printf("wrote %s (the weights' moving average, decay %g per Adam step)\n", a.average_out.c_str(),
+                a.o.average_decay);
+  }
   if (!a.calib_out.empty()) {
     learn::Dataset d(spec::cfn_net::kInputs, spec::kStickValues);
     for (const auto& p : learner.database().pairs()) {
@@ -135,6 +146,10 @@ void add_learn_options(CLI::App* c, LearnArgs* a) {
   c->add_option("--out", a->out, "model file to write (.cfnm, normalisation folded in)");
   c->add_option("--calib-out", a->calib_out, "also write CFN calibration inputs from D (cfn export --calib)");
   c->add_option("--calib-count", a->calib_count, "calibration inputs to write")->check(CLI::PositiveNumber);
+  c->add_option("--average-decay", a->o.average_decay,
+                "also keep a moving average of the weights, this decay per Adam step, in (0, 1); training is unchanged")
+      ->check(CLI::Range(0.0, 1.0));
+  c->add_option("--average-out", a->average_out, "with --average-decay: write the averaged model here (.cfnm)");
   c->add_option("--episodes", a->o.episodes, "episodes in all")->check(CLI::PositiveNumber);
   c->add_option("--explore-episodes", a->o.explore_episodes, "first episodes flown by CFN + OU noise");
   c->add_option("--episode-time-limit", a->o.episode_time_limit_s, "simulated seconds per episode at most")
@@ -183,7 +198,7 @@ void add_learn_options(CLI::App* c, LearnArgs* a) {
 
 // Options a sweep sets per job, which an axis may not vary.
 bool is_output_option(const std::string& name) {
-  for (const char* n : {"out", "calib-out", "checkpoint-dir", "checkpoint-every", "eval", "seed"}) {
+  for (const char* n : {"out", "calib-out", "average-out", "checkpoint-dir", "checkpoint-every", "eval", "seed"}) {
     if (name == n) return true;
   }
   return false;
@@ -374,8 +389,9 @@ void register_learn_commands(CLI::App& app) {
       learn_once(*a);
       return;
     }
-    if (!a->out.empty() || !a->eval_dir.empty() || !a->calib_out.empty()) {
-      throw std::runtime_error("--sweep names its outputs itself (DIR/<configuration>/seed-<s>/): drop --out, --calib-out, --eval");
+    if (!a->out.empty() || !a->eval_dir.empty() || !a->calib_out.empty() || !a->average_out.empty()) {
+      throw std::runtime_error(
+          "--sweep names its outputs itself (DIR/<configuration>/seed-<s>/): drop --out, --calib-out, --average-out, --eval");
     }
     run_sweep(*a, *s);
   });

@@ -78,6 +78,33 @@ TEST(CfnLearner, SameSeedGivesIdenticalWeights) {
   }
 }
 
+// The moving average only reads the trained weights: the same seed learns the same weights with
+// it as without, and the average is a different network that still flies.
+TEST(CfnLearner, AWeightAverageLeavesTrainingUnchangedAndIsAnotherNetwork) {
+  eval::LearnOptions with = small_options(2);
+  with.average_decay = 0.99;
+  eval::CfnLearner a(small_options(2)), b(with);
+  a.run();
+  b.run();
+  const auto wa = a.weights(), wb = b.weights(), avg = b.averaged_weights();
+  EXPECT_THROW(a.averaged_weights(), std::logic_error);
+  ASSERT_EQ(avg.layers.size(), wb.layers.size());
+  EXPECT_EQ(avg.name, "cfn");
+  bool differs = false;
+  for (std::size_t i = 0; i < wa.layers.size(); ++i) {
+    EXPECT_EQ(wa.layers[i].weights, wb.layers[i].weights) << "layer " << i;
+    EXPECT_EQ(wa.layers[i].bias, wb.layers[i].bias) << "layer " << i;
+    differs = differs || avg.layers[i].weights != wb.layers[i].weights;
+  }
+  EXPECT_TRUE(differs) << "the average is the last step's weights";
+  eval::RaceOptions o;
+  o.track_file = small_loop();
+  o.show_progress = false;
+  o.out_dir = fs::temp_directory_path() / "cfn-learner-test" / "average";
+  const eval::RaceResult r = eval::fly_float_cfn(avg, o);
+  EXPECT_GE(r.gates_passed, 1) << eval::result_row(r);
+}
+
 TEST(CfnLearner, LossFallsAndTheInt8CfnPassesGatesInTheFirmware) {
   eval::CfnLearner learner(small_options(12));
   learner.run();
