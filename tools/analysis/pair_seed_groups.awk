@@ -1,5 +1,6 @@
 # Pairs seed groups seed by seed across `cfn eval ... --seed-groups` tables, where the two groups
 # were flown as separate grids (within one grid, `cfn eval merge --seed-pair` does this):
+# a markdown table, its header first, then one row per pair:
 #   | A − B | seeds | score difference per seed (points) | mean | sd | paired t | ahead · tied · behind | resets difference per seed | mean |
 # Both groups must cover the same seeds, in the same order; a pair naming a group that no table
 # holds, or two groups of other seeds, is an error (exit 1). sd is the sample sd, t the mean
@@ -22,6 +23,8 @@ END {
   if (bad) exit 1
   np = split(pairs, pl, ",")
   if (np == 0) { print "pair_seed_groups: give -v pairs=A:B[,C:D]" > "/dev/stderr"; exit 1 }
+  print "| paired across grids: A − B | seeds | score difference per seed (points) | mean | sd | paired t | ahead · tied · behind | resets difference per seed | mean |"
+  print "|---|---|---|---|---|---|---|---|---|"
   for (p = 1; p <= np; ++p) {
     if (split(pl[p], ab, ":") != 2) { printf "pair_seed_groups: '%s' is not A:B\n", pl[p] > "/dev/stderr"; exit 1 }
     a = ab[1]; b = ab[2]
