@@ -7,6 +7,7 @@
 
 #include <optional>
 #include <stdexcept>
+#include <string>
 
 #include "host_sim/learn/model.hpp"
 
@@ -38,7 +39,6 @@ class WeightAverage {
   }
 
   long updates() const { return updates_; }
-  double decay() const { return decay_; }
   // The averaged network (throws std::logic_error before the first update).
   NetworkWeights weights() const {
     if (!average_) throw std::logic_error("weight average: no update yet");

@@ -58,6 +58,13 @@ struct LearnOutcome {
   learn::NetworkWeights weights;  // as written to the model file
 };
 
+// A CFN model file at `path`, its folder made first.
+void write_cfn_model(const learn::NetworkWeights& w, const std::string& path) {
+  if (!fs::path(path).parent_path().empty()) fs::create_directories(fs::path(path).parent_path());
+  learn::write_model_file(w, std::vector<spec::Layer>(spec::cfn_net::kLayers.begin(), spec::cfn_net::kLayers.end()),
+                          path);
+}
+
 LearnOutcome learn_once(LearnArgs a) {
   if (a.out.empty()) throw std::runtime_error("--out: the model file to write is required (or --sweep DIR)");
   if (a.waypoints == "perception") {
@@ -103,15 +110,10 @@ LearnOutcome learn_once(LearnArgs a) {
   outcome.d_size = learner.database().size();
   const learn::NetworkWeights w = learner.weights();
   outcome.weights = w;
-  if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
-  learn::write_model_file(w, std::vector<spec::Layer>(spec::cfn_net::kLayers.begin(), spec::cfn_net::kLayers.end()),
-                          a.out);
+  write_cfn_model(w, a.out);
   std::printf("wrote %s (%zu pairs in D, %ld Adam steps)\n", a.out.c_str(), outcome.d_size, outcome.last.adam_steps);
   if (!a.average_out.empty()) {
-    if (!fs::path(a.average_out).parent_path().empty()) fs::create_directories(fs::path(a.average_out).parent_path());
-    learn::write_model_file(learner.averaged_weights(),
-                            std::vector<spec::Layer>(spec::cfn_net::kLayers.begin(), spec::cfn_net::kLayers.end()),
-                            a.average_out);
+    write_cfn_model(learner.averaged_weights(), a.average_out);
     std::printf("wrote %s (the weights' moving average, decay %g per Adam step)\n", a.average_out.c_str(),
                 a.o.average_decay);
   }
