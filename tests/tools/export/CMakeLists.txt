@@ -10,7 +10,8 @@ if(TARGET export_files_test)
   target_compile_definitions(export_files_test PRIVATE CFN_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
   # GCC 12 warns -Wmaybe-uninitialized inside libstdc++'s <regex> (std::function moved in the
   # NFA's states) when this test's one std::regex is compiled with ASan: a false positive
-  # inside the library, not in our code (14 warnings in the ASan build before this). Silenced for this test file only, with GCC only.
+  # inside the library, not in our code (14 warnings in the ASan build before this). Silenced
+  # for this test file only, with GCC only.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(export_files_test PRIVATE -Wno-maybe-uninitialized)
   endif()
