@@ -6,6 +6,7 @@
 
 #include "firmware/core/control/attitude.hpp"
 #include "firmware/core/math/quat.hpp"
+#include "tests/firmware/core/q16_testing.hpp"
 
 using cfn::ctl::AttitudeConfig;
 using cfn::ctl::AttitudeController;
@@ -15,10 +16,10 @@ using cfn::fx::Q16;
 using cfn::math::Euler;
 using cfn::math::Quat;
 using cfn::math::Vec3;
+using cfn::testing::kLsb;
+using cfn::testing::d;
 
 namespace {
-constexpr double kLsb = 1.0 / 65536.0;
-double d(Q16 v) { return static_cast<double>(v.raw()) * kLsb; }
 const Q16 kDt = Q16::from_ratio(1, 500);
 const Q16 kHalf = Q16::from_ratio(1, 2);
 const Vec3 kStill{};

@@ -2,15 +2,16 @@
 #include <gtest/gtest.h>
 
 #include "firmware/core/control/mixer.hpp"
+#include "tests/firmware/core/q16_testing.hpp"
 
 using cfn::ctl::mix_quad_x;
 using cfn::ctl::MixerResult;
 using cfn::ctl::TorqueDemand;
 using cfn::fx::Q16;
+using cfn::testing::kLsb;
+using cfn::testing::d;
 
 namespace {
-constexpr double kLsb = 1.0 / 65536.0;
-double d(Q16 v) { return static_cast<double>(v.raw()) * kLsb; }
 // Torques the four motor commands produce, in the mixer's normalised units (sum of signed terms).
 double roll_of(const MixerResult& r) { return d(r.motors[0]) - d(r.motors[1]) - d(r.motors[2]) + d(r.motors[3]); }
 double pitch_of(const MixerResult& r) { return -d(r.motors[0]) - d(r.motors[1]) + d(r.motors[2]) + d(r.motors[3]); }

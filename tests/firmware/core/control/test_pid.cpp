@@ -5,14 +5,15 @@
 #include <cstdint>
 
 #include "firmware/core/control/pid.hpp"
+#include "tests/firmware/core/q16_testing.hpp"
 
 using cfn::ctl::Pid;
 using cfn::ctl::PidGains;
 using cfn::fx::Q16;
+using cfn::testing::kLsb;
+using cfn::testing::d;
 
 namespace {
-constexpr double kLsb = 1.0 / 65536.0;
-double d(Q16 v) { return static_cast<double>(v.raw()) * kLsb; }
 const Q16 kDt = Q16::from_ratio(1, 500);  // the 500 Hz step
 
 PidGains gains(int kp_milli, int ki_milli, int kd_milli, int i_limit_milli, int out_limit_milli, int cutoff_hz) {

@@ -6,18 +6,19 @@
 
 #include "firmware/core/math/quat.hpp"
 #include "firmware/core/math/vec3.hpp"
+#include "tests/firmware/core/q16_testing.hpp"
 
 using cfn::fx::Q16;
 using cfn::math::Euler;
 using cfn::math::Quat;
 using cfn::math::Vec3;
+using cfn::testing::kLsb;
+using cfn::testing::d;
+using cfn::testing::q;
+using cfn::testing::v3;
 
 namespace {
-constexpr double kLsb = 1.0 / 65536.0;
 constexpr double kPi = 3.14159265358979323846;
-double d(Q16 v) { return static_cast<double>(v.raw()) * kLsb; }
-Q16 q(double v) { return Q16::from_raw(static_cast<std::int32_t>(std::lround(v * 65536.0))); }
-Vec3 v3(double x, double y, double z) { return Vec3{q(x), q(y), q(z)}; }
 Euler euler(double r, double p, double y) { return Euler{q(r), q(p), q(y)}; }
 
 // Reference Z-Y-X rotation in double: world = Rz(yaw) Ry(pitch) Rx(roll) body.

@@ -7,6 +7,7 @@
 #include "firmware/core/math/quat.hpp"
 #include "firmware/core/pilot/pilot_table.hpp"
 #include "firmware/core/pilot/racing_pilot.hpp"
+#include "tests/firmware/core/q16_testing.hpp"
 
 using cfn::ctl::Sticks;
 using cfn::fx::Q16;
@@ -15,10 +16,10 @@ using cfn::math::Quat;
 using cfn::math::Vec3;
 using cfn::pilot::PilotInput;
 using cfn::pilot::RacingPilotGains;
+using cfn::testing::kLsb;
+using cfn::testing::d;
 
 namespace {
-constexpr double kLsb = 1.0 / 65536.0;
-double d(Q16 v) { return static_cast<double>(v.raw()) * kLsb; }
 Vec3 m(int x_milli, int y_milli, int z_milli) {
   return Vec3{Q16::from_milli(x_milli), Q16::from_milli(y_milli), Q16::from_milli(z_milli)};
 }

@@ -7,6 +7,7 @@
 
 #include "firmware/core/math/quat.hpp"
 #include "firmware/core/pilot/waypoint_filter.hpp"
+#include "tests/firmware/core/q16_testing.hpp"
 
 using cfn::fx::Q16;
 using cfn::math::Quat;
@@ -14,13 +15,13 @@ using cfn::math::Vec3;
 using cfn::pilot::WaypointFilter;
 using cfn::pilot::WaypointFilterConfig;
 using cfn::pilot::WaypointSet;
+using cfn::testing::kLsb;
+using cfn::testing::d;
+using cfn::testing::q;
+using cfn::testing::v3;
 
 namespace {
-constexpr double kLsb = 1.0 / 65536.0;
 constexpr double kSpacing = 2.5;
-double d(Q16 v) { return static_cast<double>(v.raw()) * kLsb; }
-Q16 q(double v) { return Q16::from_raw(static_cast<std::int32_t>(std::lround(v * 65536.0))); }
-Vec3 v3(double x, double y, double z) { return {q(x), q(y), q(z)}; }
 Quat yawed(double yaw) {
   return cfn::math::from_euler(cfn::math::Euler{Q16::zero(), Q16::zero(), q(yaw)});
 }
