@@ -35,7 +35,13 @@ void BasicAdam<S>::step(const std::vector<BasicParam<S>>& params) {
       throw ShapeError("Adam: parameter " + params[i].name + " changed shape");
     m_[i] = beta1_ * m_[i] + (S(1) - beta1_) * grad;
     v_[i] = beta2_ * v_[i] + (S(1) - beta2_) * grad.cwiseAbs2();
-    value.array() -= lr_ * (m_[i].array() / c1) / ((v_[i].array() / c2).sqrt() + eps_);
+    // The square root is std::sqrt, element by element, not Eigen's .sqrt(): for float
+    // packets under EIGEN_FAST_MATH (on by default) that is RSQRTPS and one Newton step, and
+    // the ISA leaves RSQRTPS's low bits to the CPU (Intel and AMD parts give other bits), so
+    // the weights, and every flight the learner flies with them, came to depend on the CPU.
+    // std::sqrt is correctly rounded (IEEE 754) on every CPU; the compiler may still use
+    // SQRTPS, which is exact too. docs/training.md, "Across machines".
+    value.array() -= lr_ * (m_[i].array() / c1) / ((v_[i].array() / c2).unaryExpr([](S x) { return std::sqrt(x); }) + eps_);
   }
 }
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "host_sim/learn/adam.hpp"
 #include "host_sim/learn/loss.hpp"
@@ -61,6 +62,40 @@ Dataset bright_squares(int samples, uint64_t seed) {
     d.append(frame, target);
   }
   return d;
+}
+
+// Adam's update is plain IEEE arithmetic, so its bits do not depend on the CPU: the same
+// three steps computed one element at a time with std::sqrt (correctly rounded everywhere)
+// give the same weights to the bit. Eigen's own float .sqrt() would not: under
+// EIGEN_FAST_MATH it is RSQRTPS and a Newton step, whose low bits the ISA leaves to the CPU
+// and which is off from the exact root by an ulp for many of these inputs. The second
+// moments span many octaves so that every exponent range of the root is met.
+TEST(LearnTraining, AdamStepIsCorrectlyRoundedArithmeticNotAnApproximateRoot) {
+  constexpr int kN = 4096;
+  Rng rng(7);
+  Eigen::MatrixXf value(64, kN / 64), grad(64, kN / 64);
+  for (int i = 0; i < kN; ++i) {
+    value.data()[i] = static_cast<float>(2.0 * rng.uniform() - 1.0);
+    grad.data()[i] = static_cast<float>((2.0 * rng.uniform() - 1.0) * std::pow(10.0, 8.0 * rng.uniform() - 5.0));
+  }
+  const float lr = 1e-3f, b1 = 0.9f, b2 = 0.999f, eps = 1e-8f;
+  std::vector<float> ref(value.data(), value.data() + kN), m(kN, 0.0f), v(kN, 0.0f);
+  Adam adam(lr, b1, b2, eps);
+  const std::vector<Param> params{{"w", &value, &grad}};
+  for (int t = 1; t <= 3; ++t) {
+    adam.step(params);
+    const float c1 = 1.0f - static_cast<float>(std::pow(static_cast<double>(b1), t));
+    const float c2 = 1.0f - static_cast<float>(std::pow(static_cast<double>(b2), t));
+    for (int i = 0; i < kN; ++i) {
+      const float g = grad.data()[i];
+      m[i] = b1 * m[i] + (1.0f - b1) * g;
+      v[i] = b2 * v[i] + (1.0f - b2) * (g * g);
+      ref[i] -= lr * (m[i] / c1) / (std::sqrt(v[i] / c2) + eps);
+    }
+  }
+  int differ = 0;
+  for (int i = 0; i < kN; ++i) differ += value.data()[i] != ref[i];
+  EXPECT_EQ(differ, 0) << differ << " of " << kN << " weights differ from the exact update";
 }
 
 TEST(LearnTraining, SmallCnnLearnsWhereTheBrightSquareIs) {
