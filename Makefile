@@ -105,7 +105,7 @@ train: build
 	  firmware/weights/trained/perception_calib.frames
 	@build/host/tools/cfn export --net perception --model firmware/weights/trained/perception.cfnm \
 	  --calib firmware/weights/trained/perception_calib.frames --out firmware/weights --blob-out $(DATA)/perception.qmodel
-	@build/host/tools/cfn learn --tracks host_sim/tracks/train --dropout $(LEARN_DROPOUT) --waypoints ground-truth --seed 3 \
+	@build/host/tools/cfn learn --tracks host_sim/tracks/train --dropout $(LEARN_DROPOUT) --waypoints ground-truth --seed 5 \
 	  --out $(DATA)/cfn.cfnm --calib-out $(DATA)/cfn_calib.txt --checkpoint-dir $(DATA)/cfn-checkpoints --checkpoint-every 7
 	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights \
 	  --blob-out $(DATA)/cfn.qmodel

@@ -4,32 +4,32 @@
 //
 // Float scales, for reference only (the firmware uses the integers in the .cpp):
 //   input:    scale 1, zero point 0
-//   layer 0: output scale 0.0449769824, zero point -128
-//   layer 1: output scale 0.0399848003, zero point -128
-//   layer 2: output scale 0.0292598837, zero point -128
-//   layer 3: output scale 0.00741580701, zero point -5
+//   layer 0: output scale 0.0277108249, zero point -128
+//   layer 1: output scale 0.0251260458, zero point -128
+//   layer 2: output scale 0.0200337896, zero point -128
+//   layer 3: output scale 0.00757356742, zero point 1
 //   per-input scales (folded into layer 0; kInputQuantization holds the Q16.16 -> int8 conversions):
-//     input 0: scale 0.0114159678, zero point -128
+//     input 0: scale 0.0122662713, zero point -128
 //     input 1: scale 0.0116148107, zero point 9
-//     input 2: scale 0.0132819681, zero point -54
-//     input 3: scale 0.0201515347, zero point -128
+//     input 2: scale 0.0112306483, zero point -86
+//     input 3: scale 0.0216498281, zero point -128
 //     input 4: scale 0.0186530618, zero point 9
-//     input 5: scale 0.0232062845, zero point -63
-//     input 6: scale 0.0296247894, zero point -128
-//     input 7: scale 0.0296527339, zero point 12
-//     input 8: scale 0.0353361242, zero point -60
-//     input 9: scale 0.0393437404, zero point -128
-//     input 10: scale 0.0422374651, zero point 11
-//     input 11: scale 0.047378181, zero point -60
-//     input 12: scale 0.0490196078, zero point -128
-//     input 13: scale 0.0576612884, zero point 3
-//     input 14: scale 0.0591692756, zero point -60
+//     input 5: scale 0.0190163407, zero point -104
+//     input 6: scale 0.0314007927, zero point -128
+//     input 7: scale 0.0308310714, zero point 7
+//     input 8: scale 0.0281493542, zero point -108
+//     input 9: scale 0.0407865636, zero point -128
+//     input 10: scale 0.0464698343, zero point -2
+//     input 11: scale 0.037551461, zero point -108
+//     input 12: scale 0.0492779302, zero point -128
+//     input 13: scale 0.0628061332, zero point -7
+//     input 14: scale 0.046930171, zero point -109
 //     input 15: scale 0.00613373401, zero point 39
-//     input 16: scale 0.00426641726, zero point -103
+//     input 16: scale 0.00408289292, zero point -114
 //     input 17: scale 0.0485477223, zero point -128
 //     input 18: scale 0.0721910664, zero point 25
-//     input 19: scale 0.0558690688, zero point -110
-//   output int8 -> Q16.16: multiplier 2038441510 shift 9 (= 0.00741580701 * 65536)
+//     input 19: scale 0.0561130898, zero point -109
+//   output int8 -> Q16.16: multiplier 2081806360 shift 9 (= 0.00757356742 * 65536)
 #pragma once
 
 #include <array>
@@ -44,7 +44,7 @@ namespace cfn::weights::cfn_net {
 constexpr uint32_t kFormatVersion = 2;
 static_assert(kFormatVersion == cfn::nn::kWeightsFormatVersion,
               "firmware/weights/cfn_weights.h has another format version than firmware/core/nn: re-run cfn export");
-constexpr uint64_t kModelHash = 0x7B6D2041FA8C004DULL;  // FNV-1a 64, docs/nn-int8.md
+constexpr uint64_t kModelHash = 0xBBED65E4549E15C3ULL;  // FNV-1a 64, docs/nn-int8.md
 constexpr std::size_t kLayerCount = 4;
 
 constexpr std::array<cfn::nn::LayerShape, kLayerCount> kShapes{{
