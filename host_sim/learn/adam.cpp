@@ -41,7 +41,8 @@ void BasicAdam<S>::step(const std::vector<BasicParam<S>>& params) {
     // the weights, and every flight the learner flies with them, came to depend on the CPU.
     // std::sqrt is correctly rounded (IEEE 754) on every CPU; the compiler may still use
     // SQRTPS, which is exact too. docs/training.md, "Across machines".
-    value.array() -= lr_ * (m_[i].array() / c1) / ((v_[i].array() / c2).unaryExpr([](S x) { return std::sqrt(x); }) + eps_);
+    const auto exact_sqrt = [](S x) { return std::sqrt(x); };
+    value.array() -= lr_ * (m_[i].array() / c1) / ((v_[i].array() / c2).unaryExpr(exact_sqrt) + eps_);
   }
 }
 

@@ -8,9 +8,9 @@ if(TARGET cfn)
   add_test(NAME cfn_shards COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/shards_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
   # cfn end2end record's frames are the channel the policy flies with (the shipped one by default).
   add_test(NAME cfn_end2end_camera COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/end2end_camera_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
-  # cfn dataset --cfn-model flies the given CFN (the race's flight with that file).
   # cfn learn refuses --average-decay without --average-out and the other way round.
   add_test(NAME cfn_learn_average_options COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/learn_average_options_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
+  # cfn dataset --cfn-model flies the given CFN (the race's flight with that file).
   add_test(NAME cfn_dataset_cfn_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/dataset_cfn_model_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
 endif()
 
