@@ -6,6 +6,7 @@
 #include "firmware/node/network_pilots.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/cfn_learner.hpp"
+#include "host_sim/eval/job_file.hpp"
 #include "tools/export/exporter.hpp"
 #include "tools/export/firmware_view.hpp"
 #include "tools/export/float_forward.hpp"
@@ -63,6 +64,17 @@ struct RuntimeCfn {
   nn::CfnModel model{};
 };
 
+// The weights' bits (every layer's weights, then its bias), hashed.
+uint64_t weights_hash(const learn::NetworkWeights& w) {
+  uint64_t h = 14695981039346656037ull;
+  for (const auto& layer : w.layers) {
+    for (const auto* v : {&layer.weights, &layer.bias}) {
+      h = eval::fnv1a(std::string_view(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(float)), h);
+    }
+  }
+  return h;
+}
+
 }  // namespace
 
 TEST(CfnLearner, SameSeedGivesIdenticalWeights) {
@@ -76,6 +88,18 @@ TEST(CfnLearner, SameSeedGivesIdenticalWeights) {
     EXPECT_EQ(wa.layers[i].weights, wb.layers[i].weights) << "layer " << i;
     EXPECT_EQ(wa.layers[i].bias, wb.layers[i].bias) << "layer " << i;
   }
+}
+
+// The learner's arithmetic is the same on every x86-64 CPU (docs/training.md, "A CPU-dependent
+// instruction in Adam"): generic SSE2 code, no CPU-approximated instruction (Adam's root is
+// std::sqrt, not Eigen's RSQRTPS-based one), Eigen's blocking pinned. So a short learning run
+// gives these bits wherever it runs, as make train's CFN gave the committed bytes on an Intel
+// Xeon and on an AMD EPYC. A change to the learner that changes what it learns changes this
+// hash: update it, and re-learn or re-state the committed models (their make train lines).
+TEST(CfnLearner, ALearningRunGivesTheSameBitsOnEveryMachine) {
+  eval::CfnLearner learner(small_options(2));
+  learner.run();
+  EXPECT_EQ(eval::hex16(weights_hash(learner.weights())), "b020eee3a2756341");
 }
 
 // The moving average only reads the trained weights: the same seed learns the same weights with
