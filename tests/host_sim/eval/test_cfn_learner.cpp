@@ -90,12 +90,13 @@ TEST(CfnLearner, SameSeedGivesIdenticalWeights) {
   }
 }
 
-// The learner's arithmetic is the same on every x86-64 CPU (docs/training.md, "A CPU-dependent
-// instruction in Adam"): generic SSE2 code, no CPU-approximated instruction (Adam's root is
-// std::sqrt, not Eigen's RSQRTPS-based one), Eigen's blocking pinned. So a short learning run
-// gives these bits wherever it runs, as make train's CFN gave the committed bytes on an Intel
-// Xeon and on an AMD EPYC. A change to the learner that changes what it learns changes this
-// hash: update it, and re-learn or re-state the committed models (their make train lines).
+// With Debian 12's compiler and libraries, the learner's arithmetic does not depend on the
+// x86-64 CPU (docs/training.md, "A CPU-dependent instruction in Adam"): generic SSE2 code, no
+// CPU-approximated instruction (Adam's root is std::sqrt, not Eigen's RSQRTPS-based one),
+// Eigen's blocking pinned. So a short learning run gives these bits on any such machine, as
+// make train's CFN gave the committed bytes on an Intel Xeon and on an AMD EPYC. A change to
+// the learner that changes what it learns changes this hash: update it, and re-learn or
+// re-state the committed models (their make train lines).
 TEST(CfnLearner, ALearningRunGivesTheSameBitsOnEveryMachine) {
   eval::CfnLearner learner(small_options(2));
   learner.run();
