@@ -204,10 +204,28 @@ void split(const learn::Dataset& all, double fraction, uint64_t seed, learn::Dat
   val = all.subset(va);
 }
 
+// A file named twice in one list (under two spellings of its path, say) would have its samples
+// counted twice, silently: refused, naming the file.
+void refuse_a_file_twice(const std::vector<std::string>& files, const char* option) {
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      std::error_code ei, ej;
+      const fs::path a = fs::weakly_canonical(files[i], ei), b = fs::weakly_canonical(files[j], ej);
+      if (!ei && !ej && a == b) {
+        throw std::runtime_error(std::string(option) + " names " + files[j] + " twice" +
+                                 (files[i] == files[j] ? "" : " (also as " + files[i] + ")") +
+                                 ": its samples would count twice");
+      }
+    }
+  }
+}
+
 void run_train(const TrainArgs& a) {
   if (a.net != "perception" && a.net != "cfn") throw std::runtime_error("--net '" + a.net + "': expected perception or cfn");
   if (!(a.val_fraction >= 0.0 && a.val_fraction < 1.0)) throw std::runtime_error("--val-fraction must be in [0, 1)");
   if (a.data.empty()) throw std::runtime_error("--data: no dataset given");
+  refuse_a_file_twice(a.data, "--data");
+  refuse_a_file_twice(a.val_data, "--val-data");
   learn::Dataset all = learn::load_dataset(a.data.front());
   for (std::size_t i = 1; i < a.data.size(); ++i) {
     const learn::Dataset more = learn::load_dataset(a.data[i]);
