@@ -4,11 +4,7 @@
 # writing a model file.
 # Usage: learn_average_options_test.sh CFN SOURCE_DIR
 set -u
-cfn="$1"
-cd "$2" || exit 1
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/test_setup.sh" learn-average "$1" "$2"
 refused() {  # refused WHAT ARGS...: exit status non-zero, WHAT in the output, no model written
   local what="$1"; shift
   local out

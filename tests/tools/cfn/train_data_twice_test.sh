@@ -4,11 +4,7 @@
 # samples would silently count twice. The same file named once trains.
 # Usage: train_data_twice_test.sh CFN SOURCE_DIR
 set -u
-cfn="$1"
-cd "$2" || exit 1
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/test_setup.sh" train-data-twice "$1" "$2"
 "$cfn" dataset --tracks host_sim/tracks/test/test-01-oval.json --pilot pid1 --conditions grass --frame-stride 30 \
   --time-limit 3 --out "$dir/a.ds" --log-dir "$dir/log" > "$dir/dataset.log" 2>&1 || fail "dataset: $(cat "$dir/dataset.log")"
 train() { "$cfn" train --net perception --epochs 1 --batch 4 --out "$dir/m.cfnm" "$@" 2>&1; }
