@@ -205,13 +205,13 @@ void split(const learn::Dataset& all, double fraction, uint64_t seed, learn::Dat
 }
 
 // A file named twice in one list (under two spellings of its path, say) would have its samples
-// counted twice, silently: refused, naming the file.
+// counted twice, silently: refused, naming the file. The same file is fs::equivalent, as for
+// the track lists (world::resolve_track_files); a missing file is load_dataset's error.
 void refuse_a_file_twice(const std::vector<std::string>& files, const char* option) {
   for (std::size_t i = 0; i < files.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
-      std::error_code ei, ej;
-      const fs::path a = fs::weakly_canonical(files[i], ei), b = fs::weakly_canonical(files[j], ej);
-      if (!ei && !ej && a == b) {
+      std::error_code ec;
+      if (fs::equivalent(files[j], files[i], ec)) {
         throw std::runtime_error(std::string(option) + " names " + files[j] + " twice" +
                                  (files[i] == files[j] ? "" : " (also as " + files[i] + ")") +
                                  ": its samples would count twice");

@@ -66,7 +66,7 @@ struct RuntimeCfn {
 
 // The weights' bits (every layer's weights, then its bias), hashed.
 uint64_t weights_hash(const learn::NetworkWeights& w) {
-  uint64_t h = 14695981039346656037ull;
+  uint64_t h = eval::fnv1a({});  // the offset basis
   for (const auto& layer : w.layers) {
     for (const auto* v : {&layer.weights, &layer.bias}) {
       h = eval::fnv1a(std::string_view(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(float)), h);
