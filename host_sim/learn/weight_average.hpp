@@ -8,6 +8,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "host_sim/learn/model.hpp"
 
@@ -50,5 +51,44 @@ class WeightAverage {
   long updates_ = 0;
   std::optional<Model> average_;
 };
+
+// The uniform mean of several networks' weights (a "model soup", Wortsman et al. 2022): for
+// networks fine-tuned from one start that differ only in their seed, the mean sits between them
+// in the same basin, and is one network where their ensemble would be several. Summed in double,
+// in the order given, so the result depends only on the inputs. All networks must have the
+// first one's name and layer shapes (ShapeError otherwise, naming the network and the layer).
+inline NetworkWeights uniform_average(const std::vector<NetworkWeights>& networks) {
+  if (networks.empty()) throw std::invalid_argument("uniform average: no network given");
+  const NetworkWeights& first = networks.front();
+  for (std::size_t m = 1; m < networks.size(); ++m) {
+    const NetworkWeights& n = networks[m];
+    const std::string which = "uniform average: network " + std::to_string(m + 1);
+    if (n.name != first.name) throw ShapeError(which + " is \"" + n.name + "\", the first is \"" + first.name + "\"");
+    if (n.layers.size() != first.layers.size())
+      throw ShapeError(which + " has " + std::to_string(n.layers.size()) + " layers, the first has " +
+                       std::to_string(first.layers.size()));
+    for (std::size_t l = 0; l < n.layers.size(); ++l) {
+      const LayerWeights &a = first.layers[l], &b = n.layers[l];
+      if (a.kind != b.kind || a.in_h != b.in_h || a.in_w != b.in_w || a.in_c != b.in_c || a.out_c != b.out_c ||
+          a.kernel != b.kernel || a.stride != b.stride || a.pad != b.pad || a.relu != b.relu ||
+          a.weights.size() != b.weights.size() || a.bias.size() != b.bias.size())
+        throw ShapeError(which + "'s layer " + std::to_string(l + 1) + " differs in shape from the first's");
+    }
+  }
+  NetworkWeights mean = first;
+  const double n = static_cast<double>(networks.size());
+  auto average = [&](auto member, std::size_t l, std::vector<float>& out) {
+    for (std::size_t k = 0; k < out.size(); ++k) {
+      double sum = 0.0;
+      for (const NetworkWeights& w : networks) sum += static_cast<double>((w.layers[l].*member)[k]);
+      out[k] = static_cast<float>(sum / n);
+    }
+  };
+  for (std::size_t l = 0; l < mean.layers.size(); ++l) {
+    average(&LayerWeights::weights, l, mean.layers[l].weights);
+    average(&LayerWeights::bias, l, mean.layers[l].bias);
+  }
+  return mean;
+}
 
 }  // namespace cfn::learn

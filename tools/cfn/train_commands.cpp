@@ -22,6 +22,7 @@
 #include "host_sim/learn/dataset.hpp"
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/learn/trainer.hpp"
+#include "host_sim/learn/weight_average.hpp"
 #include "shared/nn/network_spec.hpp"
 #include "host_sim/eval/scene.hpp"
 #include "host_sim/render/camera.hpp"
@@ -204,17 +205,18 @@ void split(const learn::Dataset& all, double fraction, uint64_t seed, learn::Dat
   val = all.subset(va);
 }
 
-// A file named twice in one list (under two spellings of its path, say) would have its samples
-// counted twice, silently: refused, naming the file. The same file is fs::equivalent, as for
-// the track lists (world::resolve_track_files); a missing file is load_dataset's error.
-void refuse_a_file_twice(const std::vector<std::string>& files, const char* option) {
+// A file named twice in one list (under two spellings of its path, say) would count twice,
+// silently (a dataset's samples, an average's network): refused, naming the file and `why`. The
+// same file is fs::equivalent, as for the track lists (world::resolve_track_files); a missing
+// file is the loader's error.
+void refuse_a_file_twice(const std::vector<std::string>& files, const char* option,
+                         const char* why = "its samples would count twice") {
   for (std::size_t i = 0; i < files.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
       std::error_code ec;
       if (fs::equivalent(files[j], files[i], ec)) {
         throw std::runtime_error(std::string(option) + " names " + files[j] + " twice" +
-                                 (files[i] == files[j] ? "" : " (also as " + files[i] + ")") +
-                                 ": its samples would count twice");
+                                 (files[i] == files[j] ? "" : " (also as " + files[i] + ")") + ": " + why);
       }
     }
   }
@@ -305,6 +307,30 @@ void run_train(const TrainArgs& a) {
   if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
   learn::save_model(model, a.out);
   std::printf("wrote %s\n", a.out.c_str());
+}
+
+struct AverageArgs {
+  std::string net;
+  std::vector<std::string> models;
+  std::string out;
+};
+
+// `cfn average`: the uniform mean of the weights of networks fine-tuned from one start with
+// different seeds (learn::uniform_average, a model soup), written as one model file. Every file
+// is checked against the net's spec before anything is written.
+void run_average(const AverageArgs& a) {
+  if (a.net != "perception" && a.net != "cfn") throw std::runtime_error("--net must be perception or cfn");
+  if (a.models.size() < 2) throw std::runtime_error("--models: name at least two model files to average");
+  refuse_a_file_twice(a.models, "--models", "its network would count twice in the mean");
+  const std::vector<spec::Layer> spec_layers =
+      a.net == "perception" ? std::vector<spec::Layer>(spec::perception::kLayers.begin(), spec::perception::kLayers.end())
+                            : std::vector<spec::Layer>(spec::cfn_net::kLayers.begin(), spec::cfn_net::kLayers.end());
+  std::vector<learn::NetworkWeights> networks;
+  for (const std::string& file : a.models) networks.push_back(learn::read_model_file(file, spec_layers, a.net));
+  const learn::Model mean = learn::Model::from_weights(learn::uniform_average(networks), spec_layers);
+  if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
+  learn::save_model(mean, a.out);
+  std::printf("wrote %s (the mean of %zu %s networks)\n", a.out.c_str(), a.models.size(), a.net.c_str());
 }
 
 struct ErrorArgs {
@@ -456,6 +482,14 @@ void register_train_commands(CLI::App& app) {
   ic->add_option("--tracks", *ic_tracks, "track file or folder, or a comma-separated list of them");
   ic->add_option("--views", *ic_views, "views per track")->check(CLI::PositiveNumber);
   ic->callback([ic_tracks, ic_views] { run_input_contrast(*ic_tracks, *ic_views); });
+
+  auto av = std::make_shared<AverageArgs>();
+  auto* ave = app.add_subcommand("average",
+                                 "the uniform mean of the weights of networks fine-tuned from one start (a model soup)");
+  ave->add_option("--net", av->net, "perception | cfn")->required();
+  ave->add_option("--models", av->models, "model files (.cfnm), comma-separated, at least two")->delimiter(',')->required();
+  ave->add_option("--out", av->out, "model file to write (.cfnm)")->required();
+  ave->callback([av] { run_average(*av); });
 
   auto ea = std::make_shared<ErrorArgs>();
   auto* pe = app.add_subcommand("perception-error",

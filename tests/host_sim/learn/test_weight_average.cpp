@@ -1,4 +1,5 @@
-// The moving average of a model's weights (host_sim/learn/weight_average.hpp).
+// The moving average of a model's weights and the uniform average of several networks
+// (host_sim/learn/weight_average.hpp).
 #include "host_sim/learn/weight_average.hpp"
 
 #include <gtest/gtest.h>
@@ -70,4 +71,40 @@ TEST(WeightAverage, RejectsAModelOfAnotherShape) {
   avg.update(a);
   Model b = make_model(std::array<spec::Layer, 1>{spec::dense(4, 2, false)}, 4);
   EXPECT_THROW(avg.update(b), ShapeError);
+}
+
+TEST(UniformAverage, EachWeightAndBiasIsTheMeanOfTheNetworks) {
+  Model a = small_model(5), b = small_model(6), c = small_model(7);
+  fill(c, 0.5f);
+  const NetworkWeights wa = a.weights(), wb = b.weights(), wc = c.weights();
+  const NetworkWeights mean = uniform_average({wa, wb, wc});
+  ASSERT_EQ(mean.layers.size(), 1u);
+  const auto& w = mean.layers[0].weights;
+  ASSERT_EQ(w.size(), wa.layers[0].weights.size());
+  for (std::size_t k = 0; k < w.size(); ++k)
+    EXPECT_FLOAT_EQ(w[k], (wa.layers[0].weights[k] + wb.layers[0].weights[k] + 0.5f) / 3.0f);
+  for (float v : mean.layers[0].bias) EXPECT_FLOAT_EQ(v, 0.5f / 3.0f);  // a's and b's biases start at zero
+  EXPECT_EQ(mean.name, wa.name);
+  // One network is its own mean, and the order of the networks does not change the mean.
+  EXPECT_EQ(uniform_average({wa}).layers[0].weights, wa.layers[0].weights);
+  const NetworkWeights reversed = uniform_average({wc, wb, wa});
+  for (std::size_t k = 0; k < w.size(); ++k) EXPECT_FLOAT_EQ(reversed.layers[0].weights[k], w[k]);
+}
+
+TEST(UniformAverage, RejectsNoNetworkAnotherShapeAndAnotherName) {
+  EXPECT_THROW(uniform_average({}), std::invalid_argument);
+  const NetworkWeights a = small_model(8).weights();
+  const NetworkWeights wider = make_model(std::array<spec::Layer, 1>{spec::dense(4, 2, false)}, 8).weights();
+  EXPECT_THROW(uniform_average({a, wider}), ShapeError);
+  const NetworkWeights deeper =
+      make_model(std::array<spec::Layer, 2>{spec::dense(3, 2, true), spec::dense(2, 2, false)}, 8).weights();
+  EXPECT_THROW(uniform_average({a, deeper}), ShapeError);
+  NetworkWeights renamed = a;
+  renamed.name = "something-else";
+  try {
+    uniform_average({a, renamed});
+    FAIL() << "a network of another name was averaged";
+  } catch (const ShapeError& e) {
+    EXPECT_NE(std::string(e.what()).find("network 2"), std::string::npos) << e.what();
+  }
 }
