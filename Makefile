@@ -89,8 +89,9 @@ bench-detail: build
 
 # The training pipeline (docs/training.md): the perception recipe (tools/train_perception.sh:
 # clean flights with perturbed views on red frames, one DAgger round on the network's own
-# flights, then a round on the generated tracks; its EPOCHS0, ROUNDS, EPOCHS, GEN_EPOCHS,
-# DROPOUT, CAMERA_INPUT come from the environment),
+# flights, a round on the generated tracks, then the mean of four seeds' fine-tunes on the
+# pilots' flights there; its EPOCHS0, ROUNDS, EPOCHS, GEN_EPOCHS, MEAN_SEEDS, DROPOUT,
+# CAMERA_INPUT come from the environment),
 # shipped in firmware/weights;
 # then the CFN learned online (Algorithm 1, cfn learn) and exported, and the CFN learned with
 # CFN-flown episodes on the training and the generated tracks, PID2 retuned to 8 m/s as its fast

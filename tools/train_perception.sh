@@ -8,18 +8,24 @@
 # first, which flew worse), repeat. Then the round on the generated tracks (host_sim/tracks/
 # gen-train): their clean flights with perturbed views and the network's own flights there,
 # retrained on everything for GEN_EPOCHS epochs, the last kept (chosen by flights on the
-# held-out gen-val tracks, docs/training.md). The shipped network is the defaults' output: red
-# frames, one DAgger round, one generated-tracks round (docs/training.md).
+# held-out gen-val tracks, docs/training.md). Last, the seeds' mean: the pilots flown on that
+# network's waypoints on the training and the generated tracks, then MEAN_SEEDS fine-tunes of
+# one epoch each from it on the pilots' clean flights and these, one per seed, and the uniform
+# mean of their weights (`cfn average`, chosen by flights on the held-out tracks,
+# docs/training.md "The four seeds' mean"). The shipped network is the defaults' output: red
+# frames, one DAgger round, one generated-tracks round, the mean of four seeds.
 #
 # Usage: tools/train_perception.sh CFN DATA OUT_MODEL OUT_CALIB
 #   env: EPOCHS0 (first training), ROUNDS (DAgger rounds), EPOCHS (per round), GEN_EPOCHS
-#        (the generated-tracks round; 0 skips it), DROPOUT, CAMERA_INPUT (the frame's channel
+#        (the generated-tracks round; 0 skips it), MEAN_SEEDS (the seeds' mean; 0 skips it,
+#        1 keeps seed 1's epoch alone), DROPOUT, CAMERA_INPUT (the frame's channel
 #        the network sees: luma | red), WAYPOINT_FILTER (the own flights' waypoint filter gain,
 #        0 = off, the default).
 # Every step is seeded; the files of one machine and build are the same on every run.
 set -euo pipefail
 cfn=$1 data=$2 model=$3 calib=$4
-EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-1} EPOCHS=${EPOCHS:-3} GEN_EPOCHS=${GEN_EPOCHS:-2} DROPOUT=${DROPOUT:-0.1}
+EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-1} EPOCHS=${EPOCHS:-3} GEN_EPOCHS=${GEN_EPOCHS:-2} MEAN_SEEDS=${MEAN_SEEDS:-4}
+DROPOUT=${DROPOUT:-0.1}
 CAMERA_INPUT=${CAMERA_INPUT:-red}
 mkdir -p "$data" "$(dirname "$model")"
 
@@ -41,10 +47,14 @@ own_flights() {
     --perception --perception-model "$blob" --frames-on-track --camera-input "$CAMERA_INPUT" \
     --waypoint-filter "$WAYPOINT_FILTER" --out "$out" --log-dir "$log"
 }
-# Fine-tunes the current network on SETS for EPOCHS epochs, keeping the last.
+# Fine-tunes the current network on SETS for EPOCHS epochs, keeping the last, into OUT (the
+# current network's file unless given; more train flags after).
 retrain() {
-  "$cfn" train --net perception --data "$1" --val-data "$data/grass-val.ds" --init "$model" \
-    --dropout "$DROPOUT" --epochs "$2" --batch 32 --keep-last --out "$model"
+  local sets=$1 epochs=$2 out=$model
+  shift 2
+  if (($# > 0)); then out=$1; shift; fi
+  "$cfn" train --net perception --data "$sets" --val-data "$data/grass-val.ds" --init "$model" \
+    --dropout "$DROPOUT" --epochs "$epochs" --batch 32 --keep-last --out "$out" "$@"
 }
 
 clean_flights host_sim/tracks/train "$data/grass-train.ds" out/dataset-train --calib-out "$calib"
@@ -64,4 +74,15 @@ if ((GEN_EPOCHS > 0)); then
   clean_flights host_sim/tracks/gen-train "$data/gen-train.ds" out/dataset-gen-train
   own_flights host_sim/tracks/gen-train "$data/perception-gen.qmodel" "$data/gen-dagger.ds" out/dagger-gen
   retrain "$train_sets,$data/gen-train.ds,$data/gen-dagger.ds" "$GEN_EPOCHS"
+fi
+if ((MEAN_SEEDS > 0)); then
+  (( GEN_EPOCHS > 0 )) || { echo "train_perception.sh: MEAN_SEEDS needs the generated-tracks round (GEN_EPOCHS > 0); with GEN_EPOCHS=0 set MEAN_SEEDS=0" >&2; exit 2; }
+  own_flights host_sim/tracks/train,host_sim/tracks/gen-train "$data/perception-mean.qmodel" "$data/mean-dagger.ds" out/dagger-mean
+  seeds=()
+  for ((s = 1; s <= MEAN_SEEDS; s++)); do
+    retrain "$data/grass-train.ds,$data/gen-train.ds,$data/mean-dagger.ds" 1 "$data/mean-seed$s.cfnm" --seed "$s"
+    seeds+=("$data/mean-seed$s.cfnm")
+  done
+  if ((MEAN_SEEDS == 1)); then cp "${seeds[0]}" "$model"
+  else "$cfn" average --net perception --models "$(IFS=,; echo "${seeds[*]}")" --out "$model"; fi
 fi
