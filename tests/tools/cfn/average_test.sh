@@ -7,18 +7,11 @@ set -u
 source "$(dirname "$0")/test_setup.sh" average "$1" "$2"
 M=firmware/weights/models
 average() { "$cfn" average --out "$dir/mean.cfnm" "$@" 2>&1; }
-refused() {  # refused WHAT ARGS...: exit status non-zero, WHAT in the output, no model written
-  local what="$1"; shift
-  local out
-  if out=$(average "$@"); then fail "$*: accepted"; fi
-  printf '%s' "$out" | grep -qF -- "$what" || fail "$*: expected '$what', got: $out"
-  [ ! -e "$dir/mean.cfnm" ] || fail "$*: a model file was written"
-}
-refused "name at least two model files" --net cfn --models $M/cfn.cfnm
-refused "--models names $M/cfn.cfnm twice (also as $M/../models/cfn.cfnm): its network would count twice" \
+refused average "name at least two model files" --net cfn --models $M/cfn.cfnm
+refused average "--models names $M/cfn.cfnm twice (also as $M/../models/cfn.cfnm): its network would count twice" \
   --net cfn --models $M/cfn.cfnm,$M/cfn_s1.cfnm,$M/../models/cfn.cfnm
-refused "name mismatch" --net cfn --models $M/cfn.cfnm,firmware/weights/trained/perception.cfnm
-refused "--net must be perception or cfn" --net end2end --models $M/cfn.cfnm,$M/cfn_s1.cfnm
+refused average "name mismatch" --net cfn --models $M/cfn.cfnm,firmware/weights/trained/perception.cfnm
+refused average "--net must be perception or cfn" --net end2end --models $M/cfn.cfnm,$M/cfn_s1.cfnm
 out=$(average --net cfn --models $M/cfn.cfnm,$M/cfn_s1.cfnm) || fail "two CFNs: $out"
 mv "$dir/mean.cfnm" "$dir/ab.cfnm"
 out=$(average --net cfn --models $M/cfn_s1.cfnm,$M/cfn.cfnm) || fail "two CFNs, the other order: $out"

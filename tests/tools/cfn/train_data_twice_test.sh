@@ -8,16 +8,9 @@ source "$(dirname "$0")/test_setup.sh" train-data-twice "$1" "$2"
 "$cfn" dataset --tracks host_sim/tracks/test/test-01-oval.json --pilot pid1 --conditions grass --frame-stride 30 \
   --time-limit 3 --out "$dir/a.ds" --log-dir "$dir/log" > "$dir/dataset.log" 2>&1 || fail "dataset: $(cat "$dir/dataset.log")"
 train() { "$cfn" train --net perception --epochs 1 --batch 4 --out "$dir/m.cfnm" "$@" 2>&1; }
-refused() {  # refused WHAT ARGS...: exit status non-zero, WHAT in the output, no model written
-  local what="$1"; shift
-  local out
-  if out=$(train "$@"); then fail "$*: accepted"; fi
-  printf '%s' "$out" | grep -qF -- "$what" || fail "$*: expected '$what', got: $out"
-  [ ! -e "$dir/m.cfnm" ] || fail "$*: a model file was written"
-}
-refused "--data names $dir/a.ds twice: its samples would count twice" --data "$dir/a.ds,$dir/a.ds"
-refused "--data names $dir/a.ds twice (also as $dir/log/../a.ds)" --data "$dir/a.ds,$dir/log/../a.ds"
-refused "--val-data names $dir/a.ds twice" --data "$dir/a.ds" --val-data "$dir/a.ds,$dir/a.ds"
+refused train "--data names $dir/a.ds twice: its samples would count twice" --data "$dir/a.ds,$dir/a.ds"
+refused train "--data names $dir/a.ds twice (also as $dir/log/../a.ds)" --data "$dir/a.ds,$dir/log/../a.ds"
+refused train "--val-data names $dir/a.ds twice" --data "$dir/a.ds" --val-data "$dir/a.ds,$dir/a.ds"
 out=$(train --data "$dir/a.ds" --val-data "$dir/a.ds") || fail "one dataset, named once: $out"
 [ -s "$dir/m.cfnm" ] || fail "one dataset, named once: no model written"
 echo "train data twice: ok"
