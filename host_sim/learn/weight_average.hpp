@@ -53,8 +53,9 @@ class WeightAverage {
 };
 
 // The uniform mean of several networks' weights (a "model soup", Wortsman et al. 2022): for
-// networks fine-tuned from one start that differ only in their seed, the mean sits between them
-// in the same basin, and is one network where their ensemble would be several. Summed in double,
+// networks fine-tuned from one start that differ only in their seed, the mean usually stays in
+// their common basin (the premise that docs/training.md's "The four seeds' mean" tested in
+// flight), and is one network where their ensemble would be several. Summed in double,
 // in the order given, so the result depends only on the inputs. All networks must have the
 // first one's name and layer shapes (ShapeError otherwise, naming the network and the layer).
 inline NetworkWeights uniform_average(const std::vector<NetworkWeights>& networks) {
