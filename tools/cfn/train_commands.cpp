@@ -333,6 +333,49 @@ void run_average(const AverageArgs& a) {
   std::printf("wrote %s (the mean of %zu %s networks)\n", a.out.c_str(), a.models.size(), a.net.c_str());
 }
 
+struct DebiasArgs {
+  std::string model, out;
+  std::vector<std::string> data;
+};
+
+// `cfn debias`: the perception model with its output layer's biases moved by the float net's
+// mean signed error (predicted - true, per waypoint and axis) on held-out datasets, so that on
+// those sets the mean signed error is zero. The output layer is linear, so this shifts every
+// prediction by the same 15 offsets and changes nothing else. A network's constant offset (a
+// few tenths of a metre in height, say) is a bias a pilot follows while noise averages out.
+// The sets must not be the test tracks: they choose the offsets.
+void run_debias(const DebiasArgs& a) {
+  refuse_a_file_twice(a.data, "--data", "its samples would count twice");
+  learn::Model model = learn::load_model(a.model, spec::perception::kLayers, "perception");
+  std::array<double, spec::kWaypointValues> sum{};
+  std::size_t samples = 0;
+  for (const std::string& file : a.data) {
+    const learn::Dataset d = learn::load_dataset(file);
+    if (d.input_encoding() != learn::InputEncoding::Unit8 || d.input_size() != spec::perception::kLayers.front().in_size())
+      throw std::runtime_error(file + ": not a perception dataset of uint8 64x48 frames");
+    for_each_waypoint_error(model, d, [&](std::size_t w, const Eigen::Vector3f& e) {
+      for (std::size_t c = 0; c < 3; ++c) sum[3 * w + c] += static_cast<double>(e[static_cast<Eigen::Index>(c)]);
+    });
+    samples += d.size();
+  }
+  if (samples == 0) throw std::runtime_error("--data: the datasets hold no sample");
+  learn::NetworkWeights w = model.weights();
+  learn::LayerWeights& out = w.layers.back();
+  if (out.relu || out.bias.size() != sum.size())
+    throw std::logic_error("cfn debias: the perception spec's output layer is no longer linear with 15 outputs");
+  std::printf("mean signed error removed (m), %zu samples: waypoint | x y z\n", samples);
+  for (std::size_t k = 0; k < sum.size(); ++k) {
+    const double mean = sum[k] / static_cast<double>(samples);
+    out.bias[k] = static_cast<float>(static_cast<double>(out.bias[k]) - mean);
+    if (k % 3 == 0) std::printf("  wp%zu |", k / 3 + 1);
+    std::printf(" %+.4f%s", mean, k % 3 == 2 ? "\n" : "");
+  }
+  const std::vector<spec::Layer> layers(spec::perception::kLayers.begin(), spec::perception::kLayers.end());
+  if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
+  learn::save_model(learn::Model::from_weights(w, layers), a.out);
+  std::printf("wrote %s\n", a.out.c_str());
+}
+
 struct ErrorArgs {
   std::string model, calib;
   std::vector<std::string> data;
@@ -490,6 +533,15 @@ void register_train_commands(CLI::App& app) {
   ave->add_option("--models", av->models, "model files (.cfnm), comma-separated, at least two")->delimiter(',')->required();
   ave->add_option("--out", av->out, "model file to write (.cfnm)")->required();
   ave->callback([av] { run_average(*av); });
+
+  auto db = std::make_shared<DebiasArgs>();
+  auto* dbc = app.add_subcommand("debias",
+                                 "a perception model without its mean signed waypoint error on held-out datasets");
+  dbc->add_option("--model", db->model, "perception model file (.cfnm)")->required();
+  dbc->add_option("--data", db->data, "held-out perception datasets (comma-separated), never the test tracks")
+      ->delimiter(',')->required();
+  dbc->add_option("--out", db->out, "model file to write (.cfnm)")->required();
+  dbc->callback([db] { run_debias(*db); });
 
   auto ea = std::make_shared<ErrorArgs>();
   auto* pe = app.add_subcommand("perception-error",
