@@ -14,6 +14,8 @@ if(TARGET cfn)
   add_test(NAME cfn_train_data_twice COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/train_data_twice_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
   # firmware/weights is the export of the committed model and calibration files.
   add_test(NAME cfn_shipped_weights COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/shipped_weights_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
+  # cfn debias removes the mean signed waypoint error on the frames it is given.
+  add_test(NAME cfn_debias COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/debias_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
   # cfn average writes the mean of model files and refuses what it cannot average.
   add_test(NAME cfn_average COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/average_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
   # cfn dataset --cfn-model flies the given CFN (the race's flight with that file).
