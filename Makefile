@@ -90,7 +90,8 @@ bench-detail: build
 # The training pipeline (docs/training.md): the perception recipe (tools/train_perception.sh:
 # clean flights with perturbed views on red frames, one DAgger round on the network's own
 # flights, a round on the generated tracks, then the mean of four seeds' fine-tunes on the
-# pilots' flights there; its EPOCHS0, ROUNDS, EPOCHS, GEN_EPOCHS, MEAN_SEEDS, DROPOUT,
+# pilots' flights there, without its offset on gen-val; its EPOCHS0, ROUNDS, EPOCHS, GEN_EPOCHS,
+# MEAN_SEEDS, DEBIAS, DROPOUT,
 # CAMERA_INPUT come from the environment),
 # shipped in firmware/weights;
 # then the CFN learned online (Algorithm 1, cfn learn) and exported, and the CFN learned with

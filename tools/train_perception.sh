@@ -12,20 +12,23 @@
 # network's waypoints on the training and the generated tracks, then MEAN_SEEDS fine-tunes of
 # one epoch each from it on the pilots' clean flights and these, one per seed, and the uniform
 # mean of their weights (`cfn average`, chosen by flights on the held-out tracks,
-# docs/training.md "The four seeds' mean"). The shipped network is the defaults' output: red
-# frames, one DAgger round, one generated-tracks round, the mean of four seeds.
+# docs/training.md "The four seeds' mean"). Then, with DEBIAS=1, the output layer's mean
+# signed error on the validation frames (gen-val) is removed (`cfn debias`, docs/training.md
+# "The mean without its offset"). The shipped network is the defaults' output: red frames, one
+# DAgger round, one generated-tracks round, the mean of four seeds, without its offset.
 #
 # Usage: tools/train_perception.sh CFN DATA OUT_MODEL OUT_CALIB
 #   env: EPOCHS0 (first training), ROUNDS (DAgger rounds), EPOCHS (per round), GEN_EPOCHS
 #        (the generated-tracks round; 0 skips it), MEAN_SEEDS (the seeds' mean; 0 skips it,
-#        1 keeps seed 1's epoch alone), DROPOUT, CAMERA_INPUT (the frame's channel
+#        1 keeps seed 1's epoch alone), DEBIAS (1: remove the offset on gen-val, the
+#        default; 0: keep it), DROPOUT, CAMERA_INPUT (the frame's channel
 #        the network sees: luma | red), WAYPOINT_FILTER (the own flights' waypoint filter gain,
 #        0 = off, the default).
 # Every step is seeded; the files of one machine and build are the same on every run.
 set -euo pipefail
 cfn=$1 data=$2 model=$3 calib=$4
 EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-1} EPOCHS=${EPOCHS:-3} GEN_EPOCHS=${GEN_EPOCHS:-2} MEAN_SEEDS=${MEAN_SEEDS:-4}
-DROPOUT=${DROPOUT:-0.1}
+DEBIAS=${DEBIAS:-1} DROPOUT=${DROPOUT:-0.1}
 CAMERA_INPUT=${CAMERA_INPUT:-red}
 mkdir -p "$data" "$(dirname "$model")"
 
@@ -85,4 +88,7 @@ if ((MEAN_SEEDS > 0)); then
   done
   if ((MEAN_SEEDS == 1)); then cp "${seeds[0]}" "$model"
   else "$cfn" average --net perception --models "$(IFS=,; echo "${seeds[*]}")" --out "$model"; fi
+fi
+if ((DEBIAS)); then
+  "$cfn" debias --model "$model" --data "$data/grass-val.ds" --out "$model"
 fi
