@@ -12,9 +12,9 @@
 //   layer 5: output scale 0.00678712246, zero point -128
 //   layer 6: output scale 0.0101752066, zero point -128
 //   layer 7: output scale 0.0240107705, zero point -128
-//   layer 8: output scale 0.101493162, zero point 5
+//   layer 8: output scale 0.100867776, zero point 4
 //   Q16.16 -> input int8: multiplier 2139095040 shift -8 (= 1 / (65536 * 0.00392156863))
-//   output int8 -> Q16.16: multiplier 1743639251 shift 13 (= 0.101493162 * 65536)
+//   output int8 -> Q16.16: multiplier 1732895202 shift 13 (= 0.100867776 * 65536)
 #pragma once
 
 #include <array>
@@ -29,7 +29,7 @@ namespace cfn::weights::perception {
 constexpr uint32_t kFormatVersion = 2;
 static_assert(kFormatVersion == cfn::nn::kWeightsFormatVersion,
               "firmware/weights/perception_weights.h has another format version than firmware/core/nn: re-run cfn export");
-constexpr uint64_t kModelHash = 0xCB409E2B6866F3E2ULL;  // FNV-1a 64, docs/nn-int8.md
+constexpr uint64_t kModelHash = 0xA07D0C2ABD50AF0EULL;  // FNV-1a 64, docs/nn-int8.md
 constexpr std::size_t kLayerCount = 9;
 
 constexpr std::array<cfn::nn::LayerShape, kLayerCount> kShapes{{
