@@ -205,6 +205,27 @@ void split(const learn::Dataset& all, double fraction, uint64_t seed, learn::Dat
   val = all.subset(va);
 }
 
+// A perception dataset (uint8 64x48 frames), or an error naming the file.
+learn::Dataset load_perception_dataset(const std::string& file) {
+  learn::Dataset d = learn::load_dataset(file);
+  if (d.input_encoding() != learn::InputEncoding::Unit8 || d.input_size() != spec::perception::kLayers.front().in_size())
+    throw std::runtime_error(file + ": not a perception dataset of uint8 64x48 frames");
+  return d;
+}
+
+// The spec's layers of --net perception or cfn.
+std::vector<spec::Layer> layers_of_net(const std::string& net) {
+  if (net == "perception") return {spec::perception::kLayers.begin(), spec::perception::kLayers.end()};
+  if (net == "cfn") return {spec::cfn_net::kLayers.begin(), spec::cfn_net::kLayers.end()};
+  throw std::runtime_error("--net must be perception or cfn");
+}
+
+// save_model into a folder that may not exist yet.
+void save_model_creating_folder(const learn::Model& model, const std::string& file) {
+  if (!fs::path(file).parent_path().empty()) fs::create_directories(fs::path(file).parent_path());
+  learn::save_model(model, file);
+}
+
 // A file named twice in one list (under two spellings of its path, say) would count twice,
 // silently (a dataset's samples, an average's network): refused, naming the file and `why`. The
 // same file is fs::equivalent, as for the track lists (world::resolve_track_files); a missing
@@ -304,8 +325,7 @@ void run_train(const TrainArgs& a) {
     for (double v : e) std::printf(" %.3f", v);
     std::printf("\n");
   }
-  if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
-  learn::save_model(model, a.out);
+  save_model_creating_folder(model, a.out);
   std::printf("wrote %s\n", a.out.c_str());
 }
 
@@ -319,17 +339,12 @@ struct AverageArgs {
 // different seeds (learn::uniform_average, a model soup), written as one model file. Every file
 // is checked against the net's spec before anything is written.
 void run_average(const AverageArgs& a) {
-  if (a.net != "perception" && a.net != "cfn") throw std::runtime_error("--net must be perception or cfn");
+  const std::vector<spec::Layer> spec_layers = layers_of_net(a.net);
   if (a.models.size() < 2) throw std::runtime_error("--models: name at least two model files to average");
   refuse_a_file_twice(a.models, "--models", "its network would count twice in the mean");
-  const std::vector<spec::Layer> spec_layers =
-      a.net == "perception" ? std::vector<spec::Layer>(spec::perception::kLayers.begin(), spec::perception::kLayers.end())
-                            : std::vector<spec::Layer>(spec::cfn_net::kLayers.begin(), spec::cfn_net::kLayers.end());
   std::vector<learn::NetworkWeights> networks;
   for (const std::string& file : a.models) networks.push_back(learn::read_model_file(file, spec_layers, a.net));
-  const learn::Model mean = learn::Model::from_weights(learn::uniform_average(networks), spec_layers);
-  if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
-  learn::save_model(mean, a.out);
+  save_model_creating_folder(learn::Model::from_weights(learn::uniform_average(networks), spec_layers), a.out);
   std::printf("wrote %s (the mean of %zu %s networks)\n", a.out.c_str(), a.models.size(), a.net.c_str());
 }
 
@@ -345,14 +360,12 @@ struct DebiasArgs {
 // few tenths of a metre in height, say) is a bias a pilot follows while noise averages out.
 // The sets must not be the test tracks: they choose the offsets.
 void run_debias(const DebiasArgs& a) {
-  refuse_a_file_twice(a.data, "--data", "its samples would count twice");
+  refuse_a_file_twice(a.data, "--data");
   learn::Model model = learn::load_model(a.model, spec::perception::kLayers, "perception");
   std::array<double, spec::kWaypointValues> sum{};
   std::size_t samples = 0;
   for (const std::string& file : a.data) {
-    const learn::Dataset d = learn::load_dataset(file);
-    if (d.input_encoding() != learn::InputEncoding::Unit8 || d.input_size() != spec::perception::kLayers.front().in_size())
-      throw std::runtime_error(file + ": not a perception dataset of uint8 64x48 frames");
+    const learn::Dataset d = load_perception_dataset(file);
     for_each_waypoint_error(model, d, [&](std::size_t w, const Eigen::Vector3f& e) {
       for (std::size_t c = 0; c < 3; ++c) sum[3 * w + c] += static_cast<double>(e[static_cast<Eigen::Index>(c)]);
     });
@@ -370,9 +383,7 @@ void run_debias(const DebiasArgs& a) {
     if (k % 3 == 0) std::printf("  wp%zu |", k / 3 + 1);
     std::printf(" %+.4f%s", mean, k % 3 == 2 ? "\n" : "");
   }
-  const std::vector<spec::Layer> layers(spec::perception::kLayers.begin(), spec::perception::kLayers.end());
-  if (!fs::path(a.out).parent_path().empty()) fs::create_directories(fs::path(a.out).parent_path());
-  learn::save_model(learn::Model::from_weights(w, layers), a.out);
+  save_model_creating_folder(learn::Model::from_weights(w, layers_of_net("perception")), a.out);
   std::printf("wrote %s\n", a.out.c_str());
 }
 
@@ -414,9 +425,7 @@ void run_perception_error(const ErrorArgs& a) {
       exporter::load_calibration(exporter::NetId::Perception, a.calib));
   std::printf("| data | samples | net | wp1 | wp2 | wp3 | wp4 | wp5 | mean |\n|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string& file : a.data) {
-    const learn::Dataset all = learn::load_dataset(file);
-    if (all.input_encoding() != learn::InputEncoding::Unit8 || all.input_size() != spec::perception::kLayers.front().in_size())
-      throw std::runtime_error(file + ": not a perception dataset of uint8 64x48 frames");
+    const learn::Dataset all = load_perception_dataset(file);
     std::vector<std::size_t> rows;
     for (std::size_t i = 0; i < all.size(); i += static_cast<std::size_t>(a.every)) rows.push_back(i);
     const learn::Dataset d = all.subset(rows);
@@ -561,9 +570,7 @@ void register_train_commands(CLI::App& app) {
   cf->add_option("--out", *cf_out, "raw uint8 64x48 frames, back to back")->required();
   cf->add_option("--count", *cf_count, "frames to write")->check(CLI::PositiveNumber);
   cf->callback([cf_data, cf_out, cf_count] {
-    const learn::Dataset d = learn::load_dataset(*cf_data);
-    if (d.input_encoding() != learn::InputEncoding::Unit8 || d.input_size() != spec::perception::kLayers.front().in_size())
-      throw std::runtime_error(*cf_data + ": not a perception dataset of uint8 64x48 frames");
+    const learn::Dataset d = load_perception_dataset(*cf_data);
     eval::write_calibration_frames(d, static_cast<std::size_t>(*cf_count), *cf_out);
     std::printf("wrote %s (%zu of %zu frames)\n", cf_out->c_str(), std::min<std::size_t>(d.size(), static_cast<std::size_t>(*cf_count)), d.size());
   });

@@ -6,8 +6,7 @@
 set -u
 source "$(dirname "$0")/test_setup.sh" debias "$1" "$2"
 P=firmware/weights/trained
-"$cfn" dataset --tracks host_sim/tracks/test/test-01-oval.json --pilot pid1 --conditions grass --frame-stride 20 \
-  --time-limit 8 --out "$dir/a.ds" --log-dir "$dir/log" > "$dir/dataset.log" 2>&1 || fail "dataset: $(cat "$dir/dataset.log")"
+oval_dataset 20 8
 debias() { "$cfn" debias --out "$dir/db.cfnm" "$@" 2>&1; }
 refused debias "--data names $dir/a.ds twice" --model $P/perception.cfnm --data "$dir/a.ds,$dir/a.ds"
 refused debias "name mismatch" --model firmware/weights/models/cfn.cfnm --data "$dir/a.ds"

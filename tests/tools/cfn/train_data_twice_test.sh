@@ -5,8 +5,7 @@
 # Usage: train_data_twice_test.sh CFN SOURCE_DIR
 set -u
 source "$(dirname "$0")/test_setup.sh" train-data-twice "$1" "$2"
-"$cfn" dataset --tracks host_sim/tracks/test/test-01-oval.json --pilot pid1 --conditions grass --frame-stride 30 \
-  --time-limit 3 --out "$dir/a.ds" --log-dir "$dir/log" > "$dir/dataset.log" 2>&1 || fail "dataset: $(cat "$dir/dataset.log")"
+oval_dataset 30 3
 train() { "$cfn" train --net perception --epochs 1 --batch 4 --out "$dir/m.cfnm" "$@" 2>&1; }
 refused train "--data names $dir/a.ds twice: its samples would count twice" --data "$dir/a.ds,$dir/a.ds"
 refused train "--data names $dir/a.ds twice (also as $dir/log/../a.ds)" --data "$dir/a.ds,$dir/log/../a.ds"
