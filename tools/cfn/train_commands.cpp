@@ -172,10 +172,10 @@ struct TrainArgs {
 constexpr float kPerceptionLr = 5e-4f;
 constexpr float kCfnLr = 1e-3f;
 
-// Calls fn(w, e) for every sample and waypoint index w with the float net's error
-// e = predicted - true (body x, y, z, m), the net run in chunks of 256 samples, dropout off.
+// Calls fn(w, predicted, truth) for every sample and waypoint index w with the float net's
+// prediction and the label (body x, y, z, m), the net run in chunks of 256 samples, dropout off.
 template <typename Fn>
-void for_each_waypoint_error(learn::Model& model, const learn::Dataset& d, Fn&& fn) {
+void for_each_waypoint_prediction(learn::Model& model, const learn::Dataset& d, Fn&& fn) {
   for (std::size_t start = 0; start < d.size(); start += 256) {
     std::vector<std::size_t> rows;
     for (std::size_t i = start; i < std::min(d.size(), start + 256); ++i) rows.push_back(i);
@@ -183,8 +183,41 @@ void for_each_waypoint_error(learn::Model& model, const learn::Dataset& d, Fn&& 
     const Eigen::MatrixXf tgt = d.gather_targets(rows);
     for (Eigen::Index r = 0; r < pred.rows(); ++r)
       for (int w = 0; w < spec::kWaypointCount; ++w)
-        fn(static_cast<std::size_t>(w), Eigen::Vector3f(pred.row(r).segment(3 * w, 3) - tgt.row(r).segment(3 * w, 3)));
+        fn(static_cast<std::size_t>(w), Eigen::Vector3f(pred.row(r).segment(3 * w, 3)),
+           Eigen::Vector3f(tgt.row(r).segment(3 * w, 3)));
   }
+}
+
+// Calls fn(w, e) for every sample and waypoint index w with the float net's error
+// e = predicted - true.
+template <typename Fn>
+void for_each_waypoint_error(learn::Model& model, const learn::Dataset& d, Fn&& fn) {
+  for_each_waypoint_prediction(model, d, [&](std::size_t w, const Eigen::Vector3f& p, const Eigen::Vector3f& t) {
+    fn(w, Eigen::Vector3f(p - t));
+  });
+}
+
+// Per output (waypoint and axis), the sums that give the mean signed error and the gain: the
+// least-squares slope of the prediction p on the truth t, cov(p, t) / var(t).
+struct OutputMoments {
+  // count and sums of p, t, t*t, p*t, and of the error p - t as the float net gives it
+  double n = 0, p = 0, t = 0, tt = 0, pt = 0, e = 0;
+  void add(float pv, float tv) {
+    const double pd = pv, td = tv;
+    n += 1, p += pd, t += td, tt += td * td, pt += pd * td, e += static_cast<double>(pv - tv);
+  }
+  double mean_p() const { return p / n; }
+  double mean_t() const { return t / n; }
+  double mean_error() const { return e / n; }
+  double var_t() const { return tt / n - mean_t() * mean_t(); }
+  double gain() const { return (pt / n - mean_p() * mean_t()) / var_t(); }
+};
+using WaypointMoments = std::array<OutputMoments, spec::kWaypointValues>;
+
+void add_moments(learn::Model& model, const learn::Dataset& d, WaypointMoments& m) {
+  for_each_waypoint_prediction(model, d, [&](std::size_t w, const Eigen::Vector3f& p, const Eigen::Vector3f& t) {
+    for (int c = 0; c < 3; ++c) m[3 * w + static_cast<std::size_t>(c)].add(p[c], t[c]);
+  });
 }
 
 // Mean Euclidean error (m) of each of the 5 predicted waypoints over a perception dataset.
@@ -351,6 +384,7 @@ void run_average(const AverageArgs& a) {
 struct DebiasArgs {
   std::string model, out;
   std::vector<std::string> data;
+  bool unit_gain = false;
 };
 
 // `cfn debias`: the perception model with its output layer's biases moved by the float net's
@@ -358,30 +392,54 @@ struct DebiasArgs {
 // those sets the mean signed error is zero. The output layer is linear, so this shifts every
 // prediction by the same 15 offsets and changes nothing else. A network's constant offset (a
 // few tenths of a metre in height, say) is a bias a pilot follows while noise averages out.
-// The sets must not be the test tracks: they choose the offsets.
+// With unit_gain each output is also scaled about its mean by 1 / gain, so that on those sets
+// the slope of prediction on truth is 1: p' = mean(t) + (p - mean(p)) / gain, that is the
+// output row's weights divided by the gain and its bias moved to match. An L2 network's gain
+// is below 1 where it is unsure (a climb seen as flatter); this trades that shrinkage, which
+// a pilot follows through a whole manoeuvre, for larger noise.
+// The sets must not be the test tracks: they choose the offsets (and gains).
 void run_debias(const DebiasArgs& a) {
   refuse_a_file_twice(a.data, "--data");
   learn::Model model = learn::load_model(a.model, spec::perception::kLayers, "perception");
-  std::array<double, spec::kWaypointValues> sum{};
-  std::size_t samples = 0;
-  for (const std::string& file : a.data) {
-    const learn::Dataset d = load_perception_dataset(file);
-    for_each_waypoint_error(model, d, [&](std::size_t w, const Eigen::Vector3f& e) {
-      for (std::size_t c = 0; c < 3; ++c) sum[3 * w + c] += static_cast<double>(e[static_cast<Eigen::Index>(c)]);
-    });
-    samples += d.size();
-  }
-  if (samples == 0) throw std::runtime_error("--data: the datasets hold no sample");
+  WaypointMoments m{};
+  for (const std::string& file : a.data) add_moments(model, load_perception_dataset(file), m);
+  if (m[0].n == 0) throw std::runtime_error("--data: the datasets hold no sample");
   learn::NetworkWeights w = model.weights();
   learn::LayerWeights& out = w.layers.back();
-  if (out.relu || out.bias.size() != sum.size())
+  if (out.relu || out.bias.size() != m.size())
     throw std::logic_error("cfn debias: the perception spec's output layer is no longer linear with 15 outputs");
-  std::printf("mean signed error removed (m), %zu samples: waypoint | x y z\n", samples);
-  for (std::size_t k = 0; k < sum.size(); ++k) {
-    const double mean = sum[k] / static_cast<double>(samples);
-    out.bias[k] = static_cast<float>(static_cast<double>(out.bias[k]) - mean);
-    if (k % 3 == 0) std::printf("  wp%zu |", k / 3 + 1);
-    std::printf(" %+.4f%s", mean, k % 3 == 2 ? "\n" : "");
+  const std::size_t inputs = out.weights.size() / out.bias.size();
+  std::printf("mean signed error removed (m), %.0f samples: waypoint | x y z%s\n", m[0].n,
+              a.unit_gain ? " | gain divided out x y z" : "");
+  std::array<double, spec::kWaypointValues> gains{};
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const std::string axis(1, "xyz"[k % 3]);
+    double g = 1;
+    if (a.unit_gain) {
+      if (!(m[k].var_t() > 1e-6))
+        throw std::runtime_error("--unit-gain: wp" + std::to_string(k / 3 + 1) + " " + axis +
+                                 " hardly varies on --data, so its gain cannot be measured");
+      g = m[k].gain();
+      if (!(g > 0.2 && g < 5))
+        throw std::runtime_error("--unit-gain: wp" + std::to_string(k / 3 + 1) + " " + axis +
+                                 " has gain " + std::to_string(g) + " on --data (outside 0.2-5): not a scale to undo");
+    }
+    gains[k] = g;
+    const double b = out.bias[k];
+    if (!a.unit_gain) {
+      out.bias[k] = static_cast<float>(b - m[k].mean_error());
+      continue;
+    }
+    // p' = (p - mean p) / g + mean t, with p = W h + b: W' = W / g, b' = (b - mean p) / g + mean t.
+    for (std::size_t i = 0; i < inputs; ++i)
+      out.weights[k * inputs + i] = static_cast<float>(static_cast<double>(out.weights[k * inputs + i]) / g);
+    out.bias[k] = static_cast<float>((b - m[k].mean_p()) / g + m[k].mean_t());
+  }
+  for (int wp = 0; wp < spec::kWaypointCount; ++wp) {
+    const std::size_t k = 3 * static_cast<std::size_t>(wp);
+    std::printf("  wp%d | %+.4f %+.4f %+.4f", wp + 1, m[k].mean_error(), m[k + 1].mean_error(), m[k + 2].mean_error());
+    if (a.unit_gain) std::printf(" | %.4f %.4f %.4f", gains[k], gains[k + 1], gains[k + 2]);
+    std::printf("\n");
   }
   save_model_creating_folder(learn::Model::from_weights(w, layers_of_net("perception")), a.out);
   std::printf("wrote %s\n", a.out.c_str());
@@ -395,23 +453,31 @@ struct ErrorArgs {
 };
 
 // --detail: per waypoint the float net's mean signed error along body x, y, z (a bias shows
-// here, and in closed loop a bias steers where noise averages out) and the median and 90th
-// percentile of the Euclidean error (outliers against a broad error).
+// here, and in closed loop a bias steers where noise averages out), the median and 90th
+// percentile of the Euclidean error (outliers against a broad error), and per axis the gain:
+// the least-squares slope of the prediction on the truth, cov(p, t) / var(t). A gain below 1
+// means the net shrinks that coordinate towards its mean (a turn seen as gentler, a climb as
+// flatter); unlike an offset, this error grows with the manoeuvre.
 void print_error_detail(learn::Model& model, const learn::Dataset& d, const std::string& name) {
-  std::array<std::array<double, 3>, spec::kWaypointCount> bias{};
+  WaypointMoments m{};
+  add_moments(model, d, m);
   std::array<std::vector<double>, spec::kWaypointCount> err;
-  for_each_waypoint_error(model, d, [&](std::size_t w, const Eigen::Vector3f& e) {
-    for (int c = 0; c < 3; ++c) bias[w][static_cast<std::size_t>(c)] += e[c];
-    err[w].push_back(e.norm());
-  });
-  const double n = static_cast<double>(std::max<std::size_t>(1, d.size()));
-  std::printf("%s (float): waypoint | mean signed error x, y, z (m) | median | 90th percentile\n", name.c_str());
+  for_each_waypoint_error(model, d, [&](std::size_t w, const Eigen::Vector3f& e) { err[w].push_back(e.norm()); });
+  std::printf("%s (float): waypoint | mean signed error x, y, z (m) | median | 90th percentile | gain x, y, z\n",
+              name.c_str());
   for (int w = 0; w < spec::kWaypointCount; ++w) {
     auto& e = err[static_cast<std::size_t>(w)];
     std::sort(e.begin(), e.end());
-    const auto& b = bias[static_cast<std::size_t>(w)];
-    std::printf("  wp%d | %+.3f %+.3f %+.3f | %.3f | %.3f\n", w + 1, b[0] / n, b[1] / n, b[2] / n,
-                e.empty() ? 0.0 : e[e.size() / 2], e.empty() ? 0.0 : e[e.size() * 9 / 10]);
+    const OutputMoments* k = &m[3 * static_cast<std::size_t>(w)];
+    const bool any = k[0].n > 0;
+    std::printf("  wp%d | %+.3f %+.3f %+.3f | %.3f | %.3f |", w + 1, any ? k[0].mean_error() : 0.0,
+                any ? k[1].mean_error() : 0.0, any ? k[2].mean_error() : 0.0, e.empty() ? 0.0 : e[e.size() / 2],
+                e.empty() ? 0.0 : e[e.size() * 9 / 10]);
+    for (int c = 0; c < 3; ++c) {
+      if (any && k[c].var_t() > 1e-12) std::printf(" %.3f", k[c].gain());
+      else std::printf(" -");
+    }
+    std::printf("\n");
   }
 }
 
@@ -550,6 +616,8 @@ void register_train_commands(CLI::App& app) {
   dbc->add_option("--data", db->data, "held-out perception datasets (comma-separated), never the test tracks")
       ->delimiter(',')->required();
   dbc->add_option("--out", db->out, "model file to write (.cfnm)")->required();
+  dbc->add_flag("--unit-gain", db->unit_gain,
+                "also scale each output about its mean so that on --data the slope of prediction on truth is 1");
   dbc->callback([db] { run_debias(*db); });
 
   auto ea = std::make_shared<ErrorArgs>();
