@@ -408,24 +408,19 @@ void run_debias(const DebiasArgs& a) {
   learn::LayerWeights& out = w.layers.back();
   if (out.relu || out.bias.size() != m.size())
     throw std::logic_error("cfn debias: the perception spec's output layer is no longer linear with 15 outputs");
-  const std::size_t inputs = out.weights.size() / out.bias.size();
-  std::printf("mean signed error removed (m), %.0f samples: waypoint | x y z%s\n", m[0].n,
-              a.unit_gain ? " | gain divided out x y z" : "");
+  // The gains are checked before anything is printed or changed.
   std::array<double, spec::kWaypointValues> gains{};
+  gains.fill(1.0);
+  for (std::size_t k = 0; a.unit_gain && k < m.size(); ++k) {
+    const std::string where = "--unit-gain: wp" + std::to_string(k / 3 + 1) + " " + std::string(1, "xyz"[k % 3]);
+    if (!(m[k].var_t() > 1e-6)) throw std::runtime_error(where + " hardly varies on --data, so its gain cannot be measured");
+    gains[k] = m[k].gain();
+    if (!(gains[k] > 0.2 && gains[k] < 5))
+      throw std::runtime_error(where + " has gain " + std::to_string(gains[k]) + " on --data (outside 0.2-5): not a scale to undo");
+  }
+  const std::size_t inputs = out.weights.size() / out.bias.size();
   for (std::size_t k = 0; k < m.size(); ++k) {
-    const std::string axis(1, "xyz"[k % 3]);
-    double g = 1;
-    if (a.unit_gain) {
-      if (!(m[k].var_t() > 1e-6))
-        throw std::runtime_error("--unit-gain: wp" + std::to_string(k / 3 + 1) + " " + axis +
-                                 " hardly varies on --data, so its gain cannot be measured");
-      g = m[k].gain();
-      if (!(g > 0.2 && g < 5))
-        throw std::runtime_error("--unit-gain: wp" + std::to_string(k / 3 + 1) + " " + axis +
-                                 " has gain " + std::to_string(g) + " on --data (outside 0.2-5): not a scale to undo");
-    }
-    gains[k] = g;
-    const double b = out.bias[k];
+    const double b = out.bias[k], g = gains[k];
     if (!a.unit_gain) {
       out.bias[k] = static_cast<float>(b - m[k].mean_error());
       continue;
@@ -435,6 +430,8 @@ void run_debias(const DebiasArgs& a) {
       out.weights[k * inputs + i] = static_cast<float>(static_cast<double>(out.weights[k * inputs + i]) / g);
     out.bias[k] = static_cast<float>((b - m[k].mean_p()) / g + m[k].mean_t());
   }
+  std::printf("mean signed error removed (m), %.0f samples: waypoint | x y z%s\n", m[0].n,
+              a.unit_gain ? " | gain divided out x y z" : "");
   for (int wp = 0; wp < spec::kWaypointCount; ++wp) {
     const std::size_t k = 3 * static_cast<std::size_t>(wp);
     std::printf("  wp%d | %+.4f %+.4f %+.4f", wp + 1, m[k].mean_error(), m[k + 1].mean_error(), m[k + 2].mean_error());
