@@ -319,7 +319,7 @@ def far_apart(pts, min_gap=8.0, along=20.0):
                if j > i and min(j - i, len(coarse) - (j - i)) * arc > along)
 
 
-def generated_courses(split, count, seed):
+def generated_courses(split, count, seed, first=1):
     """The third family, for the CFN's learning and its held-out checks (docs/training.md):
     race courses built from the elements a course designer uses. A rectangle with eased
     90-degree corners (radius 6.5-11 m), each side carrying up to two of: a notch into the
@@ -368,7 +368,7 @@ def generated_courses(split, count, seed):
         z_mid = rng.uniform(3.0, 4.5)
         z_of_f = wave(z_mid, rng.uniform(0.0, min(2.5, z_mid - 1.75)), rng.choice([1, 2, 3]),
                       rng.random())
-        out.append(build(f"{split}-{len(out) + 1:02d}-course", pts, z_of_f, gates_for(pts),
+        out.append(build(f"{split}-{first + len(out):02d}-course", pts, z_of_f, gates_for(pts),
                          corridor=rng.choice([3.0, 3.5, 4.0]), start_fraction=rng.random(),
                          min_gate_radius=15.0))
     return out
@@ -441,6 +441,10 @@ TRACKS = {
     # on, and held-out ones to choose by; the perception recipe does not use them.
     "gen-course-train": generated_courses("gen-course-train", 24, 505),
     "gen-course-val": generated_courses("gen-course-val", 8, 606),
+    # An audit set of all three families, never used to choose: it checks, after a choice made
+    # on gen-val and gen-course-val, whether that choice holds on tracks that took no part.
+    "gen-audit": generated("gen-audit", 6, 707) + generated_tight("gen-audit", 6, 808, 7) +
+                 generated_courses("gen-audit", 6, 909, 13),
 }
 
 
