@@ -457,9 +457,11 @@ struct ErrorArgs {
 // flatter); unlike an offset, this error grows with the manoeuvre.
 void print_error_detail(learn::Model& model, const learn::Dataset& d, const std::string& name) {
   WaypointMoments m{};
-  add_moments(model, d, m);
   std::array<std::vector<double>, spec::kWaypointCount> err;
-  for_each_waypoint_error(model, d, [&](std::size_t w, const Eigen::Vector3f& e) { err[w].push_back(e.norm()); });
+  for_each_waypoint_prediction(model, d, [&](std::size_t w, const Eigen::Vector3f& p, const Eigen::Vector3f& t) {
+    for (int c = 0; c < 3; ++c) m[3 * w + static_cast<std::size_t>(c)].add(p[c], t[c]);
+    err[w].push_back((p - t).norm());
+  });
   std::printf("%s (float): waypoint | mean signed error x, y, z (m) | median | 90th percentile | gain x, y, z\n",
               name.c_str());
   for (int w = 0; w < spec::kWaypointCount; ++w) {
