@@ -234,7 +234,10 @@ UdpMulticastBus::UdpMulticastBus(const UdpConfig& config)
   sockaddr_in bind_addr{};
   bind_addr.sin_family = AF_INET;
   bind_addr.sin_port = htons(config_.port);
-  bind_addr.sin_addr.s_addr = htonl(INADDR_ANY);  // like python-can, so all peers share the port
+  // Bound to the group's address, not INADDR_ANY (python-can's choice): peers still share the
+  // port (SO_REUSEADDR on every receive socket), and a send socket bound to 127.0.0.1 on the
+  // same port, which has no SO_REUSEADDR, no longer conflicts (docs/protocol.md, "Ports").
+  bind_addr.sin_addr = group;
   ip_mreq membership{};
   membership.imr_multiaddr = group;
   membership.imr_interface = loopback;
@@ -253,13 +256,24 @@ UdpMulticastBus::UdpMulticastBus(const UdpConfig& config)
     ::close(rx_fd_);
     fail(config_, "IP_MULTICAST_ALL: " + e);
   }
-  if (setsockopt(rx_fd_, IPPROTO_IP, IP_PKTINFO, &one, sizeof one) != 0 ||
-      ::bind(rx_fd_, reinterpret_cast<sockaddr*>(&bind_addr), sizeof bind_addr) != 0 ||
-      setsockopt(rx_fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &membership, sizeof membership) != 0) {
+  if (setsockopt(rx_fd_, IPPROTO_IP, IP_PKTINFO, &one, sizeof one) != 0) {
     const std::string e = errno_text();
     ::close(rx_fd_);
-    fail(config_, "joining the group on 127.0.0.1: " + e +
-                      " (is multicast enabled on lo? see docs/protocol.md)");
+    fail(config_, "IP_PKTINFO: " + e);
+  }
+  if (::bind(rx_fd_, reinterpret_cast<sockaddr*>(&bind_addr), sizeof bind_addr) != 0) {
+    const int err = errno;
+    const std::string e = errno_text();
+    ::close(rx_fd_);
+    // Every bus's receive socket sets SO_REUSEADDR, so a conflict is a socket without it bound
+    // to the port on all addresses or on the group's (docs/protocol.md, "Ports").
+    fail(config_, "binding " + config_.group + ":" + std::to_string(config_.port) + ": " + e +
+                      (err == EADDRINUSE ? " (a socket without SO_REUSEADDR holds the port; see docs/protocol.md)" : ""));
+  }
+  if (setsockopt(rx_fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &membership, sizeof membership) != 0) {
+    const std::string e = errno_text();
+    ::close(rx_fd_);
+    fail(config_, "joining the group on 127.0.0.1: " + e + " (is multicast enabled on lo? see docs/protocol.md)");
   }
 
   tx_fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);

@@ -120,6 +120,24 @@ TEST_F(UdpMulticast, OtherGroupsAndPortsAreSeparateBuses) {
   EXPECT_FALSE(other->receive(100'000us).has_value());
 }
 
+TEST_F(UdpMulticast, ASenderThatDrewTheBusPortDoesNotKeepTheBusFromOpening) {
+  // A send socket is bound to 127.0.0.1 on an ephemeral port without SO_REUSEADDR. When the
+  // kernel draws a bus's port for it before that bus opens (several ports in one namespace;
+  // seen once in CI), the bus must still open and carry frames.
+  const int sender = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(sender, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(43400);
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(sender, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  auto a = open_bus("udp://239.74.163.13:43400");
+  auto b = open_bus("udp://239.74.163.13:43400");
+  a->send(frame(0x61, 4));
+  EXPECT_TRUE(b->receive(2'000'000us).has_value());
+  ::close(sender);
+}
+
 TEST_F(UdpMulticast, TwoGroupsOnOnePortDoNotHearEachOther) {
   // Two races in one namespace: different groups, the same port. With the kernel's default
   // IP_MULTICAST_ALL each would receive the other's datagrams.
