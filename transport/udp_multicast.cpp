@@ -246,10 +246,10 @@ UdpMulticastBus::UdpMulticastBus(const UdpConfig& config)
     ::close(rx_fd_);
     fail(config_, "no loopback interface 'lo'");
   }
-  // Linux delivers to a socket bound to INADDR_ANY every group any socket of the host joined
-  // on that port (IP_MULTICAST_ALL defaults to 1), so two races on different groups but one
-  // port would hear each other. Off: only our own membership counts. The destination check in
-  // receive() stays as a second line (and counts what it drops).
+  // Bound to the group's address (below), the socket already hears only that group. Linux
+  // would deliver to a socket bound to INADDR_ANY every group any socket of the host joined on
+  // that port (IP_MULTICAST_ALL defaults to 1); off, only our own membership counts, whatever
+  // the bind. The destination check in receive() stays as a last line (and counts what it drops).
   const int zero = 0;
   if (setsockopt(rx_fd_, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero) != 0) {
     const std::string e = errno_text();

@@ -130,12 +130,15 @@ TEST_F(UdpMulticast, ASenderThatDrewTheBusPortDoesNotKeepTheBusFromOpening) {
   addr.sin_family = AF_INET;
   addr.sin_port = htons(43400);
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(::bind(sender, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  auto a = open_bus("udp://239.74.163.13:43400");
-  auto b = open_bus("udp://239.74.163.13:43400");
-  a->send(frame(0x61, 4));
-  EXPECT_TRUE(b->receive(2'000'000us).has_value());
+  const bool bound = ::bind(sender, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+  if (bound) {
+    auto a = open_bus("udp://239.74.163.13:43400");
+    auto b = open_bus("udp://239.74.163.13:43400");
+    a->send(frame(0x61, 4));
+    EXPECT_TRUE(b->receive(2'000'000us).has_value());
+  }
   ::close(sender);
+  ASSERT_TRUE(bound) << "binding the stand-in sender to 127.0.0.1:43400";
 }
 
 TEST_F(UdpMulticast, TwoGroupsOnOnePortDoNotHearEachOther) {

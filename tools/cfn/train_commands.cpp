@@ -214,9 +214,14 @@ struct OutputMoments {
 };
 using WaypointMoments = std::array<OutputMoments, spec::kWaypointValues>;
 
+// Adds waypoint w's prediction p and truth t (body x, y, z) to its three outputs' moments.
+void add_waypoint(WaypointMoments& m, std::size_t w, const Eigen::Vector3f& p, const Eigen::Vector3f& t) {
+  for (int c = 0; c < 3; ++c) m[3 * w + static_cast<std::size_t>(c)].add(p[c], t[c]);
+}
+
 void add_moments(learn::Model& model, const learn::Dataset& d, WaypointMoments& m) {
   for_each_waypoint_prediction(model, d, [&](std::size_t w, const Eigen::Vector3f& p, const Eigen::Vector3f& t) {
-    for (int c = 0; c < 3; ++c) m[3 * w + static_cast<std::size_t>(c)].add(p[c], t[c]);
+    add_waypoint(m, w, p, t);
   });
 }
 
@@ -421,6 +426,8 @@ void run_debias(const DebiasArgs& a) {
   const std::size_t inputs = out.weights.size() / out.bias.size();
   for (std::size_t k = 0; k < m.size(); ++k) {
     const double b = out.bias[k], g = gains[k];
+    // Without the gain, the bias moves by the mean error exactly as before --unit-gain existed,
+    // so the recipe's debiased model keeps its bytes (g = 1 below rounds differently).
     if (!a.unit_gain) {
       out.bias[k] = static_cast<float>(b - m[k].mean_error());
       continue;
@@ -459,7 +466,7 @@ void print_error_detail(learn::Model& model, const learn::Dataset& d, const std:
   WaypointMoments m{};
   std::array<std::vector<double>, spec::kWaypointCount> err;
   for_each_waypoint_prediction(model, d, [&](std::size_t w, const Eigen::Vector3f& p, const Eigen::Vector3f& t) {
-    for (int c = 0; c < 3; ++c) m[3 * w + static_cast<std::size_t>(c)].add(p[c], t[c]);
+    add_waypoint(m, w, p, t);
     err[w].push_back((p - t).norm());
   });
   std::printf("%s (float): waypoint | mean signed error x, y, z (m) | median | 90th percentile | gain x, y, z\n",
