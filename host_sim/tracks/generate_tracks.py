@@ -443,6 +443,9 @@ TRACKS = {
     "gen-course-val": generated_courses("gen-course-val", 8, 606),
     # An audit set of all three families, never used to choose: it checks, after a choice made
     # on gen-val and gen-course-val, whether that choice holds on tracks that took no part.
+    # More of the harder family (tight turns, steep climbs), to record on only: on gen-audit
+    # that family is where flights on predicted waypoints lose most (docs/training.md).
+    "gen-hard-train": generated_tight("gen-hard-train", 20, 1010, 1),
     "gen-audit": generated("gen-audit", 6, 707) + generated_tight("gen-audit", 6, 808, 7) +
                  generated_courses("gen-audit", 6, 909, 13),
 }
