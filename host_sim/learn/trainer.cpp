@@ -14,8 +14,12 @@ namespace {
 
 float batch_loss(const TrainOptions& o, const Eigen::MatrixXf& pred, const Eigen::MatrixXf& target,
                  Eigen::MatrixXf* grad) {
-  return o.loss == LossKind::L2 ? l2_loss<float>(pred, target, grad)
-                                : weighted_l1_loss<float>(pred, target, o.weights, grad);
+  switch (o.loss) {
+    case LossKind::WeightedL1: return weighted_l1_loss<float>(pred, target, o.weights, grad);
+    case LossKind::WeightedL2: return weighted_l2_loss<float>(pred, target, o.weights, grad);
+    case LossKind::L2: break;
+  }
+  return l2_loss<float>(pred, target, grad);
 }
 
 template <typename M>
@@ -23,7 +27,7 @@ void check(M& model, const Dataset& data, const TrainOptions& o, const char* whi
   if (o.batch <= 0) throw std::invalid_argument("TrainOptions.batch must be positive");
   if (o.epochs < 0) throw std::invalid_argument("TrainOptions.epochs must not be negative");
   if (!(o.lr > 0.0f)) throw std::invalid_argument("TrainOptions.lr must be positive");
-  if (o.loss == LossKind::WeightedL1 && o.weights.size() != model.output_size())
+  if (o.loss != LossKind::L2 && o.weights.size() != model.output_size())
     throw std::invalid_argument("TrainOptions.weights has " + std::to_string(o.weights.size()) +
                                 " entries, the model has " + std::to_string(model.output_size()) + " outputs");
   if (data.empty()) return;

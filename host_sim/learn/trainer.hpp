@@ -13,7 +13,7 @@
 
 namespace cfn::learn {
 
-enum class LossKind { L2, WeightedL1 };
+enum class LossKind { L2, WeightedL1, WeightedL2 };
 
 struct TrainOptions {
   int epochs = 10;
@@ -21,7 +21,7 @@ struct TrainOptions {
   float lr = 1e-3f;
   uint64_t seed = 1;
   LossKind loss = LossKind::L2;
-  Eigen::VectorXf weights;  // WeightedL1 only: one weight per target column
+  Eigen::VectorXf weights;  // WeightedL1 and WeightedL2: one weight per target column
   // true: the model ends with the parameters of the epoch with the lowest validation loss
   // (the paper's best-validation checkpoint), not the last epoch's. Needs a validation set.
   bool keep_best_validation = false;

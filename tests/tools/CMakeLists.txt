@@ -12,6 +12,8 @@ if(TARGET cfn)
   add_test(NAME cfn_learn_average_options COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/learn_average_options_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
   # cfn train refuses a dataset named twice in --data or --val-data.
   add_test(NAME cfn_train_data_twice COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/train_data_twice_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
+  # cfn train --loss-weights: weighted L2, per output or per waypoint; bad weights refused.
+  add_test(NAME cfn_train_loss_weights COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/train_loss_weights_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
   # firmware/weights is the export of the committed model and calibration files.
   add_test(NAME cfn_shipped_weights COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/shipped_weights_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
   # cfn debias removes the mean signed waypoint error on the frames it is given.

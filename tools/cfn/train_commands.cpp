@@ -166,7 +166,29 @@ struct TrainArgs {
   uint64_t seed = 1;
   double val_fraction = 0.1;
   bool keep_last = false;
+  std::vector<double> loss_weights;  // empty: plain L2; else weighted L2, one weight per output
 };
+
+// --loss-weights: one weight per output, or for perception one per waypoint (its x, y and z).
+Eigen::VectorXf loss_weights_of(const TrainArgs& a, std::size_t outputs) {
+  const std::size_t n = a.loss_weights.size();
+  const bool per_waypoint = a.net == "perception" && n == static_cast<std::size_t>(spec::kWaypointCount);
+  if (n != outputs && !per_waypoint)
+    throw std::runtime_error("--loss-weights: " + std::to_string(n) + " weights, the " + a.net + " network has " +
+                             std::to_string(outputs) + " outputs" +
+                             (a.net == "perception" ? " (or give one per waypoint: " +
+                                                          std::to_string(static_cast<std::size_t>(spec::kWaypointCount)) + ")"
+                                                    : std::string()));
+  Eigen::VectorXf w(static_cast<Eigen::Index>(outputs));
+  for (std::size_t j = 0; j < outputs; ++j) {
+    const double v = a.loss_weights[per_waypoint ? j / 3 : j];
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw std::runtime_error("--loss-weights: weight " + std::to_string((per_waypoint ? j / 3 : j) + 1) +
+                               " is " + std::to_string(v) + "; each must be positive and finite");
+    w[static_cast<Eigen::Index>(j)] = static_cast<float>(v);
+  }
+  return w;
+}
 
 // The paper's recipe for perception (Adam 5e-4); the CFN trains well at 1e-3.
 constexpr float kPerceptionLr = 5e-4f;
@@ -329,10 +351,19 @@ void run_train(const TrainArgs& a) {
   o.lr = a.lr > 0.0f ? a.lr : (a.net == "perception" ? kPerceptionLr : kCfnLr);
   o.seed = a.seed;
   o.keep_best_validation = !a.keep_last && !val.empty();
+  if (!a.loss_weights.empty()) {
+    o.loss = learn::LossKind::WeightedL2;
+    o.weights = loss_weights_of(a, static_cast<std::size_t>(model.output_size()));
+  }
   std::printf("%s: %zu training, %zu validation samples; %d epochs, batch %d, lr %g, dropout %g, seed %llu, keep %s\n",
               a.net.c_str(), train.size(), val.size(), a.epochs, a.batch, static_cast<double>(o.lr), a.dropout,
               static_cast<unsigned long long>(a.seed), o.keep_best_validation ? "best validation" : "last epoch");
   if (!a.init.empty()) std::printf("starting from %s\n", a.init.c_str());
+  if (o.loss == learn::LossKind::WeightedL2) {
+    std::printf("loss: weighted L2, weights");
+    for (Eigen::Index j = 0; j < o.weights.size(); ++j) std::printf(" %g", static_cast<double>(o.weights[j]));
+    std::printf("\n");
+  }
   std::fflush(stdout);
   // One plain line per epoch (train_regression reports per epoch only), so logs stay readable.
   const auto t0 = std::chrono::steady_clock::now();
@@ -702,6 +733,10 @@ void register_train_commands(CLI::App& app) {
   tr->add_flag("--keep-last", t->keep_last, "keep the last epoch instead of the best-validation one");
   tr->add_option("--seed", t->seed, "weight init, batch order and dropout seed");
   tr->add_option("--val-fraction", t->val_fraction, "share of samples held out for validation");
+  tr->add_option("--loss-weights", t->loss_weights,
+                 "weighted L2: one weight per output, comma-separated (perception: or one per waypoint); "
+                 "the validation loss is weighted too")
+      ->delimiter(',');
   tr->callback([t] { run_train(*t); });
 }
 

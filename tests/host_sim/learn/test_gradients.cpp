@@ -154,10 +154,29 @@ TEST(LearnGradients, WeightedL1LossGradientMatchesFiniteDifferences) {
   check_entries(pred, grad, [&]() { return weighted_l1_loss<double>(pred, target, w, nullptr); }, "weighted_l1");
 }
 
+TEST(LearnGradients, WeightedL2LossGradientMatchesFiniteDifferences) {
+  Mat pred = random_mat(4, 3, 111);
+  const Mat target = random_mat(4, 3, 112);
+  Vec w(3);
+  w << 0.5, 2.0, 3.0;
+  Mat grad;
+  const double value = weighted_l2_loss<double>(pred, target, w, &grad);
+  EXPECT_NEAR(value, ((pred - target).array().square().matrix() * w).sum() / 12.0, 1e-12);
+  check_entries(pred, grad, [&]() { return weighted_l2_loss<double>(pred, target, w, nullptr); }, "weighted_l2");
+  // Unit weights are plain L2.
+  Mat grad_l2;
+  EXPECT_NEAR(weighted_l2_loss<double>(pred, target, Vec::Ones(3), nullptr), l2_loss<double>(pred, target, &grad_l2),
+              1e-12);
+  Mat grad_unit;
+  weighted_l2_loss<double>(pred, target, Vec::Ones(3), &grad_unit);
+  EXPECT_LT((grad_unit - grad_l2).cwiseAbs().maxCoeff(), 1e-12);
+}
+
 TEST(LearnGradients, LossesRejectMismatchedShapes) {
   const Mat a = Mat::Zero(2, 3), b = Mat::Zero(3, 2);
   EXPECT_THROW(l2_loss<double>(a, b, nullptr), ShapeError);
   EXPECT_THROW(weighted_l1_loss<double>(a, a, Vec::Ones(2), nullptr), ShapeError);
+  EXPECT_THROW(weighted_l2_loss<double>(a, a, Vec::Ones(2), nullptr), ShapeError);
 }
 
 }  // namespace

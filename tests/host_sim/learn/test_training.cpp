@@ -200,6 +200,26 @@ TEST(LearnTraining, TrainerReportsEveryEpochAndWeightedL1Falls) {
   EXPECT_NEAR(r.epochs.back().val_loss, evaluate(m, val, o), 1e-6f);
 }
 
+// A one-unit bottleneck cannot fit three independent outputs at once: weighted L2 decides which
+// it fits, so the output given the weight ends with the smaller error.
+TEST(LearnTraining, WeightedL2FitsTheWeightedOutputBetterWhenTheNetworkCannotFitAll) {
+  const Dataset train = linear_problem(128, 31);
+  const auto column_error = [&](const Eigen::Vector3f& w, int column) {
+    Model m = make_model(std::array<spec::Layer, 2>{spec::dense(8, 1, false), spec::dense(1, 3, false)}, 32);
+    TrainOptions o;
+    o.epochs = 60;
+    o.batch = 16;
+    o.lr = 1e-2f;
+    o.loss = LossKind::WeightedL2;
+    o.weights = w;
+    train_regression(m, train, Dataset(), o);
+    return (m.forward(train.inputs(), false).col(column) - train.targets().col(column)).squaredNorm();
+  };
+  const float on_first = column_error(Eigen::Vector3f(50.0f, 1.0f, 1.0f), 0);
+  const float on_second = column_error(Eigen::Vector3f(1.0f, 50.0f, 1.0f), 0);
+  EXPECT_LT(on_first, 0.5f * on_second) << "weight on output 0: " << on_first << ", on output 1: " << on_second;
+}
+
 TEST(LearnTraining, KeepBestValidationEndsWithTheLowestValidationEpochNotTheLast) {
   // Validation targets are the negated training targets: the better the fit, the worse the
   // validation, so the best epoch is an early one.
@@ -232,6 +252,9 @@ TEST(LearnTraining, TrainerRejectsDatasetsThatDoNotFitTheModel) {
   o.loss = LossKind::WeightedL1;  // no weights given
   Dataset ok(spec::cfn_net::kInputs, spec::kStickValues);
   ok.append(std::vector<float>(spec::cfn_net::kInputs, 0.0f), std::vector<float>(spec::kStickValues, 0.0f));
+  EXPECT_THROW(train_regression(m, ok, Dataset(), o), std::invalid_argument);
+  o.loss = LossKind::WeightedL2;
+  o.weights = Eigen::VectorXf::Ones(spec::kStickValues + 1);
   EXPECT_THROW(train_regression(m, ok, Dataset(), o), std::invalid_argument);
 }
 
