@@ -448,6 +448,10 @@ TRACKS = {
     "gen-hard-train": generated_tight("gen-hard-train", 20, 1010, 1),
     "gen-audit": generated("gen-audit", 6, 707) + generated_tight("gen-audit", 6, 808, 7) +
                  generated_courses("gen-audit", 6, 909, 13),
+    # A confirmation set of all three families, made after a candidate missed the two-set rule
+    # by a hair (docs/training.md, "A confirmation on new tracks"): it judges that candidate once.
+    "gen-confirm": generated("gen-confirm", 10, 1212) + generated_tight("gen-confirm", 10, 1313, 11) +
+                   generated_courses("gen-confirm", 10, 1414, 21),
 }
 
 

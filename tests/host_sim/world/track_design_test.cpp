@@ -37,11 +37,12 @@ TEST(TrackDesign, SevenTrainingAndSevenTestTracksNamedAfterTheirSplit) {
 // The seeded random tracks (docs/training.md): the perception network's data also comes from
 // 20 and chooses its epochs by flight on 6 held out; the CFN's learning has 24 generated
 // courses more, and 8 held out; 20 more of the harder family are recorded on; 18 of all three
-// families audit choices.
+// families audit choices, and 30 more confirm one.
 TEST(TrackDesign, TheGeneratedTrainingAndValidationSplitsHoldTheirCounts) {
   for (const auto& [split, count] : {std::pair<const char*, std::size_t>{"gen-train", 20u}, {"gen-val", 6u},
                                      {"gen-course-train", 24u}, {"gen-course-val", 8u},
-                                     {"gen-hard-train", 20u}, {"gen-audit", 18u}}) {
+                                     {"gen-hard-train", 20u}, {"gen-audit", 18u},
+                                     {"gen-confirm", 30u}}) {
     const auto files = split_files(split);
     EXPECT_EQ(files.size(), count) << split;
     for (const auto& f : files)
@@ -53,7 +54,7 @@ TEST(TrackDesign, EveryTrackMeetsTheConstraints) {
   double test_min_radius = 1e9, test_max_radius = 0.0;
   for (const char* split :
        {"train", "test", "gen-train", "gen-val", "gen-course-train", "gen-course-val", "gen-hard-train",
-        "gen-audit"}) {
+        "gen-audit", "gen-confirm"}) {
     for (const auto& f : split_files(split)) {
       SCOPED_TRACE(f.string());
       const auto track = cfn::world::load_track(f);
