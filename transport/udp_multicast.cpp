@@ -226,11 +226,14 @@ UdpMulticastBus::UdpMulticastBus(const UdpConfig& config)
 
   rx_fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (rx_fd_ < 0) fail(config_, "socket(): " + errno_text());
-  const int one = 1;
-  if (setsockopt(rx_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0) {
+  // A step of the receive socket's set-up failed: errno read before the close, then the error.
+  const auto rx_failed = [&](const std::string& what, const std::string& hint = "") {
+    const std::string e = errno_text();
     ::close(rx_fd_);
-    fail(config_, "SO_REUSEADDR: " + errno_text());
-  }
+    fail(config_, what + ": " + e + hint);
+  };
+  const int one = 1;
+  if (setsockopt(rx_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0) rx_failed("SO_REUSEADDR");
   sockaddr_in bind_addr{};
   bind_addr.sin_family = AF_INET;
   bind_addr.sin_port = htons(config_.port);
@@ -251,30 +254,16 @@ UdpMulticastBus::UdpMulticastBus(const UdpConfig& config)
   // that port (IP_MULTICAST_ALL defaults to 1); off, only our own membership counts, whatever
   // the bind. The destination check in receive() stays as a last line (and counts what it drops).
   const int zero = 0;
-  if (setsockopt(rx_fd_, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero) != 0) {
-    const std::string e = errno_text();
-    ::close(rx_fd_);
-    fail(config_, "IP_MULTICAST_ALL: " + e);
-  }
-  if (setsockopt(rx_fd_, IPPROTO_IP, IP_PKTINFO, &one, sizeof one) != 0) {
-    const std::string e = errno_text();
-    ::close(rx_fd_);
-    fail(config_, "IP_PKTINFO: " + e);
-  }
+  if (setsockopt(rx_fd_, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero) != 0) rx_failed("IP_MULTICAST_ALL");
+  if (setsockopt(rx_fd_, IPPROTO_IP, IP_PKTINFO, &one, sizeof one) != 0) rx_failed("IP_PKTINFO");
   if (::bind(rx_fd_, reinterpret_cast<sockaddr*>(&bind_addr), sizeof bind_addr) != 0) {
-    const int err = errno;
-    const std::string e = errno_text();
-    ::close(rx_fd_);
     // Every bus's receive socket sets SO_REUSEADDR, so a conflict is a socket without it bound
     // to the port on all addresses or on the group's (docs/protocol.md, "Ports").
-    fail(config_, "binding " + config_.group + ":" + std::to_string(config_.port) + ": " + e +
-                      (err == EADDRINUSE ? " (a socket without SO_REUSEADDR holds the port; see docs/protocol.md)" : ""));
+    rx_failed("binding " + config_.group + ":" + std::to_string(config_.port),
+              errno == EADDRINUSE ? " (a socket without SO_REUSEADDR holds the port; see docs/protocol.md)" : "");
   }
-  if (setsockopt(rx_fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &membership, sizeof membership) != 0) {
-    const std::string e = errno_text();
-    ::close(rx_fd_);
-    fail(config_, "joining the group on 127.0.0.1: " + e + " (is multicast enabled on lo? see docs/protocol.md)");
-  }
+  if (setsockopt(rx_fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &membership, sizeof membership) != 0)
+    rx_failed("joining the group on 127.0.0.1", " (is multicast enabled on lo? see docs/protocol.md)");
 
   tx_fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   const unsigned char ttl = 0;   // never leave the host

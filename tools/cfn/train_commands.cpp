@@ -172,19 +172,20 @@ struct TrainArgs {
 // --loss-weights: one weight per output, or for perception one per waypoint (its x, y and z).
 Eigen::VectorXf loss_weights_of(const TrainArgs& a, std::size_t outputs) {
   const std::size_t n = a.loss_weights.size();
-  const bool per_waypoint = a.net == "perception" && n == static_cast<std::size_t>(spec::kWaypointCount);
+  const bool perception = a.net == "perception";
+  const bool per_waypoint = perception && n == static_cast<std::size_t>(spec::kWaypointCount);
   if (n != outputs && !per_waypoint)
     throw std::runtime_error("--loss-weights: " + std::to_string(n) + " weights, the " + a.net + " network has " +
                              std::to_string(outputs) + " outputs" +
-                             (a.net == "perception" ? " (or give one per waypoint: " +
-                                                          std::to_string(static_cast<std::size_t>(spec::kWaypointCount)) + ")"
-                                                    : std::string()));
+                             (perception ? " (or give one per waypoint: " + std::to_string(spec::kWaypointCount) + ")"
+                                         : std::string()));
   Eigen::VectorXf w(static_cast<Eigen::Index>(outputs));
   for (std::size_t j = 0; j < outputs; ++j) {
-    const double v = a.loss_weights[per_waypoint ? j / 3 : j];
+    const std::size_t k = per_waypoint ? j / 3 : j;  // the weight given for output j
+    const double v = a.loss_weights[k];
     if (!(v > 0.0) || !std::isfinite(v))
-      throw std::runtime_error("--loss-weights: weight " + std::to_string((per_waypoint ? j / 3 : j) + 1) +
-                               " is " + std::to_string(v) + "; each must be positive and finite");
+      throw std::runtime_error("--loss-weights: weight " + std::to_string(k + 1) + " is " + std::to_string(v) +
+                               "; each must be positive and finite");
     w[static_cast<Eigen::Index>(j)] = static_cast<float>(v);
   }
   return w;
