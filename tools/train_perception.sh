@@ -12,16 +12,20 @@
 # network's waypoints on the training and the generated tracks, then MEAN_SEEDS fine-tunes of
 # one epoch each from it on the pilots' clean flights and these, one per seed, and the uniform
 # mean of their weights (`cfn average`, chosen by flights on the held-out tracks,
-# docs/training.md "The four seeds' mean"). Then, with DEBIAS=1, the output layer's mean
+# docs/training.md "The four seeds' mean"). Those fine-tunes train on an L2 loss weighted
+# towards the near waypoints (MEAN_LOSS_WEIGHTS, docs/training.md "The loss weighted towards
+# the near waypoints"). Then, with DEBIAS=1, the output layer's mean
 # signed error on the validation frames (gen-val) is removed (`cfn debias`, docs/training.md
 # "The mean without its offset"). The shipped network is the defaults' output: red frames, one
-# DAgger round, one generated-tracks round, the mean of four seeds, without its offset.
+# DAgger round, one generated-tracks round, the mean of four seeds on the weighted loss, without
+# its offset.
 #
 # Usage: tools/train_perception.sh CFN DATA OUT_MODEL OUT_CALIB
 #   env: EPOCHS0 (first training), ROUNDS (DAgger rounds), EPOCHS (per round), GEN_EPOCHS
 #        (the generated-tracks round; 0 skips it), MEAN_SEEDS (the seeds' mean; 0 skips it,
 #        1 keeps seed 1's epoch alone), DEBIAS (1: remove the offset on gen-val, the
-#        default; 0: keep it), DROPOUT, CAMERA_INPUT (the frame's channel
+#        default; 0: keep it), MEAN_LOSS_WEIGHTS (the seeds' five per-waypoint loss
+#        weights, wp1 first; empty: the plain L2), DROPOUT, CAMERA_INPUT (the frame's channel
 #        the network sees: luma | red), WAYPOINT_FILTER (the own flights' waypoint filter gain,
 #        0 = off, the default).
 # Every step is seeded; the files of one machine and build are the same on every run.
@@ -29,6 +33,9 @@ set -euo pipefail
 cfn=$1 data=$2 model=$3 calib=$4
 EPOCHS0=${EPOCHS0:-8} ROUNDS=${ROUNDS:-1} EPOCHS=${EPOCHS:-3} GEN_EPOCHS=${GEN_EPOCHS:-2} MEAN_SEEDS=${MEAN_SEEDS:-4}
 DEBIAS=${DEBIAS:-1} DROPOUT=${DROPOUT:-0.1}
+# w_i proportional to 1 / e_i^2, e_i the generated round's network's mean error on gen-val's
+# frames for waypoint i, scaled to a mean of 1.
+MEAN_LOSS_WEIGHTS=${MEAN_LOSS_WEIGHTS-2.11,1.23,0.79,0.53,0.34}
 CAMERA_INPUT=${CAMERA_INPUT:-red}
 mkdir -p "$data" "$(dirname "$model")"
 
@@ -81,9 +88,11 @@ fi
 if ((MEAN_SEEDS > 0)); then
   (( GEN_EPOCHS > 0 )) || { echo "train_perception.sh: MEAN_SEEDS needs the generated-tracks round (GEN_EPOCHS > 0); with GEN_EPOCHS=0 set MEAN_SEEDS=0" >&2; exit 2; }
   own_flights host_sim/tracks/train,host_sim/tracks/gen-train "$data/perception-mean.qmodel" "$data/mean-dagger.ds" out/dagger-mean
+  weights=()
+  [[ -z $MEAN_LOSS_WEIGHTS ]] || weights=(--loss-weights "$MEAN_LOSS_WEIGHTS")
   seeds=()
   for ((s = 1; s <= MEAN_SEEDS; s++)); do
-    retrain "$data/grass-train.ds,$data/gen-train.ds,$data/mean-dagger.ds" 1 "$data/mean-seed$s.cfnm" --seed "$s"
+    retrain "$data/grass-train.ds,$data/gen-train.ds,$data/mean-dagger.ds" 1 "$data/mean-seed$s.cfnm" --seed "$s" "${weights[@]}"
     seeds+=("$data/mean-seed$s.cfnm")
   done
   if ((MEAN_SEEDS == 1)); then cp "${seeds[0]}" "$model"

@@ -4,17 +4,17 @@
 //
 // Float scales, for reference only (the firmware uses the integers in the .cpp):
 //   input:    scale 0.00392156863, zero point -128
-//   layer 0: output scale 0.00646731666, zero point -128
-//   layer 1: output scale 0.00951723304, zero point -128
-//   layer 2: output scale 0.00813981972, zero point -128
-//   layer 3: output scale 0.00760426288, zero point -128
-//   layer 4: output scale 0.00753652629, zero point -128
-//   layer 5: output scale 0.00678712246, zero point -128
-//   layer 6: output scale 0.0101752066, zero point -128
-//   layer 7: output scale 0.0240107705, zero point -128
-//   layer 8: output scale 0.100867776, zero point 4
+//   layer 0: output scale 0.00660416005, zero point -128
+//   layer 1: output scale 0.00933832748, zero point -128
+//   layer 2: output scale 0.00840442882, zero point -128
+//   layer 3: output scale 0.00742585332, zero point -128
+//   layer 4: output scale 0.00798080575, zero point -128
+//   layer 5: output scale 0.00703905423, zero point -128
+//   layer 6: output scale 0.010209121, zero point -128
+//   layer 7: output scale 0.0239804623, zero point -128
+//   layer 8: output scale 0.102023843, zero point 5
 //   Q16.16 -> input int8: multiplier 2139095040 shift -8 (= 1 / (65536 * 0.00392156863))
-//   output int8 -> Q16.16: multiplier 1732895202 shift 13 (= 0.100867776 * 65536)
+//   output int8 -> Q16.16: multiplier 1752756272 shift 13 (= 0.102023843 * 65536)
 #pragma once
 
 #include <array>
@@ -29,7 +29,7 @@ namespace cfn::weights::perception {
 constexpr uint32_t kFormatVersion = 2;
 static_assert(kFormatVersion == cfn::nn::kWeightsFormatVersion,
               "firmware/weights/perception_weights.h has another format version than firmware/core/nn: re-run cfn export");
-constexpr uint64_t kModelHash = 0xA07D0C2ABD50AF0EULL;  // FNV-1a 64, docs/nn-int8.md
+constexpr uint64_t kModelHash = 0x0A9F75D0B71559CFULL;  // FNV-1a 64, docs/nn-int8.md
 constexpr std::size_t kLayerCount = 9;
 
 constexpr std::array<cfn::nn::LayerShape, kLayerCount> kShapes{{
