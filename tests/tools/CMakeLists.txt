@@ -24,5 +24,7 @@ if(TARGET cfn)
   add_test(NAME cfn_dataset_cfn_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/dataset_cfn_model_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
 endif()
 
+# tools/train_perception.sh runs the recipe docs/training.md lists (the seeds' loss weights, the mean, the offset).
+add_test(NAME train_perception_recipe COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/train_perception_recipe_test.sh ${CMAKE_SOURCE_DIR})
 # tools/analysis: the seed-table scripts the docs' results come from.
 add_test(NAME analysis_pair_seed_groups COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/analysis/pair_seed_groups_test.sh ${CMAKE_SOURCE_DIR})
