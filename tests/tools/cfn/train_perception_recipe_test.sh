@@ -7,21 +7,20 @@
 # without the generated-tracks round is refused.
 # Usage: train_perception_recipe_test.sh SOURCE_DIR
 set -u
-cd "$1" || exit 1
-dir=$(mktemp -d /tmp/cfn-train-perception-recipe.XXXXXX)
-trap 'rm -rf "$dir"' EXIT
-fail() { echo "$(basename "$0" .sh): FAILED: $*" >&2; exit 1; }
+# The cfn commands' setup ($dir, fail); this test's cfn is a stand-in written into $dir.
+source "$(dirname "$0")/test_setup.sh" train-perception-recipe "" "$1"
+cfn=$dir/cfn
 # The stand-in: each call appends its arguments, one line per command.
-cat > "$dir/cfn" <<'STUB'
+cat > "$cfn" <<'STUB'
 #!/bin/bash
 echo "$*" >> "$CFN_LOG"
 STUB
-chmod +x "$dir/cfn"
+chmod +x "$cfn"
 # recipe NAME [VAR=VALUE...]: the recipe's commands with that environment, into $dir/NAME.log.
 recipe() {
   local name=$1; shift
   rm -f "$dir/$name.log"
-  env CFN_LOG="$dir/$name.log" "$@" bash tools/train_perception.sh "$dir/cfn" "$dir/data" "$dir/m.cfnm" "$dir/c.frames" \
+  env CFN_LOG="$dir/$name.log" "$@" bash tools/train_perception.sh "$cfn" "$dir/data" "$dir/m.cfnm" "$dir/c.frames" \
     > "$dir/$name.out" 2>&1
 }
 shipped=2.11,1.23,0.79,0.53,0.34
