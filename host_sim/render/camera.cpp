@@ -76,6 +76,11 @@ void validate(const Scene& s) {
     require(s.right_markers[i].allFinite(), "Scene.right_markers[" + std::to_string(i) + "] must be finite");
 }
 
+// f = (width / 2) / tan(hfov / 2), in output pixels.
+double focal_px_of(const CameraParams& params) {
+  return 0.5 * params.width / std::tan(0.5 * params.hfov_deg * kDegToRad);
+}
+
 // Camera axes in the body frame (columns: image right, image down, optical axis).
 Eigen::Matrix3d body_from_camera(double uptilt_rad) {
   const double c = std::cos(uptilt_rad), s = std::sin(uptilt_rad);
@@ -197,7 +202,7 @@ Camera::Camera(Scene scene, CameraParams params, Condition condition, std::uint6
     g.right.normalize();
     g.up.normalize();
   }
-  focal_px_ = 0.5 * params_.width / std::tan(0.5 * params_.hfov_deg * kDegToRad);
+  focal_px_ = focal_px_of(params_);
   impl_ = std::make_unique<Impl>();
   impl_->env = detail::environment_of(condition_);
   impl_->ground = detail::make_ground_texture(condition_, scene_, seed_);
@@ -235,16 +240,36 @@ Camera::~Camera() = default;
 Camera::Camera(Camera&&) noexcept = default;
 Camera& Camera::operator=(Camera&&) noexcept = default;
 
+namespace {
+
+// The pinhole projection of docs/camera.md, shared by Camera::project and project_body_point.
+std::optional<Eigen::Vector2d> project_pinhole(const CameraParams& params, double focal_px,
+                                               const Eigen::Vector3d& world_point, const Eigen::Vector3d& position_m,
+                                               const Eigen::Matrix3d& world_from_body) {
+  const Eigen::Matrix3d world_from_cam = world_from_body * body_from_camera(params.uptilt_deg * kDegToRad);
+  const Eigen::Vector3d centre = position_m + world_from_body * params.offset_body_m;
+  const Eigen::Vector3d pc = world_from_cam.transpose() * (world_point - centre);
+  if (!(pc.z() > kNearPlane_m)) return std::nullopt;
+  const double cx = 0.5 * (params.width - 1), cy = 0.5 * (params.height - 1);
+  return Eigen::Vector2d(cx + focal_px * pc.x() / pc.z(), cy + focal_px * pc.y() / pc.z());
+}
+
+}  // namespace
+
 std::optional<Eigen::Vector2d> Camera::project(const Eigen::Vector3d& world_point,
                                                const Eigen::Vector3d& position_m,
                                                const Eigen::Quaterniond& attitude) const {
-  const Eigen::Matrix3d world_from_body = attitude.normalized().toRotationMatrix();
-  const Eigen::Matrix3d world_from_cam = world_from_body * body_from_camera(params_.uptilt_deg * kDegToRad);
-  const Eigen::Vector3d centre = position_m + world_from_body * params_.offset_body_m;
-  const Eigen::Vector3d pc = world_from_cam.transpose() * (world_point - centre);
-  if (!(pc.z() > kNearPlane_m)) return std::nullopt;
-  const double cx = 0.5 * (params_.width - 1), cy = 0.5 * (params_.height - 1);
-  return Eigen::Vector2d(cx + focal_px_ * pc.x() / pc.z(), cy + focal_px_ * pc.y() / pc.z());
+  return project_pinhole(params_, focal_px_, world_point, position_m, attitude.normalized().toRotationMatrix());
+}
+
+std::optional<Eigen::Vector2d> project_body_point(const CameraParams& params, const Eigen::Vector3d& body_point) {
+  validate(params);
+  return project_pinhole(params, focal_px_of(params), body_point, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
+}
+
+bool in_image(const CameraParams& params, const std::optional<Eigen::Vector2d>& pixel) {
+  return pixel && pixel->x() >= -0.5 && pixel->x() <= params.width - 0.5 && pixel->y() >= -0.5 &&
+         pixel->y() <= params.height - 0.5;
 }
 
 namespace {

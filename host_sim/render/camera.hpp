@@ -48,6 +48,14 @@ struct CameraParams {
   NetworkInput network_input = NetworkInput::Luma;  // what render_gray returns
 };
 
+// Pixel (as Camera::project) of a point given in the body frame (FLU, m), for a camera with
+// `params`: where a body-frame waypoint appears in the network's view. nullopt when behind.
+// Throws RenderError for invalid params.
+std::optional<Eigen::Vector2d> project_body_point(const CameraParams& params, const Eigen::Vector3d& body_point);
+// True when `pixel` (from project or project_body_point) lies in the image: inside the outer
+// edges of its border pixels, u in [-0.5, width - 0.5] and v in [-0.5, height - 0.5].
+bool in_image(const CameraParams& params, const std::optional<Eigen::Vector2d>& pixel);
+
 class Camera {
  public:
   // Throws RenderError naming the field if params or scene are invalid. The ground texture of

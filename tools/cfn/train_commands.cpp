@@ -18,6 +18,7 @@
 #include "firmware/platform/posix/weights_file.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/dataset_recorder.hpp"
+#include "host_sim/eval/pilot_gains.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/learn/dataset.hpp"
 #include "host_sim/learn/model_file.hpp"
@@ -67,6 +68,7 @@ struct DatasetArgs {
   bool perception = false;
   std::string perception_model;  // run-time perception weights file; "" = compiled in
   std::string cfn_model;         // run-time CFN weights file for pilot cfn; "" = compiled in
+  std::string pid1_gains, pid2_gains;  // pilot gain files over the firmware's gains; "" = the firmware's
   double waypoint_filter = sil::default_waypoint_filter_gain();  // 0 = off
   bool frames_on_track = false;  // perception frames only while on track (RecorderOptions)
   // The frame's single channel: luma | red.
@@ -103,10 +105,14 @@ void run_dataset(const DatasetArgs& a) {
     cfn_storage = std::make_unique<nn::CfnStorage>();
     networks.cfn = &sil::load_weights_file(a.cfn_model, *cfn_storage);
   }
+  // --pid1-gains / --pid2-gains: the pilots fly these gains (a retuned pilot, docs/results.md).
+  fc::Config config{};
+  if (!a.pid1_gains.empty()) config.pilots.pid1 = eval::read_pilot_gains(a.pid1_gains, pilot::default_pid1_gains());
+  if (!a.pid2_gains.empty()) config.pilots.pid2 = eval::read_pilot_gains(a.pid2_gains, pilot::default_pid2_gains());
   for (const auto& track : cfn::world::resolve_track_files(a.tracks))
     for (const auto& pilot : pilots)
       for (const auto& condition : conditions) {
-        bridge::InProcessLink link(fc::Config{}, networks);
+        bridge::InProcessLink link(config, networks);
         eval::RaceOptions o;
         o.track_file = track;
         o.pilot = pilot;
@@ -497,9 +503,21 @@ struct ErrorArgs {
 void print_error_detail(learn::Model& model, const learn::Dataset& d, const std::string& name) {
   WaypointMoments m{};
   std::array<std::vector<double>, spec::kWaypointCount> err;
+  // In view: the true waypoint projects into the shipped camera's image (render::CameraParams{}).
+  struct Split {
+    double n = 0, e = 0;
+  };
+  std::array<std::array<Split, 2>, spec::kWaypointCount> by_view{};  // [w][0 = out of view, 1 = in view]
+  const render::CameraParams camera{};
+  // |bearing| of the true waypoint from the body's x axis, deg: how far the vehicle points away from it.
+  std::array<std::vector<double>, spec::kWaypointCount> bearing;
   for_each_waypoint_prediction(model, d, [&](std::size_t w, const Eigen::Vector3f& p, const Eigen::Vector3f& t) {
     add_waypoint(m, w, p, t);
-    err[w].push_back((p - t).norm());
+    const double e = (p - t).norm();
+    err[w].push_back(e);
+    Split& s = by_view[w][render::in_image(camera, render::project_body_point(camera, t.cast<double>())) ? 1 : 0];
+    s.n += 1, s.e += e;
+    bearing[w].push_back(std::abs(std::atan2(static_cast<double>(t.y()), static_cast<double>(t.x()))) * 180.0 / M_PI);
   });
   std::printf("%s (float): waypoint | mean signed error x, y, z (m) | median | 90th percentile | gain x, y, z\n",
               name.c_str());
@@ -516,6 +534,19 @@ void print_error_detail(learn::Model& model, const learn::Dataset& d, const std:
       else std::printf(" -");
     }
     std::printf("\n");
+  }
+  std::printf("%s (float): waypoint | |bearing| from body x, median and 90th percentile (deg) | share of frames"
+              " whose true waypoint is outside the camera's image | mean error in view | out of view (m)\n",
+              name.c_str());
+  for (int w = 0; w < spec::kWaypointCount; ++w) {
+    const auto& v = by_view[static_cast<std::size_t>(w)];
+    auto& b = bearing[static_cast<std::size_t>(w)];
+    std::sort(b.begin(), b.end());
+    const double n = v[0].n + v[1].n;
+    std::printf("  wp%d | %.1f %.1f | %.1f %% | %.3f | ", w + 1, b.empty() ? 0.0 : b[b.size() / 2],
+                b.empty() ? 0.0 : b[b.size() * 9 / 10], n > 0 ? 100.0 * v[0].n / n : 0.0, v[1].n > 0 ? v[1].e / v[1].n : 0.0);
+    if (v[0].n > 0) std::printf("%.3f\n", v[0].e / v[0].n);
+    else std::printf("-\n");
   }
 }
 
@@ -686,6 +717,8 @@ void register_train_commands(CLI::App& app) {
   ds->add_option("--tracks", d->tracks, "track file or folder, or a comma-separated list of them");
   ds->add_option("--pilot", d->pilots, "comma-separated pilots (pid1, pid2, cfn)");
   ds->add_option("--conditions", d->conditions, "comma-separated camera conditions");
+  ds->add_option("--pid1-gains", d->pid1_gains, "pilot pid1 flies these gains, over the firmware's (host_sim/eval/pilot_gains.hpp)");
+  ds->add_option("--pid2-gains", d->pid2_gains, "pilot pid2 flies these gains, over the firmware's");
   ds->add_option("--out", d->out, "perception dataset (frame/255 -> 15 waypoint values)");
   ds->add_option("--cfn-out", d->cfn_out, "also write the CFN dataset (15 waypoints + 5 state -> TAER)");
   ds->add_option("--calib-out", d->calib_out, "also write raw frames for `cfn export --net perception --calib`");

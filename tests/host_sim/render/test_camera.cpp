@@ -173,6 +173,43 @@ TEST(RenderCamera, CameraOffsetInTheBodyFrameIsApplied) {
   EXPECT_NEAR(uv->y(), 23.5, 1e-9);
 }
 
+TEST(RenderCamera, ABodyFramePointProjectsAsFromAVehicleAtTheOrigin) {
+  CameraParams p = precise(64, 48);
+  p.offset_body_m = Eigen::Vector3d(0.08, 0.0, 0.03);
+  const Camera cam(Scene{}, p);
+  const auto q = yaw_pitch(30.0, 20.0);
+  const Eigen::Vector3d pos(4, -2, 6);
+  for (const Eigen::Vector3d& b : {Eigen::Vector3d(10, 1, 2), Eigen::Vector3d(3, -2, -1), Eigen::Vector3d(5, 4, 0)}) {
+    const auto from_world = cam.project(pos + q * b, pos, q);
+    const auto from_body = project_body_point(p, b);
+    ASSERT_TRUE(from_world.has_value() && from_body.has_value());
+    EXPECT_NEAR(from_body->x(), from_world->x(), 1e-9);
+    EXPECT_NEAR(from_body->y(), from_world->y(), 1e-9);
+  }
+  EXPECT_FALSE(project_body_point(p, Eigen::Vector3d(-5, 0, 0)).has_value());
+  CameraParams bad = p;
+  bad.hfov_deg = 0.0;
+  EXPECT_THROW(project_body_point(bad, Eigen::Vector3d(10, 0, 0)), RenderError);
+}
+
+TEST(RenderCamera, InImageMeansInsideTheOuterEdgesOfTheBorderPixels) {
+  const CameraParams p = precise(64, 48);
+  EXPECT_TRUE(in_image(p, Eigen::Vector2d(31.5, 23.5)));
+  EXPECT_TRUE(in_image(p, Eigen::Vector2d(-0.5, -0.5)));
+  EXPECT_TRUE(in_image(p, Eigen::Vector2d(63.5, 47.5)));
+  EXPECT_FALSE(in_image(p, Eigen::Vector2d(-0.51, 10)));
+  EXPECT_FALSE(in_image(p, Eigen::Vector2d(10, 47.51)));
+  EXPECT_FALSE(in_image(p, Eigen::Vector2d(63.51, 10)));
+  EXPECT_FALSE(in_image(p, Eigen::Vector2d(10, -0.51)));
+  EXPECT_FALSE(in_image(p, std::nullopt));
+  // With a 25-degree up-tilt the image's lower edge is 36.9 - 25 = 11.9 degrees below the body's
+  // x axis: a point 10 m ahead and 8 m below (38.7 degrees) is outside, one 1 m below inside.
+  CameraParams tilted = p;
+  tilted.uptilt_deg = 25.0;
+  EXPECT_FALSE(in_image(tilted, project_body_point(tilted, Eigen::Vector3d(10, 0, -8))));
+  EXPECT_TRUE(in_image(tilted, project_body_point(tilted, Eigen::Vector3d(10, 0, -1))));
+}
+
 TEST(RenderCamera, PointsBehindOrBesideTheCameraAreNotProjected) {
   const Camera cam(Scene{}, precise(64, 48));
   const Eigen::Vector3d pos(0, 0, 2);

@@ -18,10 +18,11 @@ refused debias "--data names $dir/a.ds twice" --model $P/perception.cfnm --data 
 refused debias "name mismatch" --model firmware/weights/models/cfn.cfnm --data "$dir/a.ds"
 out=$(debias --model $P/perception.cfnm --data "$dir/a.ds") || fail "debias: $out"
 # detail MODEL: the 15 mean signed errors, one per line, then the 5 medians after "median:",
-# then the 15 gains, one per line after "gain:".
+# then the 15 gains, one per line after "gain:" (from the first of --detail's two blocks).
 detail() {
   "$cfn" perception-error --model "$1" --calib $P/perception_calib.frames --data "$dir/a.ds" --detail |
-    awk -F'|' '/^  wp[1-5] \|/ { n = split($2, v, " "); for (i = 1; i <= n; ++i) print v[i]; m = m " " $3
+    awk -F'|' '/bearing/ { view = 1 }  # the block after the errors: bearings and what is in view
+               !view && /^  wp[1-5] \|/ { n = split($2, v, " "); for (i = 1; i <= n; ++i) print v[i]; m = m " " $3
                                  n = split($5, v, " "); for (i = 1; i <= n; ++i) g = g "\ngain:" v[i] }
                END { print "median:" m g }'
 }
