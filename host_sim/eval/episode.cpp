@@ -54,6 +54,11 @@ Episode::~Episode() = default;
 void Episode::reset(const world::Track& track, const RaceOptions& opt) {
   pilot_ = pilot_kind(opt.pilot);
   perception_ = opt.perception;
+  waypoint_noise_.reset();
+  if (opt.waypoint_noise.on()) {
+    if (opt.perception) throw std::invalid_argument("waypoint noise is added to ground-truth waypoints, not with perception");
+    waypoint_noise_.emplace(opt.waypoint_noise, 1.0 / kCameraHz, opt.seed);
+  }
   referee_.reset();
   track_ = track;
   centerline_ = std::make_unique<world::Centerline>(track_.points());
@@ -132,6 +137,7 @@ const StepEvents& Episode::step() {
     ++next_camera_k_;
     pending_waypoints_ =
         world::ground_truth_waypoints(*centerline_, referee_->progress_s(), s.position_m, s.attitude);
+    if (waypoint_noise_) waypoint_noise_->apply(*pending_waypoints_);
     camera_tick_ = CameraTick{t_us_, s.position_m, s.attitude, s.velocity_world_m_s, referee_->progress_s()};
     if (camera_) {
       const cv::Mat gray = camera_->render_gray(s.position_m, s.attitude, t_us_ * 1e-6);

@@ -143,6 +143,7 @@ class Episode {
   std::unique_ptr<render::Camera> camera_;
   proto::PilotKind pilot_ = proto::PilotKind::Pid1;
   bool perception_ = false;
+  std::optional<WaypointNoise> waypoint_noise_;
 
   uint64_t t_us_ = 0;
   uint64_t next_camera_k_ = 0;

@@ -66,6 +66,12 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
   if (options_.perception) h = fnv1a_file(options_.perception_model, fnv1a("perception_model " + options_.perception_model.string(), h));
   if (options_.perception && options_.waypoint_filter_milli != 0)  // off leaves older grids' fingerprints as they were
     h = fnv1a("waypoint_filter " + std::to_string(options_.waypoint_filter_milli) + "\n", h);
+  if (options_.waypoint_noise.on()) {  // off leaves older grids' fingerprints as they were
+    std::ostringstream n;
+    n.precision(17);
+    n << "waypoint_noise " << options_.waypoint_noise.sigma_m << " " << options_.waypoint_noise.correlation_s << "\n";
+    h = fnv1a(n.str(), h);
+  }
   for (const auto& c : options_.conditions) h = fnv1a("condition " + c + "\n", h);
   for (const uint64_t s : options_.seeds) h = fnv1a("seed " + std::to_string(s) + "\n", h);
   for (std::size_t t = 0; t < track_names_.size(); ++t) {
@@ -222,6 +228,7 @@ CellRecord CellRunner::run(const EvalCell& cell) {
   o.out_dir = out_dir_;
   o.run_name = grid_.run_name(cell);
   o.seed = cell.seed;
+  o.waypoint_noise = g.waypoint_noise;
   o.plot_speed_scale_m_s = grid_.plot_speed_scale_m_s();
   try {
     auto link = policy->firmware(networks_);

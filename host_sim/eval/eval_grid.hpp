@@ -38,6 +38,7 @@ struct EvalGridOptions {
   bool perception = false;
   std::filesystem::path perception_model;  // "" = the compiled-in network
   int waypoint_filter_milli = 0;           // with perception: the waypoint filter's gain x 1000; 0 = off
+  WaypointNoiseOptions waypoint_noise;     // on ground-truth waypoints (waypoint_noise.hpp); off by default
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   VehicleLimits limits;                    // for the reference laps
 };

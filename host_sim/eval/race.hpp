@@ -7,6 +7,7 @@
 
 #include "host_sim/bridge/fault_injection.hpp"
 #include "host_sim/bridge/fc_link.hpp"
+#include "host_sim/eval/waypoint_noise.hpp"
 #include "host_sim/render/camera.hpp"
 
 #include <Eigen/Geometry>
@@ -63,6 +64,10 @@ struct RaceOptions {
   double plot_speed_scale_m_s = 0.0;
   // Faults injected into the flight (bridge::FaultInjectingLink around the given link).
   std::vector<bridge::Fault> faults;
+  // Error added to the ground-truth waypoints sent to the firmware (a pilot's tolerance to
+  // waypoint error; waypoint_noise.hpp). Not with perception. Seeded by `seed`. Observers that
+  // read the request see the noisy waypoints.
+  WaypointNoiseOptions waypoint_noise;
 };
 
 struct RaceResult {

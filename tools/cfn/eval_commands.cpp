@@ -51,6 +51,7 @@ struct EvalArgs {
   std::vector<std::string> conditions{"grass"};
   // The frame's single channel (the perception network's input).
   std::string camera_input = cfn::render::network_input_name(cfn::render::kShippedPerceptionInput);
+  double waypoint_noise_m = 0.0, waypoint_noise_s = 0.0;  // on ground-truth waypoints; 0 = off
 };
 
 double firmware_max_tilt_rad() {
@@ -143,6 +144,9 @@ void run_eval(const EvalArgs& a) {
   g.perception_model = a.perception_model;
   g.waypoint_filter_milli = cfn::sil::waypoint_filter_milli(a.waypoint_filter, a.perception);
   g.camera_input = a.camera_input;
+  g.waypoint_noise = {a.waypoint_noise_m, a.waypoint_noise_s};
+  if (g.waypoint_noise.on() && a.perception)
+    throw std::runtime_error("--waypoint-noise is added to ground-truth waypoints: it cannot be combined with --perception");
   g.limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
   cfn::render::parse_network_input(a.camera_input);  // a wrong --camera-input fails before any race
   const auto seed_pairs = parse_seed_pairs(a.seed_pairs);  // so does a malformed --seed-pair
@@ -261,6 +265,14 @@ void register_eval(CLI::App& app) {
   eval->add_option("--perception-model", args->perception_model,
                    "with --perception: this run-time perception weights file (cfn export --blob-out), not the compiled-in one");
   cfn::sil::add_waypoint_filter_option(*eval, args->waypoint_filter);
+  eval->add_option("--waypoint-noise", args->waypoint_noise_m,
+                   "on ground-truth waypoints: add Gaussian error of this standard deviation (m, per body axis and "
+                   "waypoint, redrawn at each 60 Hz camera tick) to measure a pilot's tolerance; 0 = off")
+      ->check(CLI::NonNegativeNumber);
+  eval->add_option("--waypoint-noise-time", args->waypoint_noise_s,
+                   "with --waypoint-noise: the error's correlation time (s, a first-order Gauss-Markov process); "
+                   "0 = independent at every tick")
+      ->check(CLI::NonNegativeNumber);
   eval->add_option("--camera-input", args->camera_input,
                    "the camera frame's single channel, luma or red (must match the perception network's training)")
       ->capture_default_str();

@@ -44,3 +44,7 @@ endif()
 if(TARGET cfn_eval)
   cfn_host_test(eval_pilot_gains_test SOURCES test_pilot_gains.cpp LIBS cfn_eval)
 endif()
+# Noise on ground-truth waypoints: the process's statistics and an episode flying on it.
+if(TARGET cfn_eval)
+  cfn_host_test(eval_waypoint_noise_test SOURCES test_waypoint_noise.cpp LIBS cfn_eval)
+endif()

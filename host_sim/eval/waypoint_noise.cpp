@@ -1,0 +1,38 @@
+#include "host_sim/eval/waypoint_noise.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace cfn::eval {
+namespace {
+
+void require_non_negative(double v, const char* name) {
+  if (!(v >= 0.0) || !std::isfinite(v))
+    throw std::invalid_argument(std::string("waypoint noise: ") + name + " must be finite and >= 0 (got " +
+                                std::to_string(v) + ")");
+}
+
+}  // namespace
+
+WaypointNoise::WaypointNoise(const WaypointNoiseOptions& options, double tick_s, uint64_t seed)
+    : options_(options), rng_(seed * 0xD1B54A32D192ED03ULL + 0x5eed) {
+  require_non_negative(options.sigma_m, "sigma_m");
+  require_non_negative(options.correlation_s, "correlation_s");
+  if (!(tick_s > 0.0) || !std::isfinite(tick_s)) throw std::invalid_argument("waypoint noise: tick_s must be > 0");
+  for (auto& e : error_) e.setZero();
+  a_ = options.correlation_s > 0.0 ? std::exp(-tick_s / options.correlation_s) : 0.0;
+}
+
+void WaypointNoise::apply(std::array<Eigen::Vector3d, world::kWaypointCount>& waypoints) {
+  if (!options_.on()) return;
+  const double fresh = started_ ? std::sqrt(1.0 - a_ * a_) : 1.0;  // the first draw is stationary
+  const double keep = started_ ? a_ : 0.0;
+  for (std::size_t w = 0; w < waypoints.size(); ++w) {
+    for (int i = 0; i < 3; ++i) error_[w][i] = keep * error_[w][i] + fresh * options_.sigma_m * rng_.normal();
+    waypoints[w] += error_[w];
+  }
+  started_ = true;
+}
+
+}  // namespace cfn::eval
