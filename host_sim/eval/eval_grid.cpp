@@ -69,7 +69,10 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
   if (options_.waypoint_noise.on()) {  // off leaves older grids' fingerprints as they were
     std::ostringstream n;
     n.precision(17);
-    n << "waypoint_noise " << options_.waypoint_noise.sigma_m << " " << options_.waypoint_noise.correlation_s << "\n";
+    const WaypointNoiseOptions& w = options_.waypoint_noise;
+    n << "waypoint_noise " << w.sigma_m << " " << w.correlation_s << "\n";
+    if (w.gain != Eigen::Vector3d::Ones() || !w.offset_m.isZero(0.0))  // noise-only grids keep their fingerprints
+      n << "waypoint_error " << w.gain.transpose() << " " << w.offset_m.transpose() << "\n";
     h = fnv1a(n.str(), h);
   }
   for (const auto& c : options_.conditions) h = fnv1a("condition " + c + "\n", h);

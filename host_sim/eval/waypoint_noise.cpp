@@ -19,6 +19,8 @@ WaypointNoise::WaypointNoise(const WaypointNoiseOptions& options, double tick_s,
     : options_(options), rng_(seed * 0xD1B54A32D192ED03ULL + 0x5eed) {
   require_non_negative(options.sigma_m, "sigma_m");
   require_non_negative(options.correlation_s, "correlation_s");
+  if (!options.gain.allFinite()) throw std::invalid_argument("waypoint noise: gain must be finite");
+  if (!options.offset_m.allFinite()) throw std::invalid_argument("waypoint noise: offset_m must be finite");
   if (!(tick_s > 0.0) || !std::isfinite(tick_s)) throw std::invalid_argument("waypoint noise: tick_s must be > 0");
   for (auto& e : error_) e.setZero();
   a_ = options.correlation_s > 0.0 ? std::exp(-tick_s / options.correlation_s) : 0.0;
@@ -30,7 +32,7 @@ void WaypointNoise::apply(std::array<Eigen::Vector3d, world::kWaypointCount>& wa
   const double keep = started_ ? a_ : 0.0;
   for (std::size_t w = 0; w < waypoints.size(); ++w) {
     for (int i = 0; i < 3; ++i) error_[w][i] = keep * error_[w][i] + fresh * options_.sigma_m * rng_.normal();
-    waypoints[w] += error_[w];
+    waypoints[w] = waypoints[w].cwiseProduct(options_.gain) + options_.offset_m + error_[w];
   }
   started_ = true;
 }

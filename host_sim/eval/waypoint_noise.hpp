@@ -1,6 +1,9 @@
-// Noise on ground-truth waypoints: a pilot's tolerance to waypoint error, measured without a
-// perception network. Each of the 15 waypoint values (5 waypoints x body x, y, z) gets its own
-// Gaussian error at every camera tick, a first-order Gauss-Markov process (AR(1)):
+// Error on ground-truth waypoints: a pilot's tolerance to waypoint error, measured without a
+// perception network. Each waypoint w (body frame) becomes gain .* w + offset_m + e: a
+// systematic part (gain and offset per body axis, the same for the five waypoints; the
+// "gain x, y, z" and "mean signed error" that `cfn perception-error --detail` measures for a
+// network) and a random one. Each of the 15 random values e (5 waypoints x body x, y, z) is
+// Gaussian and redrawn at every camera tick, a first-order Gauss-Markov process (AR(1)):
 //   e_k = a e_{k-1} + sqrt(1 - a^2) sigma n_k,  a = exp(-dt / correlation_s),  n_k ~ N(0, 1),
 // stationary with standard deviation sigma per value (the first tick draws from the stationary
 // law). correlation_s = 0 draws every tick afresh (a = 0). A perception network's error is of
@@ -21,12 +24,15 @@ namespace cfn::eval {
 struct WaypointNoiseOptions {
   double sigma_m = 0.0;        // standard deviation per body axis and waypoint; 0 = off
   double correlation_s = 0.0;  // correlation time; 0 = independent at every tick
-  bool on() const { return sigma_m > 0.0; }
+  Eigen::Vector3d gain = Eigen::Vector3d::Ones();       // per body axis x, y, z
+  Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();   // per body axis x, y, z
+  bool on() const { return sigma_m > 0.0 || gain != Eigen::Vector3d::Ones() || !offset_m.isZero(0.0); }
 };
 
 class WaypointNoise {
  public:
-  // Throws std::invalid_argument naming the field for a negative or non-finite option or tick.
+  // Throws std::invalid_argument naming the field for a negative or non-finite sigma or
+  // correlation time, a non-finite gain or offset, or a tick that is not > 0.
   WaypointNoise(const WaypointNoiseOptions& options, double tick_s, uint64_t seed);
   // Adds this tick's error to `waypoints` (body frame, m) and advances the process.
   void apply(std::array<Eigen::Vector3d, world::kWaypointCount>& waypoints);

@@ -52,6 +52,7 @@ struct EvalArgs {
   // The frame's single channel (the perception network's input).
   std::string camera_input = cfn::render::network_input_name(cfn::render::kShippedPerceptionInput);
   double waypoint_noise_m = 0.0, waypoint_noise_s = 0.0;  // on ground-truth waypoints; 0 = off
+  std::vector<double> waypoint_gain{1.0, 1.0, 1.0}, waypoint_offset{0.0, 0.0, 0.0};  // per body axis x, y, z
 };
 
 double firmware_max_tilt_rad() {
@@ -144,9 +145,13 @@ void run_eval(const EvalArgs& a) {
   g.perception_model = a.perception_model;
   g.waypoint_filter_milli = cfn::sil::waypoint_filter_milli(a.waypoint_filter, a.perception);
   g.camera_input = a.camera_input;
-  g.waypoint_noise = {a.waypoint_noise_m, a.waypoint_noise_s};
+  g.waypoint_noise.sigma_m = a.waypoint_noise_m;
+  g.waypoint_noise.correlation_s = a.waypoint_noise_s;
+  g.waypoint_noise.gain = Eigen::Vector3d(a.waypoint_gain[0], a.waypoint_gain[1], a.waypoint_gain[2]);
+  g.waypoint_noise.offset_m = Eigen::Vector3d(a.waypoint_offset[0], a.waypoint_offset[1], a.waypoint_offset[2]);
   if (g.waypoint_noise.on() && a.perception)
-    throw std::runtime_error("--waypoint-noise is added to ground-truth waypoints: it cannot be combined with --perception");
+    throw std::runtime_error("--waypoint-noise, --waypoint-gain and --waypoint-offset change ground-truth waypoints: "
+                             "they cannot be combined with --perception");
   g.limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
   cfn::render::parse_network_input(a.camera_input);  // a wrong --camera-input fails before any race
   const auto seed_pairs = parse_seed_pairs(a.seed_pairs);  // so does a malformed --seed-pair
@@ -273,6 +278,13 @@ void register_eval(CLI::App& app) {
                    "with --waypoint-noise: the error's correlation time (s, a first-order Gauss-Markov process); "
                    "0 = independent at every tick")
       ->check(CLI::NonNegativeNumber);
+  eval->add_option("--waypoint-gain", args->waypoint_gain,
+                   "on ground-truth waypoints: scale every waypoint's body x, y, z by these (comma-separated; "
+                   "cfn perception-error --detail's gains)")
+      ->delimiter(',')->expected(3)->capture_default_str();
+  eval->add_option("--waypoint-offset", args->waypoint_offset,
+                   "on ground-truth waypoints: add this body-frame offset x, y, z (m, comma-separated) to every waypoint")
+      ->delimiter(',')->expected(3)->capture_default_str();
   eval->add_option("--camera-input", args->camera_input,
                    "the camera frame's single channel, luma or red (must match the perception network's training)")
       ->capture_default_str();

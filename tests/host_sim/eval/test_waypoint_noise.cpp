@@ -1,12 +1,14 @@
-// Noise on ground-truth waypoints (host_sim/eval/waypoint_noise.hpp): the process's statistics
-// (zero mean, the asked standard deviation, the asked correlation from tick to tick), its
-// determinism by seed, its refusals, and an episode sending the noisy waypoints to the firmware.
+// Error on ground-truth waypoints (host_sim/eval/waypoint_noise.hpp): the random process's
+// statistics (zero mean, the asked standard deviation, the asked correlation from tick to tick),
+// its determinism by seed, the gain and offset, the refusals, and an episode sending the
+// distorted waypoints to the firmware.
 #include "host_sim/eval/waypoint_noise.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -87,9 +89,28 @@ TEST(WaypointNoise, OffLeavesTheWaypointsAsTheyAre) {
   EXPECT_EQ(p, before);
 }
 
+TEST(WaypointNoise, AGainAndAnOffsetDistortEveryWaypointAlike) {
+  WaypointNoiseOptions o;
+  o.gain = Eigen::Vector3d(0.8, 0.5, 1.0);
+  o.offset_m = Eigen::Vector3d(0.1, 0.0, -0.25);
+  WaypointNoise noise(o, kTick_s, 1);
+  Waypoints p;
+  for (std::size_t w = 0; w < p.size(); ++w) p[w] = Eigen::Vector3d(2.0 * double(w + 1), 1.0 - double(w), 0.5);
+  const Waypoints truth = p;
+  noise.apply(p);
+  for (std::size_t w = 0; w < p.size(); ++w) {
+    EXPECT_DOUBLE_EQ(p[w].x(), 0.8 * truth[w].x() + 0.1) << "wp" << w + 1;
+    EXPECT_DOUBLE_EQ(p[w].y(), 0.5 * truth[w].y()) << "wp" << w + 1;
+    EXPECT_DOUBLE_EQ(p[w].z(), truth[w].z() - 0.25) << "wp" << w + 1;
+  }
+}
+
 TEST(WaypointNoise, BadOptionsAreRefusedByName) {
   EXPECT_THROW(WaypointNoise({-0.1, 0.0}, kTick_s, 1), std::invalid_argument);
   EXPECT_THROW(WaypointNoise({0.1, std::nan("")}, kTick_s, 1), std::invalid_argument);
+  WaypointNoiseOptions bad_gain;
+  bad_gain.gain.y() = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(WaypointNoise(bad_gain, kTick_s, 1), std::invalid_argument);
   try {
     WaypointNoise({0.1, -1.0}, kTick_s, 1);
     FAIL() << "a negative correlation time was accepted";
