@@ -5,6 +5,8 @@
 #include "host_sim/world/gate.hpp"
 #include "host_sim/world/waypoints.hpp"
 
+#include <string>
+
 #include <opencv2/core.hpp>
 
 #include <algorithm>
@@ -59,6 +61,16 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
     if (opt.perception) throw std::invalid_argument("waypoint noise is added to ground-truth waypoints, not with perception");
     waypoint_noise_.emplace(opt.waypoint_noise, 1.0 / kCameraHz, opt.seed);
   }
+  truth_when_ = opt.truth_when;
+  truth_share_ = opt.truth_share;
+  if (truth_when_ != RaceOptions::TruthWhen::Never && !opt.perception)
+    throw std::invalid_argument("truth_when chooses frames of a perception flight: it needs perception");
+  if (!(truth_share_ >= 0.0 && truth_share_ <= 1.0))
+    throw std::invalid_argument("truth_share must be in [0, 1] (got " + std::to_string(truth_share_) + ")");
+  truth_rng_.reset();
+  if (truth_when_ == RaceOptions::TruthWhen::Random) truth_rng_.emplace(opt.seed * 0x9E3779B97F4A7C15ULL + 0x7275);
+  truth_now_ = false;
+  truth_frames_ = camera_frames_ = 0;
   referee_.reset();
   track_ = track;
   centerline_ = std::make_unique<world::Centerline>(track_.points());
@@ -137,6 +149,15 @@ const StepEvents& Episode::step() {
     ++next_camera_k_;
     pending_waypoints_ =
         world::ground_truth_waypoints(*centerline_, referee_->progress_s(), s.position_m, s.attitude);
+    if (truth_when_ == RaceOptions::TruthWhen::OutOfView) {
+      truth_now_ = false;
+      for (const auto& w : *pending_waypoints_)
+        truth_now_ = truth_now_ || !render::in_image(camera_->params(), render::project_body_point(camera_->params(), w));
+    } else if (truth_when_ == RaceOptions::TruthWhen::Random) {
+      truth_now_ = truth_rng_->uniform() < truth_share_;
+    }
+    ++camera_frames_;
+    truth_frames_ += truth_now_ ? 1 : 0;
     if (waypoint_noise_) waypoint_noise_->apply(*pending_waypoints_);
     camera_tick_ = CameraTick{t_us_, s.position_m, s.attitude, s.velocity_world_m_s, referee_->progress_s()};
     if (camera_) {
@@ -159,7 +180,8 @@ const StepEvents& Episode::step() {
     req.waypoints_body = pending_waypoints_;
     req.camera_frame = pending_frame_ ? &frame_ : nullptr;
     req.pilot = pilot_;
-    req.waypoint_source = perception_ ? proto::WaypointSource::Perception : proto::WaypointSource::GroundTruth;
+    req.waypoint_source =
+        perception_ && !truth_now_ ? proto::WaypointSource::Perception : proto::WaypointSource::GroundTruth;
     req.arm = true;
     answer_ = link_.step(req);
     for (EpisodeObserver* o : observers_) o->on_exchange(*this, req, answer_);

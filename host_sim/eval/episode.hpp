@@ -21,6 +21,7 @@
 
 #include "host_sim/bridge/fc_link.hpp"
 #include "host_sim/eval/race.hpp"
+#include "host_sim/learn/model.hpp"
 #include "host_sim/physics/quadrotor.hpp"
 #include "host_sim/world/centerline.hpp"
 #include "host_sim/world/referee.hpp"
@@ -131,6 +132,9 @@ class Episode {
   int crashes() const { return crashes_; }
   double mean_speed_m_s() const { return steps_ ? speed_sum_ / static_cast<double>(steps_) : 0.0; }
   double max_speed_m_s() const { return max_speed_; }
+  // With RaceOptions::truth_when: camera frames flown on ground truth, and all camera frames.
+  uint64_t truth_frames() const { return truth_frames_; }
+  uint64_t camera_frames() const { return camera_frames_; }
   double on_track_fraction() const { return steps_ ? double(on_track_steps_) / double(steps_) : 0.0; }
 
  private:
@@ -144,6 +148,11 @@ class Episode {
   proto::PilotKind pilot_ = proto::PilotKind::Pid1;
   bool perception_ = false;
   std::optional<WaypointNoise> waypoint_noise_;
+  RaceOptions::TruthWhen truth_when_ = RaceOptions::TruthWhen::Never;
+  double truth_share_ = 0.0;
+  std::optional<learn::Rng> truth_rng_;
+  bool truth_now_ = false;  // this camera frame's waypoints are the ground truth's (truth_when)
+  uint64_t truth_frames_ = 0, camera_frames_ = 0;
 
   uint64_t t_us_ = 0;
   uint64_t next_camera_k_ = 0;

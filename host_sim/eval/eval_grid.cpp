@@ -75,6 +75,12 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
       n << "waypoint_error " << w.gain.transpose() << " " << w.offset_m.transpose() << "\n";
     h = fnv1a(n.str(), h);
   }
+  if (options_.truth_when != RaceOptions::TruthWhen::Never) {  // off leaves older grids' fingerprints as they were
+    std::ostringstream n;
+    n.precision(17);
+    n << "truth_when " << static_cast<int>(options_.truth_when) << " " << options_.truth_share << "\n";
+    h = fnv1a(n.str(), h);
+  }
   for (const auto& c : options_.conditions) h = fnv1a("condition " + c + "\n", h);
   for (const uint64_t s : options_.seeds) h = fnv1a("seed " + std::to_string(s) + "\n", h);
   for (std::size_t t = 0; t < track_names_.size(); ++t) {
@@ -232,6 +238,8 @@ CellRecord CellRunner::run(const EvalCell& cell) {
   o.run_name = grid_.run_name(cell);
   o.seed = cell.seed;
   o.waypoint_noise = g.waypoint_noise;
+  o.truth_when = g.truth_when;
+  o.truth_share = g.truth_share;
   o.plot_speed_scale_m_s = grid_.plot_speed_scale_m_s();
   try {
     auto link = policy->firmware(networks_);

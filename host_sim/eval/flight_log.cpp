@@ -61,6 +61,8 @@ void FlightLog::write(const FlightLogRow& r) {
   out_ << r.event << '\n';
 }
 
+void FlightLog::comment(const std::string& text) { out_ << "# " << text << '\n'; }
+
 void FlightLog::close_complete() {
   if (closed_) return;
   out_.flush();

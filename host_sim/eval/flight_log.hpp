@@ -39,6 +39,8 @@ class FlightLog {
   FlightLog& operator=(const FlightLog&) = delete;
 
   void write(const FlightLogRow& row);
+  // A "# text" line (readers skip lines that start with '#').
+  void comment(const std::string& text);
   // Marks the log complete and closes it. Without this call the destructor marks it incomplete.
   void close_complete();
   void close_incomplete(const std::string& reason);

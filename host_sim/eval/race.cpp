@@ -180,6 +180,9 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   }
   progress.finish();
   log_rows.finish(episode);
+  if (opt.truth_when != RaceOptions::TruthWhen::Never)
+    log.comment("truth frames: " + std::to_string(episode.truth_frames()) + " of " +
+                std::to_string(episode.camera_frames()) + " camera frames");
 
   const auto sc = episode.referee().score();
   result.gates_passed = sc.passed;

@@ -68,6 +68,15 @@ struct RaceOptions {
   // waypoint error; waypoint_noise.hpp). Not with perception. Seeded by `seed`. Observers that
   // read the request see the noisy waypoints.
   WaypointNoiseOptions waypoint_noise;
+  // With perception, a diagnostic: camera frames on which the firmware gets the ground-truth
+  // waypoints instead of the network's (the request's waypoint source switches for that frame).
+  // Never: none (a plain perception flight). OutOfView: the frames in which a true waypoint lies
+  // outside the camera's image (render::in_image). Random: each frame with probability
+  // truth_share, drawn from `seed` (the control for OutOfView at the same share). The flight log
+  // ends with a comment line giving the count ("# truth frames: K of N camera frames").
+  enum class TruthWhen { Never, OutOfView, Random };
+  TruthWhen truth_when = TruthWhen::Never;
+  double truth_share = 0.0;  // for Random, in [0, 1]
 };
 
 struct RaceResult {

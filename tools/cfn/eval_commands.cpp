@@ -53,6 +53,7 @@ struct EvalArgs {
   std::string camera_input = cfn::render::network_input_name(cfn::render::kShippedPerceptionInput);
   double waypoint_noise_m = 0.0, waypoint_noise_s = 0.0;  // on ground-truth waypoints; 0 = off
   std::vector<double> waypoint_gain{1.0, 1.0, 1.0}, waypoint_offset{0.0, 0.0, 0.0};  // per body axis x, y, z
+  std::string truth_when = "never";  // never | out-of-view | random:P (with --perception)
 };
 
 double firmware_max_tilt_rad() {
@@ -149,6 +150,24 @@ void run_eval(const EvalArgs& a) {
   g.waypoint_noise.correlation_s = a.waypoint_noise_s;
   g.waypoint_noise.gain = Eigen::Vector3d(a.waypoint_gain[0], a.waypoint_gain[1], a.waypoint_gain[2]);
   g.waypoint_noise.offset_m = Eigen::Vector3d(a.waypoint_offset[0], a.waypoint_offset[1], a.waypoint_offset[2]);
+  if (a.truth_when == "out-of-view") {
+    g.truth_when = ev::RaceOptions::TruthWhen::OutOfView;
+  } else if (a.truth_when.rfind("random:", 0) == 0) {
+    g.truth_when = ev::RaceOptions::TruthWhen::Random;
+    std::size_t used = 0;
+    const std::string p = a.truth_when.substr(7);
+    try {
+      g.truth_share = std::stod(p, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != p.size() || !(g.truth_share >= 0.0 && g.truth_share <= 1.0))
+      throw std::runtime_error("--truth-when random:P needs a share P in [0, 1] (got '" + a.truth_when + "')");
+  } else if (a.truth_when != "never") {
+    throw std::runtime_error("--truth-when: expected never, out-of-view or random:P (got '" + a.truth_when + "')");
+  }
+  if (g.truth_when != ev::RaceOptions::TruthWhen::Never && !a.perception)
+    throw std::runtime_error("--truth-when chooses frames of a perception flight: it needs --perception");
   if (g.waypoint_noise.on() && a.perception)
     throw std::runtime_error("--waypoint-noise, --waypoint-gain and --waypoint-offset change ground-truth waypoints: "
                              "they cannot be combined with --perception");
@@ -285,6 +304,11 @@ void register_eval(CLI::App& app) {
   eval->add_option("--waypoint-offset", args->waypoint_offset,
                    "on ground-truth waypoints: add this body-frame offset x, y, z (m, comma-separated) to every waypoint")
       ->delimiter(',')->expected(3)->capture_default_str();
+  eval->add_option("--truth-when", args->truth_when,
+                   "with --perception, a diagnostic: the camera frames flown on ground-truth waypoints instead of the "
+                   "network's: never, out-of-view (a true waypoint outside the image) or random:P (each frame with "
+                   "probability P, the control); each flight log ends with the count")
+      ->capture_default_str();
   eval->add_option("--camera-input", args->camera_input,
                    "the camera frame's single channel, luma or red (must match the perception network's training)")
       ->capture_default_str();
