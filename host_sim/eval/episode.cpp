@@ -63,6 +63,9 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
   }
   truth_when_ = opt.truth_when;
   truth_share_ = opt.truth_share;
+  truth_waypoint_ = opt.truth_waypoint;
+  if (truth_waypoint_ < 0 || truth_waypoint_ > static_cast<int>(world::kWaypointCount))
+    throw std::invalid_argument("truth_waypoint must be 1-5, or 0 for any (got " + std::to_string(truth_waypoint_) + ")");
   if (truth_when_ != RaceOptions::TruthWhen::Never && !opt.perception)
     throw std::invalid_argument("truth_when chooses frames of a perception flight: it needs perception");
   if (!(truth_share_ >= 0.0 && truth_share_ <= 1.0))
@@ -151,8 +154,11 @@ const StepEvents& Episode::step() {
         world::ground_truth_waypoints(*centerline_, referee_->progress_s(), s.position_m, s.attitude);
     if (truth_when_ == RaceOptions::TruthWhen::OutOfView) {
       truth_now_ = false;
-      for (const auto& w : *pending_waypoints_)
-        truth_now_ = truth_now_ || !render::in_image(camera_->params(), render::project_body_point(camera_->params(), w));
+      for (std::size_t i = 0; i < pending_waypoints_->size(); ++i) {
+        if (truth_waypoint_ != 0 && i + 1 != static_cast<std::size_t>(truth_waypoint_)) continue;
+        const auto pixel = render::project_body_point(camera_->params(), (*pending_waypoints_)[i]);
+        truth_now_ = truth_now_ || !render::in_image(camera_->params(), pixel);
+      }
     } else if (truth_when_ == RaceOptions::TruthWhen::Random) {
       truth_now_ = truth_rng_->uniform() < truth_share_;
     }

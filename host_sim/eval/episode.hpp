@@ -150,6 +150,7 @@ class Episode {
   std::optional<WaypointNoise> waypoint_noise_;
   RaceOptions::TruthWhen truth_when_ = RaceOptions::TruthWhen::Never;
   double truth_share_ = 0.0;
+  int truth_waypoint_ = 0;
   std::optional<learn::Rng> truth_rng_;
   bool truth_now_ = false;  // this camera frame's waypoints are the ground truth's (truth_when)
   uint64_t truth_frames_ = 0, camera_frames_ = 0;

@@ -78,7 +78,8 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
   if (options_.truth_when != RaceOptions::TruthWhen::Never) {  // off leaves older grids' fingerprints as they were
     std::ostringstream n;
     n.precision(17);
-    n << "truth_when " << static_cast<int>(options_.truth_when) << " " << options_.truth_share << "\n";
+    n << "truth_when " << static_cast<int>(options_.truth_when) << " " << options_.truth_share << " "
+      << options_.truth_waypoint << "\n";
     h = fnv1a(n.str(), h);
   }
   for (const auto& c : options_.conditions) h = fnv1a("condition " + c + "\n", h);
@@ -240,6 +241,7 @@ CellRecord CellRunner::run(const EvalCell& cell) {
   o.waypoint_noise = g.waypoint_noise;
   o.truth_when = g.truth_when;
   o.truth_share = g.truth_share;
+  o.truth_waypoint = g.truth_waypoint;
   o.plot_speed_scale_m_s = grid_.plot_speed_scale_m_s();
   try {
     auto link = policy->firmware(networks_);

@@ -41,6 +41,7 @@ struct EvalGridOptions {
   WaypointNoiseOptions waypoint_noise;     // on ground-truth waypoints (waypoint_noise.hpp); off by default
   RaceOptions::TruthWhen truth_when = RaceOptions::TruthWhen::Never;  // with perception (RaceOptions)
   double truth_share = 0.0;
+  int truth_waypoint = 0;
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   VehicleLimits limits;                    // for the reference laps
 };

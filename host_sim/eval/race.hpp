@@ -71,12 +71,14 @@ struct RaceOptions {
   // With perception, a diagnostic: camera frames on which the firmware gets the ground-truth
   // waypoints instead of the network's (the request's waypoint source switches for that frame).
   // Never: none (a plain perception flight). OutOfView: the frames in which a true waypoint lies
-  // outside the camera's image (render::in_image). Random: each frame with probability
+  // outside the camera's image (render::in_image): waypoint truth_waypoint (1-5), or any of the
+  // five when it is 0. Random: each frame with probability
   // truth_share, drawn from `seed` (the control for OutOfView at the same share). The flight log
   // ends with a comment line giving the count ("# truth frames: K of N camera frames").
   enum class TruthWhen { Never, OutOfView, Random };
   TruthWhen truth_when = TruthWhen::Never;
   double truth_share = 0.0;  // for Random, in [0, 1]
+  int truth_waypoint = 0;    // for OutOfView: 1-5, or 0 = any
 };
 
 struct RaceResult {

@@ -152,6 +152,10 @@ void run_eval(const EvalArgs& a) {
   g.waypoint_noise.offset_m = Eigen::Vector3d(a.waypoint_offset[0], a.waypoint_offset[1], a.waypoint_offset[2]);
   if (a.truth_when == "out-of-view") {
     g.truth_when = ev::RaceOptions::TruthWhen::OutOfView;
+  } else if (a.truth_when.size() == 13 && a.truth_when.rfind("out-of-view:", 0) == 0 && a.truth_when[12] >= '1' &&
+             a.truth_when[12] <= '5') {
+    g.truth_when = ev::RaceOptions::TruthWhen::OutOfView;
+    g.truth_waypoint = a.truth_when[12] - '0';
   } else if (a.truth_when.rfind("random:", 0) == 0) {
     g.truth_when = ev::RaceOptions::TruthWhen::Random;
     std::size_t used = 0;
@@ -164,7 +168,7 @@ void run_eval(const EvalArgs& a) {
     if (used == 0 || used != p.size() || !(g.truth_share >= 0.0 && g.truth_share <= 1.0))
       throw std::runtime_error("--truth-when random:P needs a share P in [0, 1] (got '" + a.truth_when + "')");
   } else if (a.truth_when != "never") {
-    throw std::runtime_error("--truth-when: expected never, out-of-view or random:P (got '" + a.truth_when + "')");
+    throw std::runtime_error("--truth-when: expected never, out-of-view, out-of-view:N (N = 1-5) or random:P (got '" + a.truth_when + "')");
   }
   if (g.truth_when != ev::RaceOptions::TruthWhen::Never && !a.perception)
     throw std::runtime_error("--truth-when chooses frames of a perception flight: it needs --perception");
@@ -306,7 +310,7 @@ void register_eval(CLI::App& app) {
       ->delimiter(',')->expected(3)->capture_default_str();
   eval->add_option("--truth-when", args->truth_when,
                    "with --perception, a diagnostic: the camera frames flown on ground-truth waypoints instead of the "
-                   "network's: never, out-of-view (a true waypoint outside the image) or random:P (each frame with "
+                   "network's: never, out-of-view (a true waypoint outside the image), out-of-view:N (waypoint N) or random:P (each frame with "
                    "probability P, the control); each flight log ends with the count")
       ->capture_default_str();
   eval->add_option("--camera-input", args->camera_input,

@@ -25,11 +25,15 @@ class SourceProbe : public cfn::eval::EpisodeObserver {
     const bool truth = req.waypoint_source == cfn::proto::WaypointSource::GroundTruth;
     truth_frames += truth ? 1 : 0;
     bool out = false;
-    for (const auto& w : *req.waypoints_body)  // no noise: the ground truth
-      out = out || !cfn::render::in_image(cfn::render::CameraParams{}, cfn::render::project_body_point({}, w));
+    for (std::size_t i = 0; i < req.waypoints_body->size(); ++i) {  // no noise: the ground truth
+      if (only_waypoint != 0 && i + 1 != static_cast<std::size_t>(only_waypoint)) continue;
+      const auto pixel = cfn::render::project_body_point({}, (*req.waypoints_body)[i]);
+      out = out || !cfn::render::in_image(cfn::render::CameraParams{}, pixel);
+    }
     out_of_view += out ? 1 : 0;
     mismatched_out_of_view += out != truth ? 1 : 0;
   }
+  int only_waypoint = 0;  // as RaceOptions::truth_waypoint
   int frames = 0, truth_frames = 0, out_of_view = 0, mismatched_out_of_view = 0;
 };
 
@@ -38,8 +42,10 @@ struct Flight {
   uint64_t counted_truth = 0, counted_frames = 0;
 };
 
-Flight fly(TruthWhen when, double share, double seconds, const char* track = "train-04-hairpin.json") {
+Flight fly(TruthWhen when, double share, double seconds, int waypoint = 0) {
+  const char* track = "train-04-hairpin.json";
   RaceOptions o;
+  o.truth_waypoint = waypoint;
   o.pilot = "pid2";
   o.perception = true;
   o.truth_when = when;
@@ -48,6 +54,7 @@ Flight fly(TruthWhen when, double share, double seconds, const char* track = "tr
   cfn::bridge::InProcessLink link;
   cfn::eval::Episode ep(link);
   Flight f;
+  f.probe.only_waypoint = waypoint;
   ep.add_observer(f.probe);
   ep.reset(t, o);
   while (ep.time_us() < static_cast<uint64_t>(seconds * 1e6) && !ep.finished()) ep.step();
@@ -74,6 +81,14 @@ TEST(TruthWhen, OutOfViewFliesExactlyTheFramesWithATrueWaypointOutsideTheImageOn
   EXPECT_EQ(f.counted_frames, static_cast<uint64_t>(f.probe.frames));
 }
 
+TEST(TruthWhen, OutOfViewOfOneWaypointFliesTheFramesWithThatWaypointOutsideTheImageOnGroundTruth) {
+  const Flight any = fly(TruthWhen::OutOfView, 0.0, 8.0);
+  const Flight near = fly(TruthWhen::OutOfView, 0.0, 8.0, 1);
+  ASSERT_GT(near.probe.out_of_view, 0);
+  EXPECT_EQ(near.probe.mismatched_out_of_view, 0);
+  EXPECT_LT(near.counted_truth, any.counted_truth) << "waypoint 1 alone is outside less often than any of five";
+}
+
 TEST(TruthWhen, RandomFliesTheAskedShareOfFramesOnGroundTruth) {
   const Flight f = fly(TruthWhen::Random, 0.3, 6.0);
   ASSERT_GT(f.probe.frames, 300);
@@ -91,5 +106,9 @@ TEST(TruthWhen, IsRefusedWithoutPerceptionAndForAShareOutsideZeroToOne) {
   o.perception = true;
   o.truth_when = TruthWhen::Random;
   o.truth_share = 1.5;
+  EXPECT_THROW(ep.reset(t, o), std::invalid_argument);
+  o.truth_when = TruthWhen::OutOfView;
+  o.truth_share = 0.0;
+  o.truth_waypoint = 6;
   EXPECT_THROW(ep.reset(t, o), std::invalid_argument);
 }
