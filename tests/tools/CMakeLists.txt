@@ -23,6 +23,7 @@ if(TARGET cfn)
   # cfn dataset --cfn-model flies the given CFN (the race's flight with that file).
   add_test(NAME cfn_dataset_cfn_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/dataset_cfn_model_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
   add_test(NAME cfn_dataset_pilot_gains COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/dataset_pilot_gains_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
+  add_test(NAME cfn_eval_diagnostics COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/eval_diagnostics_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
 endif()
 
 # tools/train_perception.sh runs the recipe docs/training.md lists (the seeds' loss weights, the mean, the offset).

@@ -1,0 +1,38 @@
+#!/bin/bash
+# cfn eval's diagnostics of a pilot's tolerance to waypoint error: --waypoint-noise (with
+# --waypoint-gain, --waypoint-offset) distorts the ground-truth waypoints, seeded and in the
+# grid's fingerprint; --truth-when flies chosen frames of a perception flight on ground truth
+# and counts them in the flight log; wrong values and wrong combinations are refused by name.
+# Usage: eval_diagnostics_test.sh <cfn> <source dir>
+set -uo pipefail
+source "$(dirname "$0")/test_setup.sh" eval_diagnostics_test "$1" "$2"
+
+track=tests/tools/cfn/tracks/short-a.json
+ev() { "$cfn" eval --tracks $track --policy pid1 "$@"; }
+refused ev "cannot be combined with --perception" --perception --waypoint-noise 0.2 --out "$dir/x"
+refused ev "cannot be combined with --perception" --perception --waypoint-offset 0,0,-0.2 --out "$dir/x"
+refused ev "--waypoint-noise" --waypoint-noise -1 --out "$dir/x"
+refused ev "--waypoint-gain" --waypoint-gain 1,2 --out "$dir/x"
+refused ev "it needs --perception" --truth-when out-of-view --out "$dir/x"
+refused ev "random:P needs a share P in [0, 1]" --perception --truth-when random:1.5 --out "$dir/x"
+refused ev "expected never, out-of-view, out-of-view:N" --perception --truth-when out-of-view:7 --out "$dir/x"
+
+steps() { grep -v '^#' "$dir/$1/short-a-pid1.csv"; }
+grid() { grep '^# grid' "$dir/$1/cells.tsv"; }
+ev --out "$dir/plain" > /dev/null || fail "eval without noise failed"
+ev --out "$dir/noisy" --waypoint-noise 0.3 --waypoint-noise-time 1 > /dev/null || fail "eval noisy failed"
+ev --out "$dir/noisy2" --waypoint-noise 0.3 --waypoint-noise-time 1 > /dev/null || fail "eval noisy2 failed"
+ev --out "$dir/gain" --waypoint-gain 1,0.8,1 > /dev/null || fail "eval gain failed"
+[ "$(grid plain)" != "$(grid noisy)" ] || fail "the noise is not in the grid's fingerprint"
+[ "$(grid gain)" != "$(grid plain)" ] && [ "$(grid gain)" != "$(grid noisy)" ] || fail "the gain is not in the grid's fingerprint"
+cmp -s <(steps plain) <(steps noisy) && fail "--waypoint-noise did not change the flight"
+cmp -s <(steps plain) <(steps gain) && fail "--waypoint-gain did not change the flight"
+cmp -s <(steps noisy) <(steps noisy2) || fail "the same noise flown twice gave two flights"
+
+ev --out "$dir/truth" --perception --truth-when random:0.5 > /dev/null || fail "eval truth failed"
+line=$(tail -n 1 "$dir/truth/short-a-pid1.csv")
+read -r k n < <(printf '%s\n' "$line" | awk '/^# truth frames: [0-9]+ of [0-9]+ camera frames$/ {print $4, $6}')
+[ -n "${n:-}" ] || fail "the flight log does not end with the truth-frame count (got: $line)"
+awk -v k="$k" -v n="$n" 'BEGIN {exit !(n > 100 && k > 0.35 * n && k < 0.65 * n)}' ||
+  fail "random:0.5 flew $k of $n frames on ground truth"
+echo "eval_diagnostics_test: passed (random:0.5 flew $k of $n frames on ground truth)"
