@@ -73,6 +73,7 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
     n << "waypoint_noise " << w.sigma_m << " " << w.correlation_s << "\n";
     if (w.gain != Eigen::Vector3d::Ones() || !w.offset_m.isZero(0.0))  // noise-only grids keep their fingerprints
       n << "waypoint_error " << w.gain.transpose() << " " << w.offset_m.transpose() << "\n";
+    if (w.bearing_gain != 1.0) n << "waypoint_bearing_gain " << w.bearing_gain << "\n";
     h = fnv1a(n.str(), h);
   }
   if (options_.truth_when != RaceOptions::TruthWhen::Never) {  // off leaves older grids' fingerprints as they were

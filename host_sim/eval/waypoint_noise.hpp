@@ -1,5 +1,9 @@
 // Error on ground-truth waypoints: a pilot's tolerance to waypoint error, measured without a
-// perception network. Each waypoint w (body frame) becomes gain .* w + offset_m + e: a
+// perception network. Each waypoint w (body frame) is first turned about body z so that its
+// bearing atan2(y, x) becomes bearing_gain times what it was (distance and height kept: a
+// bearing_gain below 1 reads every turn as gentler, more the sharper it is, as `cfn
+// perception-error --detail`'s bearing bins show a network doing), then becomes
+// gain .* w + offset_m + e: a
 // systematic part (gain and offset per body axis, the same for the five waypoints; the
 // "gain x, y, z" and "mean signed error" that `cfn perception-error --detail` measures for a
 // network) and a random one. Each of the 15 random values e (5 waypoints x body x, y, z) is
@@ -26,7 +30,10 @@ struct WaypointNoiseOptions {
   double correlation_s = 0.0;  // correlation time; 0 = independent at every tick
   Eigen::Vector3d gain = Eigen::Vector3d::Ones();       // per body axis x, y, z
   Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();   // per body axis x, y, z
-  bool on() const { return sigma_m > 0.0 || gain != Eigen::Vector3d::Ones() || !offset_m.isZero(0.0); }
+  double bearing_gain = 1.0;                            // scales each waypoint's bearing
+  bool on() const {
+    return sigma_m > 0.0 || gain != Eigen::Vector3d::Ones() || !offset_m.isZero(0.0) || bearing_gain != 1.0;
+  }
 };
 
 class WaypointNoise {

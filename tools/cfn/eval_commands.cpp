@@ -53,6 +53,7 @@ struct EvalArgs {
   std::string camera_input = cfn::render::network_input_name(cfn::render::kShippedPerceptionInput);
   double waypoint_noise_m = 0.0, waypoint_noise_s = 0.0;  // on ground-truth waypoints; 0 = off
   std::vector<double> waypoint_gain{1.0, 1.0, 1.0}, waypoint_offset{0.0, 0.0, 0.0};  // per body axis x, y, z
+  double waypoint_bearing_gain = 1.0;  // on ground-truth waypoints; 1 = off
   std::string truth_when = "never";  // never | out-of-view | random:P (with --perception)
 };
 
@@ -150,6 +151,7 @@ void run_eval(const EvalArgs& a) {
   g.waypoint_noise.correlation_s = a.waypoint_noise_s;
   g.waypoint_noise.gain = Eigen::Vector3d(a.waypoint_gain[0], a.waypoint_gain[1], a.waypoint_gain[2]);
   g.waypoint_noise.offset_m = Eigen::Vector3d(a.waypoint_offset[0], a.waypoint_offset[1], a.waypoint_offset[2]);
+  g.waypoint_noise.bearing_gain = a.waypoint_bearing_gain;
   if (a.truth_when == "out-of-view") {
     g.truth_when = ev::RaceOptions::TruthWhen::OutOfView;
   } else if (a.truth_when.size() == 13 && a.truth_when.rfind("out-of-view:", 0) == 0 && a.truth_when[12] >= '1' &&
@@ -173,7 +175,7 @@ void run_eval(const EvalArgs& a) {
   if (g.truth_when != ev::RaceOptions::TruthWhen::Never && !a.perception)
     throw std::runtime_error("--truth-when chooses frames of a perception flight: it needs --perception");
   if (g.waypoint_noise.on() && a.perception)
-    throw std::runtime_error("--waypoint-noise, --waypoint-gain and --waypoint-offset change ground-truth waypoints: "
+    throw std::runtime_error("--waypoint-noise, --waypoint-gain, --waypoint-offset and --waypoint-bearing-gain change ground-truth waypoints: "
                              "they cannot be combined with --perception");
   g.limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
   cfn::render::parse_network_input(a.camera_input);  // a wrong --camera-input fails before any race
@@ -308,6 +310,10 @@ void register_eval(CLI::App& app) {
   eval->add_option("--waypoint-offset", args->waypoint_offset,
                    "on ground-truth waypoints: add this body-frame offset x, y, z (m, comma-separated) to every waypoint")
       ->delimiter(',')->expected(3)->capture_default_str();
+  eval->add_option("--waypoint-bearing-gain", args->waypoint_bearing_gain,
+                   "on ground-truth waypoints: turn each waypoint about body z so that its bearing is this times the "
+                   "true one (below 1: every turn read as gentler, more the sharper it is); 1 = off")
+      ->capture_default_str();
   eval->add_option("--truth-when", args->truth_when,
                    "with --perception, a diagnostic: the camera frames flown on ground-truth waypoints instead of the "
                    "network's: never, out-of-view (a true waypoint outside the image), out-of-view:N (waypoint N) or random:P (each frame with "

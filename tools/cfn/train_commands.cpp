@@ -511,13 +511,27 @@ void print_error_detail(learn::Model& model, const learn::Dataset& d, const std:
   const render::CameraParams camera{};
   // |bearing| of the true waypoint from the body's x axis, deg: how far the vehicle points away from it.
   std::array<std::vector<double>, spec::kWaypointCount> bearing;
+  // By |bearing| bin: the error, and the lateral error towards the side the waypoint is on,
+  // sign(t_y) (p_y - t_y): < 0 means the net places it nearer the body's x axis than it is (a
+  // turn read as gentler), the error that grows with the manoeuvre.
+  constexpr std::array<double, 4> kBinEdgesDeg{5.0, 15.0, 30.0, 1e9};
+  struct Bin {
+    double n = 0, e = 0, outward = 0;
+  };
+  std::array<std::array<Bin, kBinEdgesDeg.size()>, spec::kWaypointCount> by_bearing{};
   for_each_waypoint_prediction(model, d, [&](std::size_t w, const Eigen::Vector3f& p, const Eigen::Vector3f& t) {
     add_waypoint(m, w, p, t);
     const double e = (p - t).norm();
     err[w].push_back(e);
     Split& s = by_view[w][render::in_image(camera, render::project_body_point(camera, t.cast<double>())) ? 1 : 0];
     s.n += 1, s.e += e;
-    bearing[w].push_back(std::abs(std::atan2(static_cast<double>(t.y()), static_cast<double>(t.x()))) * 180.0 / M_PI);
+    const double b = std::abs(std::atan2(static_cast<double>(t.y()), static_cast<double>(t.x()))) * 180.0 / M_PI;
+    bearing[w].push_back(b);
+    std::size_t bin = 0;
+    while (b >= kBinEdgesDeg[bin]) ++bin;  // the last edge is above any bearing
+    Bin& k = by_bearing[w][bin];
+    k.n += 1, k.e += e;
+    k.outward += (t.y() >= 0.0f ? 1.0 : -1.0) * static_cast<double>(p.y() - t.y());
   });
   std::printf("%s (float): waypoint | mean signed error x, y, z (m) | median | 90th percentile | gain x, y, z\n",
               name.c_str());
@@ -547,6 +561,20 @@ void print_error_detail(learn::Model& model, const learn::Dataset& d, const std:
                 b.empty() ? 0.0 : b[b.size() * 9 / 10], n > 0 ? 100.0 * v[0].n / n : 0.0, v[1].n > 0 ? v[1].e / v[1].n : 0.0);
     if (v[0].n > 0) std::printf("%.3f\n", v[0].e / v[0].n);
     else std::printf("-\n");
+  }
+  std::printf("%s (float): waypoint | by |bearing| 0-5, 5-15, 15-30, over 30 deg: share of frames, mean error (m),"
+              " mean lateral error towards the waypoint's side (m; < 0: read nearer the body's x axis)\n",
+              name.c_str());
+  for (int w = 0; w < spec::kWaypointCount; ++w) {
+    const auto& bins = by_bearing[static_cast<std::size_t>(w)];
+    double n = 0;
+    for (const Bin& k : bins) n += k.n;
+    std::printf("  wp%d", w + 1);
+    for (const Bin& k : bins) {
+      if (k.n > 0) std::printf(" | %.1f %% %.3f %+.3f", 100.0 * k.n / n, k.e / k.n, k.outward / k.n);
+      else std::printf(" | 0.0 %% - -");
+    }
+    std::printf("\n");
   }
 }
 

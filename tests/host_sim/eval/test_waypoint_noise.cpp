@@ -105,6 +105,26 @@ TEST(WaypointNoise, AGainAndAnOffsetDistortEveryWaypointAlike) {
   }
 }
 
+TEST(WaypointNoise, ABearingGainTurnsEachWaypointKeepingItsDistanceAndHeight) {
+  WaypointNoiseOptions o;
+  o.bearing_gain = 0.5;
+  WaypointNoise noise(o, kTick_s, 1);
+  Waypoints p;
+  p[0] = Eigen::Vector3d(4.0, 0.0, 1.0);                  // straight ahead: unchanged
+  p[1] = Eigen::Vector3d(std::sqrt(3.0), 1.0, -0.5);      // 30 deg left -> 15 deg
+  p[2] = Eigen::Vector3d(0.0, -3.0, 0.0);                 // 90 deg right -> 45 deg
+  p[3] = Eigen::Vector3d(-2.0, 2.0, 0.0);                 // 135 deg left -> 67.5 deg
+  p[4] = Eigen::Vector3d(1.0, 1.0, 2.0);                  // 45 deg -> 22.5 deg
+  const Waypoints truth = p;
+  noise.apply(p);
+  for (std::size_t w = 0; w < p.size(); ++w) {
+    const double before = std::atan2(truth[w].y(), truth[w].x()), after = std::atan2(p[w].y(), p[w].x());
+    EXPECT_NEAR(after, 0.5 * before, 1e-12) << "wp" << w + 1;
+    EXPECT_NEAR(std::hypot(p[w].x(), p[w].y()), std::hypot(truth[w].x(), truth[w].y()), 1e-12) << "wp" << w + 1;
+    EXPECT_EQ(p[w].z(), truth[w].z()) << "wp" << w + 1;
+  }
+}
+
 TEST(WaypointNoise, BadOptionsAreRefusedByName) {
   EXPECT_THROW(WaypointNoise({-0.1, 0.0}, kTick_s, 1), std::invalid_argument);
   EXPECT_THROW(WaypointNoise({0.1, std::nan("")}, kTick_s, 1), std::invalid_argument);
