@@ -35,4 +35,17 @@ read -r k n < <(printf '%s\n' "$line" | awk '/^# truth frames: [0-9]+ of [0-9]+ 
 [ -n "${n:-}" ] || fail "the flight log does not end with the truth-frame count (got: $line)"
 awk -v k="$k" -v n="$n" 'BEGIN {exit !(n > 100 && k > 0.35 * n && k < 0.65 * n)}' ||
   fail "random:0.5 flew $k of $n frames on ground truth"
+# perception-error --detail's bearing bins: each waypoint's four shares sum to 100 %; PID1 points
+# at waypoint 1, so most of its frames see it within 5 degrees, and waypoint 5 less often so.
+oval_dataset 6 30
+P=firmware/weights/trained
+"$cfn" perception-error --model $P/perception.cfnm --calib $P/perception_calib.frames --data "$dir/a.ds" --detail \
+  > "$dir/detail.txt" || fail "perception-error --detail failed"
+awk -F'|' '/by \|bearing\|/ {on = 1; next} on && /^  wp[1-5] \|/ {
+    t = 0; for (i = 2; i <= 5; ++i) {split($i, v, " "); t += v[1]; if (i == 2) first[NR] = v[1]}
+    if (t < 99.8 || t > 100.2) {print "shares of " $1 " sum to " t; bad = 1}
+    f[++w] = first[NR]}
+  END {if (w != 5) {print "expected 5 waypoint lines, got " w; exit 1}
+       if (!(f[1] > 50 && f[5] < f[1])) {print "wp1 within 5 deg in " f[1] " %, wp5 in " f[5] " %"; exit 1}
+       exit bad}' "$dir/detail.txt" || fail "the bearing bins of --detail: $(grep -A5 'by |bearing|' "$dir/detail.txt")"
 echo "eval_diagnostics_test: passed (random:0.5 flew $k of $n frames on ground truth)"
