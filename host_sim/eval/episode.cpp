@@ -5,13 +5,12 @@
 #include "host_sim/world/gate.hpp"
 #include "host_sim/world/waypoints.hpp"
 
-#include <string>
-
 #include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace cfn::eval {
 namespace {
@@ -61,17 +60,16 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
     if (opt.perception) throw std::invalid_argument("waypoint noise is added to ground-truth waypoints, not with perception");
     waypoint_noise_.emplace(opt.waypoint_noise, 1.0 / kCameraHz, opt.seed);
   }
-  truth_when_ = opt.truth_when;
-  truth_share_ = opt.truth_share;
-  truth_waypoint_ = opt.truth_waypoint;
-  if (truth_waypoint_ < 0 || truth_waypoint_ > static_cast<int>(world::kWaypointCount))
-    throw std::invalid_argument("truth_waypoint must be 1-5, or 0 for any (got " + std::to_string(truth_waypoint_) + ")");
-  if (truth_when_ != RaceOptions::TruthWhen::Never && !opt.perception)
-    throw std::invalid_argument("truth_when chooses frames of a perception flight: it needs perception");
-  if (!(truth_share_ >= 0.0 && truth_share_ <= 1.0))
-    throw std::invalid_argument("truth_share must be in [0, 1] (got " + std::to_string(truth_share_) + ")");
+  truth_options_ = opt.truth_frames;
+  if (truth_options_.waypoint < 0 || truth_options_.waypoint > static_cast<int>(world::kWaypointCount))
+    throw std::invalid_argument("truth_frames.waypoint must be 1-5, or 0 for any (got " +
+                                std::to_string(truth_options_.waypoint) + ")");
+  if (truth_options_.on() && !opt.perception)
+    throw std::invalid_argument("truth_frames chooses frames of a perception flight: it needs perception");
+  if (!(truth_options_.share >= 0.0 && truth_options_.share <= 1.0))
+    throw std::invalid_argument("truth_frames.share must be in [0, 1] (got " + std::to_string(truth_options_.share) + ")");
   truth_rng_.reset();
-  if (truth_when_ == RaceOptions::TruthWhen::Random) truth_rng_.emplace(opt.seed * 0x9E3779B97F4A7C15ULL + 0x7275);
+  if (truth_options_.when == TruthFrames::When::Random) truth_rng_.emplace(opt.seed * 0x9E3779B97F4A7C15ULL + 0x7275);
   truth_now_ = false;
   truth_frames_ = camera_frames_ = 0;
   referee_.reset();
@@ -143,6 +141,19 @@ LeaveReason classify_leave(const world::Referee& referee, double corridor_half_w
   return LeaveReason::None;
 }
 
+bool Episode::flies_on_truth(const std::array<Eigen::Vector3d, 5>& truth) {
+  switch (truth_options_.when) {
+    case TruthFrames::When::Never: return false;
+    case TruthFrames::When::Random: return truth_rng_->uniform() < truth_options_.share;
+    case TruthFrames::When::OutOfView: break;
+  }
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (truth_options_.waypoint != 0 && i + 1 != static_cast<std::size_t>(truth_options_.waypoint)) continue;
+    if (!render::in_image(camera_->params(), render::project_body_point(camera_->params(), truth[i]))) return true;
+  }
+  return false;
+}
+
 const StepEvents& Episode::step() {
   last_ = StepEvents{};
   const physics::RigidState& s = quad_->state();
@@ -152,16 +163,7 @@ const StepEvents& Episode::step() {
     ++next_camera_k_;
     pending_waypoints_ =
         world::ground_truth_waypoints(*centerline_, referee_->progress_s(), s.position_m, s.attitude);
-    if (truth_when_ == RaceOptions::TruthWhen::OutOfView) {
-      truth_now_ = false;
-      for (std::size_t i = 0; i < pending_waypoints_->size(); ++i) {
-        if (truth_waypoint_ != 0 && i + 1 != static_cast<std::size_t>(truth_waypoint_)) continue;
-        const auto pixel = render::project_body_point(camera_->params(), (*pending_waypoints_)[i]);
-        truth_now_ = truth_now_ || !render::in_image(camera_->params(), pixel);
-      }
-    } else if (truth_when_ == RaceOptions::TruthWhen::Random) {
-      truth_now_ = truth_rng_->uniform() < truth_share_;
-    }
+    truth_now_ = flies_on_truth(*pending_waypoints_);
     ++camera_frames_;
     truth_frames_ += truth_now_ ? 1 : 0;
     if (waypoint_noise_) waypoint_noise_->apply(*pending_waypoints_);

@@ -132,12 +132,15 @@ class Episode {
   int crashes() const { return crashes_; }
   double mean_speed_m_s() const { return steps_ ? speed_sum_ / static_cast<double>(steps_) : 0.0; }
   double max_speed_m_s() const { return max_speed_; }
-  // With RaceOptions::truth_when: camera frames flown on ground truth, and all camera frames.
+  // With RaceOptions::truth_frames: camera frames flown on ground truth, and all camera frames.
   uint64_t truth_frames() const { return truth_frames_; }
   uint64_t camera_frames() const { return camera_frames_; }
   double on_track_fraction() const { return steps_ ? double(on_track_steps_) / double(steps_) : 0.0; }
 
  private:
+  // Whether this camera frame, whose true waypoints are `truth`, is flown on them (truth_options_).
+  bool flies_on_truth(const std::array<Eigen::Vector3d, 5>& truth);
+
   bridge::FcLink& link_;
   std::vector<EpisodeObserver*> observers_;
   world::Track track_;
@@ -148,11 +151,9 @@ class Episode {
   proto::PilotKind pilot_ = proto::PilotKind::Pid1;
   bool perception_ = false;
   std::optional<WaypointNoise> waypoint_noise_;
-  RaceOptions::TruthWhen truth_when_ = RaceOptions::TruthWhen::Never;
-  double truth_share_ = 0.0;
-  int truth_waypoint_ = 0;
-  std::optional<learn::Rng> truth_rng_;
-  bool truth_now_ = false;  // this camera frame's waypoints are the ground truth's (truth_when)
+  TruthFrames truth_options_;
+  std::optional<learn::Rng> truth_rng_;  // for TruthFrames::When::Random
+  bool truth_now_ = false;  // this camera frame's waypoints are the ground truth's (truth_options_)
   uint64_t truth_frames_ = 0, camera_frames_ = 0;
 
   uint64_t t_us_ = 0;

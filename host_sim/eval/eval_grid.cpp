@@ -66,23 +66,15 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
   if (options_.perception) h = fnv1a_file(options_.perception_model, fnv1a("perception_model " + options_.perception_model.string(), h));
   if (options_.perception && options_.waypoint_filter_milli != 0)  // off leaves older grids' fingerprints as they were
     h = fnv1a("waypoint_filter " + std::to_string(options_.waypoint_filter_milli) + "\n", h);
-  if (options_.waypoint_noise.on()) {  // off leaves older grids' fingerprints as they were
-    std::ostringstream n;
-    n.precision(17);
-    const WaypointNoiseOptions& w = options_.waypoint_noise;
-    n << "waypoint_noise " << w.sigma_m << " " << w.correlation_s << "\n";
-    if (w.gain != Eigen::Vector3d::Ones() || !w.offset_m.isZero(0.0))  // noise-only grids keep their fingerprints
-      n << "waypoint_error " << w.gain.transpose() << " " << w.offset_m.transpose() << "\n";
-    if (w.bearing_gain != 1.0) n << "waypoint_bearing_gain " << w.bearing_gain << "\n";
-    h = fnv1a(n.str(), h);
-  }
-  if (options_.truth_when != RaceOptions::TruthWhen::Never) {  // off leaves older grids' fingerprints as they were
-    std::ostringstream n;
-    n.precision(17);
-    n << "truth_when " << static_cast<int>(options_.truth_when) << " " << options_.truth_share << " "
-      << options_.truth_waypoint << "\n";
-    h = fnv1a(n.str(), h);
-  }
+  // The diagnostics, only when on: off leaves older grids' fingerprints as they were.
+  std::ostringstream diag;
+  diag.precision(17);
+  if (const WaypointNoiseOptions& w = options_.waypoint_noise; w.on())
+    diag << "waypoint_noise " << w.sigma_m << " " << w.correlation_s << " " << w.gain.transpose() << " "
+         << w.offset_m.transpose() << " " << w.bearing_gain << "\n";
+  if (const TruthFrames& t = options_.truth_frames; t.on())
+    diag << "truth_frames " << static_cast<int>(t.when) << " " << t.share << " " << t.waypoint << "\n";
+  if (!diag.str().empty()) h = fnv1a(diag.str(), h);
   for (const auto& c : options_.conditions) h = fnv1a("condition " + c + "\n", h);
   for (const uint64_t s : options_.seeds) h = fnv1a("seed " + std::to_string(s) + "\n", h);
   for (std::size_t t = 0; t < track_names_.size(); ++t) {
@@ -240,9 +232,7 @@ CellRecord CellRunner::run(const EvalCell& cell) {
   o.run_name = grid_.run_name(cell);
   o.seed = cell.seed;
   o.waypoint_noise = g.waypoint_noise;
-  o.truth_when = g.truth_when;
-  o.truth_share = g.truth_share;
-  o.truth_waypoint = g.truth_waypoint;
+  o.truth_frames = g.truth_frames;
   o.plot_speed_scale_m_s = grid_.plot_speed_scale_m_s();
   try {
     auto link = policy->firmware(networks_);

@@ -39,9 +39,7 @@ struct EvalGridOptions {
   std::filesystem::path perception_model;  // "" = the compiled-in network
   int waypoint_filter_milli = 0;           // with perception: the waypoint filter's gain x 1000; 0 = off
   WaypointNoiseOptions waypoint_noise;     // on ground-truth waypoints (waypoint_noise.hpp); off by default
-  RaceOptions::TruthWhen truth_when = RaceOptions::TruthWhen::Never;  // with perception (RaceOptions)
-  double truth_share = 0.0;
-  int truth_waypoint = 0;
+  TruthFrames truth_frames;                // with perception (race.hpp); off by default
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   VehicleLimits limits;                    // for the reference laps
 };

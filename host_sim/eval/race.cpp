@@ -127,6 +127,37 @@ std::array<double, 2> roll_pitch_rad(const Eigen::Quaterniond& attitude) {
   return {std::atan2(r(2, 1), r(2, 2)), -std::asin(std::clamp(r(2, 0), -1.0, 1.0))};
 }
 
+TruthFrames parse_truth_frames(const std::string& text) {
+  TruthFrames t;
+  const std::string view = "out-of-view", random = "random:";
+  if (text == "never") return t;
+  if (text == view) {
+    t.when = TruthFrames::When::OutOfView;
+    return t;
+  }
+  if (text.size() == view.size() + 2 && text.compare(0, view.size() + 1, view + ":") == 0 && text.back() >= '1' &&
+      text.back() <= '5') {
+    t.when = TruthFrames::When::OutOfView;
+    t.waypoint = text.back() - '0';
+    return t;
+  }
+  if (text.compare(0, random.size(), random) == 0) {
+    t.when = TruthFrames::When::Random;
+    const std::string p = text.substr(random.size());
+    std::size_t used = 0;
+    try {
+      t.share = std::stod(p, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != p.size() || !(t.share >= 0.0 && t.share <= 1.0))
+      throw std::invalid_argument("--truth-when random:P needs a share P in [0, 1] (got '" + text + "')");
+    return t;
+  }
+  throw std::invalid_argument("--truth-when: expected never, out-of-view, out-of-view:N (N = 1-5) or random:P (got '" +
+                              text + "')");
+}
+
 RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   if (!opt.faults.empty()) {  // fly the same race through the fault-injecting decorator
     bridge::FaultInjectingLink injected(link, opt.faults);
@@ -180,7 +211,7 @@ RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {
   }
   progress.finish();
   log_rows.finish(episode);
-  if (opt.truth_when != RaceOptions::TruthWhen::Never)
+  if (opt.truth_frames.on())
     log.comment("truth frames: " + std::to_string(episode.truth_frames()) + " of " +
                 std::to_string(episode.camera_frames()) + " camera frames");
 

@@ -42,6 +42,24 @@ struct CameraSample {
   double progress_s = 0.0;                           // referee progress along the centerline, m
 };
 
+// With perception, a diagnostic: the camera frames on which the firmware gets the ground-truth
+// waypoints instead of the network's (the request's waypoint source switches for that frame).
+// Never: none (a plain perception flight). OutOfView: the frames in which a true waypoint lies
+// outside the camera's image (render::in_image): waypoint `waypoint` (1-5), or any of the five
+// when it is 0. Random: each frame with probability `share`, drawn from the race seed (the
+// control for OutOfView at the same share). The flight log ends with a comment line giving the
+// count ("# truth frames: K of N camera frames").
+struct TruthFrames {
+  enum class When { Never, OutOfView, Random };
+  When when = When::Never;
+  double share = 0.0;  // for Random, in [0, 1]
+  int waypoint = 0;    // for OutOfView: 1-5, or 0 = any
+  bool on() const { return when != When::Never; }
+};
+// Parses never | out-of-view | out-of-view:N (N = 1-5) | random:P (P in [0, 1]); throws
+// std::invalid_argument quoting the text otherwise.
+TruthFrames parse_truth_frames(const std::string& text);
+
 struct RaceOptions {
   std::filesystem::path track_file;
   std::string pilot = "pid1";         // pid1 | pid2 | cfn
@@ -68,17 +86,7 @@ struct RaceOptions {
   // waypoint error; waypoint_noise.hpp). Not with perception. Seeded by `seed`. Observers that
   // read the request see the noisy waypoints.
   WaypointNoiseOptions waypoint_noise;
-  // With perception, a diagnostic: camera frames on which the firmware gets the ground-truth
-  // waypoints instead of the network's (the request's waypoint source switches for that frame).
-  // Never: none (a plain perception flight). OutOfView: the frames in which a true waypoint lies
-  // outside the camera's image (render::in_image): waypoint truth_waypoint (1-5), or any of the
-  // five when it is 0. Random: each frame with probability
-  // truth_share, drawn from `seed` (the control for OutOfView at the same share). The flight log
-  // ends with a comment line giving the count ("# truth frames: K of N camera frames").
-  enum class TruthWhen { Never, OutOfView, Random };
-  TruthWhen truth_when = TruthWhen::Never;
-  double truth_share = 0.0;  // for Random, in [0, 1]
-  int truth_waypoint = 0;    // for OutOfView: 1-5, or 0 = any
+  TruthFrames truth_frames;  // with perception: the frames flown on ground truth (above)
 };
 
 struct RaceResult {

@@ -54,7 +54,7 @@ struct EvalArgs {
   double waypoint_noise_m = 0.0, waypoint_noise_s = 0.0;  // on ground-truth waypoints; 0 = off
   std::vector<double> waypoint_gain{1.0, 1.0, 1.0}, waypoint_offset{0.0, 0.0, 0.0};  // per body axis x, y, z
   double waypoint_bearing_gain = 1.0;  // on ground-truth waypoints; 1 = off
-  std::string truth_when = "never";  // never | out-of-view | random:P (with --perception)
+  std::string truth_when = "never";  // with --perception: eval::parse_truth_frames
 };
 
 double firmware_max_tilt_rad() {
@@ -152,27 +152,8 @@ void run_eval(const EvalArgs& a) {
   g.waypoint_noise.gain = Eigen::Vector3d(a.waypoint_gain[0], a.waypoint_gain[1], a.waypoint_gain[2]);
   g.waypoint_noise.offset_m = Eigen::Vector3d(a.waypoint_offset[0], a.waypoint_offset[1], a.waypoint_offset[2]);
   g.waypoint_noise.bearing_gain = a.waypoint_bearing_gain;
-  if (a.truth_when == "out-of-view") {
-    g.truth_when = ev::RaceOptions::TruthWhen::OutOfView;
-  } else if (a.truth_when.size() == 13 && a.truth_when.rfind("out-of-view:", 0) == 0 && a.truth_when[12] >= '1' &&
-             a.truth_when[12] <= '5') {
-    g.truth_when = ev::RaceOptions::TruthWhen::OutOfView;
-    g.truth_waypoint = a.truth_when[12] - '0';
-  } else if (a.truth_when.rfind("random:", 0) == 0) {
-    g.truth_when = ev::RaceOptions::TruthWhen::Random;
-    std::size_t used = 0;
-    const std::string p = a.truth_when.substr(7);
-    try {
-      g.truth_share = std::stod(p, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != p.size() || !(g.truth_share >= 0.0 && g.truth_share <= 1.0))
-      throw std::runtime_error("--truth-when random:P needs a share P in [0, 1] (got '" + a.truth_when + "')");
-  } else if (a.truth_when != "never") {
-    throw std::runtime_error("--truth-when: expected never, out-of-view, out-of-view:N (N = 1-5) or random:P (got '" + a.truth_when + "')");
-  }
-  if (g.truth_when != ev::RaceOptions::TruthWhen::Never && !a.perception)
+  g.truth_frames = ev::parse_truth_frames(a.truth_when);
+  if (g.truth_frames.on() && !a.perception)
     throw std::runtime_error("--truth-when chooses frames of a perception flight: it needs --perception");
   if (g.waypoint_noise.on() && a.perception)
     throw std::runtime_error("--waypoint-noise, --waypoint-gain, --waypoint-offset and --waypoint-bearing-gain change ground-truth waypoints: "

@@ -1,4 +1,4 @@
-// RaceOptions::truth_when, a perception flight's diagnostic: the frames it names are flown on
+// RaceOptions::truth_frames, a perception flight's diagnostic: the frames it names are flown on
 // ground-truth waypoints (the request's waypoint source switches), the others on the network's,
 // and the episode counts them.
 #include <gtest/gtest.h>
@@ -12,7 +12,7 @@
 
 namespace fs = std::filesystem;
 using cfn::eval::RaceOptions;
-using TruthWhen = cfn::eval::RaceOptions::TruthWhen;
+using TruthWhen = cfn::eval::TruthFrames::When;
 
 namespace {
 
@@ -33,7 +33,7 @@ class SourceProbe : public cfn::eval::EpisodeObserver {
     out_of_view += out ? 1 : 0;
     mismatched_out_of_view += out != truth ? 1 : 0;
   }
-  int only_waypoint = 0;  // as RaceOptions::truth_waypoint
+  int only_waypoint = 0;  // as TruthFrames::waypoint
   int frames = 0, truth_frames = 0, out_of_view = 0, mismatched_out_of_view = 0;
 };
 
@@ -45,11 +45,9 @@ struct Flight {
 Flight fly(TruthWhen when, double share, double seconds, int waypoint = 0) {
   const char* track = "train-04-hairpin.json";
   RaceOptions o;
-  o.truth_waypoint = waypoint;
   o.pilot = "pid2";
   o.perception = true;
-  o.truth_when = when;
-  o.truth_share = share;
+  o.truth_frames = {when, share, waypoint};
   const auto t = cfn::world::load_track(fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/train" / track);
   cfn::bridge::InProcessLink link;
   cfn::eval::Episode ep(link);
@@ -98,17 +96,14 @@ TEST(TruthWhen, RandomFliesTheAskedShareOfFramesOnGroundTruth) {
 
 TEST(TruthWhen, IsRefusedWithoutPerceptionAndForAShareOutsideZeroToOne) {
   RaceOptions o;
-  o.truth_when = TruthWhen::OutOfView;
+  o.truth_frames.when = TruthWhen::OutOfView;
   const auto t = cfn::world::load_track(fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/train/train-04-hairpin.json");
   cfn::bridge::InProcessLink link;
   cfn::eval::Episode ep(link);
   EXPECT_THROW(ep.reset(t, o), std::invalid_argument);
   o.perception = true;
-  o.truth_when = TruthWhen::Random;
-  o.truth_share = 1.5;
+  o.truth_frames = {TruthWhen::Random, 1.5, 0};
   EXPECT_THROW(ep.reset(t, o), std::invalid_argument);
-  o.truth_when = TruthWhen::OutOfView;
-  o.truth_share = 0.0;
-  o.truth_waypoint = 6;
+  o.truth_frames = {TruthWhen::OutOfView, 0.0, 6};
   EXPECT_THROW(ep.reset(t, o), std::invalid_argument);
 }
