@@ -24,6 +24,7 @@ DatasetRecorder::DatasetRecorder(RecorderOptions options)
       perception_(spec::perception::kLayers.front().in_size(), spec::kWaypointValues, learn::InputEncoding::Unit8),
       cfn_(spec::cfn_net::kInputs, spec::kStickValues) {
   if (!(opt_.filter_on_track_s >= 0.0)) throw RecorderError("recorder option filter_on_track_s must be >= 0");
+  if (!(opt_.frames_after_reset_s >= 0.0)) throw RecorderError("recorder option frames_after_reset_s must be >= 0");
   if (opt_.frame_stride < 1) throw RecorderError("recorder option frame_stride must be >= 1");
   if (opt_.perturbed_views < 0) throw RecorderError("recorder option perturbed_views must be >= 0");
 }
@@ -50,7 +51,11 @@ void DatasetRecorder::add(const CameraSample& s) {
       throw RecorderError("camera sample at t=" + std::to_string(s.time_us) + " us: field 'frame' has " +
                           std::to_string(s.frame->size()) + " bytes, expected " + std::to_string(kFrameBytes));
     }
-    const bool wanted = s.on_track || !opt_.frames_on_track_only;
+    const bool after_reset =
+        opt_.frames_after_reset_s <= 0.0 ||
+        (s.last_reset_us >= 0 && static_cast<double>(static_cast<int64_t>(s.frame_time_us) - s.last_reset_us) <
+                                     opt_.frames_after_reset_s * 1e6);
+    const bool wanted = (s.on_track || !opt_.frames_on_track_only) && after_reset;
     if (wanted && frame_count_++ % static_cast<uint64_t>(opt_.frame_stride) == 0) {
       perception_.append_bytes(s.frame->data(), waypoint_values(s).data());
       if (opt_.perturbed_views > 0 && views_ == nullptr)

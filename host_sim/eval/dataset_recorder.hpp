@@ -45,6 +45,10 @@ struct RecorderOptions {
   // flights on perceived waypoints, whose drift after a miss reaches views (and labels tens of
   // metres long) that no race flies through and that would dominate an L2 loss.
   bool frames_on_track_only = false;
+  // Perception frames only if taken less than this long after a reset at a missed gate
+  // (CameraSample::last_reset_us): the restarts from rest, which a pilot that misses gates flies
+  // often. 0: off.
+  double frames_after_reset_s = 0.0;
 };
 
 class DatasetRecorder {

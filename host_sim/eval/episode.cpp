@@ -68,6 +68,9 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
     throw std::invalid_argument("truth_frames chooses frames of a perception flight: it needs perception");
   if (!(truth_options_.share >= 0.0 && truth_options_.share <= 1.0))
     throw std::invalid_argument("truth_frames.share must be in [0, 1] (got " + std::to_string(truth_options_.share) + ")");
+  if (truth_options_.when == TruthFrames::When::AfterReset && !(truth_options_.seconds > 0.0))
+    throw std::invalid_argument("truth_frames.seconds must be > 0 (got " + std::to_string(truth_options_.seconds) + ")");
+  last_reset_us_.reset();
   truth_rng_.reset();
   if (truth_options_.when == TruthFrames::When::Random) truth_rng_.emplace(opt.seed * 0x9E3779B97F4A7C15ULL + 0x7275);
   truth_now_ = false;
@@ -145,6 +148,8 @@ bool Episode::flies_on_truth(const std::array<Eigen::Vector3d, 5>& truth) {
   switch (truth_options_.when) {
     case TruthFrames::When::Never: return false;
     case TruthFrames::When::Random: return truth_rng_->uniform() < truth_options_.share;
+    case TruthFrames::When::AfterReset:
+      return last_reset_us_ && static_cast<double>(t_us_ - *last_reset_us_) < truth_options_.seconds * 1e6;
     case TruthFrames::When::OutOfView: break;
   }
   for (std::size_t i = 0; i < truth.size(); ++i) {
@@ -222,6 +227,7 @@ const StepEvents& Episode::step() {
                                     next_gate, last_.referee);
   if (last_.referee.kind == world::Referee::Event::GateMissed) {
     quad_->reset(last_.referee.reset_position, last_.referee.reset_yaw_rad);
+    last_reset_us_ = t_us_ + kPhysicsStepUs;  // the time the vehicle is at rest at the gate
   }
 
   const double speed = quad_->state().velocity_world_m_s.norm();

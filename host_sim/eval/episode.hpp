@@ -127,6 +127,8 @@ class Episode {
     double progress_s = 0.0;  // the referee's progress along the centerline, m
   };
   const CameraTick& camera_tick() const { return camera_tick_; }
+  // When the referee last put the vehicle back at rest at a missed gate; none before the first.
+  std::optional<uint64_t> last_reset_us() const { return last_reset_us_; }
 
   // Accumulated over the episode (for RaceResult).
   int crashes() const { return crashes_; }
@@ -153,6 +155,7 @@ class Episode {
   std::optional<WaypointNoise> waypoint_noise_;
   TruthFrames truth_options_;
   std::optional<learn::Rng> truth_rng_;  // for TruthFrames::When::Random
+  std::optional<uint64_t> last_reset_us_;  // when the referee last put the vehicle back (TruthFrames::AfterReset)
   bool truth_now_ = false;  // this camera frame's waypoints are the ground truth's (truth_options_)
   uint64_t truth_frames_ = 0, camera_frames_ = 0;
 

@@ -73,7 +73,8 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
     diag << "waypoint_noise " << w.sigma_m << " " << w.correlation_s << " " << w.gain.transpose() << " "
          << w.offset_m.transpose() << " " << w.bearing_gain << "\n";
   if (const TruthFrames& t = options_.truth_frames; t.on())
-    diag << "truth_frames " << static_cast<int>(t.when) << " " << t.share << " " << t.waypoint << "\n";
+    diag << "truth_frames " << static_cast<int>(t.when) << " " << t.share << " " << t.waypoint
+         << (t.when == TruthFrames::When::AfterReset ? " " + std::to_string(t.seconds) : std::string()) << "\n";
   if (!diag.str().empty()) h = fnv1a(diag.str(), h);
   for (const auto& c : options_.conditions) h = fnv1a("condition " + c + "\n", h);
   for (const uint64_t s : options_.seeds) h = fnv1a("seed " + std::to_string(s) + "\n", h);

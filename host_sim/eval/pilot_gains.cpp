@@ -15,24 +15,27 @@ using fx::Q16;
 
 struct Field {
   const char* name;
-  Q16 pilot::RacingPilotGains::*q16;  // null for target_waypoint
+  Q16 pilot::RacingPilotGains::*q16;                // null for a waypoint index
+  std::size_t pilot::RacingPilotGains::*index;       // the waypoint index, when q16 is null
   double lowest, highest;             // the accepted range, in the field's units
 };
 
-// Every Q16 field of RacingPilotGains, in declaration order, with a range that keeps the pilot
+// Every field of RacingPilotGains, in declaration order, with a range that keeps the pilot
 // law's products inside Q16.16 (gains up to 100, speeds up to 50 m/s).
-constexpr std::array<Field, 11> kFields{{
-    {"target_waypoint", nullptr, 0, static_cast<double>(pilot::kWaypointCount - 1)},
-    {"cruise_speed_m_s", &pilot::RacingPilotGains::cruise_speed_m_s, 0, 50},
-    {"heading_gain", &pilot::RacingPilotGains::heading_gain, 0, 100},
-    {"lateral_offset_gain", &pilot::RacingPilotGains::lateral_offset_gain, 0, 100},
-    {"lateral_velocity_gain", &pilot::RacingPilotGains::lateral_velocity_gain, 0, 100},
-    {"speed_gain", &pilot::RacingPilotGains::speed_gain, 0, 100},
-    {"cruise_elevator", &pilot::RacingPilotGains::cruise_elevator, -1, 1},
-    {"height_gain", &pilot::RacingPilotGains::height_gain, 0, 100},
-    {"vertical_velocity_gain", &pilot::RacingPilotGains::vertical_velocity_gain, 0, 100},
-    {"hover_throttle", &pilot::RacingPilotGains::hover_throttle, 0, 1},
-    {"min_cos_tilt", &pilot::RacingPilotGains::min_cos_tilt, 0.01, 1},
+constexpr double kLastWaypoint = static_cast<double>(pilot::kWaypointCount - 1);
+constexpr std::array<Field, 12> kFields{{
+    {"target_waypoint", nullptr, &pilot::RacingPilotGains::target_waypoint, 0, kLastWaypoint},
+    {"heading_waypoint", nullptr, &pilot::RacingPilotGains::heading_waypoint, 0, kLastWaypoint},
+    {"cruise_speed_m_s", &pilot::RacingPilotGains::cruise_speed_m_s, nullptr, 0, 50},
+    {"heading_gain", &pilot::RacingPilotGains::heading_gain, nullptr, 0, 100},
+    {"lateral_offset_gain", &pilot::RacingPilotGains::lateral_offset_gain, nullptr, 0, 100},
+    {"lateral_velocity_gain", &pilot::RacingPilotGains::lateral_velocity_gain, nullptr, 0, 100},
+    {"speed_gain", &pilot::RacingPilotGains::speed_gain, nullptr, 0, 100},
+    {"cruise_elevator", &pilot::RacingPilotGains::cruise_elevator, nullptr, -1, 1},
+    {"height_gain", &pilot::RacingPilotGains::height_gain, nullptr, 0, 100},
+    {"vertical_velocity_gain", &pilot::RacingPilotGains::vertical_velocity_gain, nullptr, 0, 100},
+    {"hover_throttle", &pilot::RacingPilotGains::hover_throttle, nullptr, 0, 1},
+    {"min_cos_tilt", &pilot::RacingPilotGains::min_cos_tilt, nullptr, 0.01, 1},
 }};
 
 [[noreturn]] void fail(const std::string& where, int line, const std::string& what) {
@@ -80,11 +83,14 @@ pilot::RacingPilotGains parse_pilot_gains(const std::string& text, const pilot::
     }
     if (field.q16 == nullptr) {
       if (v != std::floor(v)) fail(where, n, "'" + name + "' is a waypoint index (a whole number)");
-      g.target_waypoint = static_cast<std::size_t>(v);
+      g.*field.index = static_cast<std::size_t>(v);
     } else {
       g.*field.q16 = Q16::from_raw(bridge::to_q16(v));
     }
   }
+  // A file that moves the target and does not name the heading waypoint keeps the nose on the
+  // target, as every file written before the heading waypoint existed meant (pid1-wp*.gains).
+  if (seen[0] && !seen[1]) g.heading_waypoint = g.target_waypoint;
   return g;
 }
 
@@ -101,7 +107,7 @@ std::string format_pilot_gains(const pilot::RacingPilotGains& gains) {
   char line[96];
   for (const Field& f : kFields) {
     if (f.q16 == nullptr)
-      std::snprintf(line, sizeof line, "%s %zu\n", f.name, gains.target_waypoint);
+      std::snprintf(line, sizeof line, "%s %zu\n", f.name, gains.*f.index);
     else
       std::snprintf(line, sizeof line, "%s %.17g\n", f.name, bridge::from_q16((gains.*f.q16).raw()));
     out += line;

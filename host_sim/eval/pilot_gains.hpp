@@ -7,7 +7,8 @@
 //   cruise_speed_m_s 10
 //   cruise_elevator 0.53
 //
-// Values are in the field's units (target_waypoint is the 0-based waypoint index) and become the
+// Values are in the field's units (target_waypoint and heading_waypoint are 0-based waypoint
+// indices; a file naming target_waypoint alone moves the heading waypoint with it) and become the
 // firmware's Q16.16 by rounding to the nearest 1/65536, as the pilot table holds them.
 #pragma once
 

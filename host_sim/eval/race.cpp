@@ -112,6 +112,7 @@ class CameraSampleObserver : public EpisodeObserver {
     cs.attitude = tick.attitude;
     cs.velocity_world_m_s = tick.velocity_world_m_s;
     cs.progress_s = tick.progress_s;
+    if (const auto reset = ep.last_reset_us()) cs.last_reset_us = static_cast<int64_t>(*reset);
     fn_(cs);
   }
 
@@ -154,8 +155,22 @@ TruthFrames parse_truth_frames(const std::string& text) {
       throw std::invalid_argument("--truth-when random:P needs a share P in [0, 1] (got '" + text + "')");
     return t;
   }
-  throw std::invalid_argument("--truth-when: expected never, out-of-view, out-of-view:N (N = 1-5) or random:P (got '" +
-                              text + "')");
+  if (const std::string after = "after-reset:"; text.compare(0, after.size(), after) == 0) {
+    t.when = TruthFrames::When::AfterReset;
+    const std::string sec = text.substr(after.size());
+    std::size_t used = 0;
+    try {
+      t.seconds = std::stod(sec, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != sec.size() || !(t.seconds > 0.0 && t.seconds < 1e6))
+      throw std::invalid_argument("--truth-when after-reset:S needs a time S > 0 in seconds (got '" + text + "')");
+    return t;
+  }
+  throw std::invalid_argument(
+      "--truth-when: expected never, out-of-view, out-of-view:N (N = 1-5), random:P or after-reset:S (got '" + text +
+      "')");
 }
 
 RaceResult run_race(const RaceOptions& opt, bridge::FcLink& link) {

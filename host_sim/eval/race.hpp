@@ -40,6 +40,8 @@ struct CameraSample {
   Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  // body -> world
   Eigen::Vector3d velocity_world_m_s = Eigen::Vector3d::Zero();
   double progress_s = 0.0;                           // referee progress along the centerline, m
+  // When the referee last put the vehicle back at rest at a missed gate; -1 before the first.
+  int64_t last_reset_us = -1;
 };
 
 // With perception, a diagnostic: the camera frames on which the firmware gets the ground-truth
@@ -47,17 +49,19 @@ struct CameraSample {
 // Never: none (a plain perception flight). OutOfView: the frames in which a true waypoint lies
 // outside the camera's image (render::in_image): waypoint `waypoint` (1-5), or any of the five
 // when it is 0. Random: each frame with probability `share`, drawn from the race seed (the
-// control for OutOfView at the same share). The flight log ends with a comment line giving the
-// count ("# truth frames: K of N camera frames").
+// control for OutOfView at the same share). AfterReset: the frames taken less than `seconds`
+// after the referee put the vehicle back at rest at a missed gate (not the race's start). The
+// flight log ends with a comment line giving the count ("# truth frames: K of N camera frames").
 struct TruthFrames {
-  enum class When { Never, OutOfView, Random };
+  enum class When { Never, OutOfView, Random, AfterReset };
   When when = When::Never;
   double share = 0.0;  // for Random, in [0, 1]
   int waypoint = 0;    // for OutOfView: 1-5, or 0 = any
+  double seconds = 0.0;  // for AfterReset, > 0
   bool on() const { return when != When::Never; }
 };
-// Parses never | out-of-view | out-of-view:N (N = 1-5) | random:P (P in [0, 1]); throws
-// std::invalid_argument quoting the text otherwise.
+// Parses never | out-of-view | out-of-view:N (N = 1-5) | random:P (P in [0, 1]) |
+// after-reset:S (S > 0 seconds); throws std::invalid_argument quoting the text otherwise.
 TruthFrames parse_truth_frames(const std::string& text);
 
 struct RaceOptions {

@@ -297,8 +297,9 @@ void register_eval(CLI::App& app) {
       ->capture_default_str();
   eval->add_option("--truth-when", args->truth_when,
                    "with --perception, a diagnostic: the camera frames flown on ground-truth waypoints instead of the "
-                   "network's: never, out-of-view (a true waypoint outside the image), out-of-view:N (waypoint N) or random:P (each frame with "
-                   "probability P, the control); each flight log ends with the count")
+                   "network's: never, out-of-view (a true waypoint outside the image), out-of-view:N (waypoint N), random:P (each frame with "
+                   "probability P, the control) or after-reset:S (the frames less than S seconds after a reset at a missed gate); "
+                   "each flight log ends with the count")
       ->capture_default_str();
   eval->add_option("--camera-input", args->camera_input,
                    "the camera frame's single channel, luma or red (must match the perception network's training)")

@@ -71,6 +71,7 @@ struct DatasetArgs {
   std::string pid1_gains, pid2_gains;  // pilot gain files over the firmware's gains; "" = the firmware's
   double waypoint_filter = sil::default_waypoint_filter_gain();  // 0 = off
   bool frames_on_track = false;  // perception frames only while on track (RecorderOptions)
+  double frames_after_reset_s = 0.0;  // perception frames only this soon after a reset; 0 = all
   // The frame's single channel: luma | red.
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
 };
@@ -83,6 +84,7 @@ void run_dataset(const DatasetArgs& a) {
   ro.view_ranges = a.view_ranges;
   ro.view_seed = a.seed;
   ro.frames_on_track_only = a.frames_on_track;
+  ro.frames_after_reset_s = a.frames_after_reset_s;
   eval::DatasetRecorder rec(ro);
   const auto pilots = split_list(a.pilots), conditions = split_list(a.conditions);
   if (pilots.empty()) throw std::runtime_error("--pilot: no pilot given");
@@ -769,6 +771,9 @@ void register_train_commands(CLI::App& app) {
                  "the frames' single channel: luma or red (red is the shipped perception network's; docs/training.md, \"The input\")");
   ds->add_flag("--frames-on-track", d->frames_on_track,
                "perception frames only while the vehicle is inside the corridor (for --perception flights)");
+  ds->add_option("--frames-after-reset", d->frames_after_reset_s,
+                 "perception frames only if taken less than this many seconds after a reset at a missed gate (0: all)")
+      ->check(CLI::NonNegativeNumber);
   ds->add_option("--perception-model", d->perception_model,
                  "with --perception: this run-time perception weights file (cfn export --blob-out)");
   ds->add_option("--cfn-model", d->cfn_model,

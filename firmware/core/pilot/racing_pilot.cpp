@@ -24,6 +24,7 @@ RacingPilotGains common_gains() {
 RacingPilotGains default_pid1_gains() {
   RacingPilotGains g = common_gains();
   g.target_waypoint = 0;
+  g.heading_waypoint = 0;
   g.cruise_speed_m_s = Q16::from_int(5);
   g.cruise_elevator = Q16::from_milli(180);  // ~10 deg: drag at 5 m/s
   return g;
@@ -32,17 +33,24 @@ RacingPilotGains default_pid1_gains() {
 RacingPilotGains default_pid2_gains() {
   RacingPilotGains g = common_gains();
   g.target_waypoint = 3;
+  g.heading_waypoint = 3;
   g.cruise_speed_m_s = Q16::from_int(12);
   g.cruise_elevator = Q16::from_milli(690);  // ~38 deg: drag at 12 m/s
   return g;
 }
 
+namespace {
+const math::Vec3& waypoint(const PilotInput& input, std::size_t index) {
+  return input.waypoints_body_m[index < kWaypointCount ? index : kWaypointCount - 1];
+}
+}  // namespace
+
 ctl::Sticks fly_racing_pilot(const RacingPilotGains& gains, const PilotInput& input) {
-  const std::size_t index = gains.target_waypoint < kWaypointCount ? gains.target_waypoint : kWaypointCount - 1;
-  const math::Vec3& target = input.waypoints_body_m[index];
+  const math::Vec3& target = waypoint(input, gains.target_waypoint);
+  const math::Vec3& heading = waypoint(input, gains.heading_waypoint);
   const math::Vec3& v = input.velocity_body_m_s;
 
-  const Q16 heading_error = math::atan2(target.y, target.x);
+  const Q16 heading_error = math::atan2(heading.y, heading.x);
   const Q16 desired_lateral_speed = gains.lateral_offset_gain * target.y;
 
   const math::Vec3 target_world = math::rotate(input.attitude, target);

@@ -5,8 +5,9 @@
 //   PID1: steers toward waypoint 1 (index 0) and holds a low speed;
 //   PID2: steers toward waypoint 4 (index 3) at maximum speed.
 // With t = target waypoint (body FLU, m), v = body velocity (m/s):
-//   heading error  h = atan2(t.y, t.x)                     (rad, > 0 when the target is left)
-//   R = clamp(heading_gain * h)                             target left -> R > 0 (yaw left)
+//   heading error  h = atan2(n.y, n.x), n = the heading waypoint, which is t for PID1 and PID2
+//                                                           (rad, > 0 when n is left)
+//   R = clamp(heading_gain * h)                             n left -> R > 0 (yaw left)
 //   lateral: desired sideways speed vy* = lateral_offset_gain * t.y  (toward the target)
 //   A = clamp(lateral_velocity_gain * (v.y - vy*))          target left -> A < 0 (bank left,
 //                                                           the thrust tilts toward +y)
@@ -39,6 +40,7 @@ struct PilotInput {
 
 struct RacingPilotGains {
   std::size_t target_waypoint;     // 0-based index into waypoints_body_m (< kWaypointCount)
+  std::size_t heading_waypoint;    // the waypoint the nose points at (rudder); PID1, PID2: the target
   fx::Q16 cruise_speed_m_s;        // forward speed the pilot holds
   fx::Q16 heading_gain;            // R per rad of heading error
   fx::Q16 lateral_offset_gain;     // (m/s of desired sideways speed) per m of target offset
@@ -55,7 +57,7 @@ struct RacingPilotGains {
 RacingPilotGains default_pid1_gains();
 RacingPilotGains default_pid2_gains();
 
-// The racing pilot law above. A target index out of range uses the last waypoint.
+// The racing pilot law above. A waypoint index out of range uses the last waypoint.
 ctl::Sticks fly_racing_pilot(const RacingPilotGains& gains, const PilotInput& input);
 
 }  // namespace cfn::pilot

@@ -127,6 +127,29 @@ TEST(DatasetRecorder, FramesOnTrackOnlyDropsOffTrackFramesAndStridesOverTheKeptO
   EXPECT_EQ(all.perception().size(), 4u);  // frames 0, 2, 4, 6
 }
 
+TEST(DatasetRecorder, FramesAfterResetKeepsOnlyTheFramesTakenSoonAfterAReset) {
+  std::vector<uint8_t> frame(3072, 7);
+  cfn::eval::RecorderOptions o;
+  o.frames_after_reset_s = 2.5 * kTickUs * 1e-6;  // two and a half camera ticks
+  DatasetRecorder rec(o);
+  // No reset before tick 3, a reset at tick 3, another at tick 8: kept are ticks 3, 4, 5 (0, 1
+  // and 2 ticks after the first reset) and 8, 9 (after the second).
+  for (uint64_t k = 0; k < 10; ++k) {
+    std::vector<uint8_t> tagged(frame);
+    tagged[0] = static_cast<uint8_t>(k);
+    CameraSample s = sample(k, true, &tagged);
+    s.frame_time_us = s.time_us;
+    s.last_reset_us = k < 3 ? -1 : static_cast<int64_t>((k < 8 ? 3 : 8) * kTickUs);
+    rec.add(s);
+  }
+  ASSERT_EQ(rec.perception().size(), 5u);
+  const uint8_t kept[] = {3, 4, 5, 8, 9};
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(rec.perception().input_bytes(i)[0], kept[i]) << "sample " << i;
+  EXPECT_EQ(rec.cfn().size(), 10u);  // the CFN set is not filtered by it
+  o.frames_after_reset_s = -1.0;
+  EXPECT_THROW(DatasetRecorder{o}, cfn::eval::RecorderError);
+}
+
 TEST(DatasetRecorder, RejectsAFrameOfTheWrongSizeAndBadOptions) {
   std::vector<uint8_t> frame(3000);
   DatasetRecorder rec;

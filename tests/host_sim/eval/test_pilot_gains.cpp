@@ -34,11 +34,23 @@ TEST(PilotGains, AFileSetsTheFieldsItNamesAndKeepsTheRest) {
   EXPECT_EQ(g.cruise_speed_m_s.raw(), Q16::from_milli(9500).raw());
   EXPECT_EQ(g.cruise_elevator.raw(), 32768);
   EXPECT_EQ(g.target_waypoint, 2U);
+  EXPECT_EQ(g.heading_waypoint, 2U);  // not named: the nose stays on the moved target
   EXPECT_EQ(g.heading_gain.raw(), base.heading_gain.raw());
   EXPECT_EQ(g.hover_throttle.raw(), base.hover_throttle.raw());
   EXPECT_EQ(g.min_cos_tilt.raw(), base.min_cos_tilt.raw());
   // A value rounds to the nearest 1/65536, as the pilot table holds it.
   EXPECT_EQ(parse_pilot_gains("heading_gain 0.00001\n", base, "f").heading_gain.raw(), 1);
+}
+
+TEST(PilotGains, AHeadingWaypointPointsTheNoseApartFromTheTarget) {
+  const pilot::RacingPilotGains base = pilot::default_pid2_gains();
+  const pilot::RacingPilotGains nose = parse_pilot_gains("heading_waypoint 1\n", base, "f");
+  EXPECT_EQ(nose.heading_waypoint, 1U);
+  EXPECT_EQ(nose.target_waypoint, base.target_waypoint);
+  const pilot::RacingPilotGains both = parse_pilot_gains("heading_waypoint 0\ntarget_waypoint 2\n", base, "f");
+  EXPECT_EQ(both.heading_waypoint, 0U);
+  EXPECT_EQ(both.target_waypoint, 2U);
+  EXPECT_TRUE(contains(parse_error("heading_waypoint 5\n"), "'heading_waypoint' = 5 is outside [0, 4]"));
 }
 
 TEST(PilotGains, FormattedGainsReadBackToTheSameBits) {
@@ -49,6 +61,7 @@ TEST(PilotGains, FormattedGainsReadBackToTheSameBits) {
     EXPECT_EQ(format_pilot_gains(back), text);
     EXPECT_EQ(back.cruise_elevator.raw(), g.cruise_elevator.raw());
     EXPECT_EQ(back.target_waypoint, g.target_waypoint);
+    EXPECT_EQ(back.heading_waypoint, g.heading_waypoint);
   }
 }
 

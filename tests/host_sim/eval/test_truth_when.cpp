@@ -3,8 +3,10 @@
 // and the episode counts them.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <stdexcept>
+#include <vector>
 
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/episode.hpp"
@@ -32,9 +34,24 @@ class SourceProbe : public cfn::eval::EpisodeObserver {
     }
     out_of_view += out ? 1 : 0;
     mismatched_out_of_view += out != truth ? 1 : 0;
+    if (!resets_us.empty()) {  // the frame's age since the last reset, against after_reset_s
+      const double age_s = (req.time_us - resets_us.back()) * 1e-6;
+      // A frame is taken at a 1 ms physics step and sent at the next 2 ms firmware step: within
+      // 2 ms of the limit its age here does not decide.
+      if (std::abs(age_s - after_reset_s) > 0.002) mismatched_after_reset += (age_s < after_reset_s) != truth ? 1 : 0;
+      after_reset_truth += truth && age_s < after_reset_s + 0.002 ? 1 : 0;
+    } else {
+      truth_before_any_reset += truth ? 1 : 0;
+    }
   }
-  int only_waypoint = 0;  // as TruthFrames::waypoint
+  void on_step(const cfn::eval::Episode& ep, const cfn::eval::StepEvents& ev) override {
+    if (ev.referee.kind == cfn::world::Referee::Event::GateMissed) resets_us.push_back(ep.time_us());
+  }
+  int only_waypoint = 0;       // as TruthFrames::waypoint
+  double after_reset_s = 0.0;  // as TruthFrames::seconds
   int frames = 0, truth_frames = 0, out_of_view = 0, mismatched_out_of_view = 0;
+  int mismatched_after_reset = 0, after_reset_truth = 0, truth_before_any_reset = 0;
+  std::vector<uint64_t> resets_us;
 };
 
 struct Flight {
@@ -42,17 +59,18 @@ struct Flight {
   uint64_t counted_truth = 0, counted_frames = 0;
 };
 
-Flight fly(TruthWhen when, double share, double seconds, int waypoint = 0) {
+Flight fly(TruthWhen when, double share, double seconds, int waypoint = 0, double after_reset_s = 0.0) {
   const char* track = "train-04-hairpin.json";
   RaceOptions o;
   o.pilot = "pid2";
   o.perception = true;
-  o.truth_frames = {when, share, waypoint};
+  o.truth_frames = {when, share, waypoint, after_reset_s};
   const auto t = cfn::world::load_track(fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/train" / track);
   cfn::bridge::InProcessLink link;
   cfn::eval::Episode ep(link);
   Flight f;
   f.probe.only_waypoint = waypoint;
+  f.probe.after_reset_s = after_reset_s;
   ep.add_observer(f.probe);
   ep.reset(t, o);
   while (ep.time_us() < static_cast<uint64_t>(seconds * 1e6) && !ep.finished()) ep.step();
@@ -94,6 +112,18 @@ TEST(TruthWhen, RandomFliesTheAskedShareOfFramesOnGroundTruth) {
   EXPECT_EQ(f.counted_truth, static_cast<uint64_t>(f.probe.truth_frames));
 }
 
+TEST(TruthWhen, AfterResetFliesTheFramesOfTheFirstSecondsAfterEachResetOnGroundTruth) {
+  // PID2 on the network's waypoints misses gates on the hairpin; each miss puts it back at rest.
+  const Flight f = fly(TruthWhen::AfterReset, 0.0, 40.0, 0, 1.5);
+  ASSERT_GE(f.probe.resets_us.size(), 2u) << "PID2 on perception must be reset twice in 40 s on the hairpin";
+  EXPECT_EQ(f.probe.truth_before_any_reset, 0) << "the race's start is not a reset";
+  EXPECT_EQ(f.probe.mismatched_after_reset, 0);
+  // 1.5 s of 60 Hz frames after each reset (a reset may come sooner than 1.5 s after another).
+  EXPECT_GE(f.probe.after_reset_truth, 85);
+  EXPECT_LE(f.probe.after_reset_truth, static_cast<int>(f.probe.resets_us.size()) * 91);
+  EXPECT_EQ(f.counted_truth, static_cast<uint64_t>(f.probe.truth_frames));
+}
+
 TEST(TruthWhen, IsRefusedWithoutPerceptionAndForAShareOutsideZeroToOne) {
   RaceOptions o;
   o.truth_frames.when = TruthWhen::OutOfView;
@@ -105,5 +135,7 @@ TEST(TruthWhen, IsRefusedWithoutPerceptionAndForAShareOutsideZeroToOne) {
   o.truth_frames = {TruthWhen::Random, 1.5, 0};
   EXPECT_THROW(ep.reset(t, o), std::invalid_argument);
   o.truth_frames = {TruthWhen::OutOfView, 0.0, 6};
+  EXPECT_THROW(ep.reset(t, o), std::invalid_argument);
+  o.truth_frames = {TruthWhen::AfterReset, 0.0, 0, 0.0};
   EXPECT_THROW(ep.reset(t, o), std::invalid_argument);
 }

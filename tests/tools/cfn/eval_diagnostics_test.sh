@@ -16,6 +16,8 @@ refused ev "--waypoint-gain" --waypoint-gain 1,2 --out "$dir/x"
 refused ev "it needs --perception" --truth-when out-of-view --out "$dir/x"
 refused ev "random:P needs a share P in [0, 1]" --perception --truth-when random:1.5 --out "$dir/x"
 refused ev "expected never, out-of-view, out-of-view:N" --perception --truth-when out-of-view:7 --out "$dir/x"
+refused ev "after-reset:S needs a time S > 0" --perception --truth-when after-reset:0 --out "$dir/x"
+refused ev "after-reset:S needs a time S > 0" --perception --truth-when after-reset:1s --out "$dir/x"
 
 steps() { grep -v '^#' "$dir/$1/short-a-pid1.csv"; }
 grid() { grep '^# grid' "$dir/$1/cells.tsv"; }

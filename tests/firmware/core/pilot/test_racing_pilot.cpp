@@ -93,6 +93,26 @@ TEST(RacingPilot, Pid1SteersToWaypointOnePid2ToWaypointFour) {
   EXPECT_LT(pid2(in).rudder, Q16::zero());
 }
 
+TEST(RacingPilot, AHeadingWaypointTurnsTheNoseWhileTheTargetKeepsTheBankAndHeight) {
+  // PID2's gains with the nose on waypoint 1 (left) while it steers by waypoint 4 (right, above):
+  // the rudder follows waypoint 1, the aileron and the collective stay PID2's.
+  PilotInput in = straight_track();
+  in.waypoints_body_m[0].y = Q16::from_int(1);
+  in.waypoints_body_m[3].y = -Q16::from_int(3);
+  in.waypoints_body_m[3].z = Q16::one();
+  RacingPilotGains g = cfn::pilot::default_pid2_gains();
+  EXPECT_EQ(g.heading_waypoint, g.target_waypoint);
+  const Sticks own = cfn::pilot::fly_racing_pilot(g, in);
+  g.heading_waypoint = 0;
+  const Sticks nose_on_one = cfn::pilot::fly_racing_pilot(g, in);
+  EXPECT_LT(own.rudder, Q16::zero());
+  EXPECT_GT(nose_on_one.rudder, Q16::zero());
+  EXPECT_EQ(nose_on_one.rudder, pid1(in).rudder);  // same heading gain, same waypoint
+  EXPECT_EQ(nose_on_one.aileron, own.aileron);
+  EXPECT_EQ(nose_on_one.throttle, own.throttle);
+  EXPECT_EQ(nose_on_one.elevator, own.elevator);
+}
+
 TEST(RacingPilot, SidewaysDriftIsCounteredWithBank) {
   // Drifting left (+y) on a straight track: bank right (A > 0) to stop it.
   PilotInput in = straight_track();
