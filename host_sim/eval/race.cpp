@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 namespace cfn::eval {
@@ -128,9 +129,26 @@ std::array<double, 2> roll_pitch_rad(const Eigen::Quaterniond& attitude) {
   return {std::atan2(r(2, 1), r(2, 2)), -std::asin(std::clamp(r(2, 0), -1.0, 1.0))};
 }
 
+namespace {
+// The number after `prefix` in `text`, if `text` starts with it and the rest is one number; NaN
+// when the rest is not a number (the caller's range check then refuses it).
+std::optional<double> number_after(const std::string& text, const std::string& prefix) {
+  if (text.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
+  const std::string rest = text.substr(prefix.size());
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(rest, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  return used != 0 && used == rest.size() ? v : std::nan("");
+}
+}  // namespace
+
 TruthFrames parse_truth_frames(const std::string& text) {
   TruthFrames t;
-  const std::string view = "out-of-view", random = "random:";
+  const std::string view = "out-of-view";
   if (text == "never") return t;
   if (text == view) {
     t.when = TruthFrames::When::OutOfView;
@@ -142,30 +160,18 @@ TruthFrames parse_truth_frames(const std::string& text) {
     t.waypoint = text.back() - '0';
     return t;
   }
-  if (text.compare(0, random.size(), random) == 0) {
-    t.when = TruthFrames::When::Random;
-    const std::string p = text.substr(random.size());
-    std::size_t used = 0;
-    try {
-      t.share = std::stod(p, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != p.size() || !(t.share >= 0.0 && t.share <= 1.0))
+  if (const auto share = number_after(text, "random:")) {
+    if (!(*share >= 0.0 && *share <= 1.0))
       throw std::invalid_argument("--truth-when random:P needs a share P in [0, 1] (got '" + text + "')");
+    t.when = TruthFrames::When::Random;
+    t.share = *share;
     return t;
   }
-  if (const std::string after = "after-reset:"; text.compare(0, after.size(), after) == 0) {
-    t.when = TruthFrames::When::AfterReset;
-    const std::string sec = text.substr(after.size());
-    std::size_t used = 0;
-    try {
-      t.seconds = std::stod(sec, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != sec.size() || !(t.seconds > 0.0 && t.seconds < 1e6))
+  if (const auto seconds = number_after(text, "after-reset:")) {
+    if (!(*seconds > 0.0 && *seconds < 1e6))
       throw std::invalid_argument("--truth-when after-reset:S needs a time S > 0 in seconds (got '" + text + "')");
+    t.when = TruthFrames::When::AfterReset;
+    t.seconds = *seconds;
     return t;
   }
   throw std::invalid_argument(
