@@ -1,7 +1,7 @@
 # Race runner, flight logs, trajectory plots, result tables.
 add_library(cfn_eval STATIC race.cpp episode.cpp cfn_learner.cpp flight_log.cpp progress.cpp trajectory_plot.cpp scene.cpp
             reference_lap.cpp policy.cpp eval_table.cpp eval_grid.cpp job_file.cpp learn_sweep.cpp end2end_recorder.cpp
-            dataset_recorder.cpp perturbed_view.cpp pilot_gains.cpp waypoint_noise.cpp)
+            dataset_recorder.cpp perturbed_view.cpp pilot_gains.cpp waypoint_noise.cpp gate_attempts.cpp)
 target_include_directories(cfn_eval PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(cfn_eval PUBLIC cfn_bridge cfn_world cfn_physics cfn_render cfn_learn cfn_export
                       Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs)

@@ -8,6 +8,7 @@
 #include "firmware/platform/posix/weights_file.hpp"
 #include "host_sim/eval/eval_grid.hpp"
 #include "host_sim/eval/eval_table.hpp"
+#include "host_sim/eval/gate_attempts.hpp"
 #include "host_sim/eval/policy.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/eval/reference_lap.hpp"
@@ -238,6 +239,49 @@ void run_merge(const MergeArgs& m) {
   print_report(eval_report(ev::eval_table_of(merged, m.dir), m.dir, ev::plot_scale_of(merged), m.compare, m.seed_groups, parse_seed_pairs(m.seed_pairs)), m.markdown);
 }
 
+// `cfn eval attempts DIR`: every flown cell's gate attempts (host_sim/eval/gate_attempts.hpp)
+// summed per policy and track family, as a markdown table on stdout (and in --markdown FILE).
+void run_attempts(const std::string& dir, const std::string& markdown) {
+  const ev::JobFile cells = ev::read_job_file(fs::path(dir) / (std::string(ev::kEvalCellsStem) + ".tsv"), ev::kEvalCellsKind);
+  std::vector<std::pair<std::string, std::string>> keys;  // (policy, family), first seen first
+  std::vector<ev::GateAttempts> sums;
+  std::vector<int> flown;
+  for (const auto& [job, line] : cells.rows) {
+    const ev::CellRecord r = ev::parse_cell(line, dir);
+    if (r.status != ev::CellRecord::Status::Flown) continue;
+    const std::pair<std::string, std::string> key{r.row_label, ev::track_family(r.track)};
+    std::size_t k = 0;
+    while (k < keys.size() && keys[k] != key) ++k;
+    if (k == keys.size()) {
+      keys.push_back(key);
+      sums.emplace_back();
+      flown.push_back(0);
+    }
+    sums[k] += ev::count_gate_attempts(r.result.flight_log);
+    ++flown[k];
+  }
+  if (keys.empty()) throw std::runtime_error(dir + ": no flown cell");
+  auto share = [](const ev::GateAttempts::Count& c) {
+    char s[48];
+    if (c.attempts == 0) return std::string("0, —");
+    std::snprintf(s, sizeof s, "%d, %.1f %%", c.attempts, 100.0 * c.passed / c.attempts);
+    return std::string(s);
+  };
+  std::string out =
+      "| policy | tracks | races | from the start: attempts, passed | after a pass (in flight) | after a reset (restarts) |\n"
+      "|---|---|---|---|---|---|\n";
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    out += "| " + keys[k].first + " | " + keys[k].second + " | " + std::to_string(flown[k]) + " | " +
+           share(sums[k].after_start) + " | " + share(sums[k].after_pass) + " | " + share(sums[k].after_reset) + " |\n";
+  }
+  std::fputs(out.c_str(), stdout);
+  if (!markdown.empty()) {
+    std::ofstream f(markdown, std::ios::binary);
+    f << out;
+    if (!f.flush()) throw std::runtime_error(markdown + ": cannot write the table");
+  }
+}
+
 // --seed-groups and --seed-pair, the same on `cfn eval` and `cfn eval merge`.
 void add_seed_group_options(CLI::App& c, bool& groups, std::vector<std::string>& pairs) {
   c.add_flag("--seed-groups", groups,
@@ -319,8 +363,15 @@ void register_eval(CLI::App& app) {
   merge->add_flag("--missing", margs->missing,
                   "print only the shards to re-run (comma-separated K, for sbatch --array), empty when none");
   merge->callback([margs] { run_merge(*margs); });
-  eval->callback([args, merge] {
-    if (!merge->parsed()) run_eval(*args);
+  auto attempts_dir = std::make_shared<std::string>(), attempts_markdown = std::make_shared<std::string>();
+  auto* attempts = eval->add_subcommand(
+      "attempts", "gate attempts of a merged eval's flights, by what came before them (the start, a pass, a reset), "
+                  "per policy and track family");
+  attempts->add_option("dir", *attempts_dir, "the eval's folder (its cells.tsv and flight logs)")->required();
+  attempts->add_option("--markdown", *attempts_markdown, "also write the table to this file");
+  attempts->callback([attempts_dir, attempts_markdown] { run_attempts(*attempts_dir, *attempts_markdown); });
+  eval->callback([args, merge, attempts] {
+    if (!merge->parsed() && !attempts->parsed()) run_eval(*args);
   });
 }
 

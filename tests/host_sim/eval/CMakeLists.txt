@@ -48,6 +48,10 @@ endif()
 if(TARGET cfn_eval)
   cfn_host_test(eval_waypoint_noise_test SOURCES test_waypoint_noise.cpp LIBS cfn_eval)
 endif()
+# Gate attempts read back from flight logs (cfn eval attempts).
+if(TARGET cfn_eval)
+  cfn_host_test(eval_gate_attempts_test SOURCES test_gate_attempts.cpp LIBS cfn_eval)
+endif()
 # A perception flight's frames flown on ground truth (--truth-when), and the control.
 if(TARGET cfn_eval)
   cfn_host_test(eval_truth_when_test SOURCES test_truth_when.cpp LIBS cfn_eval)

@@ -2,7 +2,8 @@
 # cfn eval's diagnostics of a pilot's tolerance to waypoint error: --waypoint-noise (with
 # --waypoint-gain, --waypoint-offset) distorts the ground-truth waypoints, seeded and in the
 # grid's fingerprint; --truth-when flies chosen frames of a perception flight on ground truth
-# and counts them in the flight log; wrong values and wrong combinations are refused by name.
+# and counts them in the flight log; `cfn eval attempts` reads the gate attempts back from the
+# flight logs; wrong values and wrong combinations are refused by name.
 # Usage: eval_diagnostics_test.sh <cfn> <source dir>
 set -uo pipefail
 source "$(dirname "$0")/test_setup.sh" eval_diagnostics_test "$1" "$2"
@@ -22,6 +23,7 @@ refused ev "after-reset:S needs a time S > 0" --perception --truth-when after-re
 steps() { grep -v '^#' "$dir/$1/short-a-pid1.csv"; }
 grid() { grep '^# grid' "$dir/$1/cells.tsv"; }
 ev --out "$dir/plain" > /dev/null || fail "eval without noise failed"
+mkdir -p "$dir/broken" && cp "$dir/plain/cells.tsv" "$dir/broken/" && printf 'time_s,x_m\n0,1\n' > "$dir/broken/short-a-pid1.csv"
 ev --out "$dir/noisy" --waypoint-noise 0.3 --waypoint-noise-time 1 > /dev/null || fail "eval noisy failed"
 ev --out "$dir/noisy2" --waypoint-noise 0.3 --waypoint-noise-time 1 > /dev/null || fail "eval noisy2 failed"
 ev --out "$dir/gain" --waypoint-gain 1,0.8,1 > /dev/null || fail "eval gain failed"
@@ -31,6 +33,20 @@ cmp -s <(steps plain) <(steps noisy) && fail "--waypoint-noise did not change th
 cmp -s <(steps plain) <(steps gain) && fail "--waypoint-gain did not change the flight"
 cmp -s <(steps noisy) <(steps noisy2) || fail "the same noise flown twice gave two flights"
 
+# cfn eval attempts: PID2 on the hairpin misses gates and restarts; its attempts' passes, of
+# every kind, add up to the cell's gates passed, and every attempt is a gate of the race.
+"$cfn" eval --tracks host_sim/tracks/train/train-04-hairpin.json --policy pid2 --out "$dir/hairpin" > /dev/null ||
+  fail "eval on the hairpin failed"
+"$cfn" eval attempts "$dir/hairpin" --markdown "$dir/attempts.md" > "$dir/attempts.txt" || fail "eval attempts failed"
+cmp -s "$dir/attempts.txt" "$dir/attempts.md" || fail "eval attempts: --markdown differs from the printed table"
+row=$(grep '^| pid2 | train | 1 |' "$dir/attempts.txt") || fail "eval attempts: no pid2 row: $(cat "$dir/attempts.txt")"
+printf '%s\n' "$row" | awk -F'|' '{split($7, r, ", "); t = 0; for (i = 5; i <= 7; ++i) {split($i, v, ", "); t += v[1]}
+  exit !(r[1] > 0 && t == 12)}' || fail "eval attempts: expected restarts and 12 attempts in all (the hairpin's gates): $row"
+passed=$(printf '%s\n' "$row" | awk -F'|' '{t = 0; for (i = 5; i <= 7; ++i) {split($i, v, ", "); t += v[1] * v[2] / 100}
+  printf "%.0f", t}')
+cells=$(awk -F'\t' '!/^#/ && $1 != "job" {print $7}' "$dir/hairpin/cells.tsv")
+[ "$passed" = "$cells" ] || fail "eval attempts: $passed gates passed in the attempts, $cells in the cells ($row)"
+refused "$cfn" "no 'event' column" eval attempts "$dir/broken"
 ev --out "$dir/truth" --perception --truth-when random:0.5 > /dev/null || fail "eval truth failed"
 line=$(tail -n 1 "$dir/truth/short-a-pid1.csv")
 read -r k n < <(printf '%s\n' "$line" | awk '/^# truth frames: [0-9]+ of [0-9]+ camera frames$/ {print $4, $6}')
