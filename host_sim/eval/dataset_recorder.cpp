@@ -51,10 +51,10 @@ void DatasetRecorder::add(const CameraSample& s) {
       throw RecorderError("camera sample at t=" + std::to_string(s.time_us) + " us: field 'frame' has " +
                           std::to_string(s.frame->size()) + " bytes, expected " + std::to_string(kFrameBytes));
     }
-    const bool after_reset =
-        opt_.frames_after_reset_s <= 0.0 ||
-        (s.last_reset_us >= 0 && static_cast<double>(static_cast<int64_t>(s.frame_time_us) - s.last_reset_us) <
-                                     opt_.frames_after_reset_s * 1e6);
+    // Signed: a frame taken in the step that reset the vehicle (before the reset) counts as age < 0.
+    const bool after_reset = opt_.frames_after_reset_s <= 0.0 ||
+                             (s.last_reset_us && static_cast<double>(s.frame_time_us) - static_cast<double>(*s.last_reset_us) <
+                                                     opt_.frames_after_reset_s * 1e6);
     const bool wanted = (s.on_track || !opt_.frames_on_track_only) && after_reset;
     if (wanted && frame_count_++ % static_cast<uint64_t>(opt_.frame_stride) == 0) {
       perception_.append_bytes(s.frame->data(), waypoint_values(s).data());

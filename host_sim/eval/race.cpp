@@ -113,7 +113,7 @@ class CameraSampleObserver : public EpisodeObserver {
     cs.attitude = tick.attitude;
     cs.velocity_world_m_s = tick.velocity_world_m_s;
     cs.progress_s = tick.progress_s;
-    if (const auto reset = ep.last_reset_us()) cs.last_reset_us = static_cast<int64_t>(*reset);
+    cs.last_reset_us = ep.last_reset_us();
     fn_(cs);
   }
 

@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,8 +41,8 @@ struct CameraSample {
   Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  // body -> world
   Eigen::Vector3d velocity_world_m_s = Eigen::Vector3d::Zero();
   double progress_s = 0.0;                           // referee progress along the centerline, m
-  // When the referee last put the vehicle back at rest at a missed gate; -1 before the first.
-  int64_t last_reset_us = -1;
+  // When the referee last put the vehicle back at rest at a missed gate (Episode::last_reset_us).
+  std::optional<uint64_t> last_reset_us;
 };
 
 // With perception, a diagnostic: the camera frames on which the firmware gets the ground-truth

@@ -36,23 +36,15 @@ if(TARGET cfn_physics AND TARGET cfn_bridge)
   cfn_host_test(eval_failsafe_closed_loop_test SOURCES test_failsafe_closed_loop.cpp
                 LIBS cfn_core cfn_physics cfn_bridge)
 endif()
-# Job grids for clusters: shares, job files, merges that refuse missing or duplicated shards.
 if(TARGET cfn_eval)
+  # Job grids for clusters: shares, job files, merges that refuse missing or duplicated shards.
   cfn_host_test(eval_job_file_test SOURCES test_job_file.cpp LIBS cfn_eval)
-endif()
-# Pilot gain files: parsing, refusals, and a retuned PID2 flown as an eval policy.
-if(TARGET cfn_eval)
+  # Pilot gain files: parsing, refusals, and a retuned PID2 flown as an eval policy.
   cfn_host_test(eval_pilot_gains_test SOURCES test_pilot_gains.cpp LIBS cfn_eval)
-endif()
-# Noise on ground-truth waypoints: the process's statistics and an episode flying on it.
-if(TARGET cfn_eval)
+  # Noise on ground-truth waypoints: the process's statistics and an episode flying on it.
   cfn_host_test(eval_waypoint_noise_test SOURCES test_waypoint_noise.cpp LIBS cfn_eval)
-endif()
-# Gate attempts read back from flight logs (cfn eval attempts).
-if(TARGET cfn_eval)
+  # Gate attempts read back from flight logs (cfn eval attempts).
   cfn_host_test(eval_gate_attempts_test SOURCES test_gate_attempts.cpp LIBS cfn_eval)
-endif()
-# A perception flight's frames flown on ground truth (--truth-when), and the control.
-if(TARGET cfn_eval)
+  # A perception flight's frames flown on ground truth (--truth-when), and the control.
   cfn_host_test(eval_truth_when_test SOURCES test_truth_when.cpp LIBS cfn_eval)
 endif()

@@ -139,7 +139,7 @@ TEST(DatasetRecorder, FramesAfterResetKeepsOnlyTheFramesTakenSoonAfterAReset) {
     tagged[0] = static_cast<uint8_t>(k);
     CameraSample s = sample(k, true, &tagged);
     s.frame_time_us = s.time_us;
-    s.last_reset_us = k < 3 ? -1 : static_cast<int64_t>((k < 8 ? 3 : 8) * kTickUs);
+    if (k >= 3) s.last_reset_us = (k < 8 ? 3 : 8) * kTickUs;
     rec.add(s);
   }
   ASSERT_EQ(rec.perception().size(), 5u);
