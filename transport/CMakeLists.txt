@@ -18,7 +18,7 @@ else()
   endif()
 endif()
 
-add_library(cfn_transport STATIC bus.cpp faults.cpp mem_bus.cpp udp_multicast.cpp socketcan.cpp candump.cpp
+add_library(cfn_transport STATIC bus.cpp faults.cpp mem_bus.cpp udp_multicast.cpp cannelloni.cpp socketcan.cpp candump.cpp
             can_tools.cpp)
 target_include_directories(cfn_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(cfn_transport PUBLIC cfn_protocol Threads::Threads PRIVATE ${CFN_MSGPACK_TARGET})

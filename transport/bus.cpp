@@ -82,7 +82,7 @@ std::unique_ptr<Bus> open_mem(const std::string& spec) {
 
 std::unique_ptr<Bus> open_bus(const std::string& spec) {
   if (spec == "udp" || spec.rfind("udp://", 0) == 0) {
-    // udp://GROUP:PORT?spin_us=N&drop=0.01&...: spin_us belongs to the udp bus itself; the
+    // udp://GROUP:PORT?spin_us=N&format=F&drop=0.01&...: spin_us and format belong to the udp bus itself; the
     // other keys are the same fault model as the mem bus, on what we send.
     const std::size_t q = spec.find('?');
     UdpConfig config = parse_udp_spec(spec.substr(0, q));
@@ -95,6 +95,16 @@ std::unique_ptr<Bus> open_bus(const std::string& spec) {
         const std::string item = query.substr(start, amp == std::string::npos ? std::string::npos : amp - start);
         if (item.rfind("spin_us=", 0) == 0) {
           config.spin_us = parse_spin_us(spec, item.substr(8));
+        } else if (item.rfind("format=", 0) == 0) {
+          const std::string format = item.substr(7);
+          if (format == "python-can") {
+            config.format = UdpFormat::PythonCan;
+          } else if (format == "cannelloni") {
+            config.format = UdpFormat::Cannelloni;
+          } else {
+            throw TransportError("bus spec '" + spec + "': format '" + format +
+                                 "' is not python-can (one frame per datagram) or cannelloni (several)");
+          }
         } else {
           fault_query += (fault_query.empty() ? "" : "&") + item;
         }

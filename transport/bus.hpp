@@ -1,6 +1,7 @@
 // Host-side CAN buses for the SIL: one small interface, chosen by a string.
 //
 //   udp://239.74.163.2:43113  (default "udp") python-can udp_multicast wire format on loopback
+//                             [?format=cannelloni: several frames per datagram; &spin_us=N]
 //   socketcan:vcan0           Linux SocketCAN, CAN FD frames
 //   mem:<name>[?seed=..&drop=..&duplicate=..&reorder=..&flip=..&delay=..&delay_frames=..]
 //                             in-process hub shared by all endpoints of <name> in this process

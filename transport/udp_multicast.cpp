@@ -1,5 +1,7 @@
 #include "transport/udp_multicast.hpp"
 
+#include "transport/cannelloni.hpp"
+
 #include <arpa/inet.h>
 #include <net/if.h>
 #include <netinet/in.h>
@@ -201,23 +203,30 @@ std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t 
 
 // The buffers of one sendmmsg and one recvmmsg call, allocated with the bus.
 struct UdpMulticastBus::Batches {
-  static constexpr std::size_t kFrames = 32;
-  static constexpr std::size_t kRxBytes = 2048;  // larger than any datagram we accept
-  std::array<std::array<std::uint8_t, kMaxDatagramBytes>, kFrames> tx{};
-  std::array<mmsghdr, kFrames> tx_msgs{};
-  std::array<iovec, kFrames> tx_iov{};
-  std::array<std::array<std::uint8_t, kRxBytes>, kFrames> rx{};
-  std::array<sockaddr_in, kFrames> rx_from{};
-  std::array<std::array<char, CMSG_SPACE(sizeof(in_pktinfo))>, kFrames> rx_control{};
-  std::array<mmsghdr, kFrames> rx_msgs{};
-  std::array<iovec, kFrames> rx_iov{};
-  std::size_t rx_next = 0;   // the next buffered datagram to hand out
+  static constexpr std::size_t kDatagrams = 32;
+  static constexpr std::size_t kTxBytes = std::max(kMaxDatagramBytes, kCannelloniMaxDatagramBytes);
+  // The most frames one received cannelloni datagram can hold (5 bytes each, none empty).
+  static constexpr std::size_t kFramesPerDatagram = (kMaxReceivedDatagramBytes - kCannelloniHeaderBytes) / 5;
+  std::array<std::array<std::uint8_t, kTxBytes>, kDatagrams> tx{};
+  std::array<std::size_t, kDatagrams> tx_frames{};  // frames in each datagram
+  std::array<mmsghdr, kDatagrams> tx_msgs{};
+  std::array<iovec, kDatagrams> tx_iov{};
+  std::array<std::array<std::uint8_t, kMaxReceivedDatagramBytes>, kDatagrams> rx{};
+  std::array<sockaddr_in, kDatagrams> rx_from{};
+  std::array<std::array<char, CMSG_SPACE(sizeof(in_pktinfo))>, kDatagrams> rx_control{};
+  std::array<mmsghdr, kDatagrams> rx_msgs{};
+  std::array<iovec, kDatagrams> rx_iov{};
+  std::size_t rx_next = 0;   // the next buffered datagram to look at
   std::size_t rx_count = 0;  // datagrams buffered by the last recvmmsg
+  std::array<CanFrame, kFramesPerDatagram> rx_frames{};  // a cannelloni datagram's frames
+  std::size_t rx_frame_next = 0;
+  std::size_t rx_frame_count = 0;
 };
 
 UdpMulticastBus::UdpMulticastBus(const UdpConfig& config)
     : config_(config),
-      spec_("udp://" + config_.group + ":" + std::to_string(config_.port)),
+      spec_("udp://" + config_.group + ":" + std::to_string(config_.port) +
+            (config_.format == UdpFormat::Cannelloni ? "?format=cannelloni" : "")),
       batches_(std::make_unique<Batches>()) {
   in_addr group{};
   if (inet_pton(AF_INET, config_.group.c_str(), &group) != 1) fail(config_, "group is not an IPv4 address");
@@ -296,26 +305,38 @@ std::string UdpMulticastBus::spec() const { return spec_; }
 void UdpMulticastBus::send(const CanFrame& frame) { send_batch(&frame, 1); }
 
 void UdpMulticastBus::send_batch(const CanFrame* frames, std::size_t count) {
+  // The frames before the first invalid one go out; then the invalid one is reported.
+  std::size_t valid = 0;
+  std::string invalid;
+  for (; valid < count; ++valid) {
+    try {
+      validate_frame(frames[valid], spec_);
+    } catch (const TransportError& e) {
+      invalid = e.what();
+      break;
+    }
+  }
   Batches& b = *batches_;
   sockaddr_in to{};
   to.sin_family = AF_INET;
   to.sin_port = htons(config_.port);
   to.sin_addr.s_addr = group_be_;  // always the multicast group, never a unicast address
   std::size_t done = 0;
-  while (done < count) {
-    // Pack up to kFrames; an invalid frame ends the batch before it, and is reported once the
-    // valid frames ahead of it are out.
+  while (done < valid) {
+    // Up to kDatagrams datagrams: one per frame, or as many frames to one as fit (cannelloni).
     std::size_t n = 0;
-    std::string invalid;
-    for (; n < Batches::kFrames && done + n < count; ++n) {
-      const CanFrame& f = frames[done + n];
-      try {
-        validate_frame(f, spec_);
-      } catch (const TransportError& e) {
-        invalid = e.what();
-        break;
+    for (; n < Batches::kDatagrams && done < valid; ++n) {
+      std::size_t size = 0;
+      if (config_.format == UdpFormat::Cannelloni) {
+        const CannelloniPacked p =
+            pack_cannelloni(frames + done, valid - done, tx_seq_++, b.tx[n].data(), kCannelloniMaxDatagramBytes);
+        size = p.bytes;
+        b.tx_frames[n] = p.frames;
+      } else {
+        size = pack_python_can(frames[done], b.tx[n].data(), b.tx[n].size());
+        b.tx_frames[n] = 1;
       }
-      const std::size_t size = pack_python_can(f, b.tx[n].data(), b.tx[n].size());
+      done += b.tx_frames[n];
       b.tx_iov[n] = iovec{b.tx[n].data(), size};
       b.tx_msgs[n] = mmsghdr{};
       b.tx_msgs[n].msg_hdr.msg_name = &to;
@@ -331,20 +352,23 @@ void UdpMulticastBus::send_batch(const CanFrame* frames, std::size_t count) {
         fail(config_, "sendmmsg(): " + errno_text());
       }
       for (int i = 0; i < r; ++i) {
-        if (b.tx_msgs[sent + static_cast<std::size_t>(i)].msg_len != b.tx_iov[sent + static_cast<std::size_t>(i)].iov_len)
-          fail(config_, "sendmmsg(): a datagram went out short");
+        const std::size_t k = sent + static_cast<std::size_t>(i);
+        if (b.tx_msgs[k].msg_len != b.tx_iov[k].iov_len) fail(config_, "sendmmsg(): a datagram went out short");
+        stats_.sent += b.tx_frames[k];
       }
       sent += static_cast<std::size_t>(r);
-      stats_.sent += static_cast<std::uint64_t>(r);
     }
-    done += n;
-    if (!invalid.empty()) throw TransportError(invalid);
   }
+  if (!invalid.empty()) throw TransportError(invalid);
 }
 
-// Hands out the next buffered datagram that is a frame for us, counting the others.
+// Hands out the next buffered frame for us, counting the datagrams that are not.
 std::optional<CanFrame> UdpMulticastBus::next_buffered() {
   Batches& b = *batches_;
+  if (b.rx_frame_next < b.rx_frame_count) {
+    ++stats_.received;
+    return b.rx_frames[b.rx_frame_next++];
+  }
   while (b.rx_next < b.rx_count) {
     const std::size_t i = b.rx_next++;
     msghdr& msg = b.rx_msgs[i].msg_hdr;
@@ -370,6 +394,18 @@ std::optional<CanFrame> UdpMulticastBus::next_buffered() {
       ++stats_.dropped_other_group;
     } else if (from.sin_port == tx_port_be_ && source == kLoopbackBe) {
       ++stats_.dropped_own;
+    } else if ((msg.msg_flags & MSG_TRUNC) != 0) {
+      ++stats_.dropped_malformed;  // longer than any datagram we read
+    } else if (b.rx_msgs[i].msg_len > 0 && b.rx[i][0] == kCannelloniVersion) {
+      // A msgpack map never starts with 0x02, so the first byte tells the formats apart.
+      if (const auto n = unpack_cannelloni(b.rx[i].data(), b.rx_msgs[i].msg_len, b.rx_frames.data(),
+                                           b.rx_frames.size())) {
+        b.rx_frame_count = *n;
+        b.rx_frame_next = 1;
+        ++stats_.received;
+        return b.rx_frames[0];
+      }
+      ++stats_.dropped_malformed;
     } else if (auto frame = unpack_python_can(b.rx[i].data(), b.rx_msgs[i].msg_len)) {
       ++stats_.received;
       return frame;
@@ -383,7 +419,7 @@ std::optional<CanFrame> UdpMulticastBus::next_buffered() {
 // Reads what is waiting, up to kFrames datagrams, without blocking; returns how many.
 std::size_t UdpMulticastBus::read_batch() {
   Batches& b = *batches_;
-  for (std::size_t i = 0; i < Batches::kFrames; ++i) {
+  for (std::size_t i = 0; i < Batches::kDatagrams; ++i) {
     b.rx_iov[i] = iovec{b.rx[i].data(), b.rx[i].size()};
     b.rx_msgs[i] = mmsghdr{};
     msghdr& msg = b.rx_msgs[i].msg_hdr;
@@ -394,7 +430,7 @@ std::size_t UdpMulticastBus::read_batch() {
     msg.msg_control = b.rx_control[i].data();
     msg.msg_controllen = b.rx_control[i].size();
   }
-  const int n = ::recvmmsg(rx_fd_, b.rx_msgs.data(), static_cast<unsigned>(Batches::kFrames), MSG_DONTWAIT, nullptr);
+  const int n = ::recvmmsg(rx_fd_, b.rx_msgs.data(), static_cast<unsigned>(Batches::kDatagrams), MSG_DONTWAIT, nullptr);
   if (n < 0) {
     if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return 0;
     fail(config_, "recvmmsg(): " + errno_text());

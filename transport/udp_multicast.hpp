@@ -1,10 +1,16 @@
-// CAN over UDP multicast in python-can's `udp_multicast` wire format, kept on the loopback
-// interface: one datagram per frame, each a msgpack map with exactly python-can 4.x's keys
+// CAN over UDP multicast, kept on the loopback interface, in one of two wire formats (the
+// receiver reads both; `format` picks what is sent):
+// - python-can (the default): python-can's `udp_multicast` format, one datagram per frame,
+//   each a msgpack map with exactly python-can 4.x's keys
 // (can/interfaces/udp_multicast/utils.py, pack_message):
 //   timestamp (float64, seconds; we send 0.0: frames carry no wall time, receivers stamp them),
 //   arbitration_id, is_extended_id, is_remote_frame, is_error_frame, channel (nil), dlc (data
 //   length in bytes, as python-can counts it), data (bin), is_fd, bitrate_switch,
 //   error_state_indicator.
+// - cannelloni (`?format=cannelloni`): a batch of frames (one lockstep step) in as few
+//   datagrams as fit 1472 bytes each, cannelloni's UDP format version 2 (transport/cannelloni.hpp).
+//   A step's round trip costs about a third of the python-can format's (docs/performance.md);
+//   python-can's udp_multicast bus cannot read it.
 //
 // Loopback only: the group is joined on 127.0.0.1, sent through 127.0.0.1 with TTL 0 and
 // multicast loop on. Datagrams count as local only if they arrived on the loopback interface
@@ -26,6 +32,8 @@
 
 namespace cfn::transport {
 
+enum class UdpFormat { PythonCan, Cannelloni };
+
 struct UdpConfig {
   std::string group = "239.74.163.2";  // IPv4 multicast group (python-can's default v4 group)
   std::uint16_t port = 43113;
@@ -34,13 +42,17 @@ struct UdpConfig {
   // sleeping process costs ~100 us per frame: measured 0.42 -> 0.8 of in-process for the SIL
   // race (docs/performance.md). 0 sleeps at once (no busy CPU while idle).
   std::int64_t spin_us = 1000;
+  UdpFormat format = UdpFormat::PythonCan;  // what send() and send_batch() put on the wire
 };
 
 // Parses "udp", "udp://", "udp://GROUP", "udp://GROUP:PORT"; throws TransportError.
 UdpConfig parse_udp_spec(const std::string& spec);
 
-// Largest datagram decoded: a python-can FD frame packs to about 180 bytes.
+// Largest python-can datagram decoded: a python-can FD frame packs to about 180 bytes.
 constexpr std::size_t kMaxDatagramBytes = 512;
+// Largest datagram read at all (a cannelloni datagram from another sender may exceed the 1472
+// bytes we send); a longer one is cut by the kernel and counted as malformed.
+constexpr std::size_t kMaxReceivedDatagramBytes = 2048;
 
 // python-can msgpack encoding of one frame.
 // The frame as python-can's udp_multicast datagram (a msgpack map), written into `out`
@@ -62,8 +74,11 @@ class UdpMulticastBus final : public Bus {
   UdpMulticastBus& operator=(const UdpMulticastBus&) = delete;
 
   void send(const CanFrame& frame) override;
-  void send_batch(const CanFrame* frames, std::size_t count) override;  // sendmmsg, 32 at a time
-  // Datagrams are read in batches (recvmmsg, up to 32 per call) and handed out one by one.
+  // sendmmsg, 32 datagrams at a time: one per frame (python-can), or as many frames to a
+  // datagram as fit (cannelloni).
+  void send_batch(const CanFrame* frames, std::size_t count) override;
+  // Datagrams are read in batches (recvmmsg, up to 32 per call) and their frames handed out
+  // one by one. BusStats' sent and received count frames; the dropped_* counters count datagrams.
   std::optional<CanFrame> receive(std::chrono::microseconds timeout) override;
   BusStats stats() const override { return stats_; }
   std::string spec() const override;
@@ -75,6 +90,7 @@ class UdpMulticastBus final : public Bus {
   int tx_fd_ = -1;
   std::uint32_t group_be_ = 0;
   std::uint16_t tx_port_be_ = 0;
+  std::uint8_t tx_seq_ = 0;       // cannelloni's sequence number, one per datagram
   int loopback_index_ = 0;        // datagrams must arrive on this interface
   BusStats stats_;
   struct Batches;                  // the datagram buffers of sendmmsg and recvmmsg, allocated once
@@ -82,6 +98,8 @@ class UdpMulticastBus final : public Bus {
 
   std::optional<CanFrame> next_buffered();
   std::size_t read_batch();
+  std::size_t pack_datagrams(const CanFrame* frames, std::size_t count, std::size_t* packed_frames,
+                             std::string* invalid);
 };
 
 // Network safety guard for tests and benchmarks of the udp bus: true when the only network

@@ -11,7 +11,7 @@ if(TARGET fc_sil AND TARGET cfn_eval)
   add_dependencies(cfn_sil_udp_test fc_sil cfn)
   set(_netns ${CMAKE_SOURCE_DIR}/tests/transport/netns_run.sh)
   add_test(NAME sil_udp_race COMMAND ${_netns} $<TARGET_FILE:cfn_sil_udp_test>
-           --gtest_filter=SilUdp.FcSil*:SilUdp.Killed*)
+           --gtest_filter=SilUdp.FcSil*:SilUdp.Killed*:SilUdp.Cannelloni*)
   add_test(NAME sil_udp_python_can COMMAND ${_netns} $<TARGET_FILE:cfn_sil_udp_test>
            --gtest_filter=SilUdp.PythonCan*)
   add_test(NAME sil_udp_faults COMMAND ${_netns} $<TARGET_FILE:cfn_sil_udp_test>

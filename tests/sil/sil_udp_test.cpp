@@ -159,6 +159,32 @@ TEST(SilUdp, OnePercentFaultsBothWaysLeaveTheFlightLogByteIdentical) {
   EXPECT_TRUE(expected == slurp(dir / "race.csv")) << "flight logs differ under udp faults";
 }
 
+// The cannelloni wire format (several frames per datagram: a camera step's 49-frame transfer
+// in three datagrams of at most 1472 bytes) flies the in-process flight, and the host's recording of it replays.
+TEST(SilUdp, CannelloniDatagramsFlyTheInProcessFlightWithTheCamera) {
+  refuse_outside_private_namespace();
+  const std::string expected = reference_log("cannelloni", true);
+  const fs::path dir = fresh_dir("cannelloni");
+  const std::string spec = kSpec + "?format=cannelloni";
+  {
+    auto bus = transport::open_bus(spec);
+    EXPECT_EQ(bus->spec(), spec);
+    FcSilProcess fc_sil(CFN_FC_SIL, spec);
+    BusLinkOptions o;
+    o.peer_exited = [&fc_sil] { return fc_sil.exited(); };
+    BusLink link(std::move(bus), o);
+    eval::RaceOptions r = short_race(dir, "race");
+    r.camera = true;
+    fly_to_time_limit(r, link);
+    EXPECT_EQ(link.lockstep().retries, 0U);
+  }
+  EXPECT_TRUE(expected == slurp(dir / "race.csv")) << "flight logs differ over cannelloni datagrams";
+  std::ifstream rec(dir / "race.candump.log");
+  const sil::ReplayReport r = sil::replay(rec, "race.candump.log");
+  EXPECT_TRUE(r.identical()) << sil::describe(r, "race.candump.log");
+  EXPECT_EQ(r.steps, 750U);
+}
+
 TEST(SilUdp, FcSilStoppedForTwoSecondsFliesTheSameFlight) {
   refuse_outside_private_namespace();
   const std::string expected = reference_log("sigstop", false);

@@ -1,6 +1,7 @@
 # Host transports, candump logs and the CAN tools' library.
 cfn_host_test(cfn_transport_test
   SOURCES mem_bus_test.cpp candump_test.cpp socketcan_test.cpp bus_spec_test.cpp can_tools_test.cpp
+          cannelloni_test.cpp
   LIBS cfn_transport)
 # bus_spec_test.cpp uses msgpack directly to inspect the datagrams.
 foreach(lib msgpack-cxx msgpackc-cxx cfn_msgpack_headers)
@@ -49,11 +50,13 @@ if(NOT CFN_TARGET STREQUAL "cortex-m7")
       COMMENT "clang++ libFuzzer target cfn_transport_fuzz" VERBATIM)
     add_custom_target(cfn_transport_fuzz_target ALL DEPENDS ${_fuzzer})
     # Seeded and bounded (inputs and seconds); -malloc_limit_mb fails any single allocation
-    # over 64 MiB, so an unbounded decoder is caught, not just a crash.
+    # over 64 MiB, so an unbounded decoder is caught, not just a crash. fuzz_seeds/ holds one
+    # valid input per decoder (byte 0 picks it), read-only, so each starts from a datagram it
+    # accepts: the round-trip checks then run from the first inputs, not after a lucky find.
     add_test(NAME transport_fuzz_decoders
       COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1
-              sh -c "rm -rf fuzz_work && mkdir fuzz_work && exec \"$0\" -runs=300000 -max_total_time=20 -seed=1 -max_len=2048 -malloc_limit_mb=64 fuzz_work"
-              ${_fuzzer}
+              sh -c "rm -rf fuzz_work && mkdir fuzz_work && exec \"$0\" -runs=300000 -max_total_time=20 -seed=1 -max_len=2048 -malloc_limit_mb=64 fuzz_work \"$1\""
+              ${_fuzzer} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_seeds
       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(transport_fuzz_decoders PROPERTIES LABELS "host;fuzz" TIMEOUT 300)
   endif()

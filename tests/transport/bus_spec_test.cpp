@@ -35,6 +35,8 @@ TEST(BusSpec, UnknownOrMalformedSpecsAreRejectedWithTheReason) {
   expect_error("udp://239.74.163.2:43113?spin_us=-5", "spin_us '-5'");
   expect_error("udp://239.74.163.2:43113?drop=0.1&spin_us=2000000", "spin_us '2000000'");
   expect_error("udp://239.74.163.2:43113?spin_us=0&spin=5", "unknown fault 'spin'");
+  expect_error("udp://239.74.163.2:43113?format=msgpack", "format 'msgpack' is not python-can");
+  expect_error("udp://239.74.163.2:43113?drop=0.1&format=", "format '' is not python-can");
 }
 
 TEST(BusSpec, UdpDefaultsAreTheGroupAndPortOfPythonCan) {

@@ -2,6 +2,7 @@
 // (tests/transport/netns_run.sh): the first check refuses to run where any interface other
 // than loopback exists.
 #include "transport/bus.hpp"
+#include "transport/cannelloni.hpp"
 #include "transport/udp_multicast.hpp"
 
 #include <arpa/inet.h>
@@ -174,6 +175,104 @@ TEST_F(UdpMulticast, MalformedDatagramsAreDroppedAndCounted) {
   send_raw("127.0.0.1", junk, sizeof junk);
   EXPECT_FALSE(rx->receive(200'000us).has_value());
   EXPECT_EQ(rx->stats().dropped_malformed, 1U);
+}
+
+// Counts the datagrams sent to the default group and port within `wait` (a socket of its own
+// joined on loopback, as any listener on the bus would be).
+class DatagramCounter {
+ public:
+  DatagramCounter() {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+    const int one = 1;
+    setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    sockaddr_in at{};
+    at.sin_family = AF_INET;
+    at.sin_port = htons(43113);
+    inet_pton(AF_INET, "239.74.163.2", &at.sin_addr);
+    EXPECT_EQ(::bind(fd_, reinterpret_cast<sockaddr*>(&at), sizeof at), 0);
+    ip_mreq m{};
+    m.imr_multiaddr = at.sin_addr;
+    inet_pton(AF_INET, "127.0.0.1", &m.imr_interface);
+    EXPECT_EQ(setsockopt(fd_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &m, sizeof m), 0);
+    timeval tv{0, 200'000};
+    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  }
+  ~DatagramCounter() { ::close(fd_); }
+  std::vector<std::size_t> sizes() {  // every datagram that arrived, until 200 ms of silence
+    std::vector<std::size_t> out;
+    std::array<std::uint8_t, 4096> buf{};
+    for (;;) {
+      const ssize_t n = ::recv(fd_, buf.data(), buf.size(), 0);
+      if (n < 0) return out;
+      out.push_back(static_cast<std::size_t>(n));
+    }
+  }
+
+ private:
+  int fd_ = -1;
+};
+
+// With ?format=cannelloni a batch goes out in as few datagrams as fit 1472 bytes each, and
+// arrives whole and in order at a bus of either format (every bus reads both).
+TEST_F(UdpMulticast, CannelloniBatchesGoOutInFewDatagramsAndEveryBusReadsThem) {
+  const std::string spec = kDefaultSpec + std::string("?format=cannelloni");
+  auto a = open_bus(spec);
+  EXPECT_EQ(a->spec(), spec);
+  auto b = open_bus(kDefaultSpec);
+  auto c = open_bus(spec + "&spin_us=0");
+  DatagramCounter counter;
+  std::vector<CanFrame> frames;
+  for (std::uint32_t i = 0; i < 75; ++i) frames.push_back(frame(0x08606400U + i, i % 2 ? 64 : 8));
+  frames[2].fd = false;  // a classic frame among them
+  frames[4].extended = false;
+  frames[4].id = 0x7FF;
+  a->send_batch(frames.data(), frames.size());
+  for (auto* rx : {b.get(), c.get()}) {
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      const auto got = rx->receive(2'000'000us);
+      ASSERT_TRUE(got.has_value()) << "frame " << i;
+      EXPECT_EQ(*got, frames[i]) << "frame " << i;
+    }
+    EXPECT_FALSE(rx->receive(100'000us).has_value());
+    EXPECT_EQ(rx->stats().received, 75U);
+  }
+  EXPECT_EQ(a->stats().sent, 75U);
+  // 37 frames of 70 bytes and 38 of 13 or 14: 3121 bytes of frames, in datagrams of at most 1472.
+  const std::vector<std::size_t> sizes = counter.sizes();
+  EXPECT_EQ(sizes.size(), 3U);
+  for (std::size_t n : sizes) EXPECT_LE(n, kCannelloniMaxDatagramBytes);
+
+  // A python-can sender reaches a cannelloni bus; an invalid frame ends a batch after the
+  // frames before it went out.
+  b->send(frame(0x55, 12));
+  const auto from_b = c->receive(2'000'000us);
+  ASSERT_TRUE(from_b.has_value());
+  EXPECT_EQ(*from_b, frame(0x55, 12));
+  std::vector<CanFrame> with_bad{frame(0x100, 8), frame(0x101, 8), frame(0x102, 8)};
+  with_bad[1].len = 9;
+  EXPECT_THROW(a->send_batch(with_bad.data(), with_bad.size()), TransportError);
+  const auto first = c->receive(2'000'000us);
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(*first, with_bad[0]);
+  EXPECT_FALSE(c->receive(200'000us).has_value());
+}
+
+TEST_F(UdpMulticast, MalformedCannelloniDatagramsAreDroppedWholeAndCounted) {
+  auto rx = open_bus(kDefaultSpec);
+  std::array<std::uint8_t, 64> good{};
+  const std::array<CanFrame, 2> two{frame(0x61, 8), frame(0x62, 8)};
+  const CannelloniPacked p = pack_cannelloni(two.data(), two.size(), 0, good.data(), good.size());
+  std::array<std::uint8_t, 64> bad = good;
+  bad[4] = 3;  // announces a third frame that is not there: neither of the two is handed out
+  send_raw("127.0.0.1", bad.data(), p.bytes);
+  EXPECT_FALSE(rx->receive(200'000us).has_value());
+  EXPECT_EQ(rx->stats().dropped_malformed, 1U);
+  send_raw("127.0.0.1", good.data(), p.bytes);
+  for (const CanFrame& f : two) {
+    const auto got = rx->receive(2'000'000us);
+    ASSERT_TRUE(got.has_value());
+    EXPECT_EQ(*got, f);
+  }
 }
 
 // Shared with python_can_peer.py.

@@ -83,17 +83,30 @@ def seconds(row, key):
     return float(row[key]) * scale
 
 
-def bench_sil(build, netns_run):
+CANNELLONI_SPEC = "udp://239.74.163.2:43113?format=cannelloni"
+
+
+def bench_sil(build, netns_run, spec):
+    """One bench_sil run on the bus `spec`: (in-process x, udp x, udp share of in-process)."""
     binary = os.path.join(build, "tools", "bench_sil")
     if not os.access(binary, os.X_OK):
         raise BenchError(f"{binary} is missing: build it first (make build)")
     out = run([netns_run, binary, "--pilot", "cfn", "--perception", "--time-limit", "20", "--no-faults",
-               "--out", "out/bench-sil"], "bench_sil (the paper's system over the udp bus)")
+               "--can", spec, "--out", "out/bench-sil"], f"bench_sil (the paper's system over {spec})")
     m_in = re.search(r"^in-process\s+([\d.]+) s wall\s+([\d.]+)x real time", out, re.M)
     m_udp = re.search(r"^udp \+ fc_sil\s+([\d.]+) s wall\s+([\d.]+)x real time\s+\(([\d.]+) of in-process\)", out, re.M)
     if not m_in or not m_udp:
         raise BenchError("bench_sil printed no in-process / udp lines:\n" + out)
     return float(m_in.group(2)), float(m_udp.group(2)), float(m_udp.group(3))
+
+
+def bench_sil_formats(build, netns_run, reps):
+    """bench_sil in both wire formats, alternating, `reps` runs each: the median run by ratio."""
+    runs = {"udp": [], CANNELLONI_SPEC: []}
+    for _ in range(reps):
+        for spec in runs:
+            runs[spec].append(bench_sil(build, netns_run, spec))
+    return {spec: sorted(r, key=lambda t: t[2])[len(r) // 2] for spec, r in runs.items()}
 
 
 def cpu_model():
@@ -123,7 +136,7 @@ def main():
                               "BM_Gray64x48_RaceCourse", reps, "bench_render (64x48 frames, 8 conditions)")
     nn = google_benchmark(os.path.join(b, "tools/export/bench_nn"), "BM_Perception(Int8Firmware|FloatEigen)$", reps,
                           "bench_nn (int8 and float perception)")
-    sil_in, sil_udp, sil_ratio = bench_sil(b, a.netns_run)
+    sil = bench_sil_formats(b, a.netns_run, reps)
     progress("")
 
     def rt(name):
@@ -153,9 +166,13 @@ def main():
         f"{race_cam:.1f}×", "≥ 40×", race_cam >= 40)
     row("the paper's system: camera + int8 perception + CFN, in process (`BM_RacePaperSystemInProcess`)",
         f"{paper:.1f}×", "≥ 30×", paper >= 30)
-    row("the same over the udp bus with `fc_sil` (`bench_sil --pilot cfn --perception`)",
-        f"{sil_ratio:.2f} of in-process ({sil_udp:.1f}× against {sil_in:.1f}×)", "≥ 0.8 of in-process",
-        sil_ratio >= 0.8)
+    for spec, label in ((CANNELLONI_SPEC, "the same over the udp bus with `fc_sil`, several frames per datagram "
+                         "(`bench_sil --pilot cfn --perception --can '…?format=cannelloni'`)"),
+                        ("udp", "the same, one frame per datagram (python-can's format, the bus's default: "
+                         "`--can udp`)")):
+        sil_in, sil_udp, sil_ratio = sil[spec]
+        row(label, f"{sil_ratio:.2f} of in-process ({sil_udp:.1f}× against {sil_in:.1f}×)", "≥ 0.8 of in-process",
+            sil_ratio >= 0.8)
     row("physics alone (Simbody, 1 kHz, `BM_PhysicsAlone`)", f"{physics:.1f}×", "≥ 100×", physics >= 100)
     row("camera, 64×48 frame (`BM_Gray64x48_RaceCourse`, 8 conditions)",
         f"{frame_mean * 1e3:.3f} ms CPU mean, {frame_max * 1e3:.3f} ms slowest condition", "≤ 0.1 ms",
