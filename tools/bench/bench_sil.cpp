@@ -92,9 +92,13 @@ int main(int argc, char** argv) {
     if (faults) {
       o.run_name = "sil-faults";
       const std::string fault_rates = "drop=0.01&duplicate=0.01&reorder=0.01&delay=0.01";
-      const std::string base = spec.substr(0, spec.find('?'));
-      auto faulty_bus = cfn::transport::open_bus(base + "?seed=21&" + fault_rates);
-      cfn::bridge::FcSilProcess faulty_fc_sil(cfn::bridge::find_fc_sil_next_to_self(), base + "?seed=22&" + fault_rates);
+      // The faults replace the spec's query; its wire format, if it names one, stays.
+      const std::size_t query = spec.find('?');
+      std::string base = spec.substr(0, query) + "?";
+      if (const std::size_t f = spec.find("format=", query); query != std::string::npos && f != std::string::npos)
+        base += spec.substr(f, spec.find('&', f) - f) + "&";
+      auto faulty_bus = cfn::transport::open_bus(base + "seed=21&" + fault_rates);
+      cfn::bridge::FcSilProcess faulty_fc_sil(cfn::bridge::find_fc_sil_next_to_self(), base + "seed=22&" + fault_rates);
       cfn::bridge::BusLinkOptions fo;
       fo.peer_exited = [&faulty_fc_sil] { return faulty_fc_sil.exited(); };
       cfn::bridge::BusLink faulty_link(std::move(faulty_bus), fo);
