@@ -10,6 +10,10 @@ TRACK ?= host_sim/tracks/test/test-01-oval.json
 # simulator's waypoints instead.
 PILOT ?= cfn,pid1,pid2
 WAYPOINTS ?= perception
+# The bus of `make race`. Nothing outside its private network namespace can listen to it, so it
+# sends several frames per datagram (cannelloni's format, docs/protocol.md): faster in lockstep
+# than python-can's one frame per datagram (CAN=udp), which python-can programs can read.
+CAN ?= udp://239.74.163.2:43113?format=cannelloni
 WAYPOINT_FLAG = $(if $(filter perception,$(WAYPOINTS)),--perception,$(if $(filter ground-truth,$(WAYPOINTS)),,$(error WAYPOINTS must be perception or ground-truth)))
 
 CONFIGURE = @mkdir -p build && cmake --preset $(1) -Wno-dev > build/$(1).configure.log 2>&1 \
@@ -21,7 +25,7 @@ BUILD     = @cmake --build --preset $(1) -j $(JOBS) $(if $(2),--target $(2)) 2>&
 
 help:
 	@echo "make race          fly the paper's system: perception + CFN in fc_sil over the udp CAN bus, PID1 and PID2 beside"
-	@echo "                   (TRACK=..., PILOT=cfn,pid1,pid2, WAYPOINTS=perception|ground-truth)"
+	@echo "                   (TRACK=..., PILOT=cfn,pid1,pid2, WAYPOINTS=perception|ground-truth, CAN=udp for python-can's format)"
 	@echo "make race-in-process  the same races with the firmware core linked into the simulator"
 	@echo "make test          every test: host, host under ASan+UBSan, Cortex-M7 under QEMU"
 	@echo "make test-host     host tests only (fast)"
@@ -45,7 +49,7 @@ build: bootstrap
 # The race flies over the udp CAN bus with fc_sil as its own process. The bus stays on this
 # machine: the race runs in a private network namespace with only a multicast-enabled loopback.
 race: build
-	@tests/transport/netns_run.sh build/host/tools/cfn race --sil $(WAYPOINT_FLAG) --track $(TRACK) --pilot $(PILOT) --out $(OUT)
+	@tests/transport/netns_run.sh build/host/tools/cfn race --sil --can '$(CAN)' $(WAYPOINT_FLAG) --track $(TRACK) --pilot $(PILOT) --out $(OUT)
 
 race-in-process: build
 	@build/host/tools/cfn race $(WAYPOINT_FLAG) --track $(TRACK) --pilot $(PILOT) --out $(OUT)
