@@ -90,6 +90,7 @@ bench-detail: build
 	@build/host/tools/export/bench_nn
 	@build/host/host_sim/learn/bench_learn
 	@tests/transport/netns_run.sh build/host/tools/bench_sil
+	@tests/transport/netns_run.sh build/host/tools/bench_sil --can '$(CAN)'
 
 # The training pipeline (docs/training.md): the perception recipe (tools/train_perception.sh:
 # clean flights with perturbed views on red frames, one DAgger round on the network's own
