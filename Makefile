@@ -91,6 +91,8 @@ bench-detail: build
 	@build/host/host_sim/learn/bench_learn
 	@tests/transport/netns_run.sh build/host/tools/bench_sil
 	@tests/transport/netns_run.sh build/host/tools/bench_sil --can '$(CAN)'
+	@tests/transport/netns_run.sh build/host/tools/bench_udp_roundtrip --out 9 --back 4 --can udp
+	@tests/transport/netns_run.sh build/host/tools/bench_udp_roundtrip --out 9 --back 4 --can '$(CAN)'
 
 # The training pipeline (docs/training.md): the perception recipe (tools/train_perception.sh:
 # clean flights with perturbed views on red frames, one DAgger round on the network's own
