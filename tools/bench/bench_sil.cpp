@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
     std::printf("track %s, pilot %s on %s waypoints, %.2f s simulated\n", track.c_str(), pilot.c_str(),
                 perception ? "perception" : "ground-truth", a.sim_s);
     std::printf("in-process      %8.2f s wall  %7.1fx real time\n", a.wall_s, a.sim_s / a.wall_s);
-    std::printf("udp + fc_sil    %8.2f s wall  %7.1fx real time  (%.2f of in-process)\n", b.wall_s,
+    std::printf("udp + fc_sil    %8.2f s wall  %7.1fx real time  (%.3f of in-process)\n", b.wall_s,
                 b.sim_s / b.wall_s, a.wall_s / b.wall_s);
     std::printf("bus             %8.0f frames  %9.0f frames/s wall  (%.0f sent, %.0f received)\n",
                 frames, frames / b.wall_s, double(link.frames_sent()), double(link.frames_received()));

@@ -171,7 +171,8 @@ def main():
                         ("udp", "the same, one frame per datagram (python-can's format, the bus's default: "
                          "`--can udp`)")):
         sil_in, sil_udp, sil_ratio = sil[spec]
-        row(label, f"{sil_ratio:.2f} of in-process ({sil_udp:.1f}× against {sil_in:.1f}×)", "≥ 0.8 of in-process",
+        # Three decimals, as bench_sil prints them: at two, 0.795 would read 0.80 beside a "no".
+        row(label, f"{sil_ratio:.3f} of in-process ({sil_udp:.1f}× against {sil_in:.1f}×)", "≥ 0.8 of in-process",
             sil_ratio >= 0.8)
     row("physics alone (Simbody, 1 kHz, `BM_PhysicsAlone`)", f"{physics:.1f}×", "≥ 100×", physics >= 100)
     row("camera, 64×48 frame (`BM_Gray64x48_RaceCourse`, 8 conditions)",
