@@ -1,5 +1,7 @@
 #include "host_sim/eval/job_file.hpp"
 
+#include "host_sim/eval/number_text.hpp"
+
 #include <algorithm>
 #include <cerrno>
 #include <cinttypes>
@@ -135,13 +137,9 @@ std::string exact(double v) {
 }
 
 double parse_double(const std::string& s, const std::string& what) {
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE) {
-    throw JobFileError(what + ": '" + s + "' is not a number");
-  }
-  return v;
+  const std::optional<double> v = parse_whole_double(s);
+  if (!v) throw JobFileError(what + ": '" + s + "' is not a number");
+  return *v;
 }
 
 long long parse_integer(const std::string& s, const std::string& what) {

@@ -1,11 +1,13 @@
 #include "host_sim/eval/pilot_gains.hpp"
 
 #include "host_sim/bridge/sim_messages.hpp"
+#include "host_sim/eval/number_text.hpp"
 
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 namespace cfn::eval {
@@ -68,14 +70,9 @@ pilot::RacingPilotGains parse_pilot_gains(const std::string& text, const pilot::
     if (seen[f]) fail(where, n, "'" + name + "' is set twice");
     seen[f] = true;
     const Field& field = kFields[f];
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(value, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != value.size() || !std::isfinite(v)) fail(where, n, "'" + name + "': '" + value + "' is not a number");
+    const std::optional<double> parsed = parse_whole_double(value);
+    if (!parsed || !std::isfinite(*parsed)) fail(where, n, "'" + name + "': '" + value + "' is not a number");
+    const double v = *parsed;
     if (v < field.lowest || v > field.highest) {
       std::ostringstream range;
       range << "'" << name << "' = " << value << " is outside [" << field.lowest << ", " << field.highest << "]";

@@ -2,6 +2,7 @@
 
 #include "host_sim/eval/episode.hpp"
 #include "host_sim/eval/flight_log.hpp"
+#include "host_sim/eval/number_text.hpp"
 #include "host_sim/eval/progress.hpp"
 #include "host_sim/eval/scene.hpp"
 #include "host_sim/eval/trajectory_plot.hpp"
@@ -134,15 +135,7 @@ namespace {
 // when the rest is not a number (the caller's range check then refuses it).
 std::optional<double> number_after(const std::string& text, const std::string& prefix) {
   if (text.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
-  const std::string rest = text.substr(prefix.size());
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(rest, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  return used != 0 && used == rest.size() ? v : std::nan("");
+  return parse_whole_double(text.substr(prefix.size())).value_or(std::nan(""));
 }
 }  // namespace
 
