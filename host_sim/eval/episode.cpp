@@ -70,6 +70,21 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
     throw std::invalid_argument("truth_frames.share must be in [0, 1] (got " + std::to_string(truth_options_.share) + ")");
   if (truth_options_.when == TruthFrames::When::AfterReset && !(truth_options_.seconds > 0.0))
     throw std::invalid_argument("truth_frames.seconds must be > 0 (got " + std::to_string(truth_options_.seconds) + ")");
+  if (!opt.host_perception_model.empty()) {
+    if (opt.perception || opt.waypoint_noise.on() || truth_options_.on())
+      throw std::invalid_argument("host perception flies its own network's waypoints: not with perception, "
+                                  "waypoint noise or truth frames");
+    if (!host_perception_ || host_perception_file_ != opt.host_perception_model ||
+        host_perception_arch_ != opt.host_perception_arch) {
+      const learn::PerceptionArchitecture arch = learn::perception_architecture(opt.host_perception_arch);
+      host_perception_ = std::make_unique<learn::Model>(
+          learn::load_model(opt.host_perception_model, arch.layers, arch.network_name));
+      host_perception_file_ = opt.host_perception_model;
+      host_perception_arch_ = opt.host_perception_arch;
+    }
+  } else {
+    host_perception_.reset();
+  }
   last_reset_us_.reset();
   truth_rng_.reset();
   if (truth_options_.when == TruthFrames::When::Random) truth_rng_.emplace(opt.seed * 0x9E3779B97F4A7C15ULL + 0x7275);
@@ -82,7 +97,7 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
   quad_ = std::make_unique<physics::Quadrotor>();
   quad_->reset(track_.path.front().pos, world::heading_yaw_rad(centerline_->tangent(0.0)));
   camera_.reset();
-  if (opt.camera || opt.perception) {
+  if (opt.camera || opt.perception || host_perception_) {
     render::CameraParams params;
     params.network_input = opt.camera_input;
     camera_ = std::make_unique<render::Camera>(scene_of(track_, *centerline_, referee_->gates()), params,
@@ -159,6 +174,19 @@ bool Episode::flies_on_truth(const std::array<Eigen::Vector3d, 5>& truth) {
   return false;
 }
 
+std::array<Eigen::Vector3d, 5> Episode::host_waypoints(const std::vector<uint8_t>& frame) {
+  // The trainer's input for a uint8 frame: each byte / 255 (learn::InputEncoding::Unit8).
+  learn::Model::Matrix x(1, static_cast<Eigen::Index>(frame.size()));
+  for (std::size_t j = 0; j < frame.size(); ++j) x(0, static_cast<Eigen::Index>(j)) = static_cast<float>(frame[j]) / 255.0f;
+  const learn::Model::Matrix y = host_perception_->forward(x, false);
+  std::array<Eigen::Vector3d, 5> w;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    const auto k = static_cast<Eigen::Index>(3 * i);
+    w[i] = Eigen::Vector3d(y(0, k), y(0, k + 1), y(0, k + 2));
+  }
+  return w;
+}
+
 const StepEvents& Episode::step() {
   last_ = StepEvents{};
   const physics::RigidState& s = quad_->state();
@@ -177,6 +205,7 @@ const StepEvents& Episode::step() {
       const cv::Mat gray = camera_->render_gray(s.position_m, s.attitude, t_us_ * 1e-6);
       frame_.assign(gray.datastart, gray.dataend);
       pending_frame_ = true;
+      if (host_perception_) pending_waypoints_ = host_waypoints(frame_);
     }
   }
 

@@ -22,6 +22,8 @@
 #include "host_sim/bridge/fc_link.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/learn/model.hpp"
+#include "host_sim/learn/model_file.hpp"
+#include "host_sim/learn/perception_architectures.hpp"
 #include "host_sim/physics/quadrotor.hpp"
 #include "host_sim/world/centerline.hpp"
 #include "host_sim/world/referee.hpp"
@@ -142,6 +144,8 @@ class Episode {
  private:
   // Whether this camera frame, whose true waypoints are `truth`, is flown on them (truth_options_).
   bool flies_on_truth(const std::array<Eigen::Vector3d, 5>& truth);
+  // The host perception network's waypoints for a camera frame (RaceOptions::host_perception_model).
+  std::array<Eigen::Vector3d, 5> host_waypoints(const std::vector<uint8_t>& frame);
 
   bridge::FcLink& link_;
   std::vector<EpisodeObserver*> observers_;
@@ -152,6 +156,9 @@ class Episode {
   std::unique_ptr<render::Camera> camera_;
   proto::PilotKind pilot_ = proto::PilotKind::Pid1;
   bool perception_ = false;
+  std::unique_ptr<learn::Model> host_perception_;  // RaceOptions::host_perception_model, loaded at reset
+  std::filesystem::path host_perception_file_;     // the file host_perception_ holds
+  std::string host_perception_arch_;
   std::optional<WaypointNoise> waypoint_noise_;
   TruthFrames truth_options_;
   std::optional<learn::Rng> truth_rng_;  // for TruthFrames::When::Random

@@ -75,7 +75,10 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
   if (const TruthFrames& t = options_.truth_frames; t.on())
     diag << "truth_frames " << static_cast<int>(t.when) << " " << t.share << " " << t.waypoint
          << (t.when == TruthFrames::When::AfterReset ? " " + std::to_string(t.seconds) : std::string()) << "\n";
+  if (!options_.host_perception_model.empty())
+    diag << "host_perception " << options_.host_perception_arch << " " << options_.host_perception_model.string() << "\n";
   if (!diag.str().empty()) h = fnv1a(diag.str(), h);
+  if (!options_.host_perception_model.empty()) h = fnv1a_file(options_.host_perception_model, h);
   for (const auto& c : options_.conditions) h = fnv1a("condition " + c + "\n", h);
   for (const uint64_t s : options_.seeds) h = fnv1a("seed " + std::to_string(s) + "\n", h);
   for (std::size_t t = 0; t < track_names_.size(); ++t) {
@@ -234,6 +237,8 @@ CellRecord CellRunner::run(const EvalCell& cell) {
   o.seed = cell.seed;
   o.waypoint_noise = g.waypoint_noise;
   o.truth_frames = g.truth_frames;
+  o.host_perception_model = g.host_perception_model;
+  o.host_perception_arch = g.host_perception_arch;
   o.plot_speed_scale_m_s = grid_.plot_speed_scale_m_s();
   try {
     auto link = policy->firmware(networks_);

@@ -40,6 +40,9 @@ struct EvalGridOptions {
   int waypoint_filter_milli = 0;           // with perception: the waypoint filter's gain x 1000; 0 = off
   WaypointNoiseOptions waypoint_noise;     // on ground-truth waypoints (waypoint_noise.hpp); off by default
   TruthFrames truth_frames;                // with perception (race.hpp); off by default
+  // A diagnostic (RaceOptions::host_perception_model): a float network on the host; "" = off.
+  std::filesystem::path host_perception_model;
+  std::string host_perception_arch = "spec";
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   VehicleLimits limits;                    // for the reference laps
 };

@@ -92,6 +92,14 @@ struct RaceOptions {
   // read the request see the noisy waypoints.
   WaypointNoiseOptions waypoint_noise;
   TruthFrames truth_frames;  // with perception: the frames flown on ground truth (above)
+  // A diagnostic: a float perception network (a trainer's .cfnm file) run on the host on each
+  // camera frame, its waypoints sent to the firmware in place of the true ones (the request's
+  // ground-truth source, so the pilots fly them as the firmware's own CNN's). Any architecture
+  // the trainer has (learn::perception_architecture), also one the firmware cannot run; the
+  // firmware's int8 network (`perception`) is what the product flies. Implies the camera; not
+  // with perception, waypoint noise or truth frames. "" = off.
+  std::filesystem::path host_perception_model;
+  std::string host_perception_arch = "spec";
 };
 
 struct RaceResult {

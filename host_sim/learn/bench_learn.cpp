@@ -1,12 +1,15 @@
 // bench_learn: perception net throughput on one core.
 //   BM_PerceptionTrainStep/32 : forward(training) + L2 loss + backward + Adam, batch 32
 //   BM_PerceptionForward/1    : inference, batch 1
+//   BM_WideTrunkTrainStep/32, BM_WideTrunkForward/1: the same for the trainer's wide-trunk
+//                               architecture (perception_architectures.hpp), to compare in one run
 // items_per_second is samples per second.
 #include <benchmark/benchmark.h>
 
 #include "host_sim/learn/adam.hpp"
 #include "host_sim/learn/loss.hpp"
 #include "host_sim/learn/model.hpp"
+#include "host_sim/learn/perception_architectures.hpp"
 
 namespace {
 
@@ -19,9 +22,14 @@ Eigen::MatrixXf random_matrix(Eigen::Index rows, Eigen::Index cols, uint64_t see
   return m;
 }
 
-void BM_PerceptionTrainStep(benchmark::State& state) {
+cfn::learn::Model perception_model(const char* arch) {
+  const cfn::learn::PerceptionArchitecture a = cfn::learn::perception_architecture(arch);
+  return cfn::learn::Model(a.network_name, a.layers, 1);
+}
+
+void train_steps(benchmark::State& state, const char* arch) {
   const auto batch = static_cast<Eigen::Index>(state.range(0));
-  cfn::learn::Model model = cfn::learn::make_model(cfn::spec::perception::kLayers, 1, "perception");
+  cfn::learn::Model model = perception_model(arch);
   cfn::learn::Adam adam(1e-4f);
   const Eigen::MatrixXf x = random_matrix(batch, model.input_size(), 2);
   const Eigen::MatrixXf t = random_matrix(batch, model.output_size(), 3);
@@ -35,16 +43,23 @@ void BM_PerceptionTrainStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * batch);
 }
-BENCHMARK(BM_PerceptionTrainStep)->Arg(32)->Unit(benchmark::kMillisecond);
 
-void BM_PerceptionForward(benchmark::State& state) {
+void forwards(benchmark::State& state, const char* arch) {
   const auto batch = static_cast<Eigen::Index>(state.range(0));
-  cfn::learn::Model model = cfn::learn::make_model(cfn::spec::perception::kLayers, 1, "perception");
+  cfn::learn::Model model = perception_model(arch);
   const Eigen::MatrixXf x = random_matrix(batch, model.input_size(), 2);
   for (auto _ : state) benchmark::DoNotOptimize(model.forward(x, false));
   state.SetItemsProcessed(state.iterations() * batch);
 }
+
+void BM_PerceptionTrainStep(benchmark::State& state) { train_steps(state, "spec"); }
+void BM_WideTrunkTrainStep(benchmark::State& state) { train_steps(state, "wide-trunk"); }
+void BM_PerceptionForward(benchmark::State& state) { forwards(state, "spec"); }
+void BM_WideTrunkForward(benchmark::State& state) { forwards(state, "wide-trunk"); }
+BENCHMARK(BM_PerceptionTrainStep)->Arg(32)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WideTrunkTrainStep)->Arg(32)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PerceptionForward)->Arg(1)->Arg(32)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WideTrunkForward)->Arg(1)->Arg(32)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -12,6 +12,8 @@
 #include "host_sim/eval/policy.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/eval/reference_lap.hpp"
+#include "host_sim/learn/model_file.hpp"
+#include "host_sim/learn/perception_architectures.hpp"
 #include "host_sim/physics/quadrotor.hpp"
 #include "host_sim/world/centerline.hpp"
 #include "host_sim/world/track.hpp"
@@ -56,6 +58,7 @@ struct EvalArgs {
   std::vector<double> waypoint_gain{1.0, 1.0, 1.0}, waypoint_offset{0.0, 0.0, 0.0};  // per body axis x, y, z
   double waypoint_bearing_gain = 1.0;  // on ground-truth waypoints; 1 = off
   std::string truth_when = "never";  // with --perception: eval::parse_truth_frames
+  std::string host_perception, host_perception_arch = "spec";  // a float network on the host
 };
 
 double firmware_max_tilt_rad() {
@@ -159,6 +162,17 @@ void run_eval(const EvalArgs& a) {
   if (g.waypoint_noise.on() && a.perception)
     throw std::runtime_error("--waypoint-noise, --waypoint-gain, --waypoint-offset and --waypoint-bearing-gain change ground-truth waypoints: "
                              "they cannot be combined with --perception");
+  g.host_perception_model = a.host_perception;
+  g.host_perception_arch = a.host_perception_arch;
+  if (!a.host_perception.empty() && (a.perception || g.waypoint_noise.on() || g.truth_frames.on()))
+    throw std::runtime_error("--host-perception flies its own network's waypoints: it cannot be combined with --perception, "
+                             "--truth-when or the --waypoint-* changes of ground truth");
+  if (a.host_perception.empty() && a.host_perception_arch != "spec")
+    throw std::runtime_error("--host-perception-arch belongs to --host-perception");
+  if (!a.host_perception.empty()) {  // a wrong name or file fails before any race
+    const cfn::learn::PerceptionArchitecture arch = cfn::learn::perception_architecture(a.host_perception_arch);
+    cfn::learn::load_model(a.host_perception, arch.layers, arch.network_name);
+  }
   g.limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
   cfn::render::parse_network_input(a.camera_input);  // a wrong --camera-input fails before any race
   const auto seed_pairs = parse_seed_pairs(a.seed_pairs);  // so does a malformed --seed-pair
@@ -344,6 +358,13 @@ void register_eval(CLI::App& app) {
                    "network's: never, out-of-view (a true waypoint outside the image), out-of-view:N (waypoint N), random:P (each frame with "
                    "probability P, the control) or after-reset:S (the frames less than S seconds after a reset at a missed gate); "
                    "each flight log ends with the count")
+      ->capture_default_str();
+  eval->add_option("--host-perception", args->host_perception,
+                   "a diagnostic: every policy flies on this float perception network (a cfn train .cfnm file) run on "
+                   "the host on each camera frame, its waypoints sent in place of the true ones; not the firmware's "
+                   "int8 network (that is --perception)");
+  eval->add_option("--host-perception-arch", args->host_perception_arch,
+                   "with --host-perception: the file's architecture, spec (the firmware's) or wide-trunk")
       ->capture_default_str();
   eval->add_option("--camera-input", args->camera_input,
                    "the camera frame's single channel, luma or red (must match the perception network's training)")

@@ -22,6 +22,7 @@
 #include "host_sim/eval/race.hpp"
 #include "host_sim/learn/dataset.hpp"
 #include "host_sim/learn/model_file.hpp"
+#include "host_sim/learn/perception_architectures.hpp"
 #include "host_sim/learn/trainer.hpp"
 #include "host_sim/learn/weight_average.hpp"
 #include "shared/nn/network_spec.hpp"
@@ -175,6 +176,7 @@ struct TrainArgs {
   double val_fraction = 0.1;
   bool keep_last = false;
   std::vector<double> loss_weights;  // empty: plain L2; else weighted L2, one weight per output
+  std::string arch = "spec";         // perception only: learn::perception_architecture's name
 };
 
 // --loss-weights: one weight per output, or for perception one per waypoint (its x, y and z).
@@ -328,10 +330,12 @@ void run_train(const TrainArgs& a) {
   }
   const std::string data_name = a.data.front();
   const bool perception = a.net == "perception";
+  if (!perception && a.arch != "spec") throw std::runtime_error("--arch: only the perception network has other architectures");
+  const learn::PerceptionArchitecture arch = learn::perception_architecture(a.arch);
   learn::Model model =
-      !a.init.empty() ? (perception ? learn::load_model(a.init, spec::perception::kLayers, "perception")
+      !a.init.empty() ? (perception ? learn::load_model(a.init, arch.layers, arch.network_name)
                                     : learn::load_model(a.init, spec::cfn_net::kLayers, "cfn"))
-      : perception    ? learn::make_model(spec::perception::kLayers, a.seed, "perception")
+      : perception    ? learn::Model(arch.network_name, arch.layers, a.seed)
                       : learn::make_model(spec::cfn_net::kLayers, a.seed, "cfn");
   model.set_dropout_rate(a.dropout);
   if (all.input_size() != model.input_size() || all.target_size() != model.output_size()) {
@@ -365,7 +369,7 @@ void run_train(const TrainArgs& a) {
     o.weights = loss_weights_of(a, static_cast<std::size_t>(model.output_size()));
   }
   std::printf("%s: %zu training, %zu validation samples; %d epochs, batch %d, lr %g, dropout %g, seed %llu, keep %s\n",
-              a.net.c_str(), train.size(), val.size(), a.epochs, a.batch, static_cast<double>(o.lr), a.dropout,
+              (perception ? arch.network_name : a.net).c_str(), train.size(), val.size(), a.epochs, a.batch, static_cast<double>(o.lr), a.dropout,
               static_cast<unsigned long long>(a.seed), o.keep_best_validation ? "best validation" : "last epoch");
   if (!a.init.empty()) std::printf("starting from %s\n", a.init.c_str());
   if (o.loss == learn::LossKind::WeightedL2) {
@@ -430,6 +434,7 @@ struct DebiasArgs {
   std::string model, out;
   std::vector<std::string> data;
   bool unit_gain = false;
+  std::string arch = "spec";  // learn::perception_architecture's name
 };
 
 // `cfn debias`: the perception model with its output layer's biases moved by the float net's
@@ -445,7 +450,8 @@ struct DebiasArgs {
 // The sets must not be the test tracks: they choose the offsets (and gains).
 void run_debias(const DebiasArgs& a) {
   refuse_a_file_twice(a.data, "--data");
-  learn::Model model = learn::load_model(a.model, spec::perception::kLayers, "perception");
+  const learn::PerceptionArchitecture arch = learn::perception_architecture(a.arch);
+  learn::Model model = learn::load_model(a.model, arch.layers, arch.network_name);
   WaypointMoments m{};
   for (const std::string& file : a.data) add_moments(model, load_perception_dataset(file), m);
   if (m[0].n == 0) throw std::runtime_error("--data: the datasets hold no sample");
@@ -485,12 +491,13 @@ void run_debias(const DebiasArgs& a) {
     if (a.unit_gain) std::printf(" | %.4f %.4f %.4f", gains[k], gains[k + 1], gains[k + 2]);
     std::printf("\n");
   }
-  save_model_creating_folder(learn::Model::from_weights(w, layers_of_net("perception")), a.out);
+  save_model_creating_folder(learn::Model::from_weights(w, arch.layers), a.out);
   std::printf("wrote %s\n", a.out.c_str());
 }
 
 struct ErrorArgs {
   std::string model, calib;
+  std::string arch = "spec";
   std::vector<std::string> data;
   int every = 1;
   bool detail = false;
@@ -583,11 +590,18 @@ void print_error_detail(learn::Model& model, const learn::Dataset& d, const std:
 // `cfn perception-error`: mean waypoint error (m) per waypoint index of a trained perception
 // model on perception datasets, float and int8 (the exporter's quantization, run through the
 // integer reference that the firmware kernels match bit for bit).
+// Another architecture than the spec's (--arch) has float rows only: the firmware cannot run it.
 void run_perception_error(const ErrorArgs& a) {
-  learn::Model model = learn::load_model(a.model, spec::perception::kLayers, "perception");
-  const exporter::QuantizedNetwork q = exporter::quantize_for_firmware(
-      exporter::NetId::Perception, exporter::load_model_weights(exporter::NetId::Perception, a.model),
-      exporter::load_calibration(exporter::NetId::Perception, a.calib));
+  const learn::PerceptionArchitecture arch = learn::perception_architecture(a.arch);
+  learn::Model model = learn::load_model(a.model, arch.layers, arch.network_name);
+  if (arch.in_firmware && a.calib.empty()) throw std::runtime_error("--calib: required for the int8 rows");
+  if (!arch.in_firmware && !a.calib.empty())
+    throw std::runtime_error("--calib: --arch " + a.arch + " is not the firmware's network, so it has no int8 rows");
+  const exporter::QuantizedNetwork q =
+      arch.in_firmware ? exporter::quantize_for_firmware(
+                             exporter::NetId::Perception, exporter::load_model_weights(exporter::NetId::Perception, a.model),
+                             exporter::load_calibration(exporter::NetId::Perception, a.calib))
+                       : exporter::QuantizedNetwork{};
   std::printf("| data | samples | net | wp1 | wp2 | wp3 | wp4 | wp5 | mean |\n|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string& file : a.data) {
     const learn::Dataset all = load_perception_dataset(file);
@@ -596,7 +610,7 @@ void run_perception_error(const ErrorArgs& a) {
     const learn::Dataset d = all.subset(rows);
     const auto fe = waypoint_errors(model, d);
     std::array<double, spec::kWaypointCount> ie{};
-    for (std::size_t i = 0; i < d.size(); ++i) {
+    for (std::size_t i = 0; arch.in_firmware && i < d.size(); ++i) {
       std::vector<int8_t> in(static_cast<std::size_t>(d.input_size()));
       for (int j = 0; j < d.input_size(); ++j) in[static_cast<std::size_t>(j)] = static_cast<int8_t>(d.input_bytes(i)[j] - 128);
       const std::vector<double> y = exporter::dequantize_output(q, exporter::reference_network(q, in));
@@ -617,7 +631,7 @@ void run_perception_error(const ErrorArgs& a) {
       std::printf(" %.3f |\n", m / spec::kWaypointCount);
     };
     row("float", fe);
-    row("int8", ie);
+    if (arch.in_firmware) row("int8", ie);
     if (a.detail) print_error_detail(model, d, fs::path(file).stem().string());
     std::fflush(stdout);
   }
@@ -717,13 +731,15 @@ void register_train_commands(CLI::App& app) {
   dbc->add_option("--out", db->out, "model file to write (.cfnm)")->required();
   dbc->add_flag("--unit-gain", db->unit_gain,
                 "also scale each output about its mean so that on --data the slope of prediction on truth is 1");
+  dbc->add_option("--arch", db->arch, "the model's architecture: spec (the firmware's, default) | wide-trunk");
   dbc->callback([db] { run_debias(*db); });
 
   auto ea = std::make_shared<ErrorArgs>();
   auto* pe = app.add_subcommand("perception-error",
                                 "waypoint error (m) per waypoint index of a perception model, float and int8");
   pe->add_option("--model", ea->model, "perception model file (.cfnm)")->required();
-  pe->add_option("--calib", ea->calib, "calibration frames for the int8 quantization")->required();
+  pe->add_option("--calib", ea->calib, "calibration frames for the int8 quantization (the spec's network only)");
+  pe->add_option("--arch", ea->arch, "the model's architecture: spec (the firmware's, default) | wide-trunk (float only)");
   pe->add_option("--data", ea->data, "perception datasets (comma-separated)")->delimiter(',')->required();
   pe->add_option("--every", ea->every, "use every n-th sample")->check(CLI::PositiveNumber);
   pe->add_flag("--detail", ea->detail, "also per waypoint: mean signed error x, y, z, median, 90th percentile");
@@ -804,6 +820,9 @@ void register_train_commands(CLI::App& app) {
                  "weighted L2: one weight per output, comma-separated (perception: or one per waypoint); "
                  "the validation loss is weighted too")
       ->delimiter(',');
+  tr->add_option("--arch", t->arch,
+                 "perception architecture: spec (the firmware's, default) | wide-trunk (float only, an experiment: "
+                 "docs/training.md)");
   tr->callback([t] { run_train(*t); });
 }
 

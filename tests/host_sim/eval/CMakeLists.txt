@@ -47,4 +47,6 @@ if(TARGET cfn_eval)
   cfn_host_test(eval_gate_attempts_test SOURCES test_gate_attempts.cpp LIBS cfn_eval)
   # A perception flight's frames flown on ground truth (--truth-when), and the control.
   cfn_host_test(eval_truth_when_test SOURCES test_truth_when.cpp LIBS cfn_eval)
+  # A float perception network on the host (--host-perception), any architecture the trainer has.
+  cfn_host_test(eval_host_perception_test SOURCES test_host_perception.cpp LIBS cfn_eval)
 endif()

@@ -66,4 +66,26 @@ awk -F'|' '/by \|bearing\|/ {on = 1; next} on && /^  wp[1-5] \|/ {
   END {if (w != 5) {print "expected 5 waypoint lines, got " w; exit 1}
        if (!(f[1] > 50 && f[5] < f[1])) {print "wp1 within 5 deg in " f[1] " %, wp5 in " f[5] " %"; exit 1}
        exit bad}' "$dir/detail.txt" || fail "the bearing bins of --detail: $(grep -A5 'by |bearing|' "$dir/detail.txt")"
+# --arch: the trainer's other perception architecture, whose file the firmware's tools refuse
+# (by its network's name or its shape); --host-perception flies it in float on the host, in the fingerprint.
+"$cfn" train --net perception --arch wide-trunk --data "$dir/a.ds" --val-fraction 0.2 --epochs 1 --out "$dir/wide.cfnm" \
+  > "$dir/wide.log" 2>&1 || fail "train --arch wide-trunk: $(cat "$dir/wide.log")"
+refused "$cfn" "shape mismatch" export --net perception --model "$dir/wide.cfnm" --calib $P/perception_calib.frames \
+  --blob-out "$dir/wide.qmodel" --blob-only
+refused "$cfn" "name mismatch" perception-error --model "$dir/wide.cfnm" --calib $P/perception_calib.frames --data "$dir/a.ds"
+refused "$cfn" "no int8 rows" perception-error --arch wide-trunk --model "$dir/wide.cfnm" --calib $P/perception_calib.frames \
+  --data "$dir/a.ds"
+"$cfn" perception-error --arch wide-trunk --model "$dir/wide.cfnm" --data "$dir/a.ds" > "$dir/wide-error.txt" ||
+  fail "perception-error --arch wide-trunk failed"
+grep -q '^| a | [0-9]* | float |' "$dir/wide-error.txt" && ! grep -q int8 "$dir/wide-error.txt" ||
+  fail "perception-error --arch wide-trunk: expected a float row and no int8 row: $(cat "$dir/wide-error.txt")"
+refused ev "cannot be combined with --perception" --perception --host-perception "$dir/wide.cfnm" \
+  --host-perception-arch wide-trunk --out "$dir/x"
+refused ev "belongs to --host-perception" --host-perception-arch wide-trunk --out "$dir/x"
+refused ev "expected spec or wide-trunk" --host-perception "$dir/wide.cfnm" --host-perception-arch resnet --out "$dir/x"
+refused ev "name mismatch" --host-perception "$dir/wide.cfnm" --out "$dir/x"
+ev --out "$dir/host" --host-perception "$dir/wide.cfnm" --host-perception-arch wide-trunk > /dev/null ||
+  fail "eval --host-perception failed"
+[ "$(grid host)" != "$(grid plain)" ] || fail "--host-perception is not in the grid's fingerprint"
+cmp -s <(steps plain) <(steps host) && fail "--host-perception did not change the flight"
 echo "eval_diagnostics_test: passed (random:0.5 flew $k of $n frames on ground truth)"

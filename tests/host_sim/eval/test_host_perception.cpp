@@ -1,0 +1,91 @@
+// RaceOptions::host_perception_model, a diagnostic: a trainer's float perception network run on
+// the host on each camera frame, its waypoints sent to the firmware in place of the true ones.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <stdexcept>
+
+#include "host_sim/bridge/in_process_link.hpp"
+#include "host_sim/eval/episode.hpp"
+#include "host_sim/learn/model_file.hpp"
+#include "host_sim/learn/perception_architectures.hpp"
+#include "host_sim/world/waypoints.hpp"
+
+namespace fs = std::filesystem;
+using cfn::eval::RaceOptions;
+
+namespace {
+
+// Per camera frame sent: the waypoints the request carries against the network's answer for
+// that frame and against the ground truth of that moment.
+class WaypointProbe : public cfn::eval::EpisodeObserver {
+ public:
+  explicit WaypointProbe(cfn::learn::Model* net) : net_(net) {}
+  void on_exchange(const cfn::eval::Episode& ep, const cfn::bridge::FcRequest& req, const cfn::bridge::FcResponse&) override {
+    if (!req.camera_frame) return;
+    ++frames;
+    sources_ground_truth += req.waypoint_source == cfn::proto::WaypointSource::GroundTruth ? 1 : 0;
+    ASSERT_TRUE(req.waypoints_body.has_value());
+    const auto& frame = *req.camera_frame;
+    cfn::learn::Model::Matrix x(1, static_cast<Eigen::Index>(frame.size()));
+    for (std::size_t j = 0; j < frame.size(); ++j) x(0, static_cast<Eigen::Index>(j)) = frame[j] / 255.0f;
+    const cfn::learn::Model::Matrix y = net_->forward(x, false);
+    const auto& tick = ep.camera_tick();
+    const auto truth = cfn::world::ground_truth_waypoints(ep.centerline(), tick.progress_s, tick.position_m, tick.attitude);
+    for (std::size_t i = 0; i < 5; ++i) {
+      const auto k = static_cast<Eigen::Index>(3 * i);
+      const Eigen::Vector3d net(y(0, k), y(0, k + 1), y(0, k + 2));
+      equal_to_network += (*req.waypoints_body)[i] == net ? 1 : 0;
+      equal_to_truth += (*req.waypoints_body)[i] == truth[i] ? 1 : 0;
+    }
+  }
+  int frames = 0, sources_ground_truth = 0, equal_to_network = 0, equal_to_truth = 0;
+
+ private:
+  cfn::learn::Model* net_;
+};
+
+class HostPerception : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    file_ = fs::temp_directory_path() / "cfn_host_perception_test.cfnm";
+    const auto arch = cfn::learn::perception_architecture("wide-trunk");
+    cfn::learn::save_model(cfn::learn::Model(arch.network_name, arch.layers, 11), file_);
+    track_ = cfn::world::load_track(fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/train" / "train-04-hairpin.json");
+  }
+  void TearDown() override { fs::remove(file_); }
+  fs::path file_;
+  cfn::world::Track track_;
+};
+
+TEST_F(HostPerception, EveryCameraFrameSendsTheFloatNetworksWaypointsForThatFrame) {
+  RaceOptions o;
+  o.pilot = "pid1";
+  o.host_perception_model = file_;
+  o.host_perception_arch = "wide-trunk";
+  const auto arch = cfn::learn::perception_architecture("wide-trunk");
+  cfn::learn::Model net = cfn::learn::load_model(file_, arch.layers, arch.network_name);
+  cfn::bridge::InProcessLink link;
+  cfn::eval::Episode ep(link);
+  WaypointProbe probe(&net);
+  ep.add_observer(probe);
+  ep.reset(track_, o);
+  while (ep.time_us() < 500000 && !ep.finished()) ep.step();
+  EXPECT_EQ(probe.frames, 30);  // 0.5 s at 60 Hz
+  EXPECT_EQ(probe.sources_ground_truth, probe.frames);  // the firmware flies the request's waypoints
+  EXPECT_EQ(probe.equal_to_network, 5 * probe.frames);
+  EXPECT_EQ(probe.equal_to_truth, 0);  // a random network is nowhere near the truth
+}
+
+TEST_F(HostPerception, AFileOfAnotherArchitectureOrACombinationWithPerceptionIsRefused) {
+  cfn::bridge::InProcessLink link;
+  cfn::eval::Episode ep(link);
+  RaceOptions o;
+  o.host_perception_model = file_;  // a wide-trunk file read as the spec's network
+  EXPECT_THROW(ep.reset(track_, o), cfn::learn::ModelFileError);
+  o.host_perception_arch = "wide-trunk";
+  o.perception = true;
+  EXPECT_THROW(ep.reset(track_, o), std::invalid_argument);
+}
+
+}  // namespace
