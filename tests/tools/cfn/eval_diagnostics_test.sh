@@ -79,6 +79,12 @@ refused "$cfn" "no int8 rows" perception-error --arch wide-trunk --model "$dir/w
   fail "perception-error --arch wide-trunk failed"
 grep -q '^| a | [0-9]* | float |' "$dir/wide-error.txt" && ! grep -q int8 "$dir/wide-error.txt" ||
   fail "perception-error --arch wide-trunk: expected a float row and no int8 row: $(cat "$dir/wide-error.txt")"
+"$cfn" debias --arch wide-trunk --model "$dir/wide.cfnm" --data "$dir/a.ds" --out "$dir/wide-db.cfnm" > /dev/null ||
+  fail "debias --arch wide-trunk failed"
+"$cfn" perception-error --arch wide-trunk --model "$dir/wide-db.cfnm" --data "$dir/a.ds" --detail |
+  awk -F'|' '!/bearing/ && /^  wp1 \|/ {split($2, v, " "); exit !(v[1] + 0 == 0 && v[2] + 0 == 0 && v[3] + 0 == 0)}' ||
+  fail "debias --arch wide-trunk: wp1's mean signed error on its own frames is not 0"
+refused "$cfn" "name mismatch" debias --model "$dir/wide.cfnm" --data "$dir/a.ds" --out "$dir/x.cfnm"
 refused ev "cannot be combined with --perception" --perception --host-perception "$dir/wide.cfnm" \
   --host-perception-arch wide-trunk --out "$dir/x"
 refused ev "belongs to --host-perception" --host-perception-arch wide-trunk --out "$dir/x"
