@@ -31,7 +31,7 @@ void append(learn::Dataset& out, const std::vector<uint8_t>& frame, const std::a
             const std::array<double, 4>& sticks) {
   std::vector<float> in;
   in.reserve(frame.size() + state.size());
-  for (uint8_t p : frame) in.push_back(static_cast<float>(p) / 255.0f);
+  for (uint8_t p : frame) in.push_back(learn::unit8_value(p));
   in.insert(in.end(), state.begin(), state.end());
   out.append(in, {static_cast<float>(sticks[0]), static_cast<float>(sticks[1]), static_cast<float>(sticks[2]),
                   static_cast<float>(sticks[3])});

@@ -70,20 +70,14 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
     throw std::invalid_argument("truth_frames.share must be in [0, 1] (got " + std::to_string(truth_options_.share) + ")");
   if (truth_options_.when == TruthFrames::When::AfterReset && !(truth_options_.seconds > 0.0))
     throw std::invalid_argument("truth_frames.seconds must be > 0 (got " + std::to_string(truth_options_.seconds) + ")");
+  host_perception_.reset();
   if (!opt.host_perception_model.empty()) {
     if (opt.perception || opt.waypoint_noise.on() || truth_options_.on())
       throw std::invalid_argument("host perception flies its own network's waypoints: not with perception, "
                                   "waypoint noise or truth frames");
-    if (!host_perception_ || host_perception_file_ != opt.host_perception_model ||
-        host_perception_arch_ != opt.host_perception_arch) {
-      const learn::PerceptionArchitecture arch = learn::perception_architecture(opt.host_perception_arch);
-      host_perception_ = std::make_unique<learn::Model>(
-          learn::load_model(opt.host_perception_model, arch.layers, arch.network_name));
-      host_perception_file_ = opt.host_perception_model;
-      host_perception_arch_ = opt.host_perception_arch;
-    }
-  } else {
-    host_perception_.reset();
+    const learn::PerceptionArchitecture arch = learn::perception_architecture(opt.host_perception_arch);
+    host_perception_ = std::make_unique<learn::Model>(
+        learn::load_model(opt.host_perception_model, arch.layers, arch.network_name));
   }
   last_reset_us_.reset();
   truth_rng_.reset();
@@ -175,9 +169,9 @@ bool Episode::flies_on_truth(const std::array<Eigen::Vector3d, 5>& truth) {
 }
 
 std::array<Eigen::Vector3d, 5> Episode::host_waypoints(const std::vector<uint8_t>& frame) {
-  // The trainer's input for a uint8 frame: each byte / 255 (learn::InputEncoding::Unit8).
+  // The trainer's input for a uint8 frame (learn::InputEncoding::Unit8).
   learn::Model::Matrix x(1, static_cast<Eigen::Index>(frame.size()));
-  for (std::size_t j = 0; j < frame.size(); ++j) x(0, static_cast<Eigen::Index>(j)) = static_cast<float>(frame[j]) / 255.0f;
+  for (std::size_t j = 0; j < frame.size(); ++j) x(0, static_cast<Eigen::Index>(j)) = learn::unit8_value(frame[j]);
   const learn::Model::Matrix y = host_perception_->forward(x, false);
   std::array<Eigen::Vector3d, 5> w;
   for (std::size_t i = 0; i < w.size(); ++i) {

@@ -22,6 +22,7 @@
 #include "host_sim/bridge/fc_link.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/learn/model.hpp"
+#include "host_sim/learn/dataset.hpp"
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/learn/perception_architectures.hpp"
 #include "host_sim/physics/quadrotor.hpp"
@@ -157,8 +158,6 @@ class Episode {
   proto::PilotKind pilot_ = proto::PilotKind::Pid1;
   bool perception_ = false;
   std::unique_ptr<learn::Model> host_perception_;  // RaceOptions::host_perception_model, loaded at reset
-  std::filesystem::path host_perception_file_;     // the file host_perception_ holds
-  std::string host_perception_arch_;
   std::optional<WaypointNoise> waypoint_noise_;
   TruthFrames truth_options_;
   std::optional<learn::Rng> truth_rng_;  // for TruthFrames::When::Random

@@ -137,7 +137,7 @@ Eigen::MatrixXf gather_unit8(const std::vector<uint8_t>& data, int width, std::s
     if (rows[r] >= count)
       throw std::out_of_range("Dataset: row " + std::to_string(rows[r]) + " of " + std::to_string(count));
     const uint8_t* row = data.data() + rows[r] * static_cast<std::size_t>(width);
-    for (int j = 0; j < width; ++j) out(static_cast<Eigen::Index>(r), j) = static_cast<float>(row[j]) / 255.0f;
+    for (int j = 0; j < width; ++j) out(static_cast<Eigen::Index>(r), j) = unit8_value(row[j]);
   }
   return out;
 }

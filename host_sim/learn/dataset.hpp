@@ -38,6 +38,9 @@ enum class InputEncoding : uint32_t {
   Unit8 = 1,    // one byte b per value, standing for b / 255 (camera frames)
 };
 
+// The value a Unit8 byte stands for: every float forward pass on a camera frame reads this.
+inline float unit8_value(uint8_t b) { return static_cast<float>(b) / 255.0f; }
+
 class Dataset {
  public:
   Dataset() = default;
