@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "host_sim/learn/perception_architectures.hpp"
 #include "shared/nn/network_spec.hpp"
 
 namespace cfn::eval {
@@ -21,7 +22,8 @@ std::vector<std::size_t> spread(std::size_t n, std::size_t count) {
 
 DatasetRecorder::DatasetRecorder(RecorderOptions options)
     : opt_(options),
-      perception_(spec::perception::kLayers.front().in_size(), spec::kWaypointValues, learn::InputEncoding::Unit8),
+      perception_(spec::perception::kLayers.front().in_size() + (options.attitude_input ? learn::kAttitudeInputs : 0),
+                  spec::kWaypointValues, learn::InputEncoding::Unit8),
       cfn_(spec::cfn_net::kInputs, spec::kStickValues) {
   if (!(opt_.filter_on_track_s >= 0.0)) throw RecorderError("recorder option filter_on_track_s must be >= 0");
   if (!(opt_.frames_after_reset_s >= 0.0)) throw RecorderError("recorder option frames_after_reset_s must be >= 0");
@@ -57,7 +59,16 @@ void DatasetRecorder::add(const CameraSample& s) {
                                                      opt_.frames_after_reset_s * 1e6);
     const bool wanted = (s.on_track || !opt_.frames_on_track_only) && after_reset;
     if (wanted && frame_count_++ % static_cast<uint64_t>(opt_.frame_stride) == 0) {
-      perception_.append_bytes(s.frame->data(), waypoint_values(s).data());
+      // The input as stored: the frame, then the attitude's bytes when asked (the same for the
+      // perturbed views: their yaw offset does not move the up direction in the body frame).
+      const std::array<uint8_t, learn::kAttitudeInputs> att = learn::attitude_bytes(s.attitude);
+      auto input = [&](const std::vector<uint8_t>& frame) -> const uint8_t* {
+        if (!opt_.attitude_input) return frame.data();
+        input_.assign(frame.begin(), frame.end());
+        input_.insert(input_.end(), att.begin(), att.end());
+        return input_.data();
+      };
+      perception_.append_bytes(input(*s.frame), waypoint_values(s).data());
       if (opt_.perturbed_views > 0 && views_ == nullptr)
         throw RecorderError("perturbed views asked for, but begin_run() gave no track views");
       for (int k = 0; k < opt_.perturbed_views; ++k) {
@@ -68,7 +79,7 @@ void DatasetRecorder::add(const CameraSample& s) {
         std::vector<float> t;
         for (const auto& w : v.waypoints_body)
           for (int i = 0; i < 3; ++i) t.push_back(static_cast<float>(w[i]));
-        perception_.append_bytes(v.frame.data(), t.data());
+        perception_.append_bytes(input(v.frame), t.data());
       }
     }
   }

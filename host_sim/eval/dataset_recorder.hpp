@@ -49,6 +49,10 @@ struct RecorderOptions {
   // (CameraSample::last_reset_us): the restarts from rest, which a pilot that misses gates flies
   // often. 0: off.
   double frames_after_reset_s = 0.0;
+  // Each perception sample's input is followed by the vehicle's attitude as bytes
+  // (learn::attitude_bytes, 3 more inputs): the data of the `attitude` architecture
+  // (learn::perception_architecture). Such a set is not the firmware network's.
+  bool attitude_input = false;
 };
 
 class DatasetRecorder {
@@ -82,6 +86,7 @@ class DatasetRecorder {
   uint64_t stretch_start_us_ = 0, stretch_last_us_ = 0;
   std::size_t dropped_ = 0;
   uint64_t frame_count_ = 0;
+  std::vector<uint8_t> input_;  // a sample's input bytes with the attitude appended
 };
 
 // Up to `count` frames evenly spread over a perception dataset (Unit8, 3072 bytes a sample),

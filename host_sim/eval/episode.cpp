@@ -76,8 +76,8 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
       throw std::invalid_argument("host perception flies its own network's waypoints: not with perception, "
                                   "waypoint noise or truth frames");
     const learn::PerceptionArchitecture arch = learn::perception_architecture(opt.host_perception_arch);
-    host_perception_ = std::make_unique<learn::Model>(
-        learn::load_model(opt.host_perception_model, arch.layers, arch.network_name));
+    host_perception_ =
+        std::make_unique<learn::PerceptionNetwork>(learn::PerceptionNetwork::load(opt.host_perception_model, arch));
   }
   last_reset_us_.reset();
   truth_rng_.reset();
@@ -168,10 +168,20 @@ bool Episode::flies_on_truth(const std::array<Eigen::Vector3d, 5>& truth) {
   return false;
 }
 
-std::array<Eigen::Vector3d, 5> Episode::host_waypoints(const std::vector<uint8_t>& frame) {
-  // The trainer's input for a uint8 frame (learn::InputEncoding::Unit8).
-  learn::Model::Matrix x(1, static_cast<Eigen::Index>(frame.size()));
-  for (std::size_t j = 0; j < frame.size(); ++j) x(0, static_cast<Eigen::Index>(j)) = learn::unit8_value(frame[j]);
+std::array<Eigen::Vector3d, 5> Episode::host_waypoints(const std::vector<uint8_t>& frame,
+                                                       const Eigen::Quaterniond& attitude) {
+  // The trainer's input for a uint8 frame (learn::InputEncoding::Unit8), then the side inputs
+  // the architecture reads: the attitude's bytes, as `cfn dataset --attitude-input` records them.
+  std::vector<uint8_t> bytes = frame;
+  const int side = host_perception_->architecture().side_inputs;
+  if (side == learn::kAttitudeInputs) {
+    const std::array<uint8_t, learn::kAttitudeInputs> att = learn::attitude_bytes(attitude);
+    bytes.insert(bytes.end(), att.begin(), att.end());
+  } else if (side != 0) {
+    throw std::logic_error("Episode: the host perception architecture reads side inputs it does not know");
+  }
+  learn::Model::Matrix x(1, static_cast<Eigen::Index>(bytes.size()));
+  for (std::size_t j = 0; j < bytes.size(); ++j) x(0, static_cast<Eigen::Index>(j)) = learn::unit8_value(bytes[j]);
   const learn::Model::Matrix y = host_perception_->forward(x, false);
   std::array<Eigen::Vector3d, 5> w;
   for (std::size_t i = 0; i < w.size(); ++i) {
@@ -199,7 +209,7 @@ const StepEvents& Episode::step() {
       const cv::Mat gray = camera_->render_gray(s.position_m, s.attitude, t_us_ * 1e-6);
       frame_.assign(gray.datastart, gray.dataend);
       pending_frame_ = true;
-      if (host_perception_) pending_waypoints_ = host_waypoints(frame_);
+      if (host_perception_) pending_waypoints_ = host_waypoints(frame_, s.attitude);
     }
   }
 

@@ -24,7 +24,7 @@
 #include "host_sim/learn/model.hpp"
 #include "host_sim/learn/dataset.hpp"
 #include "host_sim/learn/model_file.hpp"
-#include "host_sim/learn/perception_architectures.hpp"
+#include "host_sim/learn/perception_network.hpp"
 #include "host_sim/physics/quadrotor.hpp"
 #include "host_sim/world/centerline.hpp"
 #include "host_sim/world/referee.hpp"
@@ -146,7 +146,7 @@ class Episode {
   // Whether this camera frame, whose true waypoints are `truth`, is flown on them (truth_options_).
   bool flies_on_truth(const std::array<Eigen::Vector3d, 5>& truth);
   // The host perception network's waypoints for a camera frame (RaceOptions::host_perception_model).
-  std::array<Eigen::Vector3d, 5> host_waypoints(const std::vector<uint8_t>& frame);
+  std::array<Eigen::Vector3d, 5> host_waypoints(const std::vector<uint8_t>& frame, const Eigen::Quaterniond& attitude);
 
   bridge::FcLink& link_;
   std::vector<EpisodeObserver*> observers_;
@@ -157,7 +157,7 @@ class Episode {
   std::unique_ptr<render::Camera> camera_;
   proto::PilotKind pilot_ = proto::PilotKind::Pid1;
   bool perception_ = false;
-  std::unique_ptr<learn::Model> host_perception_;  // RaceOptions::host_perception_model, loaded at reset
+  std::unique_ptr<learn::PerceptionNetwork> host_perception_;  // RaceOptions::host_perception_model, loaded at reset
   std::optional<WaypointNoise> waypoint_noise_;
   TruthFrames truth_options_;
   std::optional<learn::Rng> truth_rng_;  // for TruthFrames::When::Random

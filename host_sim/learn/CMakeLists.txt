@@ -1,6 +1,7 @@
 # cfn_learn: float training on the host (Eigen, single-threaded so results depend only on seeds).
 add_library(cfn_learn STATIC
-  model.cpp loss.cpp adam.cpp binary_io.cpp model_file.cpp dataset.cpp trainer.cpp trajectory_filter.cpp)
+  model.cpp loss.cpp adam.cpp binary_io.cpp model_file.cpp dataset.cpp trainer.cpp trajectory_filter.cpp
+  perception_network.cpp)
 target_include_directories(cfn_learn PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(cfn_learn PUBLIC Eigen3::Eigen cfn_shared)
 target_compile_options(cfn_learn PRIVATE ${CFN_HOST_WARNINGS})

@@ -379,8 +379,8 @@ BasicModel<S> BasicModel<S>::from_weights(const NetworkWeights& nw, const std::v
 
 template <typename S>
 BasicEnd2EndModel<S>::BasicEnd2EndModel(const std::vector<spec::Layer>& trunk,
-                                        const std::vector<spec::Layer>& head, uint64_t seed)
-    : trunk_("end2end.trunk", trunk, seed), head_("end2end.head", head, seed ^ 0xA0761D6478BD642FULL) {
+                                        const std::vector<spec::Layer>& head, uint64_t seed, std::string name)
+    : name_(std::move(name)), trunk_("end2end.trunk", trunk, seed), head_("end2end.head", head, seed ^ 0xA0761D6478BD642FULL) {
   state_size_ = head.front().in_size() - trunk.back().out_size();
   if (state_size_ <= 0)
     throw ShapeError("network 'end2end': head layer 0 in_size " + std::to_string(head.front().in_size()) +

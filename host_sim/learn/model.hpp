@@ -156,7 +156,7 @@ class BasicEnd2EndModel {
   // head.front().in_size() must exceed trunk.back().out_size(); the difference is the number
   // of state values (ShapeError otherwise).
   BasicEnd2EndModel(const std::vector<spec::Layer>& trunk, const std::vector<spec::Layer>& head,
-                    uint64_t seed);
+                    uint64_t seed, std::string name = "end2end");
 
   Matrix forward(const Matrix& joined, bool training);  // cols = frame_size() + state_size()
   Matrix forward(const Matrix& frames, const Matrix& state, bool training);
@@ -165,13 +165,18 @@ class BasicEnd2EndModel {
   void zero_grad();
   std::vector<BasicParam<S>> params();
 
-  // Name "end2end": the trunk's layers then the head's; the first head layer reads
+  // The name (default "end2end"), the trunk's layers then the head's; the first head layer reads
   // [trunk output HWC flattened | state].
   NetworkWeights weights() const;
   static BasicEnd2EndModel from_weights(const NetworkWeights& weights,
                                         const std::vector<spec::Layer>& trunk,
                                         const std::vector<spec::Layer>& head);
   void set_dropout_seed(uint64_t seed);
+  // The trunk's and the head's dropout rate (BasicModel::set_dropout_rate).
+  void set_dropout_rate(double p) {
+    trunk_.set_dropout_rate(p);
+    head_.set_dropout_rate(p);
+  }
 
   int frame_size() const { return trunk_.input_size(); }
   int state_size() const { return state_size_; }

@@ -196,10 +196,10 @@ Model load_model(const std::filesystem::path& file, const std::vector<spec::Laye
 }
 
 End2EndModel load_end2end(const std::filesystem::path& file, const std::vector<spec::Layer>& trunk,
-                          const std::vector<spec::Layer>& head) {
+                          const std::vector<spec::Layer>& head, const std::string& expected_name) {
   std::vector<spec::Layer> all = trunk;
   all.insert(all.end(), head.begin(), head.end());
-  return End2EndModel::from_weights(read_model_file(file, all, "end2end"), trunk, head);
+  return End2EndModel::from_weights(read_model_file(file, all, expected_name), trunk, head);
 }
 
 }  // namespace cfn::learn

@@ -57,7 +57,7 @@ Model load_model(const std::filesystem::path& file, const std::array<spec::Layer
 }
 
 End2EndModel load_end2end(const std::filesystem::path& file, const std::vector<spec::Layer>& trunk,
-                          const std::vector<spec::Layer>& head);
+                          const std::vector<spec::Layer>& head, const std::string& expected_name = "end2end");
 template <std::size_t T, std::size_t H>
 End2EndModel load_end2end(const std::filesystem::path& file, const std::array<spec::Layer, T>& trunk,
                           const std::array<spec::Layer, H>& head) {

@@ -13,7 +13,7 @@
 #include "host_sim/eval/race.hpp"
 #include "host_sim/eval/reference_lap.hpp"
 #include "host_sim/learn/model_file.hpp"
-#include "host_sim/learn/perception_architectures.hpp"
+#include "host_sim/learn/perception_network.hpp"
 #include "host_sim/physics/quadrotor.hpp"
 #include "host_sim/world/centerline.hpp"
 #include "host_sim/world/track.hpp"
@@ -171,7 +171,7 @@ void run_eval(const EvalArgs& a) {
     throw std::runtime_error("--host-perception-arch belongs to --host-perception");
   if (!a.host_perception.empty()) {  // a wrong name or file fails before any race
     const cfn::learn::PerceptionArchitecture arch = cfn::learn::perception_architecture(a.host_perception_arch);
-    cfn::learn::load_model(a.host_perception, arch.layers, arch.network_name);
+    cfn::learn::PerceptionNetwork::load(a.host_perception, arch);
   }
   g.limits = ev::VehicleLimits::of(cfn::physics::QuadParams{}, firmware_max_tilt_rad());
   cfn::render::parse_network_input(a.camera_input);  // a wrong --camera-input fails before any race
@@ -364,7 +364,7 @@ void register_eval(CLI::App& app) {
                    "the host on each camera frame, its waypoints sent in place of the true ones; not the firmware's "
                    "int8 network (that is --perception)");
   eval->add_option("--host-perception-arch", args->host_perception_arch,
-                   "with --host-perception: the file's architecture, spec (the firmware's) or wide-trunk")
+                   "with --host-perception: the file's architecture, spec (the firmware's), wide-trunk or attitude")
       ->capture_default_str();
   eval->add_option("--camera-input", args->camera_input,
                    "the camera frame's single channel, luma or red (must match the perception network's training)")

@@ -23,6 +23,7 @@
 #include "host_sim/learn/dataset.hpp"
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/learn/perception_architectures.hpp"
+#include "host_sim/learn/perception_network.hpp"
 #include "host_sim/learn/trainer.hpp"
 #include "host_sim/learn/weight_average.hpp"
 #include "shared/nn/network_spec.hpp"
@@ -73,6 +74,7 @@ struct DatasetArgs {
   double waypoint_filter = sil::default_waypoint_filter_gain();  // 0 = off
   bool frames_on_track = false;  // perception frames only while on track (RecorderOptions)
   double frames_after_reset_s = 0.0;  // perception frames only this soon after a reset; 0 = all
+  bool attitude_input = false;  // the attitude's bytes after each frame (RecorderOptions)
   // The frame's single channel: luma | red.
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
 };
@@ -86,6 +88,9 @@ void run_dataset(const DatasetArgs& a) {
   ro.view_seed = a.seed;
   ro.frames_on_track_only = a.frames_on_track;
   ro.frames_after_reset_s = a.frames_after_reset_s;
+  ro.attitude_input = a.attitude_input;
+  if (a.attitude_input && !a.calib_out.empty())
+    throw std::runtime_error("--calib-out writes the firmware network's frames, and --attitude-input records the attitude architecture's inputs");
   eval::DatasetRecorder rec(ro);
   const auto pilots = split_list(a.pilots), conditions = split_list(a.conditions);
   if (pilots.empty()) throw std::runtime_error("--pilot: no pilot given");
@@ -207,8 +212,8 @@ constexpr float kCfnLr = 1e-3f;
 
 // Calls fn(w, predicted, truth) for every sample and waypoint index w with the float net's
 // prediction and the label (body x, y, z, m), the net run in chunks of 256 samples, dropout off.
-template <typename Fn>
-void for_each_waypoint_prediction(learn::Model& model, const learn::Dataset& d, Fn&& fn) {
+template <typename Net, typename Fn>
+void for_each_waypoint_prediction(Net& model, const learn::Dataset& d, Fn&& fn) {
   for (std::size_t start = 0; start < d.size(); start += 256) {
     std::vector<std::size_t> rows;
     for (std::size_t i = start; i < std::min(d.size(), start + 256); ++i) rows.push_back(i);
@@ -223,8 +228,8 @@ void for_each_waypoint_prediction(learn::Model& model, const learn::Dataset& d, 
 
 // Calls fn(w, e) for every sample and waypoint index w with the float net's error
 // e = predicted - true.
-template <typename Fn>
-void for_each_waypoint_error(learn::Model& model, const learn::Dataset& d, Fn&& fn) {
+template <typename Net, typename Fn>
+void for_each_waypoint_error(Net& model, const learn::Dataset& d, Fn&& fn) {
   for_each_waypoint_prediction(model, d, [&](std::size_t w, const Eigen::Vector3f& p, const Eigen::Vector3f& t) {
     fn(w, Eigen::Vector3f(p - t));
   });
@@ -252,14 +257,14 @@ void add_waypoint(WaypointMoments& m, std::size_t w, const Eigen::Vector3f& p, c
   for (int c = 0; c < 3; ++c) m[3 * w + static_cast<std::size_t>(c)].add(p[c], t[c]);
 }
 
-void add_moments(learn::Model& model, const learn::Dataset& d, WaypointMoments& m) {
+void add_moments(learn::PerceptionNetwork& model, const learn::Dataset& d, WaypointMoments& m) {
   for_each_waypoint_prediction(model, d, [&](std::size_t w, const Eigen::Vector3f& p, const Eigen::Vector3f& t) {
     add_waypoint(m, w, p, t);
   });
 }
 
 // Mean Euclidean error (m) of each of the 5 predicted waypoints over a perception dataset.
-std::array<double, spec::kWaypointCount> waypoint_errors(learn::Model& model, const learn::Dataset& d) {
+std::array<double, spec::kWaypointCount> waypoint_errors(learn::PerceptionNetwork& model, const learn::Dataset& d) {
   std::array<double, spec::kWaypointCount> sum{};
   for_each_waypoint_error(model, d, [&](std::size_t w, const Eigen::Vector3f& e) { sum[w] += e.norm(); });
   for (double& v : sum) v /= static_cast<double>(std::max<std::size_t>(1, d.size()));
@@ -276,11 +281,15 @@ void split(const learn::Dataset& all, double fraction, uint64_t seed, learn::Dat
   val = all.subset(va);
 }
 
-// A perception dataset (uint8 64x48 frames), or an error naming the file.
-learn::Dataset load_perception_dataset(const std::string& file) {
+// A perception dataset (uint8 64x48 frames, and the side inputs of `arch`), or an error naming the file.
+learn::Dataset load_perception_dataset(const std::string& file,
+                                       const learn::PerceptionArchitecture& arch = learn::perception_architecture("spec")) {
   learn::Dataset d = learn::load_dataset(file);
-  if (d.input_encoding() != learn::InputEncoding::Unit8 || d.input_size() != spec::perception::kLayers.front().in_size())
-    throw std::runtime_error(file + ": not a perception dataset of uint8 64x48 frames");
+  if (d.input_encoding() != learn::InputEncoding::Unit8 || d.input_size() != arch.input_size())
+    throw std::runtime_error(file + ": not a perception dataset of uint8 64x48 frames" +
+                             (arch.side_inputs ? " with " + std::to_string(arch.side_inputs) + " side inputs" : std::string()) +
+                             " (" + std::to_string(d.input_size()) + " inputs a sample, " + arch.network_name + " reads " +
+                             std::to_string(arch.input_size()) + ")");
   return d;
 }
 
@@ -292,7 +301,8 @@ std::vector<spec::Layer> layers_of_net(const std::string& net) {
 }
 
 // save_model into a folder that may not exist yet.
-void save_model_creating_folder(const learn::Model& model, const std::string& file) {
+template <typename Net>
+void save_model_creating_folder(const Net& model, const std::string& file) {
   if (!fs::path(file).parent_path().empty()) fs::create_directories(fs::path(file).parent_path());
   learn::save_model(model, file);
 }
@@ -314,29 +324,12 @@ void refuse_a_file_twice(const std::vector<std::string>& files, const char* opti
   }
 }
 
-void run_train(const TrainArgs& a) {
-  if (a.net != "perception" && a.net != "cfn") throw std::runtime_error("--net '" + a.net + "': expected perception or cfn");
-  if (!(a.val_fraction >= 0.0 && a.val_fraction < 1.0)) throw std::runtime_error("--val-fraction must be in [0, 1)");
-  if (a.data.empty()) throw std::runtime_error("--data: no dataset given");
-  refuse_a_file_twice(a.data, "--data");
-  refuse_a_file_twice(a.val_data, "--val-data");
-  learn::Dataset all = learn::load_dataset(a.data.front());
-  for (std::size_t i = 1; i < a.data.size(); ++i) {
-    const learn::Dataset more = learn::load_dataset(a.data[i]);
-    if (more.input_size() != all.input_size() || more.target_size() != all.target_size() ||
-        more.input_encoding() != all.input_encoding())
-      throw std::runtime_error(a.data[i] + ": samples of another shape or encoding than " + a.data.front());
-    all.append(more);
-  }
+// The training of run_train, for a perception network of any architecture or the CFN: the
+// validation split, the epochs with their progress lines, the best-validation checkpoint, and
+// (perception) the validation waypoint errors.
+template <typename Net>
+void train_network(const TrainArgs& a, Net& model, learn::Dataset all, const std::string& network_name) {
   const std::string data_name = a.data.front();
-  const bool perception = a.net == "perception";
-  if (!perception && a.arch != "spec") throw std::runtime_error("--arch: only the perception network has other architectures");
-  const learn::PerceptionArchitecture arch = learn::perception_architecture(a.arch);
-  learn::Model model =
-      !a.init.empty() ? (perception ? learn::load_model(a.init, arch.layers, arch.network_name)
-                                    : learn::load_model(a.init, spec::cfn_net::kLayers, "cfn"))
-      : perception    ? learn::Model(arch.network_name, arch.layers, a.seed)
-                      : learn::make_model(spec::cfn_net::kLayers, a.seed, "cfn");
   model.set_dropout_rate(a.dropout);
   if (all.input_size() != model.input_size() || all.target_size() != model.output_size()) {
     throw std::runtime_error(data_name + ": samples have " + std::to_string(all.input_size()) + " inputs and " +
@@ -369,7 +362,7 @@ void run_train(const TrainArgs& a) {
     o.weights = loss_weights_of(a, static_cast<std::size_t>(model.output_size()));
   }
   std::printf("%s: %zu training, %zu validation samples; %d epochs, batch %d, lr %g, dropout %g, seed %llu, keep %s\n",
-              (perception ? arch.network_name : a.net).c_str(), train.size(), val.size(), a.epochs, a.batch, static_cast<double>(o.lr), a.dropout,
+              network_name.c_str(), train.size(), val.size(), a.epochs, a.batch, static_cast<double>(o.lr), a.dropout,
               static_cast<unsigned long long>(a.seed), o.keep_best_validation ? "best validation" : "last epoch");
   if (!a.init.empty()) std::printf("starting from %s\n", a.init.c_str());
   if (o.loss == learn::LossKind::WeightedL2) {
@@ -401,14 +394,44 @@ void run_train(const TrainArgs& a) {
     std::fflush(stdout);
   });
   if (rep.best_epoch >= 0) std::printf("kept epoch %d (lowest validation loss)\n", rep.best_epoch + 1);
-  if (a.net == "perception" && !val.empty()) {
-    const auto e = waypoint_errors(model, val);
-    std::printf("validation waypoint error (m):");
-    for (double v : e) std::printf(" %.3f", v);
-    std::printf("\n");
+  if constexpr (std::is_same_v<Net, learn::PerceptionNetwork>) {
+    if (!val.empty()) {
+      const auto e = waypoint_errors(model, val);
+      std::printf("validation waypoint error (m):");
+      for (double v : e) std::printf(" %.3f", v);
+      std::printf("\n");
+    }
   }
   save_model_creating_folder(model, a.out);
   std::printf("wrote %s\n", a.out.c_str());
+}
+
+void run_train(const TrainArgs& a) {
+  if (a.net != "perception" && a.net != "cfn") throw std::runtime_error("--net '" + a.net + "': expected perception or cfn");
+  if (!(a.val_fraction >= 0.0 && a.val_fraction < 1.0)) throw std::runtime_error("--val-fraction must be in [0, 1)");
+  if (a.data.empty()) throw std::runtime_error("--data: no dataset given");
+  refuse_a_file_twice(a.data, "--data");
+  refuse_a_file_twice(a.val_data, "--val-data");
+  learn::Dataset all = learn::load_dataset(a.data.front());
+  for (std::size_t i = 1; i < a.data.size(); ++i) {
+    const learn::Dataset more = learn::load_dataset(a.data[i]);
+    if (more.input_size() != all.input_size() || more.target_size() != all.target_size() ||
+        more.input_encoding() != all.input_encoding())
+      throw std::runtime_error(a.data[i] + ": samples of another shape or encoding than " + a.data.front());
+    all.append(more);
+  }
+  const bool perception = a.net == "perception";
+  if (!perception && a.arch != "spec") throw std::runtime_error("--arch: only the perception network has other architectures");
+  const learn::PerceptionArchitecture arch = learn::perception_architecture(a.arch);
+  if (perception) {
+    learn::PerceptionNetwork model = !a.init.empty() ? learn::PerceptionNetwork::load(a.init, arch)
+                                                     : learn::PerceptionNetwork::make(arch, a.seed);
+    train_network(a, model, std::move(all), arch.network_name);
+  } else {
+    learn::Model model = !a.init.empty() ? learn::load_model(a.init, spec::cfn_net::kLayers, "cfn")
+                                         : learn::make_model(spec::cfn_net::kLayers, a.seed, "cfn");
+    train_network(a, model, std::move(all), a.net);
+  }
 }
 
 struct AverageArgs {
@@ -451,9 +474,9 @@ struct DebiasArgs {
 void run_debias(const DebiasArgs& a) {
   refuse_a_file_twice(a.data, "--data");
   const learn::PerceptionArchitecture arch = learn::perception_architecture(a.arch);
-  learn::Model model = learn::load_model(a.model, arch.layers, arch.network_name);
+  learn::PerceptionNetwork model = learn::PerceptionNetwork::load(a.model, arch);
   WaypointMoments m{};
-  for (const std::string& file : a.data) add_moments(model, load_perception_dataset(file), m);
+  for (const std::string& file : a.data) add_moments(model, load_perception_dataset(file, arch), m);
   if (m[0].n == 0) throw std::runtime_error("--data: the datasets hold no sample");
   learn::NetworkWeights w = model.weights();
   learn::LayerWeights& out = w.layers.back();
@@ -491,7 +514,7 @@ void run_debias(const DebiasArgs& a) {
     if (a.unit_gain) std::printf(" | %.4f %.4f %.4f", gains[k], gains[k + 1], gains[k + 2]);
     std::printf("\n");
   }
-  save_model_creating_folder(learn::Model::from_weights(w, arch.layers), a.out);
+  save_model_creating_folder(learn::PerceptionNetwork::from_weights(w, arch), a.out);
   std::printf("wrote %s\n", a.out.c_str());
 }
 
@@ -509,7 +532,7 @@ struct ErrorArgs {
 // the least-squares slope of the prediction on the truth, cov(p, t) / var(t). A gain below 1
 // means the net shrinks that coordinate towards its mean (a turn seen as gentler, a climb as
 // flatter); unlike an offset, this error grows with the manoeuvre.
-void print_error_detail(learn::Model& model, const learn::Dataset& d, const std::string& name) {
+void print_error_detail(learn::PerceptionNetwork& model, const learn::Dataset& d, const std::string& name) {
   WaypointMoments m{};
   std::array<std::vector<double>, spec::kWaypointCount> err;
   // In view: the true waypoint projects into the shipped camera's image (render::CameraParams{}).
@@ -593,7 +616,7 @@ void print_error_detail(learn::Model& model, const learn::Dataset& d, const std:
 // Another architecture than the spec's (--arch) has float rows only: the firmware cannot run it.
 void run_perception_error(const ErrorArgs& a) {
   const learn::PerceptionArchitecture arch = learn::perception_architecture(a.arch);
-  learn::Model model = learn::load_model(a.model, arch.layers, arch.network_name);
+  learn::PerceptionNetwork model = learn::PerceptionNetwork::load(a.model, arch);
   if (arch.in_firmware && a.calib.empty()) throw std::runtime_error("--calib: required for the int8 rows");
   if (!arch.in_firmware && !a.calib.empty())
     throw std::runtime_error("--calib: --arch " + a.arch + " is not the firmware's network, so it has no int8 rows");
@@ -604,7 +627,7 @@ void run_perception_error(const ErrorArgs& a) {
                        : exporter::QuantizedNetwork{};
   std::printf("| data | samples | net | wp1 | wp2 | wp3 | wp4 | wp5 | mean |\n|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string& file : a.data) {
-    const learn::Dataset all = load_perception_dataset(file);
+    const learn::Dataset all = load_perception_dataset(file, arch);
     std::vector<std::size_t> rows;
     for (std::size_t i = 0; i < all.size(); i += static_cast<std::size_t>(a.every)) rows.push_back(i);
     const learn::Dataset d = all.subset(rows);
@@ -731,7 +754,7 @@ void register_train_commands(CLI::App& app) {
   dbc->add_option("--out", db->out, "model file to write (.cfnm)")->required();
   dbc->add_flag("--unit-gain", db->unit_gain,
                 "also scale each output about its mean so that on --data the slope of prediction on truth is 1");
-  dbc->add_option("--arch", db->arch, "the model's architecture: spec (the firmware's, default) | wide-trunk");
+  dbc->add_option("--arch", db->arch, "the model's architecture: spec (the firmware's, default) | wide-trunk | attitude");
   dbc->callback([db] { run_debias(*db); });
 
   auto ea = std::make_shared<ErrorArgs>();
@@ -739,7 +762,7 @@ void register_train_commands(CLI::App& app) {
                                 "waypoint error (m) per waypoint index of a perception model, float and int8");
   pe->add_option("--model", ea->model, "perception model file (.cfnm)")->required();
   pe->add_option("--calib", ea->calib, "calibration frames for the int8 quantization (the spec's network only)");
-  pe->add_option("--arch", ea->arch, "the model's architecture: spec (the firmware's, default) | wide-trunk (float only)");
+  pe->add_option("--arch", ea->arch, "the model's architecture: spec (the firmware's, default) | wide-trunk | attitude (float only)");
   pe->add_option("--data", ea->data, "perception datasets (comma-separated)")->delimiter(',')->required();
   pe->add_option("--every", ea->every, "use every n-th sample")->check(CLI::PositiveNumber);
   pe->add_flag("--detail", ea->detail, "also per waypoint: mean signed error x, y, z, median, 90th percentile");
@@ -787,6 +810,9 @@ void register_train_commands(CLI::App& app) {
                  "the frames' single channel: luma or red (red is the shipped perception network's; docs/training.md, \"The input\")");
   ds->add_flag("--frames-on-track", d->frames_on_track,
                "perception frames only while the vehicle is inside the corridor (for --perception flights)");
+  ds->add_flag("--attitude-input", d->attitude_input,
+               "after each perception frame, the vehicle's attitude as 3 bytes (the up direction in the body frame): "
+               "the data of train --arch attitude, an experiment the firmware cannot run");
   ds->add_option("--frames-after-reset", d->frames_after_reset_s,
                  "perception frames only if taken less than this many seconds after a reset at a missed gate (0: all)")
       ->check(CLI::NonNegativeNumber);
@@ -821,8 +847,8 @@ void register_train_commands(CLI::App& app) {
                  "the validation loss is weighted too")
       ->delimiter(',');
   tr->add_option("--arch", t->arch,
-                 "perception architecture: spec (the firmware's, default) | wide-trunk (float only, an experiment: "
-                 "docs/training.md)");
+                 "perception architecture: spec (the firmware's, default) | wide-trunk | attitude (the last two float "
+                 "only, experiments: docs/training.md; attitude reads cfn dataset --attitude-input's sets)");
   tr->callback([t] { run_train(*t); });
 }
 

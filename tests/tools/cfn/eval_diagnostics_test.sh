@@ -88,10 +88,38 @@ refused "$cfn" "name mismatch" debias --model "$dir/wide.cfnm" --data "$dir/a.ds
 refused ev "cannot be combined with --perception" --perception --host-perception "$dir/wide.cfnm" \
   --host-perception-arch wide-trunk --out "$dir/x"
 refused ev "belongs to --host-perception" --host-perception-arch wide-trunk --out "$dir/x"
-refused ev "expected spec or wide-trunk" --host-perception "$dir/wide.cfnm" --host-perception-arch resnet --out "$dir/x"
+refused ev "expected spec, wide-trunk or attitude" --host-perception "$dir/wide.cfnm" --host-perception-arch resnet --out "$dir/x"
 refused ev "name mismatch" --host-perception "$dir/wide.cfnm" --out "$dir/x"
 ev --out "$dir/host" --host-perception "$dir/wide.cfnm" --host-perception-arch wide-trunk > /dev/null ||
   fail "eval --host-perception failed"
 [ "$(grid host)" != "$(grid plain)" ] || fail "--host-perception is not in the grid's fingerprint"
 cmp -s <(steps plain) <(steps host) && fail "--host-perception did not change the flight"
+# --arch attitude: its data are the same recording with the attitude's 3 bytes after each frame
+# (cfn dataset --attitude-input); it trains, measures and flies on them and refuses plain frames.
+"$cfn" dataset --tracks host_sim/tracks/test/test-01-oval.json --pilot pid1 --conditions grass --frame-stride 6 \
+  --time-limit 30 --attitude-input --out "$dir/att.ds" --log-dir "$dir/log-att" > "$dir/att-dataset.log" 2>&1 ||
+  fail "dataset --attitude-input: $(cat "$dir/att-dataset.log")"
+grep -q "wrote $dir/att.ds ([0-9]* perception samples: 3075 inputs" "$dir/att-dataset.log" ||
+  fail "dataset --attitude-input: expected 3075 inputs a sample: $(tail -n 1 "$dir/att-dataset.log")"
+[ $(( $(stat -c %s "$dir/att.ds") - $(stat -c %s "$dir/a.ds") )) = $(( 3 * $(grep -o '([0-9]* perception' "$dir/att-dataset.log" | tr -dc 0-9) )) ] ||
+  fail "dataset --attitude-input: not 3 more bytes a sample than the same recording without it"
+refused "$cfn" "--attitude-input records the attitude architecture's inputs" dataset --tracks $track --pilot pid1 \
+  --attitude-input --calib-out "$dir/x.frames" --out "$dir/x.ds" --log-dir "$dir/log-x"
+"$cfn" train --net perception --arch attitude --data "$dir/att.ds" --val-fraction 0.2 --epochs 1 --out "$dir/att.cfnm" \
+  > "$dir/att.log" 2>&1 || fail "train --arch attitude: $(cat "$dir/att.log")"
+refused "$cfn" "the perception network takes 3075" train --net perception --arch attitude --data "$dir/a.ds" --epochs 1 \
+  --out "$dir/x.cfnm"
+refused "$cfn" "with 3 side inputs" perception-error --arch attitude --model "$dir/att.cfnm" --data "$dir/a.ds"
+refused "$cfn" "name mismatch" perception-error --arch wide-trunk --model "$dir/att.cfnm" --data "$dir/att.ds"
+"$cfn" perception-error --arch attitude --model "$dir/att.cfnm" --data "$dir/att.ds" > "$dir/att-error.txt" ||
+  fail "perception-error --arch attitude failed"
+grep -q '^| att | [0-9]* | float |' "$dir/att-error.txt" || fail "perception-error --arch attitude: $(cat "$dir/att-error.txt")"
+"$cfn" debias --arch attitude --model "$dir/att.cfnm" --data "$dir/att.ds" --out "$dir/att-db.cfnm" > /dev/null ||
+  fail "debias --arch attitude failed"
+"$cfn" perception-error --arch attitude --model "$dir/att-db.cfnm" --data "$dir/att.ds" --detail |
+  awk -F'|' '!/bearing/ && /^  wp1 \|/ {split($2, v, " "); exit !(v[1] + 0 == 0 && v[2] + 0 == 0 && v[3] + 0 == 0)}' ||
+  fail "debias --arch attitude: wp1's mean signed error on its own frames is not 0"
+ev --out "$dir/host-att" --host-perception "$dir/att.cfnm" --host-perception-arch attitude > /dev/null ||
+  fail "eval --host-perception --host-perception-arch attitude failed"
+[ "$(grid host-att)" != "$(grid host)" ] || fail "the attitude network's flight has the wide-trunk one's fingerprint"
 echo "eval_diagnostics_test: passed (random:0.5 flew $k of $n frames on ground truth)"
