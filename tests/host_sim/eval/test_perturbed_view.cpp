@@ -8,6 +8,7 @@
 
 #include "host_sim/eval/dataset_recorder.hpp"
 #include "host_sim/eval/perturbed_view.hpp"
+#include "host_sim/learn/perception_architectures.hpp"
 #include "host_sim/world/gate.hpp"
 
 namespace {
@@ -107,6 +108,41 @@ TEST(PerturbedView, TheRecorderAddsTheViewsBesideEachKeptFrameWithTheirOwnLabels
     EXPECT_EQ(std::vector<uint8_t>(rec2.perception().input_bytes(k + 1), rec2.perception().input_bytes(k + 1) + 3072),
               v.frame);
     EXPECT_FLOAT_EQ(rec2.perception().target_row(k + 1)[1], static_cast<float>(v.waypoints_body[0].y()));
+  }
+}
+
+TEST(PerturbedView, WithTheAttitudeInputEverySampleIsItsFrameThenTheAttitudesBytes) {
+  const Fixture f;
+  eval::RecorderOptions o;
+  o.perturbed_views = 2;
+  o.attitude_input = true;
+  eval::DatasetRecorder rec(o);
+  rec.begin_run(&f.views);
+  // Pitched 20 degrees nose down and rolled 10: bytes that a level vehicle's are not.
+  const Eigen::Quaterniond att = f.attitude * Eigen::AngleAxisd(0.35, Eigen::Vector3d::UnitY()) *
+                                 Eigen::AngleAxisd(0.17, Eigen::Vector3d::UnitX());
+  const cv::Mat gray = f.views.camera().render_gray(f.position, att, 0.5);
+  const std::vector<uint8_t> frame(gray.datastart, gray.dataend);
+  eval::CameraSample s;
+  s.frame = &frame;
+  s.frame_time_us = 500000;
+  s.position_m = f.position;
+  s.attitude = att;
+  s.progress_s = f.s;
+  rec.add(s);
+  ASSERT_EQ(rec.perception().size(), 3u);
+  ASSERT_EQ(rec.perception().input_size(), 3072 + learn::kAttitudeInputs);
+  const std::array<uint8_t, learn::kAttitudeInputs> want = learn::attitude_bytes(att);
+  ASSERT_NE(want, learn::attitude_bytes(Eigen::Quaterniond::Identity()));
+  for (std::size_t k = 0; k < 3; ++k) {
+    const uint8_t* in = rec.perception().input_bytes(k);
+    const std::vector<uint8_t> view =
+        k == 0 ? frame
+               : eval::render_perturbed_view(f.views.camera(), f.views.centerline(), f.s, f.position, att, 0.5,
+                                             eval::draw_offset(o.view_ranges, o.view_seed, k - 1))
+                     .frame;
+    EXPECT_EQ(std::vector<uint8_t>(in, in + 3072), view) << "sample " << k;
+    EXPECT_EQ(std::vector<uint8_t>(in + 3072, in + 3075), std::vector<uint8_t>(want.begin(), want.end())) << "sample " << k;
   }
 }
 
