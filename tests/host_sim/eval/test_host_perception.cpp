@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <optional>
+#include <string>
 #include <stdexcept>
 
 #include "host_sim/bridge/in_process_link.hpp"
@@ -67,22 +69,28 @@ class HostPerception : public ::testing::Test {
     track_ = cfn::world::load_track(fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/train" / "train-04-hairpin.json");
   }
   void TearDown() override { fs::remove(file_); }
+  // The first 0.5 s of a race of `pilot` on the hairpin with this network on the host, probed.
+  WaypointProbe fly_half_second(const std::string& pilot, const fs::path& model, const std::string& arch) {
+    RaceOptions o;
+    o.pilot = pilot;
+    o.host_perception_model = model;
+    o.host_perception_arch = arch;
+    net_.emplace(cfn::learn::PerceptionNetwork::load(model, cfn::learn::perception_architecture(arch)));
+    cfn::bridge::InProcessLink link;
+    cfn::eval::Episode ep(link);
+    WaypointProbe probe(&*net_);
+    ep.add_observer(probe);
+    ep.reset(track_, o);
+    while (ep.time_us() < 500000 && !ep.finished()) ep.step();
+    return probe;
+  }
   fs::path file_;
   cfn::world::Track track_;
+  std::optional<cfn::learn::PerceptionNetwork> net_;
 };
 
 TEST_F(HostPerception, EveryCameraFrameSendsTheFloatNetworksWaypointsForThatFrame) {
-  RaceOptions o;
-  o.pilot = "pid1";
-  o.host_perception_model = file_;
-  o.host_perception_arch = "wide-trunk";
-  cfn::learn::PerceptionNetwork net = cfn::learn::PerceptionNetwork::load(file_, cfn::learn::perception_architecture("wide-trunk"));
-  cfn::bridge::InProcessLink link;
-  cfn::eval::Episode ep(link);
-  WaypointProbe probe(&net);
-  ep.add_observer(probe);
-  ep.reset(track_, o);
-  while (ep.time_us() < 500000 && !ep.finished()) ep.step();
+  const WaypointProbe probe = fly_half_second("pid1", file_, "wide-trunk");
   EXPECT_EQ(probe.frames, 30);  // 0.5 s at 60 Hz
   EXPECT_EQ(probe.sources_ground_truth, probe.frames);  // the firmware flies the request's waypoints
   EXPECT_EQ(probe.equal_to_network, 5 * probe.frames);
@@ -91,19 +99,8 @@ TEST_F(HostPerception, EveryCameraFrameSendsTheFloatNetworksWaypointsForThatFram
 
 TEST_F(HostPerception, AnAttitudeNetworkIsGivenEachFramesAttitude) {
   const fs::path file = fs::temp_directory_path() / "cfn_host_perception_attitude_test.cfnm";
-  const auto arch = cfn::learn::perception_architecture("attitude");
-  cfn::learn::PerceptionNetwork::make(arch, 13).save(file);
-  cfn::learn::PerceptionNetwork net = cfn::learn::PerceptionNetwork::load(file, arch);
-  RaceOptions o;
-  o.pilot = "pid2";  // pitches at once: no frame after the first is level
-  o.host_perception_model = file;
-  o.host_perception_arch = "attitude";
-  cfn::bridge::InProcessLink link;
-  cfn::eval::Episode ep(link);
-  WaypointProbe probe(&net);
-  ep.add_observer(probe);
-  ep.reset(track_, o);
-  while (ep.time_us() < 500000 && !ep.finished()) ep.step();
+  cfn::learn::PerceptionNetwork::make(cfn::learn::perception_architecture("attitude"), 13).save(file);
+  const WaypointProbe probe = fly_half_second("pid2", file, "attitude");  // PID2 pitches at once
   fs::remove(file);
   EXPECT_EQ(probe.frames, 30);
   EXPECT_EQ(probe.equal_to_network, 5 * probe.frames);
