@@ -43,10 +43,6 @@ TrainReport PerceptionNetwork::train(const Dataset& train, const Dataset& val, c
                 : train_regression(*joined_, train, val, options, progress);
 }
 
-float PerceptionNetwork::evaluate(const Dataset& data, const TrainOptions& options) {
-  return chain_ ? learn::evaluate(*chain_, data, options) : learn::evaluate(*joined_, data, options);
-}
-
 NetworkWeights PerceptionNetwork::weights() const { return chain_ ? chain_->weights() : joined_->weights(); }
 
 void PerceptionNetwork::save(const std::filesystem::path& file) const {

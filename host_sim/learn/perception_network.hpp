@@ -30,7 +30,6 @@ class PerceptionNetwork {
   Model::Matrix forward(const Model::Matrix& batch, bool training);
   TrainReport train(const Dataset& train, const Dataset& val, const TrainOptions& options,
                     const ProgressCallback& progress = {});
-  float evaluate(const Dataset& data, const TrainOptions& options);
   NetworkWeights weights() const;
   void save(const std::filesystem::path& file) const;
   void set_dropout_rate(double p);
