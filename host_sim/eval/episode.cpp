@@ -76,6 +76,10 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
       throw std::invalid_argument("host perception flies its own network's waypoints: not with perception, "
                                   "waypoint noise or truth frames");
     const learn::PerceptionArchitecture arch = learn::perception_architecture(opt.host_perception_arch);
+    // The side inputs an episode can give: none, or the attitude (host_waypoints).
+    if (arch.side_inputs != 0 && arch.side_inputs != learn::kAttitudeInputs)
+      throw std::logic_error("Episode: host perception architecture '" + opt.host_perception_arch +
+                             "' reads side inputs the episode does not know");
     host_perception_ =
         std::make_unique<learn::PerceptionNetwork>(learn::PerceptionNetwork::load(opt.host_perception_model, arch));
   }
@@ -171,17 +175,16 @@ bool Episode::flies_on_truth(const std::array<Eigen::Vector3d, 5>& truth) {
 std::array<Eigen::Vector3d, 5> Episode::host_waypoints(const std::vector<uint8_t>& frame,
                                                        const Eigen::Quaterniond& attitude) {
   // The trainer's input for a uint8 frame (learn::InputEncoding::Unit8), then the side inputs
-  // the architecture reads: the attitude's bytes, as `cfn dataset --attitude-input` records them.
-  std::vector<uint8_t> bytes = frame;
+  // the architecture reads (checked at reset): the attitude's bytes, as `cfn dataset
+  // --attitude-input` records them.
+  const auto n = static_cast<Eigen::Index>(frame.size());
   const int side = host_perception_->architecture().side_inputs;
-  if (side == learn::kAttitudeInputs) {
+  learn::Model::Matrix x(1, n + side);
+  for (Eigen::Index j = 0; j < n; ++j) x(0, j) = learn::unit8_value(frame[static_cast<std::size_t>(j)]);
+  if (side > 0) {
     const std::array<uint8_t, learn::kAttitudeInputs> att = learn::attitude_bytes(attitude);
-    bytes.insert(bytes.end(), att.begin(), att.end());
-  } else if (side != 0) {
-    throw std::logic_error("Episode: the host perception architecture reads side inputs it does not know");
+    for (int k = 0; k < side; ++k) x(0, n + k) = learn::unit8_value(att[static_cast<std::size_t>(k)]);
   }
-  learn::Model::Matrix x(1, static_cast<Eigen::Index>(bytes.size()));
-  for (std::size_t j = 0; j < bytes.size(); ++j) x(0, static_cast<Eigen::Index>(j)) = learn::unit8_value(bytes[j]);
   const learn::Model::Matrix y = host_perception_->forward(x, false);
   std::array<Eigen::Vector3d, 5> w;
   for (std::size_t i = 0; i < w.size(); ++i) {
