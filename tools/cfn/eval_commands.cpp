@@ -12,7 +12,6 @@
 #include "host_sim/eval/policy.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/eval/reference_lap.hpp"
-#include "host_sim/learn/model_file.hpp"
 #include "host_sim/learn/perception_network.hpp"
 #include "host_sim/physics/quadrotor.hpp"
 #include "host_sim/world/centerline.hpp"
