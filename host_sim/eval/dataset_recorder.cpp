@@ -68,9 +68,17 @@ void DatasetRecorder::add(const CameraSample& s) {
         input_.insert(input_.end(), att.begin(), att.end());
         return input_.data();
       };
-      perception_.append_bytes(input(*s.frame), waypoint_values(s).data());
-      if (opt_.perturbed_views > 0 && views_ == nullptr)
-        throw RecorderError("perturbed views asked for, but begin_run() gave no track views");
+      if ((opt_.perturbed_views > 0 || opt_.rerender_frames) && views_ == nullptr)
+        throw RecorderError(std::string(opt_.rerender_frames ? "frames to render again" : "perturbed views") +
+                            " asked for, but begin_run() gave no track views");
+      if (opt_.rerender_frames) {
+        // The flight camera's call at the flight's pose and time: the same camera gives the same bytes.
+        const cv::Mat gray = views_->camera().render_gray(s.position_m, s.attitude, static_cast<double>(s.frame_time_us) * 1e-6);
+        rerendered_.assign(gray.datastart, gray.dataend);
+        perception_.append_bytes(input(rerendered_), waypoint_values(s).data());
+      } else {
+        perception_.append_bytes(input(*s.frame), waypoint_values(s).data());
+      }
       for (int k = 0; k < opt_.perturbed_views; ++k) {
         const ViewOffset off = draw_offset(opt_.view_ranges, opt_.view_seed, views_made_++);
         const PerturbedView v =

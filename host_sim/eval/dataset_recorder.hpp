@@ -53,6 +53,12 @@ struct RecorderOptions {
   // (learn::attitude_bytes, 3 more inputs): the data of the `attitude` architecture
   // (learn::perception_architecture). Such a set is not the firmware network's.
   bool attitude_input = false;
+  // Each kept frame is rendered again by the track views' camera at the same pose and time (a
+  // zero offset) and stored in place of the flight's own frame. With TrackViews of another
+  // camera (its up-tilt) than the flight's, a set holds what that camera would have seen of
+  // the same flight: the states a network flown at one tilt reaches, seen at another. Needs
+  // begin_run(views).
+  bool rerender_frames = false;
 };
 
 class DatasetRecorder {
@@ -87,6 +93,7 @@ class DatasetRecorder {
   std::size_t dropped_ = 0;
   uint64_t frame_count_ = 0;
   std::vector<uint8_t> input_;  // a sample's input bytes with the attitude appended
+  std::vector<uint8_t> rerendered_;  // the kept frame as the views' camera sees it (rerender_frames)
 };
 
 // Up to `count` frames evenly spread over a perception dataset (Unit8, 3072 bytes a sample),

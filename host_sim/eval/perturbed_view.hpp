@@ -70,7 +70,8 @@ PerturbedView render_perturbed_view(const render::Camera& camera, const world::C
 class TrackViews {
  public:
   TrackViews(const std::filesystem::path& track_file, const std::string& condition, uint64_t seed,
-             render::NetworkInput input = render::kShippedPerceptionInput);
+             render::NetworkInput input = render::kShippedPerceptionInput,
+             double uptilt_deg = render::CameraParams{}.uptilt_deg);
   const render::Camera& camera() const { return *camera_; }
   const world::Centerline& centerline() const { return *centerline_; }
 

@@ -70,6 +70,10 @@ struct RaceOptions {
   std::string pilot = "pid1";         // pid1 | pid2 | cfn
   std::string condition = "grass";    // camera condition (used when the camera runs)
   render::NetworkInput camera_input = render::kShippedPerceptionInput;  // the frame's single channel
+  // The camera's up-tilt (render::CameraParams::uptilt_deg). A perception network reads the
+  // views it was trained on: flying one at another tilt than its frames were recorded with is
+  // an experiment, not a race (docs/training.md, "A camera tilted further up").
+  double camera_uptilt_deg = render::CameraParams{}.uptilt_deg;
   bool camera = false;                // render the onboard camera at 60 Hz
   bool perception = false;            // the firmware's perception CNN finds the waypoints in
                                       // the camera frames (implies camera); else ground truth

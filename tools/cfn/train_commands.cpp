@@ -8,6 +8,7 @@
 #include <limits>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <type_traits>
@@ -32,6 +33,7 @@
 #include "host_sim/render/camera.hpp"
 #include "host_sim/world/gate.hpp"
 #include "host_sim/world/track.hpp"
+#include "tools/cfn/camera_option.hpp"
 #include "tools/cfn/registry.hpp"
 #include "tools/export/exporter.hpp"
 #include "tools/export/int8_reference.hpp"
@@ -78,6 +80,9 @@ struct DatasetArgs {
   bool attitude_input = false;  // the attitude's bytes after each frame (RecorderOptions)
   // The frame's single channel: luma | red.
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
+  double camera_uptilt_deg = render::CameraParams{}.uptilt_deg;  // RaceOptions::camera_uptilt_deg
+  // The stored frames' camera tilt when another than the flight's (RecorderOptions::rerender_frames).
+  std::optional<double> record_camera_uptilt_deg;
 };
 
 void run_dataset(const DatasetArgs& a) {
@@ -90,6 +95,8 @@ void run_dataset(const DatasetArgs& a) {
   ro.frames_on_track_only = a.frames_on_track;
   ro.frames_after_reset_s = a.frames_after_reset_s;
   ro.attitude_input = a.attitude_input;
+  ro.rerender_frames = a.record_camera_uptilt_deg.has_value();
+  const double views_uptilt_deg = a.record_camera_uptilt_deg.value_or(a.camera_uptilt_deg);
   if (a.attitude_input && !a.calib_out.empty())
     throw std::runtime_error("--calib-out writes the firmware network's frames, and --attitude-input records the attitude architecture's inputs");
   eval::DatasetRecorder rec(ro);
@@ -129,6 +136,7 @@ void run_dataset(const DatasetArgs& a) {
         o.camera = true;
         o.perception = a.perception;
         o.camera_input = render::parse_network_input(a.camera_input);
+        o.camera_uptilt_deg = a.camera_uptilt_deg;
         o.out_dir = a.log_dir;
         o.run_name = track.stem().string() + "-" + pilot + "-" + condition;
         o.time_limit_s = a.time_limit_s;
@@ -137,8 +145,8 @@ void run_dataset(const DatasetArgs& a) {
         o.show_progress = isatty(STDERR_FILENO) != 0;
         o.on_camera_frame = [&rec](const eval::CameraSample& s) { rec.add(s); };
         std::unique_ptr<eval::TrackViews> views;
-        if (a.perturbed_views > 0)
-          views = std::make_unique<eval::TrackViews>(track, condition, a.seed, o.camera_input);
+        if (a.perturbed_views > 0 || ro.rerender_frames)
+          views = std::make_unique<eval::TrackViews>(track, condition, a.seed, o.camera_input, views_uptilt_deg);
         rec.begin_run(views.get());
         const eval::RaceResult r = run_race(o, link);
         rec.end_run();
@@ -525,6 +533,7 @@ struct ErrorArgs {
   std::vector<std::string> data;
   int every = 1;
   bool detail = false;
+  double camera_uptilt_deg = render::CameraParams{}.uptilt_deg;  // for --detail's in-view split
 };
 
 // --detail: per waypoint the float net's mean signed error along body x, y, z (a bias shows
@@ -533,15 +542,18 @@ struct ErrorArgs {
 // the least-squares slope of the prediction on the truth, cov(p, t) / var(t). A gain below 1
 // means the net shrinks that coordinate towards its mean (a turn seen as gentler, a climb as
 // flatter); unlike an offset, this error grows with the manoeuvre.
-void print_error_detail(learn::PerceptionNetwork& model, const learn::Dataset& d, const std::string& name) {
+void print_error_detail(learn::PerceptionNetwork& model, const learn::Dataset& d, const std::string& name,
+                        double camera_uptilt_deg) {
   WaypointMoments m{};
   std::array<std::vector<double>, spec::kWaypointCount> err;
-  // In view: the true waypoint projects into the shipped camera's image (render::CameraParams{}).
+  // In view: the true waypoint projects into the image of the camera the frames were recorded
+  // with (the shipped one unless --camera-uptilt says otherwise).
   struct Split {
     double n = 0, e = 0;
   };
   std::array<std::array<Split, 2>, spec::kWaypointCount> by_view{};  // [w][0 = out of view, 1 = in view]
-  const render::CameraParams camera{};
+  render::CameraParams camera{};
+  camera.uptilt_deg = camera_uptilt_deg;
   // |bearing| of the true waypoint from the body's x axis, deg: how far the vehicle points away from it.
   std::array<std::vector<double>, spec::kWaypointCount> bearing;
   // By |bearing| bin: the error, and the lateral error towards the side the waypoint is on,
@@ -656,7 +668,7 @@ void run_perception_error(const ErrorArgs& a) {
     };
     row("float", fe);
     if (arch.in_firmware) row("int8", ie);
-    if (a.detail) print_error_detail(model, d, fs::path(file).stem().string());
+    if (a.detail) print_error_detail(model, d, fs::path(file).stem().string(), a.camera_uptilt_deg);
     std::fflush(stdout);
   }
 }
@@ -767,6 +779,7 @@ void register_train_commands(CLI::App& app) {
   pe->add_option("--data", ea->data, "perception datasets (comma-separated)")->delimiter(',')->required();
   pe->add_option("--every", ea->every, "use every n-th sample")->check(CLI::PositiveNumber);
   pe->add_flag("--detail", ea->detail, "also per waypoint: mean signed error x, y, z, median, 90th percentile");
+  cli::add_camera_uptilt_option(*pe, ea->camera_uptilt_deg);  // --detail's in-view split
   pe->callback([ea] { run_perception_error(*ea); });
 
   auto cf_data = std::make_shared<std::string>(), cf_out = std::make_shared<std::string>();
@@ -807,6 +820,11 @@ void register_train_commands(CLI::App& app) {
   ds->add_option("--seed", d->seed, "race seed (camera noise)");
   ds->add_flag("--perception", d->perception,
                "the pilots fly on the firmware's perception waypoints (labels stay ground truth)");
+  cli::add_camera_uptilt_option(*ds, d->camera_uptilt_deg);
+  ds->add_option("--record-camera-uptilt", d->record_camera_uptilt_deg,
+                 "store the frames (and perturbed views) of a camera at this up-tilt, deg, rendered at the flight's poses, "
+                 "while the flight's camera (the one --perception flies on) stays at --camera-uptilt")
+      ->check(CLI::Range(-60.0, 80.0));
   ds->add_option("--camera-input", d->camera_input,
                  "the frames' single channel: luma or red (red is the shipped perception network's; docs/training.md, \"The input\")");
   ds->add_flag("--frames-on-track", d->frames_on_track,

@@ -11,6 +11,7 @@
 
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/dataset_recorder.hpp"
+#include "host_sim/eval/perturbed_view.hpp"
 #include "host_sim/eval/race.hpp"
 #include "tools/export/exporter.hpp"
 
@@ -229,6 +230,40 @@ TEST(RaceHook, CameraTicksArriveAtSixtyHertzWithFramesAndTheTimeLimitEndsTheRace
   EXPECT_GT(got[0].waypoints_body[0].x(), 0.0) << "the first waypoint lies ahead (body +x)";
   EXPECT_GT(got.back().sticks[0], 0.0) << "the PID pilot commands thrust";
   EXPECT_TRUE(got.back().on_track);
+  fs::remove_all(dir);
+}
+
+// RaceOptions::camera_uptilt_deg: the race's camera is tilted as asked. Every frame is what a
+// camera at that tilt sees at the tick's pose (the track views' camera of the same track,
+// condition and seed), and not what the shipped 25-degree camera sees there.
+TEST(RaceHook, TheRacesCameraIsTiltedByCameraUptilt) {
+  const fs::path dir = fs::temp_directory_path() / ("cfn_race_tilt_test_" + std::to_string(::getpid()));
+  cfn::eval::RaceOptions o;
+  o.track_file = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/train/train-01-rounded-rectangle.json";
+  o.camera = true;
+  o.camera_uptilt_deg = 40.0;
+  o.out_dir = dir;
+  o.time_limit_s = 0.25;
+  o.time_limit_ends_race = true;
+  o.show_progress = false;
+  const cfn::eval::TrackViews tilted(o.track_file, o.condition, o.seed, o.camera_input, 40.0);
+  const cfn::eval::TrackViews shipped(o.track_file, o.condition, o.seed, o.camera_input);
+  std::size_t frames = 0, tilted_frames = 0, shipped_frames = 0;
+  o.on_camera_frame = [&](const CameraSample& s) {
+    if (!s.frame) return;
+    ++frames;
+    const double t = static_cast<double>(s.frame_time_us) * 1e-6;
+    const cv::Mat a = tilted.camera().render_gray(s.position_m, s.attitude, t);
+    const cv::Mat b = shipped.camera().render_gray(s.position_m, s.attitude, t);
+    tilted_frames += *s.frame == std::vector<uint8_t>(a.datastart, a.dataend) ? 1 : 0;
+    shipped_frames += *s.frame == std::vector<uint8_t>(b.datastart, b.dataend) ? 1 : 0;
+  };
+  fs::create_directories(dir);
+  cfn::bridge::InProcessLink link;
+  cfn::eval::run_race(o, link);
+  EXPECT_EQ(frames, 15u);
+  EXPECT_EQ(tilted_frames, frames);
+  EXPECT_EQ(shipped_frames, 0u);
   fs::remove_all(dir);
 }
 

@@ -210,6 +210,9 @@ TEST(EvalGrid, CellsNestConditionSeedPolicyTrackAndRowsAreLabelled) {
   EXPECT_NE(EvalGrid(filtered).fingerprint(), EvalGrid(perceived).fingerprint()) << "the waypoint filter changes flights";
   filtered.waypoint_filter_milli = 700;
   EXPECT_NE(EvalGrid(filtered).fingerprint(), EvalGrid(perceived).fingerprint());
+  EvalGridOptions tilted = perceived;
+  tilted.camera_uptilt_deg = 30.0;
+  EXPECT_NE(EvalGrid(tilted).fingerprint(), EvalGrid(perceived).fingerprint()) << "the camera's tilt changes flights";
   EvalGridOptions bad = o;
   bad.policies = {"pid3"};
   EXPECT_TRUE(contains(error_of([&] { EvalGrid{bad}; }), "pid3"));

@@ -10,6 +10,7 @@
 #include "host_sim/eval/perturbed_view.hpp"
 #include "host_sim/learn/perception_architectures.hpp"
 #include "host_sim/world/gate.hpp"
+#include "host_sim/world/waypoints.hpp"
 
 namespace {
 
@@ -144,6 +145,50 @@ TEST(PerturbedView, WithTheAttitudeInputEverySampleIsItsFrameThenTheAttitudesByt
     EXPECT_EQ(std::vector<uint8_t>(in, in + 3072), view) << "sample " << k;
     EXPECT_EQ(std::vector<uint8_t>(in + 3072, in + 3075), std::vector<uint8_t>(want.begin(), want.end())) << "sample " << k;
   }
+}
+
+// RecorderOptions::rerender_frames with views of a camera tilted further up than the flight's:
+// every stored sample, the kept frame and its views, is the tilted camera's, at the flight's
+// pose, with the flight's labels; with views of the flight's own camera it is the flight's frame.
+TEST(PerturbedView, RenderedAgainTheKeptFrameIsTheViewsCamerasAtTheFlightsPose) {
+  const Fixture f;  // the flight's camera: the shipped 25 degrees
+  const eval::TrackViews tilted{kTrack, "grass", 1, render::kShippedPerceptionInput, 40.0};
+  ASSERT_EQ(tilted.camera().params().uptilt_deg, 40.0);
+  const Eigen::Quaterniond att = f.attitude * Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY());  // nose down
+  const cv::Mat gray = f.views.camera().render_gray(f.position, att, 0.5);
+  const std::vector<uint8_t> frame(gray.datastart, gray.dataend);
+  eval::CameraSample s;
+  s.frame = &frame;
+  s.frame_time_us = 500000;
+  s.position_m = f.position;
+  s.attitude = att;
+  s.progress_s = f.s;
+  s.waypoints_body = world::ground_truth_waypoints(f.views.centerline(), f.s, f.position, att);
+  eval::RecorderOptions o;
+  o.perturbed_views = 1;
+  o.rerender_frames = true;
+  auto record = [&](const eval::TrackViews& views) {
+    eval::DatasetRecorder rec(o);
+    rec.begin_run(&views);
+    rec.add(s);
+    return rec.perception();
+  };
+  const learn::Dataset d = record(tilted);
+  ASSERT_EQ(d.size(), 2u);
+  const cv::Mat want = tilted.camera().render_gray(f.position, att, 0.5);
+  EXPECT_EQ(std::vector<uint8_t>(d.input_bytes(0), d.input_bytes(0) + 3072), std::vector<uint8_t>(want.datastart, want.dataend));
+  EXPECT_NE(std::vector<uint8_t>(d.input_bytes(0), d.input_bytes(0) + 3072), frame) << "the flight's own frame was stored";
+  const std::vector<float> labels = eval::DatasetRecorder::waypoint_values(s);
+  EXPECT_EQ(std::vector<float>(d.target_row(0), d.target_row(0) + 15), labels);
+  const eval::PerturbedView v = eval::render_perturbed_view(tilted.camera(), tilted.centerline(), f.s, f.position, att, 0.5,
+                                                            eval::draw_offset(o.view_ranges, o.view_seed, 0));
+  EXPECT_EQ(std::vector<uint8_t>(d.input_bytes(1), d.input_bytes(1) + 3072), v.frame) << "the view is the tilted camera's";
+  // Views of the flight's own camera: the flight's frame, byte for byte.
+  const learn::Dataset same = record(f.views);
+  EXPECT_EQ(std::vector<uint8_t>(same.input_bytes(0), same.input_bytes(0) + 3072), frame);
+  // Without views there is no camera to render with.
+  eval::DatasetRecorder none(o);
+  EXPECT_THROW(none.add(s), eval::RecorderError);
 }
 
 }  // namespace

@@ -122,4 +122,28 @@ grep -q '^| att | [0-9]* | float |' "$dir/att-error.txt" || fail "perception-err
 ev --out "$dir/host-att" --host-perception "$dir/att.cfnm" --host-perception-arch attitude > /dev/null ||
   fail "eval --host-perception --host-perception-arch attitude failed"
 [ "$(grid host-att)" != "$(grid host)" ] || fail "the attitude network's flight has the wide-trunk one's fingerprint"
+# --camera-uptilt: the camera's tilt in the flight (dataset, eval) and in --detail's in-view
+# shares; --record-camera-uptilt stores another camera's frames of the same flight. PID1 flies on
+# ground truth, so its flight does not depend on the camera.
+oval() { "$cfn" dataset --tracks host_sim/tracks/test/test-01-oval.json --pilot pid1 --conditions grass --frame-stride 6 \
+  --perturbed-views 1 --time-limit 10 --log-dir "$dir/log-tilt" "$@" > "$dir/tilt-dataset.log" 2>&1 ||
+  fail "dataset $*: $(cat "$dir/tilt-dataset.log")"; }
+oval --out "$dir/t25.ds"; oval --record-camera-uptilt 25 --out "$dir/r25.ds"
+oval --camera-uptilt 40 --out "$dir/t40.ds"; oval --record-camera-uptilt 40 --out "$dir/r40.ds"
+cmp -s "$dir/t25.ds" "$dir/r25.ds" || fail "--record-camera-uptilt 25: not the plain recording byte for byte"
+cmp -s "$dir/t40.ds" "$dir/r40.ds" || fail "--record-camera-uptilt 40: not the frames of a flight with --camera-uptilt 40"
+cmp -s "$dir/t25.ds" "$dir/t40.ds" && fail "--camera-uptilt 40 did not change the frames"
+refused "$cfn" "--camera-uptilt" dataset --tracks $track --pilot pid1 --camera-uptilt 90 --out "$dir/x.ds" --log-dir "$dir/log-x"
+refused "$cfn" "--record-camera-uptilt" dataset --tracks $track --pilot pid1 --record-camera-uptilt -70 --out "$dir/x.ds" \
+  --log-dir "$dir/log-x"
+wp1_hidden() { "$cfn" perception-error --model $P/perception.cfnm --calib $P/perception_calib.frames --data "$dir/a.ds" \
+  --detail "$@" | awk -F'|' '/outside the camera/ {on = 1; next} on && /^  wp1 \|/ {print $3 + 0; exit}'; }
+h25=$(wp1_hidden) h70=$(wp1_hidden --camera-uptilt 70)
+awk -v a="$h25" -v b="$h70" 'BEGIN {exit !(a != "" && b > a + 50)}' ||
+  fail "--detail --camera-uptilt 70: PID1's waypoint 1 outside the image in $h70 % of its frames, $h25 % at 25 degrees"
+ev --out "$dir/p25" --perception > /dev/null && ev --out "$dir/p25b" --perception --camera-uptilt 25 > /dev/null &&
+  ev --out "$dir/p40" --perception --camera-uptilt 40 > /dev/null || fail "eval --perception --camera-uptilt failed"
+[ "$(grid p25)" = "$(grid p25b)" ] || fail "--camera-uptilt 25 (the default) changed the grid's fingerprint"
+[ "$(grid p40)" != "$(grid p25)" ] || fail "--camera-uptilt is not in the grid's fingerprint"
+cmp -s <(steps p25) <(steps p40) && fail "--camera-uptilt 40 did not change the perception flight"
 echo "eval_diagnostics_test: passed (random:0.5 flew $k of $n frames on ground truth)"

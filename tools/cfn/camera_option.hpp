@@ -1,0 +1,19 @@
+// The camera's up-tilt as a `cfn` option, the same for every subcommand that renders the camera
+// or reads its geometry (dataset, eval, perception-error), so that an experiment records,
+// measures and flies one camera.
+#pragma once
+
+#include "host_sim/render/camera.hpp"
+
+#include <CLI/CLI.hpp>
+
+namespace cfn::cli {
+
+inline void add_camera_uptilt_option(CLI::App& app, double& uptilt_deg) {
+  app.add_option("--camera-uptilt", uptilt_deg,
+                 "the camera's up-tilt above the body's x axis, deg (default 25, the shipped network's; "
+                 "another tilt is an experiment: docs/training.md, \"A camera tilted further up\")")
+      ->check(CLI::Range(-60.0, 80.0));
+}
+
+}  // namespace cfn::cli
