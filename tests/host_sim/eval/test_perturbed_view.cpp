@@ -31,6 +31,20 @@ struct Fixture {
   eval::PerturbedView view(const eval::ViewOffset& o) const {
     return eval::render_perturbed_view(views.camera(), views.centerline(), s, position, attitude, 0.5, o);
   }
+  // A camera tick at t = 0.5 s with attitude `att`: `frame` becomes the flight camera's frame,
+  // which the sample points to; the labels are the ground truth there.
+  eval::CameraSample sample(const Eigen::Quaterniond& att, std::vector<uint8_t>& frame) const {
+    const cv::Mat gray = views.camera().render_gray(position, att, 0.5);
+    frame.assign(gray.datastart, gray.dataend);
+    eval::CameraSample c;
+    c.frame = &frame;
+    c.frame_time_us = 500000;
+    c.position_m = position;
+    c.attitude = att;
+    c.progress_s = s;
+    c.waypoints_body = world::ground_truth_waypoints(views.centerline(), s, position, att);
+    return c;
+  }
 };
 
 TEST(PerturbedView, ALeftDisplacedViewSeesTheWaypointsToItsRightByTheOffset) {
@@ -122,15 +136,8 @@ TEST(PerturbedView, WithTheAttitudeInputEverySampleIsItsFrameThenTheAttitudesByt
   // Pitched 20 degrees nose down and rolled 10: bytes that a level vehicle's are not.
   const Eigen::Quaterniond att = f.attitude * Eigen::AngleAxisd(0.35, Eigen::Vector3d::UnitY()) *
                                  Eigen::AngleAxisd(0.17, Eigen::Vector3d::UnitX());
-  const cv::Mat gray = f.views.camera().render_gray(f.position, att, 0.5);
-  const std::vector<uint8_t> frame(gray.datastart, gray.dataend);
-  eval::CameraSample s;
-  s.frame = &frame;
-  s.frame_time_us = 500000;
-  s.position_m = f.position;
-  s.attitude = att;
-  s.progress_s = f.s;
-  rec.add(s);
+  std::vector<uint8_t> frame;
+  rec.add(f.sample(att, frame));
   ASSERT_EQ(rec.perception().size(), 3u);
   ASSERT_EQ(rec.perception().input_size(), 3072 + learn::kAttitudeInputs);
   const std::array<uint8_t, learn::kAttitudeInputs> want = learn::attitude_bytes(att);
@@ -155,15 +162,8 @@ TEST(PerturbedView, RenderedAgainTheKeptFrameIsTheViewsCamerasAtTheFlightsPose) 
   const eval::TrackViews tilted{kTrack, "grass", 1, render::kShippedPerceptionInput, 40.0};
   ASSERT_EQ(tilted.camera().params().uptilt_deg, 40.0);
   const Eigen::Quaterniond att = f.attitude * Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY());  // nose down
-  const cv::Mat gray = f.views.camera().render_gray(f.position, att, 0.5);
-  const std::vector<uint8_t> frame(gray.datastart, gray.dataend);
-  eval::CameraSample s;
-  s.frame = &frame;
-  s.frame_time_us = 500000;
-  s.position_m = f.position;
-  s.attitude = att;
-  s.progress_s = f.s;
-  s.waypoints_body = world::ground_truth_waypoints(f.views.centerline(), f.s, f.position, att);
+  std::vector<uint8_t> frame;
+  const eval::CameraSample s = f.sample(att, frame);
   eval::RecorderOptions o;
   o.perturbed_views = 1;
   o.rerender_frames = true;
