@@ -75,10 +75,8 @@ void DatasetRecorder::add(const CameraSample& s) {
         // The flight camera's call at the flight's pose and time: the same camera gives the same bytes.
         const cv::Mat gray = views_->camera().render_gray(s.position_m, s.attitude, static_cast<double>(s.frame_time_us) * 1e-6);
         rerendered_.assign(gray.datastart, gray.dataend);
-        perception_.append_bytes(input(rerendered_), waypoint_values(s).data());
-      } else {
-        perception_.append_bytes(input(*s.frame), waypoint_values(s).data());
       }
+      perception_.append_bytes(input(opt_.rerender_frames ? rerendered_ : *s.frame), waypoint_values(s).data());
       for (int k = 0; k < opt_.perturbed_views; ++k) {
         const ViewOffset off = draw_offset(opt_.view_ranges, opt_.view_seed, views_made_++);
         const PerturbedView v =

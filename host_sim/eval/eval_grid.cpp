@@ -75,7 +75,7 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
   if (const TruthFrames& t = options_.truth_frames; t.on())
     diag << "truth_frames " << static_cast<int>(t.when) << " " << t.share << " " << t.waypoint
          << (t.when == TruthFrames::When::AfterReset ? " " + std::to_string(t.seconds) : std::string()) << "\n";
-  if (options_.camera_uptilt_deg != render::CameraParams{}.uptilt_deg) diag << "camera_uptilt " << options_.camera_uptilt_deg << "\n";
+  if (options_.camera_uptilt_deg != render::kShippedCameraUptiltDeg) diag << "camera_uptilt " << options_.camera_uptilt_deg << "\n";
   if (!options_.host_perception_model.empty())
     diag << "host_perception " << options_.host_perception_arch << " " << options_.host_perception_model.string() << "\n";
   if (!diag.str().empty()) h = fnv1a(diag.str(), h);

@@ -44,7 +44,7 @@ struct EvalGridOptions {
   std::filesystem::path host_perception_model;
   std::string host_perception_arch = "spec";
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
-  double camera_uptilt_deg = render::CameraParams{}.uptilt_deg;  // RaceOptions::camera_uptilt_deg
+  double camera_uptilt_deg = render::kShippedCameraUptiltDeg;  // RaceOptions::camera_uptilt_deg
   VehicleLimits limits;                    // for the reference laps
 };
 

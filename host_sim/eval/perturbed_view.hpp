@@ -71,7 +71,7 @@ class TrackViews {
  public:
   TrackViews(const std::filesystem::path& track_file, const std::string& condition, uint64_t seed,
              render::NetworkInput input = render::kShippedPerceptionInput,
-             double uptilt_deg = render::CameraParams{}.uptilt_deg);
+             double uptilt_deg = render::kShippedCameraUptiltDeg);
   const render::Camera& camera() const { return *camera_; }
   const world::Centerline& centerline() const { return *centerline_; }
 

@@ -73,7 +73,7 @@ struct RaceOptions {
   // The camera's up-tilt (render::CameraParams::uptilt_deg). A perception network reads the
   // views it was trained on: flying one at another tilt than its frames were recorded with is
   // an experiment, not a race (docs/training.md, "A camera tilted further up").
-  double camera_uptilt_deg = render::CameraParams{}.uptilt_deg;
+  double camera_uptilt_deg = render::kShippedCameraUptiltDeg;
   bool camera = false;                // render the onboard camera at 60 Hz
   bool perception = false;            // the firmware's perception CNN finds the waypoints in
                                       // the camera frames (implies camera); else ground truth

@@ -45,7 +45,9 @@ void validate(const CameraParams& p) {
   require(p.width >= 1 && p.width <= 4096, "CameraParams.width must be in [1, 4096] (got " + std::to_string(p.width) + ")");
   require(p.height >= 1 && p.height <= 4096, "CameraParams.height must be in [1, 4096] (got " + std::to_string(p.height) + ")");
   require(p.hfov_deg > 0.0 && p.hfov_deg <= 170.0, "CameraParams.hfov_deg must be in (0, 170] (got " + num(p.hfov_deg) + ")");
-  require(p.uptilt_deg >= -60.0 && p.uptilt_deg <= 80.0, "CameraParams.uptilt_deg must be in [-60, 80] (got " + num(p.uptilt_deg) + ")");
+  require(p.uptilt_deg >= kMinUptiltDeg && p.uptilt_deg <= kMaxUptiltDeg,
+          "CameraParams.uptilt_deg must be in [-60, 80] (got " + num(p.uptilt_deg) + ")");
+  static_assert(kMinUptiltDeg == -60.0 && kMaxUptiltDeg == 80.0, "the message above names the range");
   require(p.supersample >= 1 && p.supersample <= 8, "CameraParams.supersample must be in [1, 8] (got " + std::to_string(p.supersample) + ")");
   require(p.offset_body_m.allFinite(), "CameraParams.offset_body_m must be finite");
 }

@@ -38,11 +38,17 @@ const char* network_input_name(NetworkInput input);
 // every race, dataset and evaluation, so that the compiled-in network sees what it learned on.
 inline constexpr NetworkInput kShippedPerceptionInput = NetworkInput::Red;
 
+// The up-tilt the shipped perception network's frames were recorded with (every race's,
+// dataset's and evaluation's default; another tilt is an experiment's, docs/training.md "A
+// camera tilted further up"), and the range CameraParams accepts.
+inline constexpr double kShippedCameraUptiltDeg = 25.0;
+inline constexpr double kMinUptiltDeg = -60.0, kMaxUptiltDeg = 80.0;
+
 struct CameraParams {
   int width = 64;              // output pixels
   int height = 48;             // output pixels
   double hfov_deg = 90.0;      // horizontal field of view, (0, 170]
-  double uptilt_deg = 25.0;    // optical axis above body +x, [-60, 80]
+  double uptilt_deg = kShippedCameraUptiltDeg;  // optical axis above body +x, [kMinUptiltDeg, kMaxUptiltDeg]
   Eigen::Vector3d offset_body_m{0.08, 0.0, 0.03};  // camera centre in the body frame
   int supersample = 3;         // internal resolution factor, 1..8
   NetworkInput network_input = NetworkInput::Luma;  // what render_gray returns

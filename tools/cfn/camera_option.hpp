@@ -9,11 +9,14 @@
 
 namespace cfn::cli {
 
+// The range render::CameraParams accepts, checked when the option is parsed.
+inline CLI::Range camera_uptilt_range() { return CLI::Range(render::kMinUptiltDeg, render::kMaxUptiltDeg); }
+
 inline void add_camera_uptilt_option(CLI::App& app, double& uptilt_deg) {
   app.add_option("--camera-uptilt", uptilt_deg,
                  "the camera's up-tilt above the body's x axis, deg (default 25, the shipped network's; "
                  "another tilt is an experiment: docs/training.md, \"A camera tilted further up\")")
-      ->check(CLI::Range(-60.0, 80.0));
+      ->check(camera_uptilt_range());
 }
 
 }  // namespace cfn::cli

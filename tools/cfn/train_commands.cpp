@@ -80,7 +80,7 @@ struct DatasetArgs {
   bool attitude_input = false;  // the attitude's bytes after each frame (RecorderOptions)
   // The frame's single channel: luma | red.
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
-  double camera_uptilt_deg = render::CameraParams{}.uptilt_deg;  // RaceOptions::camera_uptilt_deg
+  double camera_uptilt_deg = render::kShippedCameraUptiltDeg;  // RaceOptions::camera_uptilt_deg
   // The stored frames' camera tilt when another than the flight's (RecorderOptions::rerender_frames).
   std::optional<double> record_camera_uptilt_deg;
 };
@@ -533,7 +533,7 @@ struct ErrorArgs {
   std::vector<std::string> data;
   int every = 1;
   bool detail = false;
-  double camera_uptilt_deg = render::CameraParams{}.uptilt_deg;  // for --detail's in-view split
+  double camera_uptilt_deg = render::kShippedCameraUptiltDeg;  // for --detail's in-view split
 };
 
 // --detail: per waypoint the float net's mean signed error along body x, y, z (a bias shows
@@ -824,7 +824,7 @@ void register_train_commands(CLI::App& app) {
   ds->add_option("--record-camera-uptilt", d->record_camera_uptilt_deg,
                  "store the frames (and perturbed views) of a camera at this up-tilt, deg, rendered at the flight's poses, "
                  "while the flight's camera (the one --perception flies on) stays at --camera-uptilt")
-      ->check(CLI::Range(-60.0, 80.0));
+      ->check(cli::camera_uptilt_range());
   ds->add_option("--camera-input", d->camera_input,
                  "the frames' single channel: luma or red (red is the shipped perception network's; docs/training.md, \"The input\")");
   ds->add_flag("--frames-on-track", d->frames_on_track,
