@@ -25,6 +25,11 @@ constexpr double kMarkerHeight_m = 1.5;
 constexpr double kMarkerTipFrom_m = 1.0;  // upper band of a marker pole
 constexpr double kCloudHeight_m = 400.0;
 constexpr int kPolySubpixelBits = 4;      // fillConvexPoly vertex precision 1/16 px
+// A gate, post or marker whose bounding sphere lies this far (internal pixels) outside the
+// image, or wholly behind the clipping plane, is not drawn: none of its polygons could touch a
+// pixel, so skipping it leaves every pixel as it was (docs/performance.md, "The camera").
+constexpr double kCullMargin_px = 4.0;
+constexpr double kCullSlack_m = 1e-6;     // far above the rounding of the polygons' corners
 
 // splitmix64: a small, fully specified generator so rain and stars are identical everywhere.
 std::uint64_t splitmix(std::uint64_t& s) {
@@ -116,8 +121,20 @@ struct View {
   double f, cx, cy;
   int w, h;
   double guard;            // |x| <= guard * z keeps projected coordinates bounded
+  double slope_x, slope_y; // |x| / z, |y| / z of the image's edges widened by kCullMargin_px
 
   Eigen::Vector3d to_camera(const Eigen::Vector3d& p) const { return cam_from_world * (p - centre); }
+  // True when no point within `radius` of `world_centre` is both in front of the clipping
+  // plane and inside the (widened) image: what such a sphere holds cannot reach a pixel.
+  bool sphere_unseen(const Eigen::Vector3d& world_centre, double radius) const {
+    const Eigen::Vector3d pc = to_camera(world_centre);
+    const double r = radius + kCullSlack_m;
+    if (pc.z() < kClipNear_m - r) return true;
+    // Signed distance beyond each side plane through the camera centre, x = +-slope_x * z ...
+    const double beyond_x = (std::abs(pc.x()) - slope_x * pc.z()) / std::sqrt(1.0 + slope_x * slope_x);
+    const double beyond_y = (std::abs(pc.y()) - slope_y * pc.z()) / std::sqrt(1.0 + slope_y * slope_y);
+    return beyond_x > r || beyond_y > r;
+  }
   cv::Point to_pixel_fixed(const Eigen::Vector3d& pc) const {
     constexpr double scale = 1 << kPolySubpixelBits;
     return {static_cast<int>(std::lround((cx + f * pc.x() / pc.z()) * scale)),
@@ -177,10 +194,56 @@ cv::Mat& zeroed(cv::Mat& m, int rows, int cols, int type) {
   return m;
 }
 
+struct Box {
+  Eigen::Vector3d centre;
+  std::array<Eigen::Vector3d, 3> axis;  // orthonormal
+  std::array<double, 3> half;           // half extents along axis
+  double radius() const { return std::sqrt(half[0] * half[0] + half[1] * half[1] + half[2] * half[2]); }
+};
+
+// The visible faces (facing the camera) of a box; `emit(corners, outward_normal)`.
+template <class Emit>
+void box_faces(const Box& b, const Eigen::Vector3d& eye, bool cull, Emit&& emit) {
+  for (int k = 0; k < 3; ++k) {
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+      const Eigen::Vector3d n = sgn * b.axis[k];
+      const Eigen::Vector3d fc = b.centre + n * b.half[k];
+      if (cull && n.dot(eye - fc) <= 0) continue;
+      const Eigen::Vector3d di = b.axis[i] * b.half[i], dj = b.axis[j] * b.half[j];
+      const std::array<Eigen::Vector3d, 4> q = {fc - di - dj, fc + di - dj, fc + di + dj, fc - di + dj};
+      emit(q.data(), n);
+    }
+  }
+}
+
+// The four bars of a gate's frame plus two posts down to the ground.
+void gate_boxes(const GateGeometry& g, std::vector<Box>& bars, std::vector<Box>& posts) {
+  const double t = g.frame_thickness_m, hw = 0.5 * g.width_m, hh = 0.5 * g.height_m;
+  const std::array<Eigen::Vector3d, 3> ax = {g.right, g.up, g.normal};
+  bars.push_back({g.center + g.up * (hh + 0.5 * t), ax, {hw + t, 0.5 * t, 0.5 * t}});
+  bars.push_back({g.center - g.up * (hh + 0.5 * t), ax, {hw + t, 0.5 * t, 0.5 * t}});
+  bars.push_back({g.center + g.right * (hw + 0.5 * t), ax, {0.5 * t, hh, 0.5 * t}});
+  bars.push_back({g.center - g.right * (hw + 0.5 * t), ax, {0.5 * t, hh, 0.5 * t}});
+  for (int s = -1; s <= 1; s += 2) {
+    const Eigen::Vector3d foot_top = g.center + g.right * (s * (hw + 0.5 * t)) - g.up * (hh + t);
+    if (foot_top.z() <= 0.05) continue;
+    Eigen::Vector3d fwd = g.normal;
+    fwd.z() = 0;
+    if (fwd.norm() < 1e-6) continue;  // a gate lying flat has no posts
+    fwd.normalize();
+    const Eigen::Vector3d side = Eigen::Vector3d::UnitZ().cross(fwd);
+    const double w = 0.3 * t;
+    posts.push_back({Eigen::Vector3d(foot_top.x(), foot_top.y(), 0.5 * foot_top.z()),
+                     {side, fwd, Eigen::Vector3d::UnitZ()}, {w, w, 0.5 * foot_top.z()}});
+  }
+}
+
 }  // namespace
 
 struct Camera::Impl {
   detail::Environment env;
+  std::vector<Box> bars, posts;           // the gates' frames and posts, built once
   detail::GroundTexture ground;
   cv::Mat clouds;                         // CV_32F cloud cover in [0, 1], tiles across the sky
   double cloud_texel_m = 4.0;
@@ -207,6 +270,7 @@ Camera::Camera(Scene scene, CameraParams params, Condition condition, std::uint6
   focal_px_ = focal_px_of(params_);
   impl_ = std::make_unique<Impl>();
   impl_->env = detail::environment_of(condition_);
+  for (const auto& g : scene_.gates) gate_boxes(g, impl_->bars, impl_->posts);
   impl_->ground = detail::make_ground_texture(condition_, scene_, seed_);
   for (std::size_t i = 0; i < impl_->fog_lut.size(); ++i)
     impl_->fog_lut[i] = static_cast<float>(1.0 - std::exp(-static_cast<double>(i) / 128.0));
@@ -323,50 +387,6 @@ struct Painter {
   }
 };
 
-struct Box {
-  Eigen::Vector3d centre;
-  std::array<Eigen::Vector3d, 3> axis;  // orthonormal
-  std::array<double, 3> half;           // half extents along axis
-};
-
-// The visible faces (facing the camera) of a box; `emit(corners, outward_normal)`.
-template <class Emit>
-void box_faces(const Box& b, const Eigen::Vector3d& eye, bool cull, Emit&& emit) {
-  for (int k = 0; k < 3; ++k) {
-    const int i = (k + 1) % 3, j = (k + 2) % 3;
-    for (int sgn = -1; sgn <= 1; sgn += 2) {
-      const Eigen::Vector3d n = sgn * b.axis[k];
-      const Eigen::Vector3d fc = b.centre + n * b.half[k];
-      if (cull && n.dot(eye - fc) <= 0) continue;
-      const Eigen::Vector3d di = b.axis[i] * b.half[i], dj = b.axis[j] * b.half[j];
-      const std::array<Eigen::Vector3d, 4> q = {fc - di - dj, fc + di - dj, fc + di + dj, fc - di + dj};
-      emit(q.data(), n);
-    }
-  }
-}
-
-// The four bars of a gate's frame plus two posts down to the ground.
-void gate_boxes(const GateGeometry& g, std::vector<Box>& bars, std::vector<Box>& posts) {
-  const double t = g.frame_thickness_m, hw = 0.5 * g.width_m, hh = 0.5 * g.height_m;
-  const std::array<Eigen::Vector3d, 3> ax = {g.right, g.up, g.normal};
-  bars.push_back({g.center + g.up * (hh + 0.5 * t), ax, {hw + t, 0.5 * t, 0.5 * t}});
-  bars.push_back({g.center - g.up * (hh + 0.5 * t), ax, {hw + t, 0.5 * t, 0.5 * t}});
-  bars.push_back({g.center + g.right * (hw + 0.5 * t), ax, {0.5 * t, hh, 0.5 * t}});
-  bars.push_back({g.center - g.right * (hw + 0.5 * t), ax, {0.5 * t, hh, 0.5 * t}});
-  for (int s = -1; s <= 1; s += 2) {
-    const Eigen::Vector3d foot_top = g.center + g.right * (s * (hw + 0.5 * t)) - g.up * (hh + t);
-    if (foot_top.z() <= 0.05) continue;
-    Eigen::Vector3d fwd = g.normal;
-    fwd.z() = 0;
-    if (fwd.norm() < 1e-6) continue;  // a gate lying flat has no posts
-    fwd.normalize();
-    const Eigen::Vector3d side = Eigen::Vector3d::UnitZ().cross(fwd);
-    const double w = 0.3 * t;
-    posts.push_back({Eigen::Vector3d(foot_top.x(), foot_top.y(), 0.5 * foot_top.z()),
-                     {side, fwd, Eigen::Vector3d::UnitZ()}, {w, w, 0.5 * foot_top.z()}});
-  }
-}
-
 }  // namespace
 
 cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Quaterniond& attitude,
@@ -381,6 +401,8 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
   view.cx = 0.5 * (view.w - 1);
   view.cy = 0.5 * (view.h - 1);
   view.guard = 3.0 * 0.5 * view.w / view.f + 3.0 * 0.5 * view.h / view.f;
+  view.slope_x = (view.cx + kCullMargin_px) / view.f;
+  view.slope_y = (view.cy + kCullMargin_px) / view.f;
   const Eigen::Matrix3d world_from_body = attitude.normalized().toRotationMatrix();
   const Eigen::Matrix3d world_from_cam = world_from_body * body_from_camera(params_.uptilt_deg * kDegToRad);
   view.cam_from_world = world_from_cam.transpose();
@@ -501,14 +523,17 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
       shadow = zeroed(scr.shadow, view.h, view.w, CV_8U);
       const Eigen::Vector3d L = env.sun_dir;
       const auto onto_ground = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(p - L * (p.z() / L.z())); };
-      std::vector<Box> bars, posts;
-      for (const auto& g : scene_.gates) gate_boxes(g, bars, posts);
-      bars.insert(bars.end(), posts.begin(), posts.end());
-      for (const Box& b : bars) {
-        box_faces(b, C, false, [&](const Eigen::Vector3d* q, const Eigen::Vector3d&) {
-          const std::array<Eigen::Vector3d, 4> s = {onto_ground(q[0]), onto_ground(q[1]), onto_ground(q[2]), onto_ground(q[3])};
-          painter.add(s.data(), 4, cv::Vec3d(255, 255, 255), 0.0, lut, env.visibility_m);
-        });
+      // A point within r of a box's centre casts its shadow within r (1 + |L| / L.z) of the
+      // centre's shadow.
+      const double shadow_spread = 1.0 + L.norm() / L.z();
+      for (const auto* boxes : {&im.bars, &im.posts}) {
+        for (const Box& b : *boxes) {
+          if (view.sphere_unseen(onto_ground(b.centre), b.radius() * shadow_spread)) continue;
+          box_faces(b, C, false, [&](const Eigen::Vector3d* q, const Eigen::Vector3d&) {
+            const std::array<Eigen::Vector3d, 4> s = {onto_ground(q[0]), onto_ground(q[1]), onto_ground(q[2]), onto_ground(q[3])};
+            painter.add(s.data(), 4, cv::Vec3d(255, 255, 255), 0.0, lut, env.visibility_m);
+          });
+        }
       }
       Eigen::Vector3d across(-L.y(), L.x(), 0);
       if (across.norm() > 1e-6) {
@@ -516,6 +541,7 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
         for (const auto* list : {&scene_.left_markers, &scene_.right_markers}) {
           for (const auto& m : *list) {
             const Eigen::Vector3d top = onto_ground(m + Eigen::Vector3d(0, 0, kMarkerHeight_m));
+            if (view.sphere_unseen(0.5 * (m + top), 0.5 * (top - m).norm() + 0.5 * kMarkerWidth_m)) continue;
             const std::array<Eigen::Vector3d, 4> s = {m - across, m + across, top + across, top - across};
             painter.add(s.data(), 4, cv::Vec3d(255, 255, 255), 0.0, lut, env.visibility_m);
           }
@@ -604,21 +630,23 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
 
   // 4. Gates and markers, far to near (painter's algorithm on the clipped polygons).
   {
-    std::vector<Box> bars, posts;
-    for (const auto& g : scene_.gates) gate_boxes(g, bars, posts);
     const double gate_fog = env.lit_gates ? 0.35 : 1.0;  // lit gates shine through the dark
-    for (const Box& b : bars) {
+    for (const Box& b : im.bars) {
+      if (view.sphere_unseen(b.centre, b.radius())) continue;
       box_faces(b, C, true, [&](const Eigen::Vector3d* q, const Eigen::Vector3d& n) {
         painter.add(q, 4, painter.lit(env.gate_colour, n, true), gate_fog, lut, env.visibility_m);
       });
     }
-    for (const Box& b : posts) {
+    for (const Box& b : im.posts) {
+      if (view.sphere_unseen(b.centre, b.radius())) continue;
       box_faces(b, C, true, [&](const Eigen::Vector3d* q, const Eigen::Vector3d& n) {
         painter.add(q, 4, painter.lit(env.post_colour, n, false), 1.0, lut, env.visibility_m);
       });
     }
     for (const auto* list : {&scene_.left_markers, &scene_.right_markers}) {
       for (const auto& m : *list) {
+        const Eigen::Vector3d mid = m + Eigen::Vector3d(0, 0, 0.5 * kMarkerHeight_m);
+        if (view.sphere_unseen(mid, std::hypot(0.5 * kMarkerHeight_m, 0.5 * kMarkerWidth_m))) continue;
         Eigen::Vector3d to_eye = C - m;
         to_eye.z() = 0;
         if (to_eye.norm() < 1e-6) continue;
