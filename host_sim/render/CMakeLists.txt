@@ -4,6 +4,7 @@ if(NOT OpenCV_FOUND)
   return()
 endif()
 add_library(cfn_render STATIC
+  background.cpp
   camera.cpp
   condition.cpp
   contact_sheet.cpp

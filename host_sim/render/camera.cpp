@@ -1,5 +1,6 @@
 #include "host_sim/render/camera.hpp"
 
+#include "host_sim/render/background.hpp"
 #include "host_sim/render/environment.hpp"
 
 #include <opencv2/imgproc.hpp>
@@ -98,12 +99,7 @@ Eigen::Matrix3d body_from_camera(double uptilt_rad) {
   return r;
 }
 
-// Written per component (the same operations, in the same order, as cv::Vec's a + (b - a) * t,
-// so the same bits) because OpenCV's expression operators kept this out of line: the call and
-// its return through memory cost a fifth of a frame in the sky loop (perf, 2026-12-18).
-[[gnu::always_inline]] inline cv::Vec3d lerp(const cv::Vec3d& a, const cv::Vec3d& b, double t) {
-  return {a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, a[2] + (b[2] - a[2]) * t};
-}
+using detail::lerp;
 
 // One convex polygon after clipping, in camera coordinates.
 struct Polygon {
@@ -250,11 +246,6 @@ struct Camera::Impl {
   std::vector<Eigen::Vector3d> stars;     // unit directions
   std::array<float, 1025> fog_lut{};      // 1 - exp(-x), x = distance / visibility in [0, 8]
   double sun_shade_cos = 0.0;
-
-  float fog_alpha(double distance_m) const {
-    const double x = distance_m / env.visibility_m * 128.0;
-    return x >= 1024.0 ? fog_lut[1024] : fog_lut[static_cast<std::size_t>(x)];
-  }
 };
 
 Camera::Camera(Scene scene, CameraParams params, Condition condition, std::uint64_t seed)
@@ -421,68 +412,23 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
   //    (masked for the textured ground), else the ground outside the stadium.
   const Eigen::Vector3d d0 = world_from_cam * Eigen::Vector3d(-view.cx / view.f, -view.cy / view.f, 1.0);
   const Eigen::Vector3d dx = world_from_cam.col(0) / view.f, dy = world_from_cam.col(1) / view.f;
-  const double cos_sun_disc = std::cos(1.8 * kDegToRad);
-  const cv::Vec3d sun_core(235, 250, 255);
-  int gx0 = view.w, gx1 = -1, gy0 = view.h, gy1 = -1;
-  const cv::Vec3d outside_fogged = lerp(env.outside_ground, env.fog_colour, 0.5 * (1 + env.sky_fog));
-  const double fx0 = scene_.field_x_min, fx1 = scene_.field_x_max, fy0 = scene_.field_y_min, fy1 = scene_.field_y_max;
-  const double cloud_scale = 1.0 / im.cloud_texel_m;
-  const bool clouds = !im.clouds.empty();
-  const cv::Vec3d cloud_colour = lerp(env.sky_horizon, cv::Vec3d(245, 245, 245), 0.6);
-  for (int y = 0; y < view.h; ++y) {
-    auto* px = img.ptr<cv::Vec3b>(y);
-    auto* mask = ground_mask.ptr<std::uint8_t>(y);
-    auto* fog = ground_fog.ptr<float>(y);
-    // Stepping the ray along the row: d = d0 + y * dy + x * dx.
-    double rx = d0.x() + dy.x() * y, ry = d0.y() + dy.y() * y, rz = d0.z() + dy.z() * y;
-    for (int x = 0; x < view.w; ++x, rx += dx.x(), ry += dx.y(), rz += dx.z()) {
-      if (rz < -1e-9) {
-        if (C.z() <= 0) {  // under the ground plane: only ground to see
-          px[x] = outside_fogged;
-          continue;
-        }
-        const double t = -C.z() / rz;
-        const double gxw = C.x() + t * rx, gyw = C.y() + t * ry;
-        if (gxw >= fx0 && gxw <= fx1 && gyw >= fy0 && gyw <= fy1) {
-          mask[x] = 255;
-          fog[x] = im.fog_alpha(t * std::sqrt(rx * rx + ry * ry + rz * rz));
-          gx0 = std::min(gx0, x); gx1 = std::max(gx1, x);
-          gy0 = std::min(gy0, y); gy1 = std::max(gy1, y);
-        } else {
-          px[x] = outside_fogged;
-        }
-        continue;
-      }
-      const double len = std::sqrt(rx * rx + ry * ry + rz * rz);
-      const double s = std::min(1.0, std::max(0.0, rz / len));
-      const double k = 1.0 - (1.0 - s) * (1.0 - s) * (1.0 - s);
-      cv::Vec3d c = lerp(env.sky_horizon, env.sky_zenith, k);
-      if (clouds && rz > 1e-3) {
-        const double r = (kCloudHeight_m - C.z()) / rz;
-        // Bilinear lookup in the tiling cloud layer.
-        const double u = (C.x() + r * rx) * cloud_scale, v = (C.y() + r * ry) * cloud_scale;
-        const double fu = std::floor(u), fv = std::floor(v);
-        const double au = u - fu, av = v - fv;
-        const int u0 = static_cast<int>(static_cast<long long>(fu) & 255), v0 = static_cast<int>(static_cast<long long>(fv) & 255);
-        const int u1 = (u0 + 1) & 255, v1 = (v0 + 1) & 255;
-        const float* row0 = im.clouds.ptr<float>(v0);
-        const float* row1 = im.clouds.ptr<float>(v1);
-        const double cover_raw = (row0[u0] * (1 - au) + row0[u1] * au) * (1 - av) + (row1[u0] * (1 - au) + row1[u1] * au) * av;
-        const double cover = cover_raw * std::min(1.0, s * 6.0);
-        c = lerp(c, cloud_colour * (1.0 - 0.25 * cover), cover * 0.85);
-      }
-      if (env.sun_disc) {
-        const double cs = (rx * env.sun_dir.x() + ry * env.sun_dir.y() + rz * env.sun_dir.z()) / len;
-        if (cs > cos_sun_disc) {
-          c = sun_core;
-        } else {
-          const double glow = std::exp((cs - 1.0) * 14.0);
-          c = lerp(c, env.sun_colour, 0.85 * glow);
-        }
-      }
-      px[x] = lerp(c, env.fog_colour, env.sky_fog);
-    }
-  }
+  detail::BackgroundFrame bg;
+  bg.env = &env;
+  bg.centre = C;
+  bg.d0 = d0;
+  bg.dx = dx;
+  bg.dy = dy;
+  bg.field_x_min = scene_.field_x_min;
+  bg.field_x_max = scene_.field_x_max;
+  bg.field_y_min = scene_.field_y_min;
+  bg.field_y_max = scene_.field_y_max;
+  bg.clouds = &im.clouds;
+  bg.cloud_scale = 1.0 / im.cloud_texel_m;
+  bg.cloud_height_m = kCloudHeight_m;
+  bg.fog_lut = im.fog_lut.data();
+  bg.cos_sun_disc = std::cos(1.8 * kDegToRad);
+  const detail::FieldBox field = detail::draw_background(bg, img, ground_mask, ground_fog);
+  const int gx0 = field.x0, gx1 = field.x1, gy0 = field.y0, gy1 = field.y1;
   for (const Eigen::Vector3d& sd : im.stars) {
     const Eigen::Vector3d pc = view.cam_from_world * sd;
     if (pc.z() <= 0) continue;

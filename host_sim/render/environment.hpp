@@ -12,6 +12,13 @@
 
 namespace cfn::render::detail {
 
+// Written per component (the same operations, in the same order, as cv::Vec's a + (b - a) * t,
+// so the same bits) because OpenCV's expression operators kept this out of line: the call and
+// its return through memory cost a fifth of a frame in the sky loop (perf, 2026-12-18).
+[[gnu::always_inline]] inline cv::Vec3d lerp(const cv::Vec3d& a, const cv::Vec3d& b, double t) {
+  return {a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, a[2] + (b[2] - a[2]) * t};
+}
+
 struct Environment {
   cv::Vec3d sky_zenith, sky_horizon;
   bool clouds = false;             // seeded cloud layer blended into the sky

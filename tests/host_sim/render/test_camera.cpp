@@ -1,5 +1,6 @@
 // The camera's geometry: pinhole projection, uptilt, occlusion, clipping, frame format.
 #include "host_sim/render/camera.hpp"
+#include "host_sim/render/background.hpp"
 #include "host_sim/eval/job_file.hpp"
 
 #include <gtest/gtest.h>
@@ -478,6 +479,42 @@ TEST(RenderCamera, PixelsArePinnedForTheShippedPerceptionNetworks) {
                                 << " (hash 0x" << std::hex << hash << std::dec
                                 << "): see the comment above this test";
   }
+}
+
+// The background pass has two builds, the scalar loop and four pixels at a time with AVX2
+// (host_sim/render/background.hpp); the pinned hashes above hold only for the build the machine
+// takes. Both must give the same bytes in every condition: sky, clouds, sun, field, the ground
+// outside it, a camera below the ground plane, and rows whose width is not a multiple of 4.
+TEST(RenderCamera, TheAvx2BackgroundGivesTheScalarLoopsBytes) {
+  cfn::render::detail::force_scalar_background(false);
+  if (!cfn::render::detail::background_uses_avx2()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar loop runs";
+  const auto pose = cfn::render::demo_pose();
+  struct Case {
+    int width, height, supersample;
+  };
+  int frames = 0, differing = 0;
+  for (const Case& size : {Case{64, 48, 3}, Case{61, 47, 1}, Case{33, 25, 2}}) {
+    CameraParams params;
+    params.width = size.width;
+    params.height = size.height;
+    params.supersample = size.supersample;
+    for (const Condition condition : cfn::render::kAllConditions) {
+      const Camera cam(cfn::render::demo_scene(), params, condition, 3);
+      for (int k = 0; k < 16; ++k) {
+        Eigen::Vector3d p = pose.position_m + Eigen::Vector3d(2.0 * k - 12.0, 0.7 * k - 5.0, 0.4 * (k % 6));
+        if (k == 15) p.z() = -0.5;  // under the ground plane: only ground to see
+        // Yaw round the field; pitch from looking at the sky (sun, clouds) to the ground.
+        const Eigen::Quaterniond q = pose.attitude * yaw_pitch(23.0 * k, 75.0 - 11.0 * k);
+        cfn::render::detail::force_scalar_background(true);
+        const cv::Mat scalar = cam.render_color(p, q, k / 60.0);
+        cfn::render::detail::force_scalar_background(false);
+        const cv::Mat avx2 = cam.render_color(p, q, k / 60.0);
+        ++frames;
+        differing += cv::norm(scalar, avx2, cv::NORM_INF) > 0 ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_EQ(differing, 0) << "of " << frames << " frames";
 }
 
 }  // namespace

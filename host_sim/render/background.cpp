@@ -1,0 +1,278 @@
+#include "host_sim/render/background.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+namespace cfn::render::detail {
+namespace {
+
+bool g_force_scalar = false;
+
+float fog_alpha(const BackgroundFrame& f, double distance_m) {
+  const double x = distance_m / f.env->visibility_m * 128.0;
+  return x >= 1024.0 ? f.fog_lut[1024] : f.fog_lut[static_cast<std::size_t>(x)];
+}
+
+// Per-frame constants of both builds.
+struct Consts {
+  cv::Vec3d sun_core{235, 250, 255};
+  cv::Vec3d outside_fogged;
+  cv::Vec3d cloud_colour;
+  bool clouds;
+  explicit Consts(const BackgroundFrame& f)
+      : outside_fogged(lerp(f.env->outside_ground, f.env->fog_colour, 0.5 * (1 + f.env->sky_fog))),
+        cloud_colour(lerp(f.env->sky_horizon, cv::Vec3d(245, 245, 245), 0.6)),
+        clouds(f.clouds != nullptr && !f.clouds->empty()) {}
+};
+
+// Pixels [x_begin, w) of row y, the ray starting at (rx, ry, rz) for pixel x_begin.
+void row_scalar(const BackgroundFrame& f, const Consts& k0, int y, int x_begin, int w, double rx, double ry,
+                double rz, cv::Vec3b* px, std::uint8_t* mask, float* fog, FieldBox& box) {
+  const Environment& env = *f.env;
+  const Eigen::Vector3d& C = f.centre;
+  const Eigen::Vector3d& dx = f.dx;
+  const double fx0 = f.field_x_min, fx1 = f.field_x_max, fy0 = f.field_y_min, fy1 = f.field_y_max;
+  for (int x = x_begin; x < w; ++x, rx += dx.x(), ry += dx.y(), rz += dx.z()) {
+    if (rz < -1e-9) {
+      if (C.z() <= 0) {  // under the ground plane: only ground to see
+        px[x] = k0.outside_fogged;
+        continue;
+      }
+      const double t = -C.z() / rz;
+      const double gxw = C.x() + t * rx, gyw = C.y() + t * ry;
+      if (gxw >= fx0 && gxw <= fx1 && gyw >= fy0 && gyw <= fy1) {
+        mask[x] = 255;
+        fog[x] = fog_alpha(f, t * std::sqrt(rx * rx + ry * ry + rz * rz));
+        box.x0 = std::min(box.x0, x); box.x1 = std::max(box.x1, x);
+        box.y0 = std::min(box.y0, y); box.y1 = std::max(box.y1, y);
+      } else {
+        px[x] = k0.outside_fogged;
+      }
+      continue;
+    }
+    const double len = std::sqrt(rx * rx + ry * ry + rz * rz);
+    const double s = std::min(1.0, std::max(0.0, rz / len));
+    const double k = 1.0 - (1.0 - s) * (1.0 - s) * (1.0 - s);
+    cv::Vec3d c = lerp(env.sky_horizon, env.sky_zenith, k);
+    if (k0.clouds && rz > 1e-3) {
+      const double r = (f.cloud_height_m - C.z()) / rz;
+      // Bilinear lookup in the tiling cloud layer.
+      const double u = (C.x() + r * rx) * f.cloud_scale, v = (C.y() + r * ry) * f.cloud_scale;
+      const double fu = std::floor(u), fv = std::floor(v);
+      const double au = u - fu, av = v - fv;
+      const int u0 = static_cast<int>(static_cast<long long>(fu) & 255), v0 = static_cast<int>(static_cast<long long>(fv) & 255);
+      const int u1 = (u0 + 1) & 255, v1 = (v0 + 1) & 255;
+      const float* row0 = f.clouds->ptr<float>(v0);
+      const float* row1 = f.clouds->ptr<float>(v1);
+      const double cover_raw = (row0[u0] * (1 - au) + row0[u1] * au) * (1 - av) + (row1[u0] * (1 - au) + row1[u1] * au) * av;
+      const double cover = cover_raw * std::min(1.0, s * 6.0);
+      c = lerp(c, k0.cloud_colour * (1.0 - 0.25 * cover), cover * 0.85);
+    }
+    if (env.sun_disc) {
+      const double cs = (rx * env.sun_dir.x() + ry * env.sun_dir.y() + rz * env.sun_dir.z()) / len;
+      if (cs > f.cos_sun_disc) {
+        c = k0.sun_core;
+      } else {
+        const double glow = std::exp((cs - 1.0) * 14.0);
+        c = lerp(c, env.sun_colour, 0.85 * glow);
+      }
+    }
+    px[x] = lerp(c, env.fog_colour, env.sky_fog);
+  }
+}
+
+#if defined(__x86_64__)
+// Four pixels at a time. Each line below is the scalar loop's operation on four lanes, in the
+// scalar loop's order; comparisons become lane masks and the branches blends of both sides.
+// The ray is still stepped one pixel at a time (the same running sums), the exponential of the
+// sun's glow is libm's per lane, and a field pixel's fog weight comes from the same table.
+__attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Consts& k0, int y, int w,
+                                              double rx, double ry, double rz, cv::Vec3b* px,
+                                              std::uint8_t* mask, float* fog, FieldBox& box) {
+  const Environment& env = *f.env;
+  const Eigen::Vector3d& C = f.centre;
+  const Eigen::Vector3d& dx = f.dx;
+  const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
+  const __m256d cx = _mm256_set1_pd(C.x()), cy = _mm256_set1_pd(C.y());
+  const __m256d neg_cz = _mm256_set1_pd(-C.z());
+  const __m256d fx0 = _mm256_set1_pd(f.field_x_min), fx1 = _mm256_set1_pd(f.field_x_max);
+  const __m256d fy0 = _mm256_set1_pd(f.field_y_min), fy1 = _mm256_set1_pd(f.field_y_max);
+  const __m256d ground_below = _mm256_set1_pd(-1e-9);
+  const bool under_ground = C.z() <= 0;
+  const bool sun = env.sun_disc;
+  __m256d hz[3], dz[3], fogc[3], cloud[3], sunc[3], sun_core[3], outside[3];
+  for (int i = 0; i < 3; ++i) {
+    hz[i] = _mm256_set1_pd(env.sky_horizon[i]);
+    dz[i] = _mm256_set1_pd(env.sky_zenith[i] - env.sky_horizon[i]);
+    fogc[i] = _mm256_set1_pd(env.fog_colour[i]);
+    cloud[i] = _mm256_set1_pd(k0.cloud_colour[i]);
+    sunc[i] = _mm256_set1_pd(env.sun_colour[i]);
+    sun_core[i] = _mm256_set1_pd(k0.sun_core[i]);
+    outside[i] = _mm256_set1_pd(k0.outside_fogged[i]);
+  }
+  const __m256d sky_fog = _mm256_set1_pd(env.sky_fog);
+  const __m256d sdx = _mm256_set1_pd(env.sun_dir.x()), sdy = _mm256_set1_pd(env.sun_dir.y()),
+                sdz = _mm256_set1_pd(env.sun_dir.z());
+  const __m256d cos_disc = _mm256_set1_pd(f.cos_sun_disc);
+  const __m256d cloud_h = _mm256_set1_pd(f.cloud_height_m - C.z());
+  const __m256d cloud_scale = _mm256_set1_pd(f.cloud_scale);
+  const __m256d cloud_above = _mm256_set1_pd(1e-3);
+  const float* clouds = k0.clouds ? f.clouds->ptr<float>(0) : nullptr;
+  const int cloud_stride = k0.clouds ? static_cast<int>(f.clouds->step1()) : 0;
+  const __m128i byte = _mm_set1_epi32(255), mask8 = _mm_set1_epi32(255), zero_i = _mm_setzero_si128();
+
+  int x = 0;
+  for (; x + 4 <= w; x += 4) {
+    alignas(32) double lane_x[4], lane_y[4], lane_z[4];
+    for (int i = 0; i < 4; ++i, rx += dx.x(), ry += dx.y(), rz += dx.z()) {
+      lane_x[i] = rx;
+      lane_y[i] = ry;
+      lane_z[i] = rz;
+    }
+    const __m256d vx = _mm256_load_pd(lane_x), vy = _mm256_load_pd(lane_y), vz = _mm256_load_pd(lane_z);
+    const __m256d ground = _mm256_cmp_pd(vz, ground_below, _CMP_LT_OQ);
+    const __m256d n2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(vx, vx), _mm256_mul_pd(vy, vy)), _mm256_mul_pd(vz, vz));
+    const __m256d len = _mm256_sqrt_pd(n2);
+
+    // The field: where the ray meets z = 0 inside the field's rectangle.
+    __m256d field = _mm256_setzero_pd();
+    __m256d t = _mm256_setzero_pd();
+    if (!under_ground) {
+      t = _mm256_div_pd(neg_cz, vz);
+      const __m256d gx = _mm256_add_pd(cx, _mm256_mul_pd(t, vx)), gy = _mm256_add_pd(cy, _mm256_mul_pd(t, vy));
+      field = _mm256_and_pd(ground, _mm256_and_pd(_mm256_and_pd(_mm256_cmp_pd(gx, fx0, _CMP_GE_OQ), _mm256_cmp_pd(gx, fx1, _CMP_LE_OQ)),
+                                                  _mm256_and_pd(_mm256_cmp_pd(gy, fy0, _CMP_GE_OQ), _mm256_cmp_pd(gy, fy1, _CMP_LE_OQ))));
+    }
+    const int field_lanes = _mm256_movemask_pd(field);
+    const int ground_lanes = _mm256_movemask_pd(ground);
+
+    __m256d c[3];
+    if (ground_lanes != 0xF) {
+      // The sky. Lanes of the ground compute it too and are blended away below.
+      const __m256d s = _mm256_min_pd(_mm256_max_pd(_mm256_div_pd(vz, len), zero), one);
+      const __m256d m = _mm256_sub_pd(one, s);
+      const __m256d k = _mm256_sub_pd(one, _mm256_mul_pd(_mm256_mul_pd(m, m), m));
+      for (int i = 0; i < 3; ++i) c[i] = _mm256_add_pd(hz[i], _mm256_mul_pd(dz[i], k));
+      if (clouds) {
+        const __m256d cl = _mm256_cmp_pd(vz, cloud_above, _CMP_GT_OQ);
+        if (_mm256_movemask_pd(cl)) {
+          const __m256d r = _mm256_div_pd(cloud_h, vz);
+          const __m256d u = _mm256_mul_pd(_mm256_add_pd(cx, _mm256_mul_pd(r, vx)), cloud_scale);
+          const __m256d v = _mm256_mul_pd(_mm256_add_pd(cy, _mm256_mul_pd(r, vy)), cloud_scale);
+          const __m256d fu = _mm256_floor_pd(u), fv = _mm256_floor_pd(v);
+          const __m256d au = _mm256_sub_pd(u, fu), av = _mm256_sub_pd(v, fv);
+          // Lanes without clouds may hold any value; keep their texel indices in range by
+          // masking them to 0 before the look-up (their result is blended away).
+          const __m256d fu_safe = _mm256_and_pd(fu, cl), fv_safe = _mm256_and_pd(fv, cl);
+          // The floors are whole numbers well inside int32 (|u|, |v| < 2^31 texels), so their
+          // low 8 bits are those of the scalar loop's long long.
+          const __m128i u0 = _mm_and_si128(_mm256_cvttpd_epi32(fu_safe), mask8);
+          const __m128i v0 = _mm_and_si128(_mm256_cvttpd_epi32(fv_safe), mask8);
+          const __m128i u1 = _mm_and_si128(_mm_add_epi32(u0, _mm_set1_epi32(1)), mask8);
+          const __m128i v1 = _mm_and_si128(_mm_add_epi32(v0, _mm_set1_epi32(1)), mask8);
+          const __m128i stride = _mm_set1_epi32(cloud_stride);
+          const __m128i row0 = _mm_mullo_epi32(v0, stride), row1 = _mm_mullo_epi32(v1, stride);
+          const __m256d t00 = _mm256_cvtps_pd(_mm_i32gather_ps(clouds, _mm_add_epi32(row0, u0), 4));
+          const __m256d t01 = _mm256_cvtps_pd(_mm_i32gather_ps(clouds, _mm_add_epi32(row0, u1), 4));
+          const __m256d t10 = _mm256_cvtps_pd(_mm_i32gather_ps(clouds, _mm_add_epi32(row1, u0), 4));
+          const __m256d t11 = _mm256_cvtps_pd(_mm_i32gather_ps(clouds, _mm_add_epi32(row1, u1), 4));
+          const __m256d nau = _mm256_sub_pd(one, au), nav = _mm256_sub_pd(one, av);
+          const __m256d top = _mm256_add_pd(_mm256_mul_pd(t00, nau), _mm256_mul_pd(t01, au));
+          const __m256d bottom = _mm256_add_pd(_mm256_mul_pd(t10, nau), _mm256_mul_pd(t11, au));
+          const __m256d cover_raw = _mm256_add_pd(_mm256_mul_pd(top, nav), _mm256_mul_pd(bottom, av));
+          const __m256d cover = _mm256_mul_pd(cover_raw, _mm256_min_pd(_mm256_mul_pd(s, _mm256_set1_pd(6.0)), one));
+          const __m256d shade = _mm256_sub_pd(one, _mm256_mul_pd(_mm256_set1_pd(0.25), cover));
+          const __m256d weight = _mm256_mul_pd(cover, _mm256_set1_pd(0.85));
+          for (int i = 0; i < 3; ++i) {
+            const __m256d target = _mm256_mul_pd(cloud[i], shade);
+            const __m256d mixed = _mm256_add_pd(c[i], _mm256_mul_pd(_mm256_sub_pd(target, c[i]), weight));
+            c[i] = _mm256_blendv_pd(c[i], mixed, cl);
+          }
+        }
+      }
+      if (sun) {
+        const __m256d dot = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(vx, sdx), _mm256_mul_pd(vy, sdy)), _mm256_mul_pd(vz, sdz));
+        const __m256d cs = _mm256_div_pd(dot, len);
+        const __m256d disc = _mm256_cmp_pd(cs, cos_disc, _CMP_GT_OQ);
+        alignas(32) double arg[4], glow[4];
+        _mm256_store_pd(arg, _mm256_mul_pd(_mm256_sub_pd(cs, one), _mm256_set1_pd(14.0)));
+        for (int i = 0; i < 4; ++i) glow[i] = std::exp(arg[i]);
+        const __m256d weight = _mm256_mul_pd(_mm256_set1_pd(0.85), _mm256_load_pd(glow));
+        for (int i = 0; i < 3; ++i) {
+          const __m256d mixed = _mm256_add_pd(c[i], _mm256_mul_pd(_mm256_sub_pd(sunc[i], c[i]), weight));
+          c[i] = _mm256_blendv_pd(mixed, sun_core[i], disc);
+        }
+      }
+      for (int i = 0; i < 3; ++i) {
+        c[i] = _mm256_add_pd(c[i], _mm256_mul_pd(_mm256_sub_pd(fogc[i], c[i]), sky_fog));
+        c[i] = _mm256_blendv_pd(c[i], outside[i], ground);  // the ground outside the field
+      }
+    } else {
+      for (int i = 0; i < 3; ++i) c[i] = outside[i];
+    }
+
+    // Round to nearest (cvRound) and saturate to a byte, as cv::saturate_cast<uchar>.
+    alignas(16) std::int32_t b[3][4];
+    for (int i = 0; i < 3; ++i) {
+      const __m128i q = _mm256_cvtpd_epi32(c[i]);
+      _mm_store_si128(reinterpret_cast<__m128i*>(b[i]), _mm_min_epi32(_mm_max_epi32(q, zero_i), byte));
+    }
+    alignas(32) double dist[4];
+    if (field_lanes) _mm256_store_pd(dist, _mm256_mul_pd(t, len));
+    for (int i = 0; i < 4; ++i) {
+      const int xi = x + i;
+      if (field_lanes >> i & 1) {
+        mask[xi] = 255;
+        fog[xi] = fog_alpha(f, dist[i]);
+        box.x0 = std::min(box.x0, xi); box.x1 = std::max(box.x1, xi);
+        box.y0 = std::min(box.y0, y); box.y1 = std::max(box.y1, y);
+      } else {
+        px[xi] = cv::Vec3b(static_cast<std::uint8_t>(b[0][i]), static_cast<std::uint8_t>(b[1][i]),
+                           static_cast<std::uint8_t>(b[2][i]));
+      }
+    }
+  }
+  row_scalar(f, k0, y, x, w, rx, ry, rz, px, mask, fog, box);
+}
+#endif
+
+}  // namespace
+
+void force_scalar_background(bool on) { g_force_scalar = on; }
+
+bool background_uses_avx2() {
+#if defined(__x86_64__)
+  return !g_force_scalar && __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+FieldBox draw_background(const BackgroundFrame& f, cv::Mat& img, cv::Mat& mask, cv::Mat& fog) {
+  const Consts k0(f);
+  FieldBox box{img.cols, -1, img.rows, -1};
+  const bool avx2 = background_uses_avx2();
+  for (int y = 0; y < img.rows; ++y) {
+    auto* px = img.ptr<cv::Vec3b>(y);
+    auto* m = mask.ptr<std::uint8_t>(y);
+    auto* fg = fog.ptr<float>(y);
+    // Stepping the ray along the row: d = d0 + y * dy + x * dx.
+    const double rx = f.d0.x() + f.dy.x() * y, ry = f.d0.y() + f.dy.y() * y, rz = f.d0.z() + f.dy.z() * y;
+#if defined(__x86_64__)
+    if (avx2) {
+      row_avx2(f, k0, y, img.cols, rx, ry, rz, px, m, fg, box);
+      continue;
+    }
+#endif
+    row_scalar(f, k0, y, 0, img.cols, rx, ry, rz, px, m, fg, box);
+  }
+  return box;
+}
+
+}  // namespace cfn::render::detail
