@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -126,6 +127,9 @@ __attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Co
   const float* clouds = k0.clouds ? f.clouds->ptr<float>(0) : nullptr;
   const int cloud_stride = k0.clouds ? static_cast<int>(f.clouds->step1()) : 0;
   const __m128i byte = _mm_set1_epi32(255), mask8 = _mm_set1_epi32(255), zero_i = _mm_setzero_si128();
+  const __m128i interleave = _mm_setr_epi8(0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1);
+  const __m256d visibility = _mm256_set1_pd(env.visibility_m), lut_scale = _mm256_set1_pd(128.0);
+  const __m256d lut_last = _mm256_set1_pd(1024.0);
 
   int x = 0;
   for (; x + 4 <= w; x += 4) {
@@ -217,25 +221,41 @@ __attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Co
       for (int i = 0; i < 3; ++i) c[i] = outside[i];
     }
 
-    // Round to nearest (cvRound) and saturate to a byte, as cv::saturate_cast<uchar>.
-    alignas(16) std::int32_t b[3][4];
-    for (int i = 0; i < 3; ++i) {
-      const __m128i q = _mm256_cvtpd_epi32(c[i]);
-      _mm_store_si128(reinterpret_cast<__m128i*>(b[i]), _mm_min_epi32(_mm_max_epi32(q, zero_i), byte));
-    }
-    alignas(32) double dist[4];
-    if (field_lanes) _mm256_store_pd(dist, _mm256_mul_pd(t, len));
-    for (int i = 0; i < 4; ++i) {
-      const int xi = x + i;
-      if (field_lanes >> i & 1) {
-        mask[xi] = 255;
-        fog[xi] = fog_alpha(f, dist[i]);
-        box.x0 = std::min(box.x0, xi); box.x1 = std::max(box.x1, xi);
-        box.y0 = std::min(box.y0, y); box.y1 = std::max(box.y1, y);
+    if (field_lanes != 0xF) {
+      // Round to nearest (cvRound) and saturate to a byte, as cv::saturate_cast<uchar>; then
+      // interleave the channels into four pixels (12 bytes).
+      __m128i q[3];
+      for (int i = 0; i < 3; ++i) q[i] = _mm_min_epi32(_mm_max_epi32(_mm256_cvtpd_epi32(c[i]), zero_i), byte);
+      const __m128i bytes = _mm_packus_epi16(_mm_packus_epi32(q[0], q[1]), _mm_packus_epi32(q[2], zero_i));
+      alignas(16) std::uint8_t pixels[16];
+      _mm_store_si128(reinterpret_cast<__m128i*>(pixels), _mm_shuffle_epi8(bytes, interleave));
+      std::uint8_t* out = px[x].val;  // cv::Vec3b is three packed bytes
+      if (field_lanes == 0) {
+        std::memcpy(out, pixels, 12);
       } else {
-        px[xi] = cv::Vec3b(static_cast<std::uint8_t>(b[0][i]), static_cast<std::uint8_t>(b[1][i]),
-                           static_cast<std::uint8_t>(b[2][i]));
+        for (int i = 0; i < 4; ++i) {
+          if (!(field_lanes >> i & 1)) std::memcpy(out + 3 * i, pixels + 3 * i, 3);
+        }
       }
+    }
+    if (field_lanes) {
+      // The field's fog weight from the same table: index floor(distance / visibility * 128),
+      // the last entry from 1024 on (other lanes read it too, and are not stored).
+      const __m256d at = _mm256_mul_pd(_mm256_div_pd(_mm256_mul_pd(t, len), visibility), lut_scale);
+      const __m256d index = _mm256_blendv_pd(lut_last, at, _mm256_and_pd(field, _mm256_cmp_pd(at, lut_last, _CMP_LT_OQ)));
+      const __m128 weight = _mm_i32gather_ps(f.fog_lut, _mm256_cvttpd_epi32(index), 4);
+      const __m128i lanes = _mm_setr_epi32(-(field_lanes & 1), -(field_lanes >> 1 & 1), -(field_lanes >> 2 & 1),
+                                           -(field_lanes >> 3 & 1));
+      _mm_maskstore_ps(fog + x, lanes, weight);
+      // The mask row starts zeroed, so the other lanes' zeros change nothing.
+      const std::uint32_t marks = static_cast<std::uint32_t>(_mm_movemask_epi8(_mm_packs_epi16(_mm_packs_epi32(lanes, zero_i), zero_i)));
+      const std::uint32_t word = (marks & 1 ? 0xFFu : 0u) | (marks & 2 ? 0xFF00u : 0u) | (marks & 4 ? 0xFF0000u : 0u) |
+                                 (marks & 8 ? 0xFF000000u : 0u);
+      std::memcpy(mask + x, &word, 4);
+      box.x0 = std::min(box.x0, x + __builtin_ctz(static_cast<unsigned>(field_lanes)));
+      box.x1 = std::max(box.x1, x + 31 - __builtin_clz(static_cast<unsigned>(field_lanes)));
+      box.y0 = std::min(box.y0, y);
+      box.y1 = std::max(box.y1, y);
     }
   }
   row_scalar(f, k0, y, x, w, rx, ry, rz, px, mask, fog, box);
