@@ -133,7 +133,8 @@ def main():
     race = google_benchmark(os.path.join(b, "host_sim/eval/bench_race"), ".", reps,
                             "bench_race (physics, races, plot)")
     render = google_benchmark(os.path.join(b, "tests/host_sim/render/bench_render"),
-                              "BM_Gray64x48_RaceCourse", reps, "bench_render (64x48 frames, 8 conditions)")
+                              "BM_Gray64x48_RaceCourse(ScalarBackground)?/", reps,
+                              "bench_render (64x48 frames, 8 conditions, both builds of the background pass)")
     nn = google_benchmark(os.path.join(b, "tools/export/bench_nn"), "BM_Perception(Int8Firmware|FloatEigen)$", reps,
                           "bench_nn (int8 and float perception)")
     sil = bench_sil_formats(b, a.netns_run, reps)
@@ -149,8 +150,10 @@ def main():
     # The plot's share of a race: both "real-time factors" are of the same 20 s, so the ratio of
     # wall times is the inverse ratio of the factors.
     plot_share = race_gt / rt("BM_TrajectoryPlot20s")
-    frames = [seconds(r, "cpu_time") for r in render.values()]
+    frames = [seconds(r, "cpu_time") for name, r in render.items() if name.startswith("BM_Gray64x48_RaceCourse/")]
     frame_mean, frame_max = statistics.mean(frames), max(frames)
+    # The scalar background pass, the build a CPU without AVX2 takes (host_sim/render/background.hpp).
+    scalar_frames = [seconds(r, "cpu_time") for name, r in render.items() if "ScalarBackground/" in name]
     int8 = seconds(need(nn, "BM_PerceptionInt8Firmware"), "cpu_time")
     eigen = nn.get("BM_PerceptionFloatEigen")
     eigen_s = seconds(eigen, "cpu_time") if eigen else None
@@ -176,7 +179,8 @@ def main():
             sil_ratio >= 0.8)
     row("physics alone (Simbody, 1 kHz, `BM_PhysicsAlone`)", f"{physics:.1f}×", "≥ 100×", physics >= 100)
     row("camera, 64×48 frame (`BM_Gray64x48_RaceCourse`, 8 conditions)",
-        f"{frame_mean * 1e3:.3f} ms CPU mean, {frame_max * 1e3:.3f} ms slowest condition", "≤ 0.1 ms",
+        f"{frame_mean * 1e3:.3f} ms CPU mean, {frame_max * 1e3:.3f} ms slowest condition (without AVX2: "
+        f"{statistics.mean(scalar_frames) * 1e3:.3f} and {max(scalar_frames) * 1e3:.3f} ms)", "≤ 0.1 ms",
         frame_max <= 1e-4)
     if eigen_s is not None:
         row("int8 perception on the host (`BM_PerceptionInt8Firmware`)",

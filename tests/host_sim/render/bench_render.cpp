@@ -1,5 +1,6 @@
 // Frames per second of the onboard camera on the demo scene: the network's 64 x 48 gray view
 // (what the race renders at 60 Hz) and the 320 x 240 colour view. Not a test.
+#include "host_sim/render/background.hpp"
 #include "host_sim/render/camera.hpp"
 
 #include <benchmark/benchmark.h>
@@ -37,7 +38,7 @@ void BM_Gray64x48(benchmark::State& state) {
 BENCHMARK(BM_Gray64x48)->ArgsProduct({benchmark::CreateDenseRange(0, 7, 1), {0, 2, 4}})->Unit(benchmark::kMicrosecond);
 
 // A race-sized course: 20 gates on a 70 m circle, markers every 4 m on both sides (220).
-void BM_Gray64x48_RaceCourse(benchmark::State& state) {
+void fly_race_course(benchmark::State& state) {
   cfn::render::Scene scene;
   constexpr double kRadius = 35.0, kPi = 3.14159265358979323846;
   for (int i = 0; i < 20; ++i) {
@@ -66,7 +67,17 @@ void BM_Gray64x48_RaceCourse(benchmark::State& state) {
   }
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
+void BM_Gray64x48_RaceCourse(benchmark::State& state) { fly_race_course(state); }
 BENCHMARK(BM_Gray64x48_RaceCourse)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
+
+// The same frames with the background pass's scalar loop, the build a CPU without AVX2 takes
+// (host_sim/render/background.hpp): beside the one above, the AVX2 build's gain in one run.
+void BM_Gray64x48_RaceCourseScalarBackground(benchmark::State& state) {
+  cfn::render::detail::force_scalar_background(true);
+  fly_race_course(state);
+  cfn::render::detail::force_scalar_background(false);
+}
+BENCHMARK(BM_Gray64x48_RaceCourseScalarBackground)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
 
 void BM_Color320x240(benchmark::State& state) {
   CameraParams p;
