@@ -59,6 +59,8 @@ test: test-host test-asan test-arm test-slurm
 test-host: build
 	@ctest --preset host
 
+# The sanitizer build compiles at -O1 with line tables only (-g1; CMakePresets.json): enough for
+# symbolised ASan/UBSan reports, and half the compile time of -O2 -g (docs/performance.md).
 test-asan: bootstrap
 	$(call CONFIGURE,host-asan)
 	$(call BUILD,host-asan)

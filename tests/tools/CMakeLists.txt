@@ -24,6 +24,12 @@ if(TARGET cfn)
   add_test(NAME cfn_dataset_cfn_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/dataset_cfn_model_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
   add_test(NAME cfn_dataset_pilot_gains COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/dataset_pilot_gains_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
   add_test(NAME cfn_eval_diagnostics COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cfn/eval_diagnostics_test.sh $<TARGET_FILE:cfn> ${CMAKE_SOURCE_DIR})
+  # The longest tests start first: a fresh build has no timing history, so ctest would start
+  # them in file order and the last of them (cfn_eval_diagnostics, about 3 minutes under ASan)
+  # ran alone at the end of the suite. The costs are their seconds under ASan (2026-12-24).
+  set_tests_properties(cfn_eval_diagnostics PROPERTIES COST 185)
+  set_tests_properties(cfn_debias PROPERTIES COST 40)
+  set_tests_properties(cfn_shards PROPERTIES COST 35)
 endif()
 
 # tools/train_perception.sh runs the recipe docs/training.md lists (the seeds' loss weights, the mean, the offset).

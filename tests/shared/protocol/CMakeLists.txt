@@ -34,6 +34,6 @@ if(NOT CFN_TARGET STREQUAL "cortex-m7")
               sh -c "rm -rf fuzz_work && mkdir fuzz_work && exec \"$0\" -runs=200000 -max_total_time=30 -seed=1 -max_len=4096 fuzz_work \"$1\""
               ${_fuzzer} ${_seeds}
       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-    set_tests_properties(protocol_fuzz_reassembler PROPERTIES LABELS "host;fuzz" TIMEOUT 300)
+    set_tests_properties(protocol_fuzz_reassembler PROPERTIES LABELS "host;fuzz" TIMEOUT 300 COST 31)  # its seconds: started early
   endif()
 endif()
