@@ -229,7 +229,7 @@ __attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Co
       const __m128i bytes = _mm_packus_epi16(_mm_packus_epi32(q[0], q[1]), _mm_packus_epi32(q[2], zero_i));
       alignas(16) std::uint8_t pixels[16];
       _mm_store_si128(reinterpret_cast<__m128i*>(pixels), _mm_shuffle_epi8(bytes, interleave));
-      std::uint8_t* out = px[x].val;  // cv::Vec3b is three packed bytes
+      std::uint8_t* out = reinterpret_cast<std::uint8_t*>(px) + 3 * x;  // a row of cv::Vec3b: packed bytes
       if (field_lanes == 0) {
         std::memcpy(out, pixels, 12);
       } else {
