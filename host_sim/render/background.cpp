@@ -126,7 +126,8 @@ __attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Co
   const __m256d cloud_above = _mm256_set1_pd(1e-3);
   const float* clouds = k0.clouds ? f.clouds->ptr<float>(0) : nullptr;
   const int cloud_stride = k0.clouds ? static_cast<int>(f.clouds->step1()) : 0;
-  const __m128i byte = _mm_set1_epi32(255), mask8 = _mm_set1_epi32(255), zero_i = _mm_setzero_si128();
+  // 255: the largest byte (the colours' clamp) and the cloud layer's texel wrap (& 255).
+  const __m128i low8 = _mm_set1_epi32(255), zero_i = _mm_setzero_si128();
   const __m128i interleave = _mm_setr_epi8(0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1);
   const __m256d visibility = _mm256_set1_pd(env.visibility_m), lut_scale = _mm256_set1_pd(128.0);
   const __m256d lut_last = _mm256_set1_pd(1024.0);
@@ -176,10 +177,10 @@ __attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Co
           const __m256d fu_safe = _mm256_and_pd(fu, cl), fv_safe = _mm256_and_pd(fv, cl);
           // The floors are whole numbers well inside int32 (|u|, |v| < 2^31 texels), so their
           // low 8 bits are those of the scalar loop's long long.
-          const __m128i u0 = _mm_and_si128(_mm256_cvttpd_epi32(fu_safe), mask8);
-          const __m128i v0 = _mm_and_si128(_mm256_cvttpd_epi32(fv_safe), mask8);
-          const __m128i u1 = _mm_and_si128(_mm_add_epi32(u0, _mm_set1_epi32(1)), mask8);
-          const __m128i v1 = _mm_and_si128(_mm_add_epi32(v0, _mm_set1_epi32(1)), mask8);
+          const __m128i u0 = _mm_and_si128(_mm256_cvttpd_epi32(fu_safe), low8);
+          const __m128i v0 = _mm_and_si128(_mm256_cvttpd_epi32(fv_safe), low8);
+          const __m128i u1 = _mm_and_si128(_mm_add_epi32(u0, _mm_set1_epi32(1)), low8);
+          const __m128i v1 = _mm_and_si128(_mm_add_epi32(v0, _mm_set1_epi32(1)), low8);
           const __m128i stride = _mm_set1_epi32(cloud_stride);
           const __m128i row0 = _mm_mullo_epi32(v0, stride), row1 = _mm_mullo_epi32(v1, stride);
           const __m256d t00 = _mm256_cvtps_pd(_mm_i32gather_ps(clouds, _mm_add_epi32(row0, u0), 4));
@@ -225,7 +226,7 @@ __attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Co
       // Round to nearest (cvRound) and saturate to a byte, as cv::saturate_cast<uchar>; then
       // interleave the channels into four pixels (12 bytes).
       __m128i q[3];
-      for (int i = 0; i < 3; ++i) q[i] = _mm_min_epi32(_mm_max_epi32(_mm256_cvtpd_epi32(c[i]), zero_i), byte);
+      for (int i = 0; i < 3; ++i) q[i] = _mm_min_epi32(_mm_max_epi32(_mm256_cvtpd_epi32(c[i]), zero_i), low8);
       const __m128i bytes = _mm_packus_epi16(_mm_packus_epi32(q[0], q[1]), _mm_packus_epi32(q[2], zero_i));
       alignas(16) std::uint8_t pixels[16];
       _mm_store_si128(reinterpret_cast<__m128i*>(pixels), _mm_shuffle_epi8(bytes, interleave));

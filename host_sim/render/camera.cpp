@@ -245,7 +245,6 @@ struct Camera::Impl {
   double cloud_texel_m = 4.0;
   std::vector<Eigen::Vector3d> stars;     // unit directions
   std::array<float, 1025> fog_lut{};      // 1 - exp(-x), x = distance / visibility in [0, 8]
-  double sun_shade_cos = 0.0;
 };
 
 Camera::Camera(Scene scene, CameraParams params, Condition condition, std::uint64_t seed)
