@@ -40,14 +40,31 @@ std::uint8_t round_up_frame_length(std::size_t length) {
 
 bool is_valid_frame_length(std::size_t length) { return length_to_dlc(length) != 0xFFU; }
 
-std::uint16_t crc16_ccitt_false(const std::uint8_t* data, std::size_t size, std::uint16_t crc) {
-  for (std::size_t i = 0; i < size; ++i) {
-    crc = static_cast<std::uint16_t>(crc ^ static_cast<std::uint16_t>(data[i] << 8U));
+namespace {
+// One byte of the CRC at a time: the table holds what the eight shift-and-xor steps of the
+// polynomial do to each value of the register's top byte (512 bytes of constant data, as in
+// libcanard). The bitwise loop cost about 25 cycles a byte; a camera frame is 3 kB, and its
+// CRC is on the lockstep's path twice a frame (the host sends, the firmware receives).
+constexpr std::array<std::uint16_t, 256> make_crc_table() {
+  std::array<std::uint16_t, 256> table{};
+  for (std::size_t top = 0; top < table.size(); ++top) {
+    std::uint16_t crc = static_cast<std::uint16_t>(top << 8U);
     for (int bit = 0; bit < 8; ++bit) {
       const bool msb = (crc & 0x8000U) != 0U;
       crc = static_cast<std::uint16_t>(crc << 1U);
       if (msb) crc = static_cast<std::uint16_t>(crc ^ 0x1021U);
     }
+    table[top] = crc;
+  }
+  return table;
+}
+constexpr std::array<std::uint16_t, 256> kCrcTable = make_crc_table();
+}  // namespace
+
+std::uint16_t crc16_ccitt_false(const std::uint8_t* data, std::size_t size, std::uint16_t crc) {
+  for (std::size_t i = 0; i < size; ++i) {
+    const std::uint8_t top = static_cast<std::uint8_t>((crc >> 8U) ^ data[i]);
+    crc = static_cast<std::uint16_t>(static_cast<std::uint16_t>(crc << 8U) ^ kCrcTable[top]);
   }
   return crc;
 }
@@ -132,19 +149,21 @@ bool TransferSegmenter::next(Frame& out) {
   const std::size_t stream_size = payload_size_ + padding_ + (single ? 0U : kCrcSize);
   const std::size_t remaining = stream_size - offset_;
   const std::size_t chunk = remaining < mtu_ - 1U ? remaining : mtu_ - 1U;
-  out = Frame{};
+  out = Frame{};  // padding bytes are the zeros left here
   out.can_id = can_id_;
-  for (std::size_t i = 0; i < chunk; ++i) {
-    const std::size_t pos = offset_ + i;
-    std::uint8_t byte = 0;  // padding
-    if (pos < payload_size_) {
-      byte = payload_[pos];
-    } else if (!single && pos == payload_size_ + padding_) {
-      byte = static_cast<std::uint8_t>(crc_ >> 8U);  // CRC is big-endian on the wire
-    } else if (!single && pos == payload_size_ + padding_ + 1U) {
-      byte = static_cast<std::uint8_t>(crc_ & 0xFFU);
+  // The chunk is payload bytes, then (in the last frames) padding, then the CRC: copied as
+  // runs, not tested byte by byte (a camera frame is 3 kB of payload).
+  const std::size_t from_payload =
+      offset_ < payload_size_ ? (payload_size_ - offset_ < chunk ? payload_size_ - offset_ : chunk) : 0U;
+  for (std::size_t i = 0; i < from_payload; ++i) out.data[i] = payload_[offset_ + i];
+  if (!single) {
+    const std::size_t crc_pos = payload_size_ + padding_;  // stream offset of the CRC's first byte
+    for (std::size_t k = 0; k < kCrcSize; ++k) {
+      const std::size_t pos = crc_pos + k;
+      if (pos >= offset_ && pos < offset_ + chunk) {  // CRC is big-endian on the wire
+        out.data[pos - offset_] = static_cast<std::uint8_t>(k == 0 ? crc_ >> 8U : crc_ & 0xFFU);
+      }
     }
-    out.data[i] = byte;
   }
   offset_ += chunk;
   const bool last = frame_index_ + 1U == frames_total_;
@@ -262,9 +281,10 @@ RxResult ReassemblerBase::accept(const Frame& frame, std::uint64_t now_us, Trans
   }
 
   std::uint8_t* buffer = buffer_of(*s);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (s->received + i < buffer_capacity_) buffer[s->received + i] = frame.data[i];
-  }
+  // Bytes beyond the buffer are counted but not kept (implicit truncation, below).
+  const std::size_t room = s->received < buffer_capacity_ ? buffer_capacity_ - s->received : 0U;
+  const std::size_t kept = n < room ? n : room;
+  for (std::size_t i = 0; i < kept; ++i) buffer[s->received + i] = frame.data[i];
   s->received += n;
   s->toggle = !s->toggle;
 

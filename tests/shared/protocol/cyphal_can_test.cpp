@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 namespace {
 
@@ -17,6 +18,22 @@ void expect_bytes(const Frame& f, const std::uint8_t* expected, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     EXPECT_EQ(static_cast<int>(f.data[i]), static_cast<int>(expected[i])) << "byte " << static_cast<int>(i);
   }
+}
+
+// The CRC by its definition, one bit at a time: the reference for the table-driven one.
+std::uint16_t crc_bitwise(const std::uint8_t* data, std::size_t size, std::uint16_t crc = 0xFFFFU) {
+  for (std::size_t i = 0; i < size; ++i) {
+    crc = static_cast<std::uint16_t>(crc ^ (data[i] << 8U));
+    for (int bit = 0; bit < 8; ++bit) {
+      crc = static_cast<std::uint16_t>((crc & 0x8000U) != 0U ? (crc << 1U) ^ 0x1021U : crc << 1U);
+    }
+  }
+  return crc;
+}
+
+std::uint8_t pseudo_random_byte(std::uint32_t& x) {
+  x = x * 1664525U + 1013904223U;
+  return static_cast<std::uint8_t>(x >> 24U);
 }
 
 TEST(CanFdLength, DlcCodesMapToTheFdLengthTable) {
@@ -170,6 +187,68 @@ TEST(MultiFrameTransfer, CameraFrameTogglesFromOneAndFlagsOnlyFirstAndLast) {
     ++index;
   }
   EXPECT_EQ(index, 49);
+}
+
+TEST(TransferCrc, TheTableGivesTheBitwiseDefinitionsValueForAnyDataAndStart) {
+  std::uint32_t x = 7;
+  std::array<std::uint8_t, 700> data{};
+  for (std::uint8_t& b : data) b = pseudo_random_byte(x);
+  for (std::size_t size = 0; size <= data.size(); size += 7) {
+    const auto start = static_cast<std::uint16_t>(pseudo_random_byte(x) << 8U | pseudo_random_byte(x));
+    ASSERT_EQ(crc16_ccitt_false(data.data(), size, start), crc_bitwise(data.data(), size, start)) << size;
+  }
+  for (int top = 0; top < 256; ++top) {  // every table entry, from every register top byte
+    const std::uint8_t zero = 0;
+    const auto start = static_cast<std::uint16_t>(top << 8U);
+    ASSERT_EQ(crc16_ccitt_false(&zero, 1, start), crc_bitwise(&zero, 1, start)) << top;
+  }
+}
+
+// Every payload size against the specification's byte stream: payload, zero padding (CAN FD),
+// the CRC over both big-endian, cut into MTU-1 chunks each closed by its tail byte. This covers
+// the CRC split over two frames and a last frame holding only CRC bytes.
+TEST(Segmenter, FramesCarryTheTransferStreamForEveryPayloadSize) {
+  std::uint32_t x = 11;
+  std::array<std::uint8_t, 400> payload{};
+  for (std::uint8_t& b : payload) b = pseudo_random_byte(x);
+  for (const std::size_t mtu : {kClassicMaxLength, kCanFdMaxLength}) {
+    for (std::size_t size = 0; size <= payload.size(); ++size) {
+      std::vector<std::uint8_t> stream(payload.begin(), payload.begin() + static_cast<std::ptrdiff_t>(size));
+      const std::size_t per_frame = mtu - 1U;
+      const bool single = size <= per_frame;
+      if (!single) {
+        const std::size_t frames = (size + 2U + per_frame - 1U) / per_frame;
+        const std::size_t last = size + 2U - (frames - 1U) * per_frame;
+        stream.resize(size + round_up_frame_length(last + 1U) - (last + 1U), 0);  // padding
+        const std::uint16_t crc = crc_bitwise(stream.data(), stream.size());
+        stream.push_back(static_cast<std::uint8_t>(crc >> 8U));
+        stream.push_back(static_cast<std::uint8_t>(crc & 0xFFU));
+      } else {
+        stream.resize(round_up_frame_length(size + 1U) - 1U, 0);
+      }
+      TransferSegmenter seg(MessageId{Priority::Nominal, 42, 10}, 5, payload.data(), size, mtu);
+      Frame f;
+      std::size_t at = 0, index = 0;
+      bool toggle = true;
+      while (seg.next(f)) {
+        ASSERT_GE(f.size, 1U);
+        const std::size_t n = f.size - 1U;
+        ASSERT_LE(at + n, stream.size()) << "mtu " << mtu << " size " << size;
+        for (std::size_t i = 0; i < n; ++i)
+          ASSERT_EQ(f.data[i], stream[at + i]) << "mtu " << mtu << " size " << size << " frame " << index << " byte " << i;
+        at += n;
+        const std::uint8_t tail = f.data[n];
+        EXPECT_EQ((tail & 0x80U) != 0U, index == 0);
+        EXPECT_EQ((tail & 0x40U) != 0U, at == stream.size());
+        EXPECT_EQ((tail & 0x20U) != 0U, toggle);
+        EXPECT_EQ(tail & 0x1FU, 5U);
+        toggle = !toggle;
+        ++index;
+      }
+      EXPECT_EQ(at, stream.size()) << "mtu " << mtu << " size " << size;
+      EXPECT_EQ(index, seg.frames_total());
+    }
+  }
 }
 
 TEST(Segmenter, RejectsAnMtuThatIsNeitherClassicNorFd) {
