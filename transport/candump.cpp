@@ -22,27 +22,66 @@ int hex_value(char c) {
 
 }  // namespace
 
-std::string format_candump_line(const LogRecord& r) {
-  char head[64];
-  std::snprintf(head, sizeof head, "(%010llu.%06llu) ",
-                static_cast<unsigned long long>(r.timestamp_us / 1'000'000U),
-                static_cast<unsigned long long>(r.timestamp_us % 1'000'000U));
-  std::string line = head;
-  line += r.interface_name;
-  char id[16];
-  std::snprintf(id, sizeof id, r.frame.extended ? " %08X" : " %03X", static_cast<unsigned>(r.frame.id));
-  line += id;
-  if (r.frame.fd) {
-    line += "##";
-    line += "0123456789ABCDEF"[r.frame.brs ? kFlagBrs : 0];
+namespace {
+
+constexpr char kHex[] = "0123456789ABCDEF";
+
+// Appends v in decimal, zero-padded to at least `width` digits (printf's %0*llu).
+void append_decimal(std::string& out, std::uint64_t v, std::size_t width) {
+  char digits[20];
+  std::size_t n = 0;
+  do {
+    digits[n++] = static_cast<char>('0' + v % 10U);
+    v /= 10U;
+  } while (v != 0U);
+  for (; n < width; ++n) digits[n] = '0';
+  while (n > 0) out += digits[--n];
+}
+
+// Appends v in upper-case hex, zero-padded to at least `width` digits (printf's %0*X).
+void append_hex(std::string& out, std::uint32_t v, std::size_t width) {
+  char digits[8];
+  std::size_t n = 0;
+  do {
+    digits[n++] = kHex[v & 0xFU];
+    v >>= 4U;
+  } while (v != 0U);
+  for (; n < width; ++n) digits[n] = '0';
+  while (n > 0) out += digits[--n];
+}
+
+// One record in candump -l's format, appended without its newline. Written by hand, not by
+// snprintf into a growing string: the SIL host records every frame it sends and receives
+// (about 5 000 a simulated second with the camera), on the lockstep's path.
+void append_candump_line(std::string& out, std::uint64_t timestamp_us, const std::string& interface_name,
+                         const CanFrame& frame) {
+  out += '(';
+  append_decimal(out, timestamp_us / 1'000'000U, 10);
+  out += '.';
+  append_decimal(out, timestamp_us % 1'000'000U, 6);
+  out += ") ";
+  out += interface_name;
+  out += ' ';
+  append_hex(out, frame.id, frame.extended ? 8 : 3);
+  if (frame.fd) {
+    out += "##";
+    out += kHex[frame.brs ? kFlagBrs : 0];
   } else {
-    line += "#";
+    out += '#';
   }
-  static constexpr char kHex[] = "0123456789ABCDEF";
-  for (std::size_t i = 0; i < r.frame.len; ++i) {
-    line += kHex[r.frame.data[i] >> 4U];
-    line += kHex[r.frame.data[i] & 0xFU];
+  const std::size_t at = out.size();
+  out.resize(at + 2U * frame.len);
+  for (std::size_t i = 0; i < frame.len; ++i) {
+    out[at + 2 * i] = kHex[frame.data[i] >> 4U];
+    out[at + 2 * i + 1] = kHex[frame.data[i] & 0xFU];
   }
+}
+
+}  // namespace
+
+std::string format_candump_line(const LogRecord& r) {
+  std::string line;
+  append_candump_line(line, r.timestamp_us, r.interface_name, r.frame);
   return line;
 }
 
@@ -130,7 +169,10 @@ LogRecord parse_candump_line(const std::string& line, const std::string& where) 
 
 void CandumpWriter::write(std::uint64_t simulated_us, const CanFrame& frame) {
   validate_frame(frame, "candump writer");
-  out_ << format_candump_line(LogRecord{kRecordingEpochUs + simulated_us, interface_, frame}) << '\n';
+  line_.clear();  // keeps its capacity: no allocation per frame
+  append_candump_line(line_, kRecordingEpochUs + simulated_us, interface_, frame);
+  line_ += '\n';
+  out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
   if (!out_) throw TransportError("candump writer: write failed");
   ++lines_;
 }

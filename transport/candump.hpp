@@ -53,6 +53,7 @@ class CandumpWriter {
  private:
   std::ostream& out_;
   std::string interface_;
+  std::string line_;  // the line being written, reused
   std::uint64_t lines_ = 0;
 };
 

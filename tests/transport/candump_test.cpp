@@ -84,6 +84,46 @@ TEST(CandumpFormat, WritesCanUtilsCompactLines) {
             "(0000000004.000001) vcan0 123#DEADBEEF");
 }
 
+// The writer formats by hand; printf's conversions are the reference for every field,
+// including a timestamp past 10 digits of seconds and IDs with leading zeros.
+TEST(CandumpFormat, HandFormattedLinesMatchPrintfsConversions) {
+  std::uint64_t x = 0x9E3779B97F4A7C15ULL;
+  const auto next = [&x] {
+    x ^= x << 13U;
+    x ^= x >> 7U;
+    x ^= x << 17U;
+    return x;
+  };
+  const std::uint8_t fd_lengths[] = {0, 1, 7, 8, 12, 16, 20, 24, 32, 48, 64};
+  for (int k = 0; k < 2000; ++k) {
+    CanFrame f;
+    f.extended = (k % 3) != 0;
+    f.fd = (k % 5) != 0;
+    f.brs = f.fd && (k % 2) == 0;
+    f.id = static_cast<std::uint32_t>(next() & (f.extended ? 0x1FFFFFFFU : 0x7FFU)) >> (k % 29);
+    f.len = f.fd ? fd_lengths[k % 11] : static_cast<std::uint8_t>(k % 9);
+    for (std::uint8_t i = 0; i < f.len; ++i) f.data[i] = static_cast<std::uint8_t>(next());
+    const std::uint64_t t = k < 1000 ? next() % 100'000'000'000ULL : next() >> (k % 64);
+    char head[64];
+    std::snprintf(head, sizeof head, "(%010llu.%06llu) vcan1 ", static_cast<unsigned long long>(t / 1'000'000U),
+                  static_cast<unsigned long long>(t % 1'000'000U));
+    char id[16];
+    std::snprintf(id, sizeof id, f.extended ? "%08X" : "%03X", static_cast<unsigned>(f.id));
+    std::string expected = std::string(head) + id + (f.fd ? (f.brs ? "##1" : "##0") : "#");
+    for (std::uint8_t i = 0; i < f.len; ++i) {
+      char b[3];
+      std::snprintf(b, sizeof b, "%02X", f.data[i]);
+      expected += b;
+    }
+    ASSERT_EQ(format_candump_line({t, "vcan1", f}), expected) << "record " << k;
+    std::stringstream out;
+    CandumpWriter writer(out, "vcan1");
+    writer.write(0, f);
+    writer.write(t - kRecordingEpochUs, f);  // unsigned wrap: the line's time is t
+    ASSERT_EQ(out.str().substr(out.str().find('\n') + 1), expected + "\n") << "record " << k;
+  }
+}
+
 TEST(CandumpFormat, WriterAndReaderRoundTrip) {
   std::stringstream log;
   CandumpWriter writer(log);
