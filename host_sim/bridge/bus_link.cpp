@@ -98,7 +98,6 @@ void BusLink::connect() {
 void BusLink::send(const proto::Frame& frame) {
   outgoing_.push_back(transport::from_protocol(frame));
   ++frames_sent_;
-  if (recorder_) recorder_->write(stamp_us_, outgoing_.back());
 }
 
 void BusLink::flush() {
@@ -110,6 +109,11 @@ void BusLink::flush() {
     ~Empty() { queue.clear(); }
   } empty{outgoing_};
   bus_->send_batch(outgoing_.data(), outgoing_.size());
+  // Recorded once sent, while the firmware works on them: formatting the lines before the
+  // send put them on the lockstep's path. The file's order and stamps are the same (nothing
+  // is received in between, and stamp_us_ moves only after the step's send).
+  if (recorder_)
+    for (const transport::CanFrame& f : outgoing_) recorder_->write(stamp_us_, f);
 }
 
 template <typename Msg>

@@ -4,11 +4,13 @@
 #include "firmware/node/fc_node_frames.hpp"
 #include "firmware/platform/posix/sil_loop.hpp"
 #include "transport/bus.hpp"
+#include "transport/candump.hpp"
 
 #include <gtest/gtest.h>
 
 #include <array>
 #include <chrono>
+#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -114,6 +116,68 @@ TEST(SilLoop, TheHostEndingTheRunEndsTheLoopAtOnce) {
   t.join();
   EXPECT_EQ(r.reason, "the host ended the run");
   EXPECT_LT(std::chrono::steady_clock::now() - start, 1s);
+}
+
+// The firmware end's recording is the bus as it crossed there, in order: each step's frames as
+// they arrived, then the answer; a frame no answer follows (a stranger's, here a classic
+// frame, and the end of run) is written too. A listener on the same bus sees the same
+// sequence (the lockstep: nothing is sent while the other side works). Stamps never go back.
+TEST(SilLoop, TheRecordingListsTheFramesInTheOrderTheyCrossedTheBus) {
+  auto host = transport::open_bus("mem:sil-loop-record");
+  auto fw = transport::open_bus("mem:sil-loop-record");
+  std::ostringstream recording;
+  SilOptions o;
+  o.exit_after_idle = 5000ms;
+  o.record = &recording;
+  SilResult r;
+  std::thread t([&] { r = run_sil(*fw, o); });
+  // The boot announce, outside the run (the listener joins after it).
+  for (auto until = std::chrono::steady_clock::now() + 2s; std::chrono::steady_clock::now() < until;)
+    if (host->receive(10ms)) break;
+  auto listener = transport::open_bus("mem:sil-loop-record");
+  proto::TransferIdCounter tid, mode_tid;
+  transport::CanFrame stranger;
+  stranger.extended = false;
+  stranger.fd = false;
+  stranger.brs = false;
+  stranger.id = 0x123;
+  stranger.len = 2;
+  for (std::uint32_t step = 0; step < 5; ++step) {
+    if (step == 2) host->send(stranger);  // not Cyphal: no answer, still recorded
+    for (const auto& f : step_frames(step, tid)) host->send(f);
+    bool answered = false;  // the MotorCommand is the last frame of the step's answer
+    for (auto until = std::chrono::steady_clock::now() + 2s; !answered && std::chrono::steady_clock::now() < until;) {
+      const auto f = host->receive(10ms);
+      answered = f && subject_of(*f) == proto::MotorCommand::kSubjectId;
+    }
+    ASSERT_TRUE(answered) << "step " << step;
+  }
+  host->send(stranger);  // the last frames get no answer
+  proto::ModeCommand end;
+  end.end_of_run = true;
+  std::array<std::uint8_t, proto::ModeCommand::kPayloadSize> payload{};
+  proto::encode(end, payload.data(), payload.size());
+  auto seg = proto::make_segmenter<proto::ModeCommand>(mode_tid.next(), payload.data(), payload.size());
+  proto::Frame pf;
+  while (seg.next(pf)) host->send(transport::from_protocol(pf));
+  t.join();
+  EXPECT_EQ(r.reason, "the host ended the run");
+  EXPECT_EQ(r.steps, 5U);
+
+  std::vector<transport::CanFrame> crossed;
+  while (auto f = listener->receive(0us)) crossed.push_back(*f);
+  std::istringstream in(recording.str());
+  transport::CandumpReader reader(in, "firmware-end");
+  std::vector<transport::CanFrame> recorded;
+  std::uint64_t last_stamp = 0;
+  while (auto rec = reader.next()) {
+    EXPECT_GE(rec->timestamp_us, last_stamp) << "line " << reader.line_number();
+    last_stamp = rec->timestamp_us;
+    recorded.push_back(rec->frame);
+  }
+  ASSERT_EQ(recorded.size(), crossed.size());
+  for (std::size_t i = 0; i < crossed.size(); ++i) EXPECT_EQ(recorded[i], crossed[i]) << "frame " << i;
+  EXPECT_EQ(recorded.back(), transport::from_protocol(pf)) << "the end of run is the last line";
 }
 
 }  // namespace
