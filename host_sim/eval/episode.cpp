@@ -94,6 +94,8 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
   referee_ = std::make_unique<world::Referee>(track_, *centerline_);
   quad_ = std::make_unique<physics::Quadrotor>();
   quad_->reset(track_.path.front().pos, world::heading_yaw_rad(centerline_->tangent(0.0)));
+  gate_reach_.clear();
+  for (const auto& g : referee_->gates()) gate_reach_.push_back(world::gate_reach(g, quad_->params().body_radius_m));
   camera_.reset();
   if (opt.camera || opt.perception || host_perception_) {
     render::CameraParams params;
@@ -245,8 +247,10 @@ const StepEvents& Episode::step() {
   quad_->step(answer_.motors, kPhysicsStepUs * 1e-6);
   const Eigen::Vector3d after = quad_->state().position_m;
   if (!quad_->crashed()) {
-    for (const auto& g : referee_->gates()) {
-      if (world::segment_hits_gate_frame(g, before, after, quad_->params().body_radius_m)) {
+    const auto& gates = referee_->gates();
+    for (std::size_t i = 0; i < gates.size(); ++i) {
+      if (!gate_reach_[i].may_meet(before, after)) continue;  // far away: cannot hit it
+      if (world::segment_hits_gate_frame(gates[i], before, after, quad_->params().body_radius_m)) {
         quad_->crash();
         break;
       }

@@ -154,6 +154,7 @@ class Episode {
   std::unique_ptr<world::Centerline> centerline_;
   std::unique_ptr<world::Referee> referee_;
   std::unique_ptr<physics::Quadrotor> quad_;  // fresh per reset (as a new race always was)
+  std::vector<world::GateReach> gate_reach_;  // per referee gate: where a move can hit it
   std::unique_ptr<render::Camera> camera_;
   proto::PilotKind pilot_ = proto::PilotKind::Pid1;
   bool perception_ = false;

@@ -103,6 +103,39 @@ bool segment_hits_gate_frame(const Gate& gate, const Eigen::Vector3d& a, const E
   return false;
 }
 
+GateReach gate_reach(const Gate& gate, double vehicle_radius_m) {
+  // The corners of the boxes segment_hits_gate_frame tests, grown by the radius in their own
+  // axes as it grows them (a rotated box grown that way reaches further than a sphere would).
+  const double w = 0.5 * gate.width_m, h = 0.5 * gate.height_m, t = kGateFrameThickness_m;
+  const double r = std::max(0.0, vehicle_radius_m);
+  GateReach reach;
+  reach.lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  reach.hi = -reach.lo;
+  const auto take = [&reach](const Eigen::Vector3d& p) {
+    reach.lo = reach.lo.cwiseMin(p);
+    reach.hi = reach.hi.cwiseMax(p);
+  };
+  // The frame: every grown bar lies in the local box |x| <= w + t + r, |y| <= h + t + r,
+  // |z| <= t / 2 + r.
+  for (int sx = -1; sx <= 1; sx += 2)
+    for (int sy = -1; sy <= 1; sy += 2)
+      for (int sz = -1; sz <= 1; sz += 2)
+        take(gate.center + gate.right * (sx * (w + t + r)) + gate.up * (sy * (h + t + r)) +
+             gate.normal * (sz * (0.5 * t + r)));
+  // The posts: kGatePostHalfWidth_m + r about their axis, from -r to r above the frame's bottom.
+  const double hw = kGatePostHalfWidth_m + r;
+  for (const GatePost& p : gate_posts(gate)) {
+    const Eigen::Vector3d foot(p.foot_top.x(), p.foot_top.y(), 0.0);
+    for (int ss = -1; ss <= 1; ss += 2)
+      for (int sf = -1; sf <= 1; sf += 2)
+        for (const double z : {-r, p.foot_top.z() + r})
+          take(foot + p.side * (ss * hw) + p.forward * (sf * hw) + Eigen::Vector3d(0.0, 0.0, z));
+  }
+  reach.lo.array() -= 1e-6;  // against rounding: the exact test works in other axes
+  reach.hi.array() += 1e-6;
+  return reach;
+}
+
 std::vector<GatePost> gate_posts(const Gate& g) {
   std::vector<GatePost> posts;
   const double t = kGateFrameThickness_m, hw = 0.5 * g.width_m, hh = 0.5 * g.height_m;

@@ -59,6 +59,18 @@ std::vector<GatePost> gate_posts(const Gate& gate);
 bool segment_hits_gate_frame(const Gate& gate, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                              double vehicle_radius_m);
 
+// An axis-aligned world box outside which segment_hits_gate_frame finds nothing: the boxes of
+// the frame's bars and of the posts grown by the vehicle's radius, and 1 µm more against
+// rounding. A move whose own bounding box misses it cannot hit the gate, so a race asks this
+// first: at any step nearly every gate is far away, and the exact test is the costly one.
+struct GateReach {
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
+  bool may_meet(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+    return (a.cwiseMin(b).array() <= hi.array()).all() && (a.cwiseMax(b).array() >= lo.array()).all();
+  }
+};
+GateReach gate_reach(const Gate& gate, double vehicle_radius_m);
+
 // Yaw (rad, about world +z, 0 = facing +x east, CCW positive) of a direction's horizontal part.
 double heading_yaw_rad(const Eigen::Vector3d& direction);
 

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 namespace {
 
@@ -138,6 +140,47 @@ TEST_F(GateTest, PassingBesideOrInFrontOfTheFrameDoesNotHitIt) {
   EXPECT_FALSE(segment_hits_gate_frame(gate, Vector3d(-0.5, 1.3, 2), Vector3d(0.5, 1.3, 2), 0.1));
   EXPECT_FALSE(segment_hits_gate_frame(gate, Vector3d(-1.0, -1.05, 2), Vector3d(-0.2, -1.05, 2), 0.1));
   EXPECT_FALSE(segment_hits_gate_frame(gate, Vector3d(-0.5, 0, 3.3), Vector3d(0.5, 0, 3.3), 0.1));
+}
+
+// The race skips the exact collision test for a gate whose reach box the move misses: that box
+// must hold every move that hits (frame and posts, any radius), and leave out far ones. Random
+// moves around the stadium's gates and a climbing, yawed gate with tall posts.
+TEST_F(GateTest, EveryMoveThatHitsAGateMeetsItsReachBox) {
+  std::vector<Gate> all = gates;
+  Gate tilted;
+  tilted.center = Vector3d(5.0, -3.0, 3.5);
+  tilted.normal = Vector3d(std::cos(0.6) * std::cos(0.35), std::sin(0.6) * std::cos(0.35), std::sin(0.35));
+  tilted.up = (Vector3d::UnitZ() - tilted.normal.z() * tilted.normal).normalized();
+  tilted.right = tilted.normal.cross(tilted.up);
+  tilted.width_m = 1.5;
+  tilted.height_m = 1.2;
+  all.push_back(tilted);
+  std::uint64_t x = 12345;
+  const auto uniform = [&x](double lo, double hi) {
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+    return lo + (hi - lo) * static_cast<double>(x >> 11) / 9007199254740992.0;
+  };
+  int hits = 0, rejected = 0;
+  for (const Gate& g : all) {
+    for (const double radius : {0.0, 0.1, 0.25}) {
+      const cfn::world::GateReach reach = cfn::world::gate_reach(g, radius);
+      EXPECT_LT((reach.hi - reach.lo).maxCoeff(), std::max(g.width_m, g.height_m) + g.center.z() + 2.0)
+          << "the box is no bigger than the gate and its posts";
+      for (int k = 0; k < 20000; ++k) {
+        const Vector3d a = g.center + Vector3d(uniform(-3, 3), uniform(-3, 3), uniform(-g.center.z(), 2.5));
+        const Vector3d b = a + Vector3d(uniform(-0.5, 0.5), uniform(-0.5, 0.5), uniform(-0.5, 0.5));
+        const bool hit = cfn::world::segment_hits_gate_frame(g, a, b, radius);
+        const bool may = reach.may_meet(a, b);
+        hits += hit ? 1 : 0;
+        rejected += may ? 0 : 1;
+        ASSERT_TRUE(!hit || may) << "gate at " << g.center.transpose() << ", radius " << radius << ", move "
+                                 << a.transpose() << " -> " << b.transpose();
+      }
+      EXPECT_FALSE(reach.may_meet(g.center + Vector3d(10, 0, 0), g.center + Vector3d(10.5, 0.2, 0)));
+    }
+  }
+  EXPECT_GT(hits, 1000) << "the moves must reach the frame and the posts often";
+  EXPECT_GT(rejected, 20000) << "and the box must leave out many that cannot hit";
 }
 
 }  // namespace
