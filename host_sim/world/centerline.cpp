@@ -70,6 +70,7 @@ double Centerline::wrap(double s) const {
 
 double Centerline::wrap_g(double g) const {
   const double n = static_cast<double>(segments_.size());
+  if (g >= 0.0 && g < n) return g;  // what fmod gives (it is exact), without its cost
   double w = std::fmod(g, n);
   if (w < 0.0) w += n;
   if (w >= n) w = 0.0;
@@ -153,9 +154,14 @@ double Centerline::point_s(std::size_t path_index) const {
   return s_table_[path_index * kSamplesPerSegment];
 }
 
-double Centerline::project(const Eigen::Vector3d& p, double s_hint, double window_m) const {
+namespace {
+// What the skipping in project() allows for the arc table's error (about 1e-9 m per table
+// interval) and rounding: far more than both, far less than a coarse stride (about 0.2 m).
+constexpr double kProjectSkipMargin_m = 1e-4;
+}  // namespace
+
+double Centerline::project(const Eigen::Vector3d& p, double s_hint, double window_m, CoarseWalk walk) const {
   const std::ptrdiff_t samples = static_cast<std::ptrdiff_t>(s_table_.size() - 1);
-  const auto wrap_k = [samples](std::ptrdiff_t k) { return ((k % samples) + samples) % samples; };
   const auto sample_point = [this](std::ptrdiff_t k) {
     return eval(static_cast<double>(k) / kSamplesPerSegment);
   };
@@ -164,28 +170,41 @@ double Centerline::project(const Eigen::Vector3d& p, double s_hint, double windo
 
   // Coarse: the nearest of every kProjectStride-th table sample in the window, walking both
   // ways from the hint (about 0.2 m apart on our tracks, far below any turn radius, so the
-  // nearest coarse sample brackets the true nearest point).
+  // nearest coarse sample brackets the true nearest point). The walk keeps the sample index
+  // unwrapped (the fine search below works across s = 0 with it) and wrapped, stepping the
+  // wrapped one by a conditional add: integer division per step cost as much as the spline.
+  //
+  // A sample need not be evaluated when it cannot be nearer than the best so far: samples an
+  // arc A beyond one at distance d are at least d - A from p (a chord is never longer than its
+  // arc), so after a sample at d every one within d - best (less a margin for the arc table's
+  // error) along the walk is skipped. The walk, its window and the sample it keeps are the same
+  // as evaluating them all (docs/performance.md).
   const double length = length_;
-  const auto arc_between = [this, length, &wrap_k](std::ptrdiff_t from, std::ptrdiff_t to, int dir) {
-    double d = s_table_[static_cast<std::size_t>(wrap_k(to))] - s_table_[static_cast<std::size_t>(wrap_k(from))];
-    if (dir > 0 && d < 0.0) d += length;
-    if (dir < 0 && d > 0.0) d -= length;
-    return std::abs(d);
-  };
   std::ptrdiff_t best_k = k0;
   double best_d2 = (sample_point(k0) - p).squaredNorm();
   for (int dir = -1; dir <= 1; dir += 2) {
     double walked = 0.0;
-    std::ptrdiff_t k = k0;
+    double skip_below = -1.0;  // walked arc up to which no sample can beat the best
+    std::ptrdiff_t k = k0, k_wrapped = k0;  // k0 is in [0, samples)
+    double s_k = s_table_[static_cast<std::size_t>(k0)];
     for (std::ptrdiff_t step = 0; step * kProjectStride < samples && walked <= window; ++step) {
-      const std::ptrdiff_t next = k + dir * kProjectStride;
-      walked += arc_between(k, next, dir);
-      k = next;
-      const double d2 = (sample_point(wrap_k(k)) - p).squaredNorm();
+      k += dir * kProjectStride;
+      k_wrapped += dir * kProjectStride;  // kProjectStride < samples: one correction at most
+      if (k_wrapped < 0) k_wrapped += samples;
+      else if (k_wrapped >= samples) k_wrapped -= samples;
+      const double s_next = s_table_[static_cast<std::size_t>(k_wrapped)];
+      double arc = s_next - s_k;
+      if (dir > 0 && arc < 0.0) arc += length;
+      if (dir < 0 && arc > 0.0) arc -= length;
+      walked += std::abs(arc);
+      s_k = s_next;
+      if (walked < skip_below && walk == CoarseWalk::SkipUnreachable) continue;
+      const double d2 = (sample_point(k_wrapped) - p).squaredNorm();
       if (d2 < best_d2) {
         best_d2 = d2;
         best_k = k;
       }
+      skip_below = walked + (std::sqrt(d2) - std::sqrt(best_d2)) * (1.0 - 1e-6) - kProjectSkipMargin_m;
     }
   }
 

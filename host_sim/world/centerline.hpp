@@ -37,8 +37,12 @@ class Centerline {
   // Arc length of the centerline point nearest to p among those within `window_m` of s_hint
   // (measured along the track, wrapping across s = 0; the window's edge is honoured to within
   // one coarse stride, kProjectStride table samples). Cost grows with the window, not with the
-  // track. Returns s in [0, length).
-  double project(const Eigen::Vector3d& p, double s_hint, double window_m = kProjectWindow_m) const;
+  // track. Returns s in [0, length). The coarse walk skips samples that provably cannot be
+  // the nearest; EverySample evaluates them all and gives the same answer, bit for bit (for
+  // the test that shows it, and benchmarks).
+  enum class CoarseWalk { SkipUnreachable, EverySample };
+  double project(const Eigen::Vector3d& p, double s_hint, double window_m = kProjectWindow_m,
+                 CoarseWalk walk = CoarseWalk::SkipUnreachable) const;
 
   // The tightest turn on the loop (m): the smallest radius of the circle through
   // position(s - half_chord_m), position(s), position(s + half_chord_m), s every 0.25 m. A

@@ -7,9 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <vector>
 
 namespace {
 
@@ -185,6 +187,37 @@ TEST(Centerline, ProjectionOnlySearchesTheWindowAroundTheHint) {
   const double s = c.project(Eigen::Vector3d(0.0, 0.0, 2.0), s_top, 5.0);
   EXPECT_LE(circular_distance(s, s_top, c.length()), 5.0 + 0.5);  // + one coarse stride
   EXPECT_NEAR(c.project(Eigen::Vector3d(0.0, 0.0, 2.0), s_top, c.length()), c.point_s(6), 1e-3);
+}
+
+// The coarse walk skips samples that cannot be the nearest; evaluating them all must give the
+// same s, bit for bit, for points on and far off the track, good and bad hints, any window:
+// every training and test track, the figure-eight's crossing and the hairpins included.
+TEST(Centerline, SkippingUnreachableSamplesGivesTheSameProjectionAsEvaluatingAll) {
+  std::vector<std::filesystem::path> files;
+  for (const char* dir : {"host_sim/tracks/train", "host_sim/tracks/test"})
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(CFN_SOURCE_DIR) / dir))
+      if (e.path().extension() == ".json") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_GE(files.size(), 14U);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int compared = 0;
+  for (const auto& f : files) {
+    const Centerline c(cfn::world::load_track(f).points());
+    for (int i = 0; i < 400; ++i) {
+      const double s_true = unit(rng) * c.length();
+      const double off = i < 300 ? 3.0 : 40.0;  // near the track, and far from it
+      const Eigen::Vector3d p =
+          c.position(s_true) + off * Eigen::Vector3d(unit(rng) - 0.5, unit(rng) - 0.5, 0.3 * (unit(rng) - 0.5));
+      const double hint = s_true + (i % 4 == 0 ? 0.0 : (unit(rng) - 0.5) * 20.0);
+      const double window = i % 5 == 0 ? c.length() : (i % 5 == 1 ? 3.0 : cfn::world::kProjectWindow_m);
+      const double skipped = c.project(p, hint, window);
+      const double every = c.project(p, hint, window, Centerline::CoarseWalk::EverySample);
+      ASSERT_EQ(skipped, every) << f.filename() << " point " << i << " window " << window;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 400 * static_cast<int>(files.size()));
 }
 
 }  // namespace
