@@ -26,27 +26,17 @@ namespace {
 
 constexpr char kHex[] = "0123456789ABCDEF";
 
-// Appends v in decimal, zero-padded to at least `width` digits (printf's %0*llu).
-void append_decimal(std::string& out, std::uint64_t v, std::size_t width) {
-  char digits[20];
+// Appends v in `base` (10 or 16, upper-case), zero-padded to at least `width` digits: printf's
+// %0*llu and %0*X. Inlined with a constant base, the division is a multiplication.
+inline __attribute__((always_inline)) void append_digits(std::string& out, std::uint64_t v, unsigned base,
+                                                    std::size_t width) {
+  char digits[20];  // 2^64 has 20 decimal digits; our widths are at most 10
   std::size_t n = 0;
   do {
-    digits[n++] = static_cast<char>('0' + v % 10U);
-    v /= 10U;
+    digits[n++] = kHex[v % base];
+    v /= base;
   } while (v != 0U);
-  for (; n < width; ++n) digits[n] = '0';
-  while (n > 0) out += digits[--n];
-}
-
-// Appends v in upper-case hex, zero-padded to at least `width` digits (printf's %0*X).
-void append_hex(std::string& out, std::uint32_t v, std::size_t width) {
-  char digits[8];
-  std::size_t n = 0;
-  do {
-    digits[n++] = kHex[v & 0xFU];
-    v >>= 4U;
-  } while (v != 0U);
-  for (; n < width; ++n) digits[n] = '0';
+  for (; n < width && n < sizeof digits; ++n) digits[n] = '0';
   while (n > 0) out += digits[--n];
 }
 
@@ -56,13 +46,13 @@ void append_hex(std::string& out, std::uint32_t v, std::size_t width) {
 void append_candump_line(std::string& out, std::uint64_t timestamp_us, const std::string& interface_name,
                          const CanFrame& frame) {
   out += '(';
-  append_decimal(out, timestamp_us / 1'000'000U, 10);
+  append_digits(out, timestamp_us / 1'000'000U, 10, 10);
   out += '.';
-  append_decimal(out, timestamp_us % 1'000'000U, 6);
+  append_digits(out, timestamp_us % 1'000'000U, 10, 6);
   out += ") ";
   out += interface_name;
   out += ' ';
-  append_hex(out, frame.id, frame.extended ? 8 : 3);
+  append_digits(out, frame.id, 16, frame.extended ? 8 : 3);
   if (frame.fd) {
     out += "##";
     out += kHex[frame.brs ? kFlagBrs : 0];
