@@ -43,8 +43,8 @@ bool is_valid_frame_length(std::size_t length) { return length_to_dlc(length) !=
 namespace {
 // One byte of the CRC at a time: the table holds what the eight shift-and-xor steps of the
 // polynomial do to each value of the register's top byte (512 bytes of constant data, as in
-// libcanard). The bitwise loop cost about 25 cycles a byte; a camera frame is 3 kB, and its
-// CRC is on the lockstep's path twice a frame (the host sends, the firmware receives).
+// libcanard). A camera frame's 3 kB took 21.4 us bit by bit on the host and take 7.7 us so
+// (docs/protocol.md), and that CRC is on the SIL lockstep's path at both ends.
 constexpr std::array<std::uint16_t, 256> make_crc_table() {
   std::array<std::uint16_t, 256> table{};
   for (std::size_t top = 0; top < table.size(); ++top) {
