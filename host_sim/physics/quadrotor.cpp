@@ -79,7 +79,8 @@ Eigen::Vector3d drag_force_world(const QuadParams& p, const Eigen::Vector3d& v_w
 Eigen::Vector3d to_eigen(const SimTK::Vec3& v) { return {v[0], v[1], v[2]}; }
 SimTK::Vec3 to_simtk(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-// Rotor thrust and yaw torque, body drag; gravity is a separate Simbody element.
+// Gravity, rotor thrust and yaw torque, body drag: one Simbody element (a second one, Simbody's
+// Force::Gravity, cost 1.5-3 % of a step in its own realization; docs/physics.md).
 class RotorsAndDrag : public SimTK::Force::Custom::Implementation {
 public:
   RotorsAndDrag(const QuadParams& params, const RotorBank& rotors,
@@ -101,6 +102,8 @@ public:
     const SimTK::Vec3 force_world =
         r_wb * to_simtk(force_body) + to_simtk(drag_force_world(params_, to_eigen(v_world)));
     const SimTK::Vec3 torque_world = r_wb * to_simtk(torque_body) - params_.drag_angular * w_world;
+    // Gravity first: the sums are then the ones Force::Gravity and this element made, bit for bit.
+    body_forces[body_] += SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0, 0, -params_.mass_kg * params_.gravity_m_s2));
     // The body origin is the centre of mass, so no moment arm is added here.
     body_forces[body_] += SimTK::SpatialVec(torque_world, force_world);
   }
@@ -197,8 +200,6 @@ struct Quadrotor::Impl {
     SimTK::MobilizedBody::Free free_body(matter.Ground(), SimTK::Transform(), rigid,
                                          SimTK::Transform());
     body = free_body.getMobilizedBodyIndex();
-    const SimTK::Force::Gravity gravity(forces, matter, SimTK::UnitVec3(0, 0, -1),
-                                        params.gravity_m_s2);
     // Simbody's Force::Custom takes ownership of the implementation it is handed.
     const SimTK::Force::Custom rotors_and_drag(forces,
                                                new RotorsAndDrag(params, rotors, matter, body));
