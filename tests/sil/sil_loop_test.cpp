@@ -19,17 +19,29 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::vector<transport::CanFrame> step_frames(std::uint32_t step, proto::TransferIdCounter& tid) {
-  proto::ClockTick tick;
-  tick.step = step;
-  tick.time_us = std::uint64_t{step} * 2000U;
-  std::array<std::uint8_t, proto::ClockTick::kPayloadSize> payload{};
-  proto::encode(tick, payload.data(), payload.size());
-  auto seg = proto::make_segmenter<proto::ClockTick>(tid.next(), payload.data(), payload.size());
+// The frames of one transfer of `msg`, as the host sends them.
+template <typename Msg>
+std::vector<transport::CanFrame> frames_of(const Msg& msg, proto::TransferIdCounter& tid) {
+  std::array<std::uint8_t, Msg::kPayloadSize> payload{};
+  proto::encode(msg, payload.data(), payload.size());
+  auto seg = proto::make_segmenter<Msg>(tid.next(), payload.data(), payload.size());
   std::vector<transport::CanFrame> out;
   proto::Frame f;
   while (seg.next(f)) out.push_back(transport::from_protocol(f));
   return out;
+}
+
+std::vector<transport::CanFrame> step_frames(std::uint32_t step, proto::TransferIdCounter& tid) {
+  proto::ClockTick tick;
+  tick.step = step;
+  tick.time_us = std::uint64_t{step} * 2000U;
+  return frames_of(tick, tid);
+}
+
+std::vector<transport::CanFrame> end_of_run_frames(proto::TransferIdCounter& tid) {
+  proto::ModeCommand end;
+  end.end_of_run = true;
+  return frames_of(end, tid);
 }
 
 std::uint16_t subject_of(const transport::CanFrame& f) { return static_cast<std::uint16_t>((f.id >> 8) & 0x1FFFU); }
@@ -106,13 +118,7 @@ TEST(SilLoop, TheHostEndingTheRunEndsTheLoopAtOnce) {
   std::this_thread::sleep_for(50ms);
   proto::TransferIdCounter tid, mode_tid;
   for (const auto& f : step_frames(0, tid)) host->send(f);
-  proto::ModeCommand end;
-  end.end_of_run = true;
-  std::array<std::uint8_t, proto::ModeCommand::kPayloadSize> payload{};
-  proto::encode(end, payload.data(), payload.size());
-  auto seg = proto::make_segmenter<proto::ModeCommand>(mode_tid.next(), payload.data(), payload.size());
-  proto::Frame f;
-  while (seg.next(f)) host->send(transport::from_protocol(f));
+  for (const auto& f : end_of_run_frames(mode_tid)) host->send(f);
   t.join();
   EXPECT_EQ(r.reason, "the host ended the run");
   EXPECT_LT(std::chrono::steady_clock::now() - start, 1s);
@@ -153,13 +159,8 @@ TEST(SilLoop, TheRecordingListsTheFramesInTheOrderTheyCrossedTheBus) {
     ASSERT_TRUE(answered) << "step " << step;
   }
   host->send(stranger);  // the last frames get no answer
-  proto::ModeCommand end;
-  end.end_of_run = true;
-  std::array<std::uint8_t, proto::ModeCommand::kPayloadSize> payload{};
-  proto::encode(end, payload.data(), payload.size());
-  auto seg = proto::make_segmenter<proto::ModeCommand>(mode_tid.next(), payload.data(), payload.size());
-  proto::Frame pf;
-  while (seg.next(pf)) host->send(transport::from_protocol(pf));
+  const std::vector<transport::CanFrame> end = end_of_run_frames(mode_tid);
+  for (const auto& f : end) host->send(f);
   t.join();
   EXPECT_EQ(r.reason, "the host ended the run");
   EXPECT_EQ(r.steps, 5U);
@@ -177,7 +178,7 @@ TEST(SilLoop, TheRecordingListsTheFramesInTheOrderTheyCrossedTheBus) {
   }
   ASSERT_EQ(recorded.size(), crossed.size());
   for (std::size_t i = 0; i < crossed.size(); ++i) EXPECT_EQ(recorded[i], crossed[i]) << "frame " << i;
-  EXPECT_EQ(recorded.back(), transport::from_protocol(pf)) << "the end of run is the last line";
+  EXPECT_EQ(recorded.back(), end.back()) << "the end of run is the last line";
 }
 
 }  // namespace
