@@ -1,8 +1,16 @@
 #include "host_sim/physics/quadrotor.hpp"
 
+// Debian's Simbody is built without NDEBUG, and the layout of its State internals depends on
+// it: the inline State code compiled here must see the same layout as the library's, or the
+// library's calls bind to a copy built for another layout (a crash in realizeTopology, seen).
+#pragma push_macro("NDEBUG")
+#undef NDEBUG
 #include <Simbody.h>
+#pragma pop_macro("NDEBUG")
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -18,6 +26,9 @@ constexpr std::array<double, kRotors> kYawSign{+1.0, -1.0, +1.0, -1.0};
 // 0 front-left, 1 front-right, 2 rear-right, 3 rear-left.
 constexpr std::array<double, kRotors> kRotorX{+1.0, +1.0, -1.0, -1.0};
 constexpr std::array<double, kRotors> kRotorY{+1.0, -1.0, -1.0, +1.0};
+
+// The longest internal step Rk2Step takes (Quadrotor::Impl says why).
+constexpr double kDirectStepMaxS = 10e-3;
 
 [[noreturn]] void fail(const std::string& what) { throw PhysicsError("cfn::physics: " + what); }
 
@@ -134,6 +145,102 @@ std::unique_ptr<SimTK::Integrator> make_integrator(IntegrationMethod method,
   fail("unknown IntegrationMethod");
 }
 
+// One step of Simbody's RungeKutta2Integrator (explicit trapezoid rule with an embedded Euler
+// error estimate), taken directly on the integrator's advanced state. It makes the calls
+// AbstractIntegratorRep::stepTo makes for a fixed step, in the same order and with the same
+// arithmetic, so the state it leaves is the same to the bit (docs/physics.md: every flight
+// `cmp`-equal). What it leaves out is only what a fixed step throws away: the step-size
+// controller's second error norm, the event and statistics bookkeeping, and copies of the state.
+// Simbody stays the engine: realizations, the quaternion projection and the error weights are its.
+class Rk2Step {
+public:
+  // Advances `s` (realized through Velocity or further) to time t1.
+  void take(const SimTK::System& system, SimTK::State& s, double t1, double accuracy,
+            double constraint_tolerance) {
+    system.realize(s, SimTK::Stage::Acceleration);  // the derivatives at the step's start
+    const double t0 = s.getTime();
+    const int ny = s.getNY(), nq = s.getNQ(), nu = s.getNU();
+    y0_ = s.getY();
+    f0_ = s.getYDot();
+    relative_scaling(s.getU(), s.getUWeights(), u_scale_);  // frozen for the step, as Simbody does
+    const double h = t1 - t0;
+
+    // First stage: f1 = f(t1, y0 + h f0).
+    y_.resize(ny);
+    for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + h * f0_[i];
+    set_and_realize(system, s, t1, SimTK::Stage::Acceleration);
+    f1_ = s.getYDot();
+
+    // The 2nd-order value y1 = y0 + (h/2)(f0 + f1), realized through kinematics.
+    for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + (h / 2) * (f0_[i] + f1_[i]);
+    set_and_realize(system, s, t1, SimTK::Stage::Velocity);
+
+    // Its error against the embedded Euler value y0 + h f1.
+    const SimTK::Vector& y1 = s.getY();
+    err_.resize(ny);
+    for (int i = 0; i < ny; ++i) err_[i] = std::abs(y1[i] - (y0_[i] + h * f1_[i]));
+    // Simbody does not project a step whose error is far beyond its accuracy (errOrder 2).
+    if (error_norm(system, s, nq, nu) > 4.0 * accuracy) return;
+
+    SimTK::ProjectOptions options;
+    options.setRequiredAccuracy(constraint_tolerance);
+    options.setProjectionLimit(std::max(2 * constraint_tolerance, std::sqrt(constraint_tolerance)));
+    options.setOption(SimTK::ProjectOptions::LocalOnly);
+    options.setOption(SimTK::ProjectOptions::DontThrow);
+    SimTK::ProjectResults results;
+    SimTK::VectorView q_err = err_(0, nq);
+    system.projectQ(s, q_err, options, results);  // the attitude quaternion back to unit norm
+    // A projection that fails (an error beyond the projection limit: steps of 8 ms in the
+    // manoeuvre, never the 1 ms of a race) ends the step where it is, and the step is kept:
+    // Simbody's own behaviour for a fixed step, kept for the bits.
+    if (results.getExitStatus() != SimTK::ProjectResults::Succeeded) return;
+    system.prescribeU(s);
+    system.realize(s, SimTK::Stage::Velocity);
+    results.clear();
+    SimTK::VectorView u_err = err_(nq, nu);
+    system.projectU(s, u_err, options, results);  // no velocity constraints: changes nothing
+  }
+
+private:
+  void set_and_realize(const SimTK::System& system, SimTK::State& s, double t,
+                       SimTK::Stage last) const {
+    s.updY() = y_;
+    s.updTime() = t;
+    system.realize(s, SimTK::Stage::Time);
+    system.prescribeQ(s);
+    system.realize(s, SimTK::Stage::Position);
+    system.prescribeU(s);
+    system.realize(s, last);
+  }
+
+  // Scale min(w, 1/|v|) per variable: relative where the value is large, absolute otherwise.
+  static void relative_scaling(const SimTK::Vector& v, const SimTK::Vector& w, SimTK::Vector& out) {
+    out.resize(v.size());
+    for (int i = 0; i < v.size(); ++i) {
+      const double vi = std::abs(v[i]);
+      out[i] = vi * w[i] > 1 ? 1 / vi : w[i];
+    }
+  }
+
+  // Simbody's RMS error norm: the q part weighted as N Wu N+ dq, the u part by the scales.
+  // (No z variables: the rotor lag is in closed form.)
+  double error_norm(const SimTK::System& system, const SimTK::State& s, int nq, int nu) {
+    dq_.resize(nq);
+    for (int i = 0; i < nq; ++i) dq_[i] = err_[i];
+    du_.resize(nu);
+    system.multiplyByNPInv(s, dq_, du_);
+    const SimTK::Vector& wu = s.getUWeights();
+    for (int i = 0; i < nu; ++i) du_[i] = du_[i] * wu[i];
+    dq_w_.resize(nq);
+    system.multiplyByN(s, du_, dq_w_);
+    const double q_norm = dq_w_.normRMS();
+    const double u_norm = err_(nq, nu).weightedNormRMS(u_scale_);
+    return q_norm >= u_norm ? q_norm : u_norm;
+  }
+
+  SimTK::Vector y0_, f0_, f1_, y_, err_, u_scale_, dq_, du_, dq_w_;
+};
+
 }  // namespace
 
 QuadParams QuadParams::racing_5inch() { return QuadParams{}; }
@@ -177,6 +284,9 @@ struct Quadrotor::Impl {
   SimTK::MobilizedBodyIndex body;
   SimTK::State default_state;
   std::unique_ptr<SimTK::Integrator> integrator;
+  // RungeKutta2, the default, steps through Rk2Step; the integrator still starts and restarts
+  // the state (initialize, reinitialize) and steps the other methods.
+  std::optional<Rk2Step> rk2;
   double internal_step_s = -1.0;
 
   RigidState state;
@@ -206,6 +316,13 @@ struct Quadrotor::Impl {
     default_state = system.realizeTopology();
 
     integrator = make_integrator(options.method, system);
+    // Internal steps up to 10 ms: measured to give Simbody's states to the bit (manoeuvre steps of
+    // 1, 2, 5 and 8 ms in the tests, where steps go unprojected and projections fail). From 12 ms
+    // on Simbody's integrator no longer keeps to one step per interval, so longer ones use it.
+    if (options.method == IntegrationMethod::RungeKutta2 && !options.step_through_simbody_integrator &&
+        options.max_internal_step_s <= kDirectStepMaxS) {
+      rk2.emplace();
+    }
     // Fixed steps: the step size is chosen for speed and accuracy (docs/physics.md), and the
     // error estimate must not make the cost depend on the manoeuvre.
     integrator->setAllowInterpolation(false);
@@ -296,9 +413,22 @@ struct Quadrotor::Impl {
     // boundary (the segment starts where the last one ended), so the forces Simbody holds for
     // the step start are still exact, and later stages see the new targets through the time.
     // This halves the per-step cost (measured: docs/physics.md).
-    // After (re)initialisation Simbody first returns StartOfContinuousInterval without moving.
-    for (int call = 0; call < 4 && integrator->getTime() < t_end; ++call) {
-      integrator->stepTo(t_end);
+    if (rk2) {
+      SimTK::State& s = integrator->updAdvancedState();
+      const double accuracy = integrator->getAccuracyInUse();
+      const double tolerance = integrator->getConstraintToleranceInUse();
+      for (int k = 0; k <= static_cast<int>(n_internal) && s.getTime() < t_end; ++k) {
+        // Where Simbody's fixed step ends (AbstractIntegratorRep::takeOneStep): at t_end when
+        // that is about one step away, else one step on.
+        const double t0 = s.getTime();
+        const double t1 = t_end < t0 + 0.95 * h || !(t_end > t0 + 1.001 * h) ? t_end : t0 + h;
+        rk2->take(system, s, t1, accuracy, tolerance);
+      }
+    } else {
+      // After (re)initialisation Simbody first returns StartOfContinuousInterval without moving.
+      for (int call = 0; call < 4 && integrator->getTime() < t_end; ++call) {
+        integrator->stepTo(t_end);
+      }
     }
     if (integrator->getTime() != t_end) {
       fail("Quadrotor::step: Simbody integrator did not reach the end of the step");

@@ -28,9 +28,10 @@ void report(benchmark::State& bench, long steps, Clock::time_point start) {
 
 // The aggressive manoeuvre, commands recomputed every step (the controller is a few dozen
 // flops, negligible next to a physics step).
-void fly(benchmark::State& bench, IntegrationMethod method) {
+void fly(benchmark::State& bench, IntegrationMethod method, bool through_simbody_integrator = false) {
   SimOptions options;
   options.method = method;
+  options.step_through_simbody_integrator = through_simbody_integrator;
   Quadrotor quad(QuadParams::racing_5inch(), options);
   long steps = 0;
   const Clock::time_point start = Clock::now();
@@ -45,6 +46,10 @@ void fly(benchmark::State& bench, IntegrationMethod method) {
 }
 
 void BM_PhysicsDefault(benchmark::State& s) { fly(s, SimOptions{}.method); }
+// The same states, stepped by Simbody's RungeKutta2Integrator::stepTo (the reference).
+void BM_PhysicsDefaultThroughSimbodyIntegrator(benchmark::State& s) {
+  fly(s, SimOptions{}.method, true);
+}
 void BM_PhysicsRungeKutta3(benchmark::State& s) { fly(s, IntegrationMethod::RungeKutta3); }
 void BM_PhysicsRungeKuttaMerson(benchmark::State& s) {
   fly(s, IntegrationMethod::RungeKuttaMerson);
@@ -68,6 +73,7 @@ void BM_PhysicsHover(benchmark::State& bench) {
 }  // namespace
 
 BENCHMARK(BM_PhysicsDefault)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PhysicsDefaultThroughSimbodyIntegrator)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PhysicsRungeKutta3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PhysicsRungeKuttaMerson)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PhysicsHover)->Unit(benchmark::kMillisecond);
