@@ -27,7 +27,7 @@ constexpr std::array<double, kRotors> kYawSign{+1.0, -1.0, +1.0, -1.0};
 constexpr std::array<double, kRotors> kRotorX{+1.0, +1.0, -1.0, -1.0};
 constexpr std::array<double, kRotors> kRotorY{+1.0, -1.0, -1.0, +1.0};
 
-// The longest internal step Rk2Step takes (Quadrotor::Impl says why).
+// The longest internal step DirectStep takes (Quadrotor::Impl says why).
 constexpr double kDirectStepMaxS = 10e-3;
 
 [[noreturn]] void fail(const std::string& what) { throw PhysicsError("cfn::physics: " + what); }
@@ -145,15 +145,18 @@ std::unique_ptr<SimTK::Integrator> make_integrator(IntegrationMethod method,
   fail("unknown IntegrationMethod");
 }
 
-// One step of Simbody's RungeKutta2Integrator (explicit trapezoid rule with an embedded Euler
-// error estimate), taken directly on the integrator's advanced state. It makes the calls
+// One fixed step of Simbody's RungeKutta2Integrator (explicit trapezoid rule with an embedded
+// Euler error estimate) or RungeKutta3Integrator (Butcher's 3(2) with an embedded midpoint
+// estimate), taken directly on the integrator's advanced state. It makes the calls
 // AbstractIntegratorRep::stepTo makes for a fixed step, in the same order and with the same
 // arithmetic, so the state it leaves is the same to the bit (docs/physics.md: every flight
 // `cmp`-equal). What it leaves out is only what a fixed step throws away: the step-size
 // controller's second error norm, the event and statistics bookkeeping, and copies of the state.
 // Simbody stays the engine: realizations, the quaternion projection and the error weights are its.
-class Rk2Step {
+class DirectStep {
 public:
+  explicit DirectStep(IntegrationMethod method) : third_order_(method == IntegrationMethod::RungeKutta3) {}
+
   // Advances `s` (realized through Velocity or further) to time t1.
   void take(const SimTK::System& system, SimTK::State& s, double t1, double accuracy,
             double constraint_tolerance) {
@@ -164,23 +167,33 @@ public:
     f0_ = s.getYDot();
     relative_scaling(s.getU(), s.getUWeights(), u_scale_);  // frozen for the step, as Simbody does
     const double h = t1 - t0;
-
-    // First stage: f1 = f(t1, y0 + h f0).
     y_.resize(ny);
-    for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + h * f0_[i];
-    set_and_realize(system, s, t1, SimTK::Stage::Acceleration);
-    f1_ = s.getYDot();
+    if (third_order_) {
+      // f1 = f(t0 + h/2, y0 + (h/2) f0), f2 = f(t1, y0 + h (2 f1 - f0)),
+      // y1 = y0 + (h/6)(f0 + 4 f1 + f2); the embedded estimate is the midpoint y0 + h f1.
+      for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + (h / 2) * f0_[i];
+      set_and_realize(system, s, t0 + h / 2, SimTK::Stage::Acceleration);
+      f1_ = s.getYDot();
+      for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + h * (2 * f1_[i] - f0_[i]);
+      set_and_realize(system, s, t1, SimTK::Stage::Acceleration);
+      f2_ = s.getYDot();
+      for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + (h / 6) * (f0_[i] + 4 * f1_[i] + f2_[i]);
+    } else {
+      // f1 = f(t1, y0 + h f0), y1 = y0 + (h/2)(f0 + f1); the embedded estimate is Euler's
+      // y0 + h f1.
+      for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + h * f0_[i];
+      set_and_realize(system, s, t1, SimTK::Stage::Acceleration);
+      f1_ = s.getYDot();
+      for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + (h / 2) * (f0_[i] + f1_[i]);
+    }
+    set_and_realize(system, s, t1, SimTK::Stage::Velocity);  // the value, through kinematics
 
-    // The 2nd-order value y1 = y0 + (h/2)(f0 + f1), realized through kinematics.
-    for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + (h / 2) * (f0_[i] + f1_[i]);
-    set_and_realize(system, s, t1, SimTK::Stage::Velocity);
-
-    // Its error against the embedded Euler value y0 + h f1.
+    // Its error against the embedded estimate y0 + h f1 (of both methods).
     const SimTK::Vector& y1 = s.getY();
     err_.resize(ny);
     for (int i = 0; i < ny; ++i) err_[i] = std::abs(y1[i] - (y0_[i] + h * f1_[i]));
-    // Simbody does not project a step whose error is far beyond its accuracy (errOrder 2).
-    if (error_norm(system, s, nq, nu) > 4.0 * accuracy) return;
+    // Simbody does not project a step whose error is beyond 2^order times its accuracy.
+    if (error_norm(system, s, nq, nu) > (third_order_ ? 8.0 : 4.0) * accuracy) return;
 
     SimTK::ProjectOptions options;
     options.setRequiredAccuracy(constraint_tolerance);
@@ -238,7 +251,8 @@ private:
     return q_norm >= u_norm ? q_norm : u_norm;
   }
 
-  SimTK::Vector y0_, f0_, f1_, y_, err_, u_scale_, dq_, du_, dq_w_;
+  bool third_order_;
+  SimTK::Vector y0_, f0_, f1_, f2_, y_, err_, u_scale_, dq_, du_, dq_w_;
 };
 
 }  // namespace
@@ -284,9 +298,9 @@ struct Quadrotor::Impl {
   SimTK::MobilizedBodyIndex body;
   SimTK::State default_state;
   std::unique_ptr<SimTK::Integrator> integrator;
-  // RungeKutta2, the default, steps through Rk2Step; the integrator still starts and restarts
-  // the state (initialize, reinitialize) and steps the other methods.
-  std::optional<Rk2Step> rk2;
+  // RungeKutta2 (the default) and RungeKutta3 step through DirectStep; the integrator still
+  // starts and restarts the state (initialize, reinitialize) and steps the other methods.
+  std::optional<DirectStep> direct;
   double internal_step_s = -1.0;
 
   RigidState state;
@@ -318,10 +332,13 @@ struct Quadrotor::Impl {
     integrator = make_integrator(options.method, system);
     // Internal steps up to 10 ms: measured to give Simbody's states to the bit (manoeuvre steps of
     // 1, 2, 5 and 8 ms in the tests, where steps go unprojected and projections fail). From 12 ms
-    // on Simbody's integrator no longer keeps to one step per interval, so longer ones use it.
-    if (options.method == IntegrationMethod::RungeKutta2 && !options.step_through_simbody_integrator &&
+    // on Simbody's RungeKutta2Integrator no longer keeps to one step per interval, so longer
+    // ones use it.
+    const bool direct_method = options.method == IntegrationMethod::RungeKutta2 ||
+                               options.method == IntegrationMethod::RungeKutta3;
+    if (direct_method && !options.step_through_simbody_integrator &&
         options.max_internal_step_s <= kDirectStepMaxS) {
-      rk2.emplace();
+      direct.emplace(options.method);
     }
     // Fixed steps: the step size is chosen for speed and accuracy (docs/physics.md), and the
     // error estimate must not make the cost depend on the manoeuvre.
@@ -413,7 +430,7 @@ struct Quadrotor::Impl {
     // boundary (the segment starts where the last one ended), so the forces Simbody holds for
     // the step start are still exact, and later stages see the new targets through the time.
     // This halves the per-step cost (measured: docs/physics.md).
-    if (rk2) {
+    if (direct) {
       SimTK::State& s = integrator->updAdvancedState();
       const double accuracy = integrator->getAccuracyInUse();
       const double tolerance = integrator->getConstraintToleranceInUse();
@@ -422,7 +439,7 @@ struct Quadrotor::Impl {
         // that is about one step away, else one step on.
         const double t0 = s.getTime();
         const double t1 = t_end < t0 + 0.95 * h || !(t_end > t0 + 1.001 * h) ? t_end : t0 + h;
-        rk2->take(system, s, t1, accuracy, tolerance);
+        direct->take(system, s, t1, accuracy, tolerance);
       }
     } else {
       // After (re)initialisation Simbody first returns StartOfContinuousInterval without moving.

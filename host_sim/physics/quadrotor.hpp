@@ -63,10 +63,10 @@ struct SimOptions {
   IntegrationMethod method = IntegrationMethod::RungeKutta2;  // speed vs error: docs/physics.md
   // Largest internal step; a step(dt) longer than this is split into equal internal steps.
   double max_internal_step_s = 1.0e-3;
-  // RungeKutta2 is stepped directly on Simbody's state, with the calls and arithmetic of
-  // Simbody's own fixed step (1.2x faster, the same states to the bit: docs/physics.md). Set
-  // this to step it through Simbody's Integrator::stepTo instead: the reference the tests hold
-  // the direct step to.
+  // RungeKutta2 and RungeKutta3 are stepped directly on Simbody's state, with the calls and
+  // arithmetic of Simbody's own fixed step (1.2x faster, the same states to the bit:
+  // docs/physics.md). Set this to step them through Simbody's Integrator::stepTo instead: the
+  // reference the tests hold the direct step to.
   bool step_through_simbody_integrator = false;
 };
 

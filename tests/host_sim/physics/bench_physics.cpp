@@ -28,15 +28,18 @@ void report(benchmark::State& bench, long steps, Clock::time_point start) {
 
 // The aggressive manoeuvre, commands recomputed every step (the controller is a few dozen
 // flops, negligible next to a physics step).
-void fly(benchmark::State& bench, IntegrationMethod method, bool through_simbody_integrator = false) {
+// `step_s`: the physics step, one internal step each (the commands held as long).
+void fly(benchmark::State& bench, IntegrationMethod method, bool through_simbody_integrator = false,
+         double step_s = kDt) {
   SimOptions options;
   options.method = method;
   options.step_through_simbody_integrator = through_simbody_integrator;
+  options.max_internal_step_s = step_s;
   Quadrotor quad(QuadParams::racing_5inch(), options);
   long steps = 0;
   const Clock::time_point start = Clock::now();
   for (auto _ : bench) {
-    cfn::physics::testing::fly_manoeuvre(quad, kStepsPerIteration * kDt, kDt, 1,
+    cfn::physics::testing::fly_manoeuvre(quad, kStepsPerIteration * kDt, step_s, 1,
                                          [](long, const cfn::physics::RigidState& s) {
                                            benchmark::DoNotOptimize(s.position_m.data());
                                          });
@@ -51,6 +54,14 @@ void BM_PhysicsDefaultThroughSimbodyIntegrator(benchmark::State& s) {
   fly(s, SimOptions{}.method, true);
 }
 void BM_PhysicsRungeKutta3(benchmark::State& s) { fly(s, IntegrationMethod::RungeKutta3); }
+void BM_PhysicsRungeKutta3ThroughSimbodyIntegrator(benchmark::State& s) {
+  fly(s, IntegrationMethod::RungeKutta3, true);
+}
+// One RungeKutta3 step per 2 ms command (the firmware's rate): the larger step docs/physics.md
+// measured for accuracy and has not adopted.
+void BM_PhysicsRungeKutta3TwoMillisecondSteps(benchmark::State& s) {
+  fly(s, IntegrationMethod::RungeKutta3, false, 2 * kDt);
+}
 void BM_PhysicsRungeKuttaMerson(benchmark::State& s) {
   fly(s, IntegrationMethod::RungeKuttaMerson);
 }
@@ -75,6 +86,8 @@ void BM_PhysicsHover(benchmark::State& bench) {
 BENCHMARK(BM_PhysicsDefault)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PhysicsDefaultThroughSimbodyIntegrator)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PhysicsRungeKutta3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PhysicsRungeKutta3ThroughSimbodyIntegrator)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PhysicsRungeKutta3TwoMillisecondSteps)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PhysicsRungeKuttaMerson)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PhysicsHover)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -264,53 +264,59 @@ bool same_bits(const RigidState& a, const RigidState& b) {
          a.angular_velocity_body_rad_s == b.angular_velocity_body_rad_s;
 }
 
-// The direct RungeKutta2 step (the default) against Simbody's own Integrator::stepTo: the same
-// states to the bit, with one internal step per call (races) and two (commands held 2 ms), then
-// through a crash, the wreck held on the ground, a reset and a take-off.
-TEST(Quadrotor, DirectRungeKutta2StepGivesSimbodyIntegratorsStatesBitForBit) {
-  // Internal steps of 1 ms (races), 5 ms (some steps' error estimate is so large that Simbody
-  // leaves them unprojected: AbstractIntegratorRep::attemptDAEStep) and 8 ms (some projections
-  // also fail, and the step is kept).
-  for (const double internal_s : {kDt, 5 * kDt, 8 * kDt}) {
-    for (const double period : {internal_s, 2 * internal_s}) {
-      SimOptions options;
-      options.max_internal_step_s = internal_s;
-      SimOptions reference = options;
-      reference.step_through_simbody_integrator = true;
-      Quadrotor direct(QuadParams::racing_5inch(), options);
-      Quadrotor simbody(QuadParams::racing_5inch(), reference);
-      std::vector<RigidState> trace;
-      testing::fly_manoeuvre(simbody, 3.0, period, 1, [&](long, const RigidState& s) { trace.push_back(s); });
-      long mismatches = 0;
-      testing::fly_manoeuvre(direct, 3.0, period, 1, [&](long k, const RigidState& s) {
-        mismatches += same_bits(trace[static_cast<size_t>(k)], s) ? 0 : 1;
-      });
-      EXPECT_EQ(mismatches, 0) << "internal steps " << internal_s << " s, commands held " << period << " s";
-      EXPECT_GT(trace.back().velocity_world_m_s.norm(), 1.0);
+// The direct RungeKutta2 (the default) and RungeKutta3 steps against Simbody's own
+// Integrator::stepTo: the same states to the bit, with one internal step per call and two, then
+// through a dive, a crash, the wreck held on the ground, a reset and a take-off.
+TEST(Quadrotor, DirectRungeKuttaStepsGiveSimbodyIntegratorsStatesBitForBit) {
+  for (const IntegrationMethod method : {IntegrationMethod::RungeKutta2, IntegrationMethod::RungeKutta3}) {
+    const char* name = method == IntegrationMethod::RungeKutta2 ? "RungeKutta2" : "RungeKutta3";
+    // Internal steps of 1 ms (races), 5 ms (RungeKutta2: some steps' error estimate is so large
+    // that Simbody leaves them unprojected, AbstractIntegratorRep::attemptDAEStep) and 8 ms
+    // (some projections also fail, and the step is kept).
+    for (const double internal_s : {kDt, 5 * kDt, 8 * kDt}) {
+      for (const double period : {internal_s, 2 * internal_s}) {
+        SimOptions options;
+        options.method = method;
+        options.max_internal_step_s = internal_s;
+        SimOptions reference = options;
+        reference.step_through_simbody_integrator = true;
+        Quadrotor direct(QuadParams::racing_5inch(), options);
+        Quadrotor simbody(QuadParams::racing_5inch(), reference);
+        std::vector<RigidState> trace;
+        testing::fly_manoeuvre(simbody, 3.0, period, 1, [&](long, const RigidState& s) { trace.push_back(s); });
+        long mismatches = 0;
+        testing::fly_manoeuvre(direct, 3.0, period, 1, [&](long k, const RigidState& s) {
+          mismatches += same_bits(trace[static_cast<size_t>(k)], s) ? 0 : 1;
+        });
+        EXPECT_EQ(mismatches, 0) << name << ", internal steps " << internal_s << " s, commands held " << period << " s";
+        EXPECT_GT(trace.back().velocity_world_m_s.norm(), 1.0);
+      }
     }
+    SimOptions options;
+    options.method = method;
+    SimOptions reference = options;
+    reference.step_through_simbody_integrator = true;
+    Quadrotor direct(QuadParams::racing_5inch(), options);
+    Quadrotor simbody(QuadParams::racing_5inch(), reference);
+    long mismatches = 0;
+    long steps = 0;
+    const auto both = [&](const std::array<double, 4>& cmd, double seconds) {
+      for (long k = 0; k < std::lround(seconds / kDt); ++k, ++steps) {
+        direct.step(cmd, kDt);
+        simbody.step(cmd, kDt);
+        mismatches += same_bits(direct.state(), simbody.state()) ? 0 : 1;
+      }
+    };
+    const QuadParams& p = direct.params();
+    for (Quadrotor* q : {&direct, &simbody}) q->reset(Eigen::Vector3d(0, 0, 3.0), 0.3, true);
+    both(differential(p, {true, true, false, false}), 0.4);  // pitch over and dive
+    both(all(0.0), 2.0);                                      // falls, crashes, the wreck rests
+    EXPECT_TRUE(direct.crashed() && simbody.crashed()) << name;
+    for (Quadrotor* q : {&direct, &simbody}) q->reset(Eigen::Vector3d(1, 2, p.body_radius_m), -0.7, false);
+    both(all(0.9), 1.0);                                      // from the ground, take off
+    EXPECT_GT(direct.state().position_m.z(), 1.0) << name;
+    EXPECT_EQ(mismatches, 0) << name << ": of " << steps << " steps";
   }
-  SimOptions reference;
-  reference.step_through_simbody_integrator = true;
-  Quadrotor direct;
-  Quadrotor simbody(QuadParams::racing_5inch(), reference);
-  long mismatches = 0;
-  long steps = 0;
-  const auto both = [&](const std::array<double, 4>& cmd, double seconds) {
-    for (long k = 0; k < std::lround(seconds / kDt); ++k, ++steps) {
-      direct.step(cmd, kDt);
-      simbody.step(cmd, kDt);
-      mismatches += same_bits(direct.state(), simbody.state()) ? 0 : 1;
-    }
-  };
-  const QuadParams& p = direct.params();
-  for (Quadrotor* q : {&direct, &simbody}) q->reset(Eigen::Vector3d(0, 0, 3.0), 0.3, true);
-  both(differential(p, {true, true, false, false}), 0.4);  // pitch over and dive
-  both(all(0.0), 2.0);                                      // falls, crashes, the wreck rests
-  EXPECT_TRUE(direct.crashed() && simbody.crashed());
-  for (Quadrotor* q : {&direct, &simbody}) q->reset(Eigen::Vector3d(1, 2, p.body_radius_m), -0.7, false);
-  both(all(0.9), 1.0);                                      // from the ground, take off
-  EXPECT_GT(direct.state().position_m.z(), 1.0);
-  EXPECT_EQ(mismatches, 0) << "of " << steps << " steps";
 }
 
 TEST(Quadrotor, OneMillisecondStepsStayWithinTheStatedErrorOfTenTimesSmallerSteps) {
