@@ -1,9 +1,11 @@
 // Real-time factors of the simulator (simulated seconds per wall second, the "sim_s" rate
 // counter): physics alone, physics with the camera at 60 Hz, a whole in-process race with and
 // without the camera, and the paper's system (camera + int8 perception + CFN in the firmware);
-// and the trajectory plot of a 20 s race, to compare with the race itself.
+// and the trajectory plot of a 20 s race, to compare with the race itself; then physics alone,
+// the ground-truth race and the paper's system with `--physics rk3-2ms` (not the default).
 // A benchmark, not a test: compare the rows of one run (tools/bench/bench_table.py does).
 #include "host_sim/bridge/in_process_link.hpp"
+#include "host_sim/eval/episode.hpp"
 #include "host_sim/eval/race.hpp"
 #include "host_sim/eval/scene.hpp"
 #include "host_sim/eval/trajectory_plot.hpp"
@@ -23,22 +25,25 @@ namespace fs = std::filesystem;
 const fs::path kTrack = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/test/test-01-oval.json";
 constexpr double kSimSeconds = 10.0;
 
-void fly_hover(benchmark::State& state, bool camera_on) {
+// physics: the race's physics step (cfn::eval::PhysicsStep), as Episode sets it up.
+void fly_hover(benchmark::State& state, bool camera_on,
+               cfn::eval::PhysicsStep physics = cfn::eval::PhysicsStep::Rk2Every1ms) {
   const auto track = cfn::world::load_track(kTrack);
   const cfn::world::Centerline centerline(track.points());
   const cfn::world::Referee referee(track, centerline);
   cfn::render::Camera camera(cfn::eval::scene_of(track, centerline, referee.gates()));
-  cfn::physics::Quadrotor quad;
+  const uint64_t step_us = cfn::eval::physics_step_us_of(physics);
+  cfn::physics::Quadrotor quad(cfn::physics::QuadParams::racing_5inch(), cfn::eval::sim_options_of(physics));
   const double hover = quad.params().hover_command();
   for (auto _ : state) {
     quad.reset(track.path.front().pos, 0.0);
     uint64_t next_frame_us = 0, k = 0;
-    for (uint64_t t_us = 0; t_us < static_cast<uint64_t>(kSimSeconds * 1e6); t_us += 1000) {
+    for (uint64_t t_us = 0; t_us < static_cast<uint64_t>(kSimSeconds * 1e6); t_us += step_us) {
       if (camera_on && t_us >= next_frame_us) {
         benchmark::DoNotOptimize(camera.render_gray(quad.state().position_m, quad.state().attitude, t_us * 1e-6).data);
         next_frame_us = ++k * 1000000ull / 60;
       }
-      quad.step({hover, hover, hover, hover}, 1e-3);
+      quad.step({hover, hover, hover, hover}, static_cast<double>(step_us) * 1e-6);
     }
   }
   state.counters["sim_s"] = benchmark::Counter(kSimSeconds * state.iterations(), benchmark::Counter::kIsRate);
@@ -46,6 +51,10 @@ void fly_hover(benchmark::State& state, bool camera_on) {
 
 void BM_PhysicsAlone(benchmark::State& state) { fly_hover(state, false); }
 void BM_PhysicsWithCamera60Hz(benchmark::State& state) { fly_hover(state, true); }
+// `--physics rk3-2ms`, the faster and more accurate step that is not the default yet.
+void BM_PhysicsAloneRk3Every2ms(benchmark::State& state) {
+  fly_hover(state, false, cfn::eval::PhysicsStep::Rk3Every2ms);
+}
 
 constexpr double kRaceSeconds = 20.0;
 
@@ -53,11 +62,13 @@ constexpr double kRaceSeconds = 20.0;
 // flying on the perception network's waypoints.
 enum class Flown { GroundTruth, GroundTruthWithCamera, PaperSystem };
 
-void race(benchmark::State& state, Flown flown) {
+void race(benchmark::State& state, Flown flown,
+          cfn::eval::PhysicsStep physics = cfn::eval::PhysicsStep::Rk2Every1ms) {
   double sim_s = 0.0;
   for (auto _ : state) {
     cfn::eval::RaceOptions o;
     o.track_file = kTrack;
+    o.physics = physics;
     o.pilot = flown == Flown::PaperSystem ? "cfn" : "pid2";
     o.camera = flown != Flown::GroundTruth;
     o.perception = flown == Flown::PaperSystem;
@@ -74,6 +85,12 @@ void race(benchmark::State& state, Flown flown) {
 void BM_RaceInProcess(benchmark::State& state) { race(state, Flown::GroundTruth); }
 void BM_RaceInProcessWithCamera(benchmark::State& state) { race(state, Flown::GroundTruthWithCamera); }
 void BM_RacePaperSystemInProcess(benchmark::State& state) { race(state, Flown::PaperSystem); }
+void BM_RaceInProcessRk3Every2ms(benchmark::State& state) {
+  race(state, Flown::GroundTruth, cfn::eval::PhysicsStep::Rk3Every2ms);
+}
+void BM_RacePaperSystemInProcessRk3Every2ms(benchmark::State& state) {
+  race(state, Flown::PaperSystem, cfn::eval::PhysicsStep::Rk3Every2ms);
+}
 
 // The plot of a 20 s race: one sample per 500 Hz firmware step, as the flight log has them,
 // along the track's centerline at a varying speed.
@@ -101,4 +118,7 @@ BENCHMARK(BM_RaceInProcess)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RaceInProcessWithCamera)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RacePaperSystemInProcess)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TrajectoryPlot20s)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PhysicsAloneRk3Every2ms)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RaceInProcessRk3Every2ms)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RacePaperSystemInProcessRk3Every2ms)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -236,6 +236,7 @@ struct CfnLearner::Impl : EpisodeObserver {
     RaceOptions ro;
     ro.pilot = "cfn";
     ro.perception = perception;
+    ro.physics = o.physics;
     ro.seed = o.seed + static_cast<uint64_t>(n);
     ep.reset(track, ro);
     ep.add_observer(*this);

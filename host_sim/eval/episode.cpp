@@ -49,6 +49,19 @@ const char* leave_reason_name(LeaveReason r) {
   return "?";
 }
 
+physics::SimOptions sim_options_of(PhysicsStep physics) {
+  physics::SimOptions sim;  // RungeKutta2, internal steps of 1 ms
+  if (physics == PhysicsStep::Rk3Every2ms) {
+    sim.method = physics::IntegrationMethod::RungeKutta3;
+    sim.max_internal_step_s = kFirmwareStepUs * 1e-6;
+  }
+  return sim;
+}
+
+uint64_t physics_step_us_of(PhysicsStep physics) {
+  return physics == PhysicsStep::Rk3Every2ms ? kFirmwareStepUs : kPhysicsStepUs;
+}
+
 Episode::Episode(bridge::FcLink& link) : link_(link) {}
 Episode::~Episode() = default;
 
@@ -92,7 +105,8 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
   track_ = track;
   centerline_ = std::make_unique<world::Centerline>(track_.points());
   referee_ = std::make_unique<world::Referee>(track_, *centerline_);
-  quad_ = std::make_unique<physics::Quadrotor>();
+  physics_step_us_ = physics_step_us_of(opt.physics);
+  quad_ = std::make_unique<physics::Quadrotor>(physics::QuadParams::racing_5inch(), sim_options_of(opt.physics));
   quad_->reset(track_.path.front().pos, world::heading_yaw_rad(centerline_->tangent(0.0)));
   gate_reach_.clear();
   for (const auto& g : referee_->gates()) gate_reach_.push_back(world::gate_reach(g, quad_->params().body_radius_m));
@@ -244,7 +258,7 @@ const StepEvents& Episode::step() {
   const int next_gate = referee_->finished() ? -1 : referee_->next_gate();
   const Eigen::Vector3d before = quad_->state().position_m;
   const bool was_crashed = quad_->crashed();
-  quad_->step(answer_.motors, kPhysicsStepUs * 1e-6);
+  quad_->step(answer_.motors, physics_step_us_ * 1e-6);
   const Eigen::Vector3d after = quad_->state().position_m;
   if (!quad_->crashed()) {
     const auto& gates = referee_->gates();
@@ -262,13 +276,13 @@ const StepEvents& Episode::step() {
     last_.crash_position = after;
   }
 
-  const double t_s = (t_us_ + kPhysicsStepUs) * 1e-6;
+  const double t_s = (t_us_ + physics_step_us_) * 1e-6;
   last_.referee = referee_->step(t_s, before, after, quad_->crashed());  // no pass for a crashed vehicle
   last_.left_track = classify_leave(*referee_, track_.corridor_half_width_m, before, after, quad_->crashed(),
                                     next_gate, last_.referee);
   if (last_.referee.kind == world::Referee::Event::GateMissed) {
     quad_->reset(last_.referee.reset_position, last_.referee.reset_yaw_rad);
-    last_reset_us_ = t_us_ + kPhysicsStepUs;  // the time the vehicle is at rest at the gate
+    last_reset_us_ = t_us_ + physics_step_us_;  // the time the vehicle is at rest at the gate
   }
 
   const double speed = quad_->state().velocity_world_m_s.norm();
@@ -276,7 +290,7 @@ const StepEvents& Episode::step() {
   max_speed_ = std::max(max_speed_, speed);
   on_track_steps_ += on_track() ? 1 : 0;
   ++steps_;
-  t_us_ += kPhysicsStepUs;
+  t_us_ += physics_step_us_;
   for (EpisodeObserver* o : observers_) o->on_step(*this, last_);
   return last_;
 }

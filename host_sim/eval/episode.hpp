@@ -44,9 +44,13 @@ class Camera;
 
 namespace cfn::eval {
 
-inline constexpr uint64_t kPhysicsStepUs = 1000;   // 1 kHz
+inline constexpr uint64_t kPhysicsStepUs = 1000;   // 1 kHz, the default (RaceOptions::physics)
 inline constexpr uint64_t kFirmwareStepUs = 2000;  // 500 Hz
 inline constexpr uint64_t kCameraHz = 60;
+
+// The quadrotor's integration options and the physics step (us) of a race's PhysicsStep.
+physics::SimOptions sim_options_of(PhysicsStep physics);
+uint64_t physics_step_us_of(PhysicsStep physics);
 
 enum class LeaveReason : uint8_t { None, Crashed, Ground, Corridor, GatePlaneMiss, GateTimeout };
 const char* leave_reason_name(LeaveReason r);
@@ -167,6 +171,7 @@ class Episode {
   uint64_t truth_frames_ = 0, camera_frames_ = 0;
 
   uint64_t t_us_ = 0;
+  uint64_t physics_step_us_ = kPhysicsStepUs;  // RaceOptions::physics
   uint64_t next_camera_k_ = 0;
   uint32_t fc_step_ = 0;
   bridge::FcResponse answer_;

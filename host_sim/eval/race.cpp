@@ -139,6 +139,21 @@ std::optional<double> number_after(const std::string& text, const std::string& p
 }
 }  // namespace
 
+const char* physics_step_name(PhysicsStep p) {
+  switch (p) {
+    case PhysicsStep::Rk2Every1ms: return "rk2-1ms";
+    case PhysicsStep::Rk3Every2ms: return "rk3-2ms";
+  }
+  return "?";
+}
+
+PhysicsStep parse_physics_step(const std::string& name) {
+  for (const PhysicsStep p : {PhysicsStep::Rk2Every1ms, PhysicsStep::Rk3Every2ms}) {
+    if (name == physics_step_name(p)) return p;
+  }
+  throw std::invalid_argument("--physics: expected rk2-1ms (the default) or rk3-2ms (got '" + name + "')");
+}
+
 TruthFrames parse_truth_frames(const std::string& text) {
   TruthFrames t;
   const std::string view = "out-of-view";

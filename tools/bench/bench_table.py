@@ -198,6 +198,20 @@ def main():
     print("|---|---|---|---|")
     for r in rows:
         print("| " + " | ".join(r) + " |")
+    # The candidate physics step, measured in the same run: it is not what races fly by default
+    # (docs/physics.md), so it answers no goal above.
+    print()
+    print("With `--physics rk3-2ms` (one RungeKutta3 step per 2 ms firmware step; not the default, "
+          "docs/physics.md), same run:")
+    print()
+    print("| stage | with rk3-2ms | default (above) |")
+    print("|---|---|---|")
+    for stage, name, default in (("physics alone (`BM_PhysicsAloneRk3Every2ms`)", "BM_PhysicsAloneRk3Every2ms", physics),
+                                 ("whole in-process race, ground-truth waypoints (`BM_RaceInProcessRk3Every2ms`)",
+                                  "BM_RaceInProcessRk3Every2ms", race_gt),
+                                 ("the paper's system, in process (`BM_RacePaperSystemInProcessRk3Every2ms`)",
+                                  "BM_RacePaperSystemInProcessRk3Every2ms", paper)):
+        print(f"| {stage} | {rt(name):.1f}× | {default:.1f}× |")
     return 0
 
 

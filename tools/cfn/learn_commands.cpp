@@ -9,6 +9,7 @@
 #include "host_sim/eval/pilot_gains.hpp"
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/world/track.hpp"
+#include "tools/cfn/physics_option.hpp"
 #include "tools/cfn/registry.hpp"
 
 #include <cstdio>
@@ -133,6 +134,7 @@ LearnOutcome learn_once(LearnArgs a) {
       ro.track_file = track;
       ro.out_dir = a.eval_dir;
       ro.perception = a.o.waypoints == eval::WaypointInput::Perception;
+      ro.physics = a.o.physics;
       ro.run_name = track.stem().string() + "-cfn-float";
       auto r = eval::fly_float_cfn(w, ro, a.o.perception_filter);
       r.pilot = "cfn (float)";
@@ -193,6 +195,7 @@ void add_learn_options(CLI::App* c, LearnArgs* a) {
   c->add_option("--input-noise", a->o.input_noise,
                 "std of Gaussian noise on the normalised minibatch inputs (0: none)");
   c->add_option("--seed", a->o.seed, "init, dropout, minibatch, noise and camera seed");
+  cli::add_physics_option(*c, a->o.physics);
   c->add_option("--checkpoint-dir", a->o.checkpoint_dir, "write model snapshots here");
   c->add_option("--checkpoint-every", a->o.checkpoint_every, "episodes between snapshots");
   c->add_option("--eval", a->eval_dir, "afterwards fly the float CFN on the tracks (flight logs here)");

@@ -34,6 +34,7 @@
 #include "host_sim/world/gate.hpp"
 #include "host_sim/world/track.hpp"
 #include "tools/cfn/camera_option.hpp"
+#include "tools/cfn/physics_option.hpp"
 #include "tools/cfn/registry.hpp"
 #include "tools/export/exporter.hpp"
 #include "tools/export/int8_reference.hpp"
@@ -81,6 +82,7 @@ struct DatasetArgs {
   // The frame's single channel: luma | red.
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   double camera_uptilt_deg = render::kShippedCameraUptiltDeg;  // RaceOptions::camera_uptilt_deg
+  eval::PhysicsStep physics = eval::PhysicsStep::Rk2Every1ms;   // RaceOptions::physics
   // The stored frames' camera tilt when another than the flight's (RecorderOptions::rerender_frames).
   std::optional<double> record_camera_uptilt_deg;
 };
@@ -137,6 +139,7 @@ void run_dataset(const DatasetArgs& a) {
         o.perception = a.perception;
         o.camera_input = render::parse_network_input(a.camera_input);
         o.camera_uptilt_deg = a.camera_uptilt_deg;
+        o.physics = a.physics;
         o.out_dir = a.log_dir;
         o.run_name = track.stem().string() + "-" + pilot + "-" + condition;
         o.time_limit_s = a.time_limit_s;
@@ -821,6 +824,7 @@ void register_train_commands(CLI::App& app) {
   ds->add_flag("--perception", d->perception,
                "the pilots fly on the firmware's perception waypoints (labels stay ground truth)");
   cli::add_camera_uptilt_option(*ds, d->camera_uptilt_deg);
+  cli::add_physics_option(*ds, d->physics);
   ds->add_option("--record-camera-uptilt", d->record_camera_uptilt_deg,
                  "store the frames (and perturbed views) of a camera at this up-tilt, deg, rendered at the flight's poses, "
                  "while the flight's camera (the one --perception flies on) stays at --camera-uptilt")

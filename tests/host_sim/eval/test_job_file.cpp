@@ -213,6 +213,9 @@ TEST(EvalGrid, CellsNestConditionSeedPolicyTrackAndRowsAreLabelled) {
   EvalGridOptions tilted = perceived;
   tilted.camera_uptilt_deg = 30.0;
   EXPECT_NE(EvalGrid(tilted).fingerprint(), EvalGrid(perceived).fingerprint()) << "the camera's tilt changes flights";
+  EvalGridOptions rk3 = o;
+  rk3.physics = cfn::eval::PhysicsStep::Rk3Every2ms;
+  EXPECT_NE(EvalGrid(rk3).fingerprint(), g.fingerprint()) << "the physics step changes flights";
   EvalGridOptions bad = o;
   bad.policies = {"pid3"};
   EXPECT_TRUE(contains(error_of([&] { EvalGrid{bad}; }), "pid3"));

@@ -123,6 +123,63 @@ TEST(Race, Pid2FliesFarFasterThanPid1) {
   fs::remove_all(dir);
 }
 
+// RaceOptions::physics: one RungeKutta3 step per 2 ms firmware step flies the race the default
+// (RungeKutta2 every 1 ms) flies, to within a few centimetres, and is really another physics
+// (the flight logs differ). Both logs have one row per firmware step, at the same times, up to
+// the finish.
+TEST(Race, TheRk3PhysicsStepFliesTheDefaultsRaceWithinCentimetres) {
+  const fs::path dir = fs::temp_directory_path() / "cfn-race-physics";
+  fs::remove_all(dir);
+  RaceOptions o;
+  o.track_file = write_small_track(dir);
+  o.pilot = "pid1";
+  o.show_progress = false;
+  o.out_dir = dir / "out";
+  o.run_name = "rk2";
+  const RaceResult rk2 = fly(o);
+  o.physics = cfn::eval::PhysicsStep::Rk3Every2ms;
+  o.run_name = "rk3";
+  const RaceResult rk3 = fly(o);
+  EXPECT_TRUE(rk2.finished && rk3.finished);
+  EXPECT_EQ(rk3.gates_passed, rk2.gates_passed);
+  EXPECT_EQ(rk3.resets, 0);
+  EXPECT_NEAR(rk3.time_s, rk2.time_s, 0.02);
+  std::ifstream a(rk2.flight_log), b(rk3.flight_log);
+  std::string la, lb;
+  std::getline(a, la);
+  std::getline(b, lb);  // headers
+  double max_gap_m = 0.0;
+  long rows = 0, same_rows = 0;
+  while (std::getline(a, la) && std::getline(b, lb)) {
+    std::array<double, 4> va{}, vb{};  // time, x, y, z
+    ASSERT_EQ(std::sscanf(la.c_str(), "%lf,%lf,%lf,%lf", &va[0], &va[1], &va[2], &va[3]), 4) << la;
+    ASSERT_EQ(std::sscanf(lb.c_str(), "%lf,%lf,%lf,%lf", &vb[0], &vb[1], &vb[2], &vb[3]), 4) << lb;
+    if (va[0] != vb[0]) break;  // the finish's own row, at the physics step that passed the line
+    max_gap_m = std::max(max_gap_m, std::hypot(va[1] - vb[1], va[2] - vb[2], va[3] - vb[3]));
+    same_rows += la == lb ? 1 : 0;
+    ++rows;
+  }
+  EXPECT_GT(rows, 1000);
+  EXPECT_LT(max_gap_m, 0.05);
+  EXPECT_LT(same_rows, rows / 2) << "the option did not reach the physics";
+  fs::remove_all(dir);
+}
+
+TEST(PhysicsStep, NamesParseBackAndAnUnknownNameIsAnErrorNamingBoth) {
+  for (const auto p : {cfn::eval::PhysicsStep::Rk2Every1ms, cfn::eval::PhysicsStep::Rk3Every2ms}) {
+    EXPECT_EQ(cfn::eval::parse_physics_step(cfn::eval::physics_step_name(p)), p);
+  }
+  try {
+    cfn::eval::parse_physics_step("rk4");
+    FAIL() << "rk4 was accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("'rk4'"), std::string::npos) << what;
+    EXPECT_NE(what.find("rk2-1ms"), std::string::npos) << what;
+    EXPECT_NE(what.find("rk3-2ms"), std::string::npos) << what;
+  }
+}
+
 TEST(Race, AnUnknownPilotIsAnErrorNamingIt) {
   RaceOptions o;
   o.track_file = kOval;

@@ -3,7 +3,8 @@
 # --waypoint-gain, --waypoint-offset) distorts the ground-truth waypoints, seeded and in the
 # grid's fingerprint; --truth-when flies chosen frames of a perception flight on ground truth
 # and counts them in the flight log; `cfn eval attempts` reads the gate attempts back from the
-# flight logs; wrong values and wrong combinations are refused by name.
+# flight logs; --physics chooses the physics step (also of race, dataset and learn); wrong
+# values and wrong combinations are refused by name.
 # Usage: eval_diagnostics_test.sh <cfn> <source dir>
 set -uo pipefail
 source "$(dirname "$0")/test_setup.sh" eval_diagnostics_test "$1" "$2"
@@ -146,4 +147,24 @@ ev --out "$dir/p25" --perception > /dev/null && ev --out "$dir/p25b" --perceptio
 [ "$(grid p25)" = "$(grid p25b)" ] || fail "--camera-uptilt 25 (the default) changed the grid's fingerprint"
 [ "$(grid p40)" != "$(grid p25)" ] || fail "--camera-uptilt is not in the grid's fingerprint"
 cmp -s <(steps p25) <(steps p40) && fail "--camera-uptilt 40 did not change the perception flight"
+# --physics: the race's physics step, on every command that flies (eval, race, dataset, learn).
+# The default's name changes nothing; rk3-2ms changes the flight and the grid's fingerprint, and
+# race flies what eval flies.
+refused ev "expected rk2-1ms (the default) or rk3-2ms" --physics rk4 --out "$dir/x"
+ev --out "$dir/rk2" --physics rk2-1ms > /dev/null && ev --out "$dir/rk3" --physics rk3-2ms > /dev/null ||
+  fail "eval --physics failed"
+cmp -s <(steps plain) <(steps rk2) || fail "--physics rk2-1ms (the default) changed the flight"
+[ "$(grid rk2)" = "$(grid plain)" ] || fail "--physics rk2-1ms (the default) changed the grid's fingerprint"
+[ "$(grid rk3)" != "$(grid plain)" ] || fail "--physics is not in the grid's fingerprint"
+cmp -s <(steps plain) <(steps rk3) && fail "--physics rk3-2ms did not change the flight"
+"$cfn" race --track $track --pilot pid1 --physics rk3-2ms --out "$dir/race-rk3" > /dev/null || fail "race --physics failed"
+cmp -s <(grep -v '^#' "$dir/race-rk3/short-a-pid1.csv") <(steps rk3) || fail "race --physics rk3-2ms: not eval's flight"
+short_ds() { "$cfn" dataset --tracks $track --pilot pid1 --conditions grass --frame-stride 6 --time-limit 5 \
+  --log-dir "$dir/log-phys" "$@" > /dev/null 2>&1 || fail "dataset $*"; }
+short_ds --out "$dir/rk2.ds"; short_ds --physics rk3-2ms --out "$dir/rk3.ds"
+cmp -s "$dir/rk2.ds" "$dir/rk3.ds" && fail "dataset --physics rk3-2ms recorded the default's flight"
+short_learn() { "$cfn" learn --tracks $track --episodes 2 --explore-episodes 1 --explore-time 2 --episode-time-limit 5 \
+  "$@" > /dev/null 2>&1 || fail "learn $*"; }
+short_learn --out "$dir/rk2.cfnm"; short_learn --physics rk3-2ms --out "$dir/rk3.cfnm"
+cmp -s "$dir/rk2.cfnm" "$dir/rk3.cfnm" && fail "learn --physics rk3-2ms learned from the default's flights"
 echo "eval_diagnostics_test: passed (random:0.5 flew $k of $n frames on ground truth)"
