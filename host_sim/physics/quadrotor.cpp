@@ -332,8 +332,8 @@ struct Quadrotor::Impl {
     integrator = make_integrator(options.method, system);
     // Internal steps up to 10 ms: measured to give Simbody's states to the bit (manoeuvre steps of
     // 1, 2, 5 and 8 ms in the tests, where steps go unprojected and projections fail). From 12 ms
-    // on Simbody's RungeKutta2Integrator no longer keeps to one step per interval, so longer
-    // ones use it.
+    // on Simbody's RungeKutta2 integrator was seen to take more than one step per interval (the
+    // states part from the first step), so longer steps of either method go through it.
     const bool direct_method = options.method == IntegrationMethod::RungeKutta2 ||
                                options.method == IntegrationMethod::RungeKutta3;
     if (direct_method && !options.step_through_simbody_integrator &&
