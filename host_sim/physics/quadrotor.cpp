@@ -238,10 +238,8 @@ private:
   // Simbody's RMS error norm: the q part weighted as N Wu N+ dq, the u part by the scales.
   // (No z variables: the rotor lag is in closed form.)
   double error_norm(const SimTK::System& system, const SimTK::State& s, int nq, int nu) {
-    dq_.resize(nq);
-    for (int i = 0; i < nq; ++i) dq_[i] = err_[i];
     du_.resize(nu);
-    system.multiplyByNPInv(s, dq_, du_);
+    system.multiplyByNPInv(s, err_(0, nq), du_);
     const SimTK::Vector& wu = s.getUWeights();
     for (int i = 0; i < nu; ++i) du_[i] = du_[i] * wu[i];
     dq_w_.resize(nq);
@@ -252,7 +250,7 @@ private:
   }
 
   bool third_order_;
-  SimTK::Vector y0_, f0_, f1_, f2_, y_, err_, u_scale_, dq_, du_, dq_w_;
+  SimTK::Vector y0_, f0_, f1_, f2_, y_, err_, u_scale_, du_, dq_w_;
 };
 
 }  // namespace

@@ -38,6 +38,17 @@ std::string last_line(const std::string& text) {
 // A small one-lap loop (about 70 m, two gates) that PID1 flies in well under 20 s.
 fs::path write_small_track(const fs::path& dir) { return cfn::world::testing::write_small_loop_track(dir); }
 
+// PID1 on a fresh small loop in `dir` (emptied first), its outputs in dir/out.
+RaceOptions pid1_on_small_track(const fs::path& dir) {
+  fs::remove_all(dir);
+  RaceOptions o;
+  o.track_file = write_small_track(dir);
+  o.pilot = "pid1";
+  o.show_progress = false;
+  o.out_dir = dir / "out";
+  return o;
+}
+
 RaceResult fly(RaceOptions o) {
   cfn::bridge::InProcessLink link;
   return cfn::eval::run_race(o, link);
@@ -69,12 +80,7 @@ TEST(Race, SameRaceTwiceGivesByteIdenticalFlightLogs) {
 
 TEST(Race, AFinishedRaceWritesACompleteLogAPlotAndItsScoreRow) {
   const fs::path dir = fs::temp_directory_path() / "cfn-race-outputs";
-  fs::remove_all(dir);
-  RaceOptions o;
-  o.track_file = write_small_track(dir);
-  o.pilot = "pid1";
-  o.show_progress = false;
-  o.out_dir = dir / "out";
+  RaceOptions o = pid1_on_small_track(dir);
   const RaceResult r = fly(o);
 
   EXPECT_TRUE(r.finished);
@@ -129,12 +135,7 @@ TEST(Race, Pid2FliesFarFasterThanPid1) {
 // the finish.
 TEST(Race, TheRk3PhysicsStepFliesTheDefaultsRaceWithinCentimetres) {
   const fs::path dir = fs::temp_directory_path() / "cfn-race-physics";
-  fs::remove_all(dir);
-  RaceOptions o;
-  o.track_file = write_small_track(dir);
-  o.pilot = "pid1";
-  o.show_progress = false;
-  o.out_dir = dir / "out";
+  RaceOptions o = pid1_on_small_track(dir);
   o.run_name = "rk2";
   const RaceResult rk2 = fly(o);
   o.physics = cfn::eval::PhysicsStep::Rk3Every2ms;
