@@ -3,6 +3,8 @@ if(NOT TARGET cfn_physics)
 endif()
 
 cfn_host_test(test_physics SOURCES test_quadrotor.cpp LIBS cfn_physics)
+# The __dynamic_cast memo comes with cfn_physics, as it does for every program that flies.
+cfn_host_test(test_dynamic_cast_memo SOURCES test_dynamic_cast_memo.cpp LIBS cfn_physics ${CMAKE_DL_LIBS})
 
 # Integration error of the physics step vs. step size and method (numbers in docs/physics.md).
 add_executable(physics_convergence physics_convergence.cpp)
