@@ -59,6 +59,11 @@ Centerline::Centerline(const std::vector<Eigen::Vector3d>& points) : points_(poi
     s_table_[k + 1] =
         s_table_[k] + arc_in_interval(k, static_cast<double>(k + 1) / kSamplesPerSegment);
   length_ = s_table_.back();
+  for (std::size_t k = 0; k < samples; ++k) {
+    const std::size_t k2 = (k + kProjectStride) % samples;
+    const double arc = k2 > k ? s_table_[k2] - s_table_[k] : s_table_[k2] + length_ - s_table_[k];
+    max_stride_arc_ = std::max(max_stride_arc_, arc);
+  }
 }
 
 double Centerline::wrap(double s) const {
@@ -75,13 +80,6 @@ double Centerline::wrap_g(double g) const {
   if (w < 0.0) w += n;
   if (w >= n) w = 0.0;
   return w;
-}
-
-Eigen::Vector3d Centerline::eval(double g) const {
-  const std::size_t i = std::min(static_cast<std::size_t>(g), segments_.size() - 1);
-  const double u = g - static_cast<double>(i);
-  const Segment& s = segments_[i];
-  return ((s.a * u + s.b) * u + s.c) * u + s.d;
 }
 
 Eigen::Vector3d Centerline::eval_d1(double g) const {
@@ -166,7 +164,7 @@ double Centerline::project(const Eigen::Vector3d& p, double s_hint, double windo
     return eval(static_cast<double>(k) / kSamplesPerSegment);
   };
   const double window = std::min(window_m, 0.5 * length_);
-  const std::ptrdiff_t k0 = static_cast<std::ptrdiff_t>(sample_of_s(wrap(s_hint)));
+  const std::ptrdiff_t k0 = static_cast<std::ptrdiff_t>(project_anchor(s_hint));
 
   // Coarse: the nearest of every kProjectStride-th table sample in the window, walking both
   // ways from the hint (about 0.2 m apart on our tracks, far below any turn radius, so the
@@ -205,6 +203,9 @@ double Centerline::project(const Eigen::Vector3d& p, double s_hint, double windo
         best_k = k;
       }
       skip_below = walked + (std::sqrt(d2) - std::sqrt(best_d2)) * (1.0 - 1e-6) - kProjectSkipMargin_m;
+      // Every sample the walk has left is at most one stride's arc past the window, so once
+      // skip_below is beyond that the rest would all be skipped: stop (the same walk, shorter).
+      if (walk == CoarseWalk::SkipUnreachable && skip_below > window + max_stride_arc_ + kProjectSkipMargin_m) break;
     }
   }
 

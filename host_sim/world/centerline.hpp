@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cstddef>
 #include <vector>
 
@@ -43,6 +44,10 @@ class Centerline {
   enum class CoarseWalk { SkipUnreachable, EverySample };
   double project(const Eigen::Vector3d& p, double s_hint, double window_m = kProjectWindow_m,
                  CoarseWalk walk = CoarseWalk::SkipUnreachable) const;
+  // The table sample project() starts its walk from. project() reads s_hint only through it,
+  // so two hints with the same anchor give the same answer for a point, bit for bit (the
+  // referee reuses a projection on that ground).
+  std::size_t project_anchor(double s_hint) const { return sample_of_s(wrap(s_hint)); }
 
   // The tightest turn on the loop (m): the smallest radius of the circle through
   // position(s - half_chord_m), position(s), position(s + half_chord_m), s every 0.25 m. A
@@ -54,7 +59,14 @@ class Centerline {
   struct Segment {  // p(u) = ((a u + b) u + c) u + d, u in [0, 1]
     Eigen::Vector3d a, b, c, d;
   };
-  Eigen::Vector3d eval(double g) const;        // g = segment index + u, in [0, n)
+  // g = segment index + u, in [0, n). Inline: project()'s golden-section search is a chain of
+  // 50 of these, and a call each was a fifth of its time.
+  Eigen::Vector3d eval(double g) const {
+    const std::size_t i = std::min(static_cast<std::size_t>(g), segments_.size() - 1);
+    const double u = g - static_cast<double>(i);
+    const Segment& s = segments_[i];
+    return ((s.a * u + s.b) * u + s.c) * u + s.d;
+  }
   Eigen::Vector3d eval_d1(double g) const;     // dp/dg
   Eigen::Vector3d eval_d2(double g) const;     // d2p/dg2
   double wrap_g(double g) const;
@@ -67,6 +79,7 @@ class Centerline {
   std::vector<Segment> segments_;
   std::vector<double> s_table_;  // s at g = k / kSamplesPerSegment, k = 0 .. n*M (last = length)
   double length_ = 0.0;
+  double max_stride_arc_ = 0.0;  // the longest arc between table samples kProjectStride apart
 };
 
 }  // namespace cfn::world

@@ -25,7 +25,7 @@ Referee::Event Referee::step(double t_s, const Eigen::Vector3d& prev, const Eige
   Event ev;
   if (finished_) return ev;
   time_s_ = t_s;
-  progress_s_ = centerline_.project(cur, progress_s_);
+  progress_s_ = project(cur, progress_s_);
 
   const Gate& gate = gates_[static_cast<std::size_t>(next_gate_)];
   ev.gate = gate.index;
@@ -62,13 +62,24 @@ Referee::Event Referee::step(double t_s, const Eigen::Vector3d& prev, const Eige
 
 bool Referee::on_track(const Eigen::Vector3d& pos, bool crashed) const {
   if (crashed || !(pos.z() > 0.0)) return false;
-  if (!corridor_cached_ || pos != corridor_pos_ || progress_s_ != corridor_hint_s_) {
-    corridor_s_ = centerline_.project(pos, progress_s_);
-    corridor_pos_ = pos;
-    corridor_hint_s_ = progress_s_;
-    corridor_cached_ = true;
+  const double s = project(pos, progress_s_);
+  if (!projection_has_distance_) {
+    projection_distance_m_ = (pos - centerline_.position(s)).norm();
+    projection_has_distance_ = true;
   }
-  return (pos - centerline_.position(corridor_s_)).norm() <= track_.corridor_half_width_m;
+  return projection_distance_m_ <= track_.corridor_half_width_m;
+}
+
+double Referee::project(const Eigen::Vector3d& pos, double s_hint) const {
+  const std::size_t anchor = centerline_.project_anchor(s_hint);
+  if (!projection_cached_ || pos != projection_pos_ || anchor != projection_anchor_) {
+    projection_s_ = centerline_.project(pos, s_hint);
+    projection_pos_ = pos;
+    projection_anchor_ = anchor;
+    projection_cached_ = true;
+    projection_has_distance_ = false;
+  }
+  return projection_s_;
 }
 
 }  // namespace cfn::world

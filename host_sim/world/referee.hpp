@@ -83,14 +83,19 @@ class Referee {
   double time_s_;
   double progress_s_ = 0.0;
   bool finished_ = false;
-  // on_track()'s last projection: a step asks it several times for one position (the episode,
-  // its leave classifier, the observers), and the projection is a pure function of the
-  // position and progress_s_, so the answer is reused while both are the same (a referee
-  // belongs to one thread).
-  mutable bool corridor_cached_ = false;
-  mutable Eigen::Vector3d corridor_pos_{Eigen::Vector3d::Zero()};
-  mutable double corridor_hint_s_ = 0.0;
-  mutable double corridor_s_ = 0.0;
+  // The last projection, for step() and on_track(): a step asks for several with one position
+  // (the referee's progress, then the corridor test of the episode, its leave classifier and the
+  // observers, with the progress just found as the hint). A projection is a pure function of the
+  // position and the hint's anchor (Centerline::project_anchor), so the answer is reused while
+  // both are the same: once a step when the vehicle stays in one table interval, and for every
+  // repeated on_track() (a referee belongs to one thread).
+  double project(const Eigen::Vector3d& pos, double s_hint) const;
+  mutable bool projection_cached_ = false;
+  mutable Eigen::Vector3d projection_pos_{Eigen::Vector3d::Zero()};
+  mutable std::size_t projection_anchor_ = 0;
+  mutable double projection_s_ = 0.0;
+  mutable bool projection_has_distance_ = false;  // on_track()'s distance to the centerline, for projection_s_
+  mutable double projection_distance_m_ = 0.0;
 };
 
 }  // namespace cfn::world
