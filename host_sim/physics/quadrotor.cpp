@@ -167,31 +167,41 @@ public:
     f0_ = s.getYDot();
     relative_scaling(s.getU(), s.getUWeights(), u_scale_);  // frozen for the step, as Simbody does
     const double h = t1 - t0;
-    y_.resize(ny);
+    if (y_.size() != ny) y_.resize(ny);
+    // The arithmetic on raw element pointers: a Vector's operator[] is a call into SimTKcommon
+    // per element (MatrixHelper::updElt), which cost more than the arithmetic.
+    const double* y0 = y0_.getContiguousScalarData();
+    const double* f0 = f0_.getContiguousScalarData();
+    double* y = y_.updContiguousScalarData();
     if (third_order_) {
       // f1 = f(t0 + h/2, y0 + (h/2) f0), f2 = f(t1, y0 + h (2 f1 - f0)),
       // y1 = y0 + (h/6)(f0 + 4 f1 + f2); the embedded estimate is the midpoint y0 + h f1.
-      for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + (h / 2) * f0_[i];
+      for (int i = 0; i < ny; ++i) y[i] = y0[i] + (h / 2) * f0[i];
       set_and_realize(system, s, t0 + h / 2, SimTK::Stage::Acceleration);
       f1_ = s.getYDot();
-      for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + h * (2 * f1_[i] - f0_[i]);
+      const double* f1 = f1_.getContiguousScalarData();
+      for (int i = 0; i < ny; ++i) y[i] = y0[i] + h * (2 * f1[i] - f0[i]);
       set_and_realize(system, s, t1, SimTK::Stage::Acceleration);
       f2_ = s.getYDot();
-      for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + (h / 6) * (f0_[i] + 4 * f1_[i] + f2_[i]);
+      const double* f2 = f2_.getContiguousScalarData();
+      for (int i = 0; i < ny; ++i) y[i] = y0[i] + (h / 6) * (f0[i] + 4 * f1[i] + f2[i]);
     } else {
       // f1 = f(t1, y0 + h f0), y1 = y0 + (h/2)(f0 + f1); the embedded estimate is Euler's
       // y0 + h f1.
-      for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + h * f0_[i];
+      for (int i = 0; i < ny; ++i) y[i] = y0[i] + h * f0[i];
       set_and_realize(system, s, t1, SimTK::Stage::Acceleration);
       f1_ = s.getYDot();
-      for (int i = 0; i < ny; ++i) y_[i] = y0_[i] + (h / 2) * (f0_[i] + f1_[i]);
+      const double* f1 = f1_.getContiguousScalarData();
+      for (int i = 0; i < ny; ++i) y[i] = y0[i] + (h / 2) * (f0[i] + f1[i]);
     }
     set_and_realize(system, s, t1, SimTK::Stage::Velocity);  // the value, through kinematics
 
     // Its error against the embedded estimate y0 + h f1 (of both methods).
-    const SimTK::Vector& y1 = s.getY();
-    err_.resize(ny);
-    for (int i = 0; i < ny; ++i) err_[i] = std::abs(y1[i] - (y0_[i] + h * f1_[i]));
+    const double* y1 = s.getY().getContiguousScalarData();
+    const double* f1 = f1_.getContiguousScalarData();
+    if (err_.size() != ny) err_.resize(ny);
+    double* err = err_.updContiguousScalarData();
+    for (int i = 0; i < ny; ++i) err[i] = std::abs(y1[i] - (y0[i] + h * f1[i]));
     // Simbody does not project a step whose error is beyond 2^order times its accuracy.
     if (error_norm(system, s, nq, nu) > (third_order_ ? 8.0 : 4.0) * accuracy) return;
 
@@ -228,21 +238,26 @@ private:
 
   // Scale min(w, 1/|v|) per variable: relative where the value is large, absolute otherwise.
   static void relative_scaling(const SimTK::Vector& v, const SimTK::Vector& w, SimTK::Vector& out) {
-    out.resize(v.size());
-    for (int i = 0; i < v.size(); ++i) {
-      const double vi = std::abs(v[i]);
-      out[i] = vi * w[i] > 1 ? 1 / vi : w[i];
+    const int n = v.size();
+    if (out.size() != n) out.resize(n);
+    const double* vp = v.getContiguousScalarData();
+    const double* wp = w.getContiguousScalarData();
+    double* o = out.updContiguousScalarData();
+    for (int i = 0; i < n; ++i) {
+      const double vi = std::abs(vp[i]);
+      o[i] = vi * wp[i] > 1 ? 1 / vi : wp[i];
     }
   }
 
   // Simbody's RMS error norm: the q part weighted as N Wu N+ dq, the u part by the scales.
   // (No z variables: the rotor lag is in closed form.)
   double error_norm(const SimTK::System& system, const SimTK::State& s, int nq, int nu) {
-    du_.resize(nu);
+    if (du_.size() != nu) du_.resize(nu);
     system.multiplyByNPInv(s, err_(0, nq), du_);
-    const SimTK::Vector& wu = s.getUWeights();
-    for (int i = 0; i < nu; ++i) du_[i] = du_[i] * wu[i];
-    dq_w_.resize(nq);
+    const double* wu = s.getUWeights().getContiguousScalarData();
+    double* du = du_.updContiguousScalarData();
+    for (int i = 0; i < nu; ++i) du[i] = du[i] * wu[i];
+    if (dq_w_.size() != nq) dq_w_.resize(nq);
     system.multiplyByN(s, du_, dq_w_);
     const double q_norm = dq_w_.normRMS();
     const double u_norm = err_(nq, nu).weightedNormRMS(u_scale_);
