@@ -108,33 +108,27 @@ fx::Q16 atan2(fx::Q16 y, fx::Q16 x) {
     xs = -xs;
     ys = -ys;
   }
-  // Normalise so the larger magnitude sits at bit 58 (CORDIC gain 1.65 * sqrt(2) < 2^1.3).
+  // Normalise so the larger magnitude sits at bit 58 (CORDIC gain 1.65 * sqrt(2) < 2^1.3):
+  // shift by the distance of its top bit from bit 58 (m >= 1, so at most 58).
   const std::int64_t ay = ys < 0 ? -ys : ys;
-  std::int64_t m = xs > ay ? xs : ay;
-  int shift = 0;
-  while (m < (std::int64_t{1} << 58) && shift < 58) {  // at most 58 steps (m >= 1)
-    m <<= 1;
-    ++shift;
-  }
+  const std::int64_t m = xs > ay ? xs : ay;
+  const int top_bit = 63 - __builtin_clzll(static_cast<unsigned long long>(m));
+  const int shift = top_bit < 58 ? 58 - top_bit : 0;
   // Multiplying, not shifting: a left shift of a negative value is undefined in C++17.
   const std::int64_t scale = std::int64_t{1} << shift;
   xs *= scale;
   ys *= scale;
+  // Each rotation turns towards y = 0 by the sign of y (none once y is 0, which then stays 0).
+  // Written without branches: the direction is data, and a mispredicted branch per iteration
+  // cost more than the arithmetic.
   std::int64_t z = 0;
   for (int i = 0; i < 32; ++i) {
+    const std::int64_t d = static_cast<std::int64_t>(ys > 0) - static_cast<std::int64_t>(ys < 0);
     const std::int64_t dx = ys >> i;
     const std::int64_t dy = xs >> i;
-    if (ys > 0) {
-      xs += dx;
-      ys -= dy;
-      z += kAtanTableQ30[static_cast<std::size_t>(i)];
-    } else if (ys < 0) {
-      xs -= dx;
-      ys += dy;
-      z -= kAtanTableQ30[static_cast<std::size_t>(i)];
-    } else {
-      break;
-    }
+    xs += d * dx;
+    ys -= d * dy;
+    z += d * kAtanTableQ30[static_cast<std::size_t>(i)];
   }
   std::int64_t result = angle + z;
   if (result > kPiQ30) result -= 2 * kPiQ30;

@@ -2,6 +2,7 @@
 // checked here are the ones stated in firmware/core/math/scalar.hpp.
 #include <gtest/gtest.h>
 
+#include <climits>
 #include <cmath>
 #include <cstdint>
 
@@ -85,6 +86,33 @@ TEST(Atan2, WithinHalfLsbPlusMarginAllAround) {
     }
   }
   EXPECT_LE(worst, 0.55) << "worst atan2 error in LSB: " << worst;
+}
+
+// The answers themselves, bit for bit: every flight's attitude and heading go through atan2, so
+// a faster form must give the same raw values (the hash was taken from the CORDIC loop with an
+// early exit and a shifting normalisation, before the branchless form).
+TEST(Atan2, GivesThePinnedAnswersBitForBit) {
+  std::uint64_t hash = 1469598103934665603ULL;  // FNV-1a over the raw answers
+  const auto add = [&hash](Q16 y, Q16 x) {
+    const auto r = static_cast<std::uint32_t>(cfn::math::atan2(y, x).raw());
+    for (int b = 0; b < 4; ++b) {
+      hash ^= (r >> (8 * b)) & 0xFFU;
+      hash *= 1099511628211ULL;
+    }
+  };
+  for (int y = -300; y <= 300; ++y)  // every small pair: the early exits, the axes, the origin
+    for (int x = -300; x <= 300; ++x) add(Q16::from_raw(y), Q16::from_raw(x));
+  std::uint64_t lcg = 12345;
+  for (int k = 0; k < 400000; ++k) {  // raw values over the whole range, and at every magnitude
+    lcg = lcg * 6364136223846793005ULL + 1442695040888963407ULL;
+    const auto y = static_cast<std::int32_t>(lcg >> 32);
+    const int shift = static_cast<int>((lcg >> 8) & 31U);
+    const auto x = static_cast<std::int32_t>(static_cast<std::uint32_t>(lcg) >> shift) * ((lcg & 1U) ? -1 : 1);
+    add(Q16::from_raw(y >> (shift / 2)), Q16::from_raw(x));
+  }
+  for (const std::int32_t a : {INT32_MIN, INT32_MIN + 1, -1, 0, 1, INT32_MAX})
+    for (const std::int32_t b : {INT32_MIN, INT32_MIN + 1, -1, 0, 1, INT32_MAX}) add(Q16::from_raw(a), Q16::from_raw(b));
+  EXPECT_EQ(hash, 743379524379938357ULL) << "atan2's answers changed (hash " << hash << ")";
 }
 
 TEST(Atan2, AxesAndOrigin) {
