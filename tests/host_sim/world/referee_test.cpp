@@ -193,6 +193,32 @@ TEST_F(RefereeTest, OnTrackMeansInsideTheCorridorAboveTheGroundAndNotCrashed) {
   EXPECT_TRUE(referee.on_track(on_line + Vector3d(0, 0, -1.9), false));
 }
 
+// The referee reuses one projection for its progress and the corridor test while the position
+// and the hint's table anchor are the same; the corridor test must still answer as a projection
+// made afresh from the progress just found would. Points on the corridor's very edge (where the
+// last bits of a projection decide), along a flight whose steps cross table intervals.
+TEST_F(RefereeTest, OnTrackAfterAStepAnswersAsAFreshProjectionFromTheNewProgress) {
+  const double w = track.corridor_half_width_m;
+  int compared = 0, inside = 0;
+  Vector3d prev = centerline.position(0.0);
+  for (int k = 1; k < 4000; ++k) {
+    const double s = 0.013 * k;  // about one table interval a step, sometimes none, sometimes two
+    const Vector3d t = centerline.tangent(s);
+    const Vector3d side = t.cross(Vector3d::UnitZ()).normalized();
+    const Vector3d cur = centerline.position(s) + (k % 2 ? 1.0 : -1.0) * w * side;
+    referee.step(kDt_s * k, prev, cur);
+    const double fresh_s = centerline.project(cur, referee.progress_s());
+    const bool fresh = (cur - centerline.position(fresh_s)).norm() <= w;
+    ASSERT_EQ(referee.on_track(cur, false), fresh) << "step " << k << " at s " << s;
+    ++compared;
+    inside += fresh ? 1 : 0;
+    prev = cur;
+  }
+  // The edge cases go both ways, so the comparison decides something.
+  EXPECT_GT(inside, compared / 10);
+  EXPECT_LT(inside, compared - compared / 10);
+}
+
 }  // namespace
 
 
