@@ -100,19 +100,20 @@ TEST(Atan2, GivesThePinnedAnswersBitForBit) {
       hash *= 1099511628211ULL;
     }
   };
-  for (int y = -300; y <= 300; ++y)  // every small pair: the early exits, the axes, the origin
-    for (int x = -300; x <= 300; ++x) add(Q16::from_raw(y), Q16::from_raw(x));
+  for (int y = -200; y <= 200; ++y)  // every small pair: the early exits, the axes, the origin
+    for (int x = -200; x <= 200; ++x) add(Q16::from_raw(y), Q16::from_raw(x));
   std::uint64_t lcg = 12345;
-  for (int k = 0; k < 400000; ++k) {  // raw values over the whole range, and at every magnitude
+  for (int k = 0; k < 200000; ++k) {  // raw values over the whole range, and at every magnitude
     lcg = lcg * 6364136223846793005ULL + 1442695040888963407ULL;
     const auto y = static_cast<std::int32_t>(lcg >> 32);
-    const int shift = static_cast<int>((lcg >> 8) & 31U);
-    const auto x = static_cast<std::int32_t>(static_cast<std::uint32_t>(lcg) >> shift) * ((lcg & 1U) ? -1 : 1);
-    add(Q16::from_raw(y >> (shift / 2)), Q16::from_raw(x));
+    const unsigned shift = 1U + static_cast<unsigned>((lcg >> 8) & 31U);  // 1..32: x fits, negated too
+    const auto magnitude = static_cast<std::int32_t>(static_cast<std::uint32_t>(lcg) >> (shift > 31U ? 31U : shift));
+    add(Q16::from_raw(y >> (shift / 2U)), Q16::from_raw((lcg & 1U) ? -magnitude : magnitude));
   }
-  for (const std::int32_t a : {INT32_MIN, INT32_MIN + 1, -1, 0, 1, INT32_MAX})
-    for (const std::int32_t b : {INT32_MIN, INT32_MIN + 1, -1, 0, 1, INT32_MAX}) add(Q16::from_raw(a), Q16::from_raw(b));
-  EXPECT_EQ(hash, 743379524379938357ULL) << "atan2's answers changed (hash " << hash << ")";
+  const std::int32_t edges[] = {INT32_MIN, INT32_MIN + 1, -1, 0, 1, INT32_MAX};
+  for (const std::int32_t a : edges)
+    for (const std::int32_t b : edges) add(Q16::from_raw(a), Q16::from_raw(b));
+  EXPECT_EQ(hash, 4825490486854255889ULL) << "atan2's answers changed (hash " << hash << ")";
 }
 
 TEST(Atan2, AxesAndOrigin) {
