@@ -20,13 +20,12 @@
 // linker's search, so Simbody's (and every other) call lands here; a miss asks libstdc++'s
 // through dlsym(RTLD_NEXT). The memo is per thread (no locks), direct-mapped, 256 entries.
 // Nothing about a flight changes: the same pointers come back, only sooner.
+#include "host_sim/physics/next_definition.hpp"
+
 #include <cxxabi.h>
-#include <dlfcn.h>
 
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 
 namespace {
 
@@ -34,14 +33,8 @@ using DynamicCast = void* (*)(const void*, const abi::__class_type_info*, const 
                               std::ptrdiff_t);
 
 DynamicCast runtime_dynamic_cast() {
-  static const DynamicCast next = [] {
-    void* f = dlsym(RTLD_NEXT, "__dynamic_cast");
-    if (f == nullptr) {
-      std::fprintf(stderr, "dynamic_cast_memo: the C++ runtime's __dynamic_cast was not found (%s)\n", dlerror());
-      std::abort();
-    }
-    return reinterpret_cast<DynamicCast>(f);
-  }();
+  static const DynamicCast next =
+      cfn::physics::detail::next_definition<DynamicCast>("dynamic_cast_memo", "__dynamic_cast");
   return next;
 }
 

@@ -153,6 +153,12 @@ std::unique_ptr<SimTK::Integrator> make_integrator(IntegrationMethod method,
 // `cmp`-equal). What it leaves out is only what a fixed step throws away: the step-size
 // controller's second error norm, the event and statistics bookkeeping, and copies of the state.
 // Simbody stays the engine: realizations, the quaternion projection and the error weights are its.
+// Resizes only when the size differs: a resize to the same size still calls into SimTKcommon,
+// and the step's vectors keep their sizes from step to step.
+void size_to(SimTK::Vector& v, int n) {
+  if (v.size() != n) v.resize(n);
+}
+
 class DirectStep {
 public:
   explicit DirectStep(IntegrationMethod method) : third_order_(method == IntegrationMethod::RungeKutta3) {}
@@ -167,7 +173,7 @@ public:
     f0_ = s.getYDot();
     relative_scaling(s.getU(), s.getUWeights(), u_scale_);  // frozen for the step, as Simbody does
     const double h = t1 - t0;
-    if (y_.size() != ny) y_.resize(ny);
+    size_to(y_, ny);
     // The arithmetic on raw element pointers: a Vector's operator[] is a call into SimTKcommon
     // per element (MatrixHelper::updElt), which cost more than the arithmetic.
     const double* y0 = y0_.getContiguousScalarData();
@@ -199,7 +205,7 @@ public:
     // Its error against the embedded estimate y0 + h f1 (of both methods).
     const double* y1 = s.getY().getContiguousScalarData();
     const double* f1 = f1_.getContiguousScalarData();
-    if (err_.size() != ny) err_.resize(ny);
+    size_to(err_, ny);
     double* err = err_.updContiguousScalarData();
     for (int i = 0; i < ny; ++i) err[i] = std::abs(y1[i] - (y0[i] + h * f1[i]));
     // Simbody does not project a step whose error is beyond 2^order times its accuracy.
@@ -239,7 +245,7 @@ private:
   // Scale min(w, 1/|v|) per variable: relative where the value is large, absolute otherwise.
   static void relative_scaling(const SimTK::Vector& v, const SimTK::Vector& w, SimTK::Vector& out) {
     const int n = v.size();
-    if (out.size() != n) out.resize(n);
+    size_to(out, n);
     const double* vp = v.getContiguousScalarData();
     const double* wp = w.getContiguousScalarData();
     double* o = out.updContiguousScalarData();
@@ -252,12 +258,12 @@ private:
   // Simbody's RMS error norm: the q part weighted as N Wu N+ dq, the u part by the scales.
   // (No z variables: the rotor lag is in closed form.)
   double error_norm(const SimTK::System& system, const SimTK::State& s, int nq, int nu) {
-    if (du_.size() != nu) du_.resize(nu);
+    size_to(du_, nu);
     system.multiplyByNPInv(s, err_(0, nq), du_);
     const double* wu = s.getUWeights().getContiguousScalarData();
     double* du = du_.updContiguousScalarData();
     for (int i = 0; i < nu; ++i) du[i] = du[i] * wu[i];
-    if (dq_w_.size() != nq) dq_w_.resize(nq);
+    size_to(dq_w_, nq);
     system.multiplyByN(s, du_, dq_w_);
     const double q_norm = dq_w_.normRMS();
     const double u_norm = err_(nq, nu).weightedNormRMS(u_scale_);

@@ -24,28 +24,16 @@
 //
 // Anything else (not square, larger than kLargest, a leading dimension shorter than the order)
 // goes to the system's LAPACK unchanged.
-#include <dlfcn.h>
+#include "host_sim/physics/next_definition.hpp"
 
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <utility>
 
 namespace {
 
 constexpr int kLargest = 16;
-
-template <class F>
-F next_definition(const char* name) {
-  void* f = dlsym(RTLD_NEXT, name);
-  if (f == nullptr) {
-    std::fprintf(stderr, "small_lu: the system LAPACK's %s was not found (%s)\n", name, dlerror());
-    std::abort();
-  }
-  return reinterpret_cast<F>(f);
-}
 
 using Getrf = void (*)(const int*, const int*, double*, const int*, int*, int*);
 using Getri = void (*)(const int*, double*, const int*, const int*, double*, const int*, int*);
@@ -170,7 +158,7 @@ bool handled(int m, int n, int lda) { return m == n && n >= 1 && n <= kLargest &
 
 extern "C" void dgetrf_(const int* m, const int* n, double* a, const int* lda, int* ipiv, int* info) {
   if (!handled(*m, *n, *lda)) {
-    static const Getrf system_getrf = next_definition<Getrf>("dgetrf_");
+    static const Getrf system_getrf = cfn::physics::detail::next_definition<Getrf>("small_lu", "dgetrf_");
     system_getrf(m, n, a, lda, ipiv, info);
     return;
   }
@@ -182,7 +170,7 @@ extern "C" void dgetri_(const int* n, double* a, const int* lda, const int* ipiv
   // A workspace query, or a workspace too small for the unblocked path (an argument error the
   // system's LAPACK reports), goes to it.
   if (!handled(*n, *n, *lda) || *lwork < *n) {
-    static const Getri system_getri = next_definition<Getri>("dgetri_");
+    static const Getri system_getri = cfn::physics::detail::next_definition<Getri>("small_lu", "dgetri_");
     system_getri(n, a, lda, ipiv, work, lwork, info);
     return;
   }
