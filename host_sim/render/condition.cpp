@@ -46,34 +46,58 @@ Eigen::Vector3d sun_from(double elevation_deg, double azimuth_deg) {
   return {std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)};
 }
 
+// The texture's working images, kept per thread from one texture to the next. A race builds
+// its camera, and so its texture, at every reset; images of a field's size (13.6 MB for a
+// 1420 x 800 float texture, 38 MB for grass-hd's) allocated afresh each time came from the
+// kernel page by page, which was about two thirds of building a texture. Each image is
+// written whole before it is read, so a texture does not depend on what the thread built
+// before it (test_render_conditions pins the textures' bytes).
+// Three images serve every condition (four with rain's), so that the first texture a thread
+// builds touches no more fresh pages than it must.
+struct Workspace {
+  cv::Mat img;     // CV_32FC3, the texture being built
+  cv::Mat noise;   // fractal_noise's octaves summed, then its result
+  cv::Mat scratch; // one octave of noise; grain's result
+  cv::Mat gray;    // rain's desaturation
+};
+
+Workspace& workspace() {
+  thread_local Workspace ws;
+  return ws;
+}
+
 // Smooth value noise in [-1, 1]: a random grid of cell_px spacing, bicubically upsampled.
-cv::Mat smooth_noise(cv::Size size, double cell_px, cv::RNG& rng) {
+void smooth_noise(cv::Size size, double cell_px, cv::RNG& rng, cv::Mat& out) {
   const int gw = std::max(2, static_cast<int>(size.width / cell_px) + 2);
   const int gh = std::max(2, static_cast<int>(size.height / cell_px) + 2);
   cv::Mat grid(gh, gw, CV_32F);
   rng.fill(grid, cv::RNG::UNIFORM, -1.0, 1.0);
-  cv::Mat out;
   cv::resize(grid, out, size, 0, 0, cv::INTER_CUBIC);
-  return out;
 }
 
-// Sum of octaves: cell sizes cell_px, cell_px/2, ...; amplitudes halve.
-cv::Mat fractal_noise(cv::Size size, double cell_px, int octaves, cv::RNG& rng) {
-  cv::Mat sum = cv::Mat::zeros(size, CV_32F);
+// Sum of octaves: cell sizes cell_px, cell_px/2, ...; amplitudes halve. The operations of the
+// expressions `sum += amp * octave` and `sum / norm` (a scaled copy, an add; a scaled copy),
+// written out so that they land in the workspace's images.
+const cv::Mat& fractal_noise(Workspace& ws, cv::Size size, double cell_px, int octaves, cv::RNG& rng) {
+  ws.noise.create(size, CV_32F);
+  ws.noise.setTo(cv::Scalar::all(0));
   double amp = 1.0, norm = 0.0;
   for (int o = 0; o < octaves; ++o) {
-    sum += amp * smooth_noise(size, std::max(1.0, cell_px), rng);
+    smooth_noise(size, std::max(1.0, cell_px), rng, ws.scratch);
+    ws.scratch.convertTo(ws.scratch, CV_32F, amp);
+    cv::add(ws.noise, ws.scratch, ws.noise);
     norm += amp;
     amp *= 0.5;
     cell_px *= 0.5;
   }
-  return sum / norm;
+  ws.noise.convertTo(ws.noise, CV_32F, 1.0 / norm);
+  return ws.noise;
 }
 
-cv::Mat grain(cv::Size size, cv::RNG& rng) {
-  cv::Mat g(size, CV_32F);
-  rng.fill(g, cv::RNG::UNIFORM, -1.0, 1.0);
-  return g;
+const cv::Mat& grain(Workspace& ws, cv::Size size, cv::RNG& rng) {
+  ws.scratch.create(size, CV_32F);
+  rng.fill(ws.scratch, cv::RNG::UNIFORM, -1.0, 1.0);
+  return ws.scratch;
 }
 
 // Multiplies each channel of a CV_32FC3 image by (1 + gain * noise).
@@ -120,8 +144,10 @@ void paint_pitch(cv::Mat& img, const Scene& s, double texel_m, cv::Scalar colour
 }
 
 // Mown grass: stripes every stripe_m along x (and along y too when checker), noise, grain.
-cv::Mat grass_base(cv::Size size, double texel_m, double x_min, bool hd, cv::RNG& rng) {
-  cv::Mat img(size, CV_32FC3, cv::Scalar(48, 128, 62));
+void grass_base(Workspace& ws, cv::Size size, double texel_m, double x_min, bool hd, cv::RNG& rng) {
+  cv::Mat& img = ws.img;
+  img.create(size, CV_32FC3);
+  img.setTo(cv::Scalar(48, 128, 62));
   const double stripe_m = 6.0;
   for (int y = 0; y < size.height; ++y) {
     auto* p = img.ptr<cv::Vec3f>(y);
@@ -133,15 +159,14 @@ cv::Mat grass_base(cv::Size size, double texel_m, double x_min, bool hd, cv::RNG
     }
   }
   const double px_per_m = 1.0 / texel_m;
-  modulate(img, fractal_noise(size, 12.0 * px_per_m, hd ? 4 : 2, rng), {0.10, 0.10, 0.10});
+  modulate(img, fractal_noise(ws, size, 12.0 * px_per_m, hd ? 4 : 2, rng), {0.10, 0.10, 0.10});
   if (hd) {
     // Yellowish dry patches (more red, less blue) and darker clumps.
-    modulate(img, fractal_noise(size, 5.0 * px_per_m, 3, rng), {-0.25, 0.02, 0.35});
-    modulate(img, grain(size, rng), {0.22, 0.22, 0.22});
+    modulate(img, fractal_noise(ws, size, 5.0 * px_per_m, 3, rng), {-0.25, 0.02, 0.35});
+    modulate(img, grain(ws, size, rng), {0.22, 0.22, 0.22});
   } else {
-    modulate(img, grain(size, rng), {0.06, 0.06, 0.06});
+    modulate(img, grain(ws, size, rng), {0.06, 0.06, 0.06});
   }
-  return img;
 }
 
 }  // namespace
@@ -268,16 +293,18 @@ GroundTexture make_ground_texture(Condition c, const Scene& s, std::uint64_t see
   cv::RNG rng(seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(c) + 1);
   const double px_per_m = 1.0 / out.texel_m;
   const Environment env = environment_of(c);
-  cv::Mat img;
+  Workspace& ws = workspace();
+  cv::Mat& img = ws.img;
   cv::Scalar line_colour(232, 236, 232);
   switch (c) {
     case Condition::mud: {
-      img = cv::Mat(size, CV_32FC3, cv::Scalar(48, 78, 108));
-      modulate(img, fractal_noise(size, 10.0 * px_per_m, 4, rng), {0.30, 0.30, 0.30});
-      modulate(img, fractal_noise(size, 4.0 * px_per_m, 2, rng), {-0.15, 0.05, 0.20});
-      modulate(img, grain(size, rng), {0.12, 0.12, 0.12});
+      img.create(size, CV_32FC3);
+      img.setTo(cv::Scalar(48, 78, 108));
+      modulate(img, fractal_noise(ws, size, 10.0 * px_per_m, 4, rng), {0.30, 0.30, 0.30});
+      modulate(img, fractal_noise(ws, size, 4.0 * px_per_m, 2, rng), {-0.15, 0.05, 0.20});
+      modulate(img, grain(ws, size, rng), {0.12, 0.12, 0.12});
       // Puddles: grey-blue reflections of the overcast sky where low-frequency noise peaks.
-      const cv::Mat wet = fractal_noise(size, 14.0 * px_per_m, 2, rng);
+      const cv::Mat& wet = fractal_noise(ws, size, 14.0 * px_per_m, 2, rng);
       for (int y = 0; y < size.height; ++y) {
         auto* p = img.ptr<cv::Vec3f>(y);
         const float* n = wet.ptr<float>(y);
@@ -290,22 +317,23 @@ GroundTexture make_ground_texture(Condition c, const Scene& s, std::uint64_t see
       break;
     }
     case Condition::snow: {
-      img = cv::Mat(size, CV_32FC3, cv::Scalar(246, 242, 238));
+      img.create(size, CV_32FC3);
+      img.setTo(cv::Scalar(246, 242, 238));
       // Blue-grey drifts and a little sparkle.
-      modulate(img, fractal_noise(size, 8.0 * px_per_m, 3, rng), {0.02, -0.04, -0.07});
-      modulate(img, grain(size, rng), {0.03, 0.03, 0.03});
+      modulate(img, fractal_noise(ws, size, 8.0 * px_per_m, 3, rng), {0.02, -0.04, -0.07});
+      modulate(img, grain(ws, size, rng), {0.03, 0.03, 0.03});
       line_colour = cv::Scalar(60, 60, 205);  // red lines, as painted on snow pitches
       break;
     }
-    default: img = grass_base(size, out.texel_m, s.field_x_min, c == Condition::grass_hd, rng);
+    default: grass_base(ws, size, out.texel_m, s.field_x_min, c == Condition::grass_hd, rng);
   }
   paint_pitch(img, s, out.texel_m, line_colour);
   if (c == Condition::rain) {
     // Wet grass: darker and less saturated.
-    cv::Mat gray;
+    cv::Mat& gray = ws.gray;
     cv::cvtColor(img, gray, cv::COLOR_BGR2GRAY);
     cv::cvtColor(gray, gray, cv::COLOR_GRAY2BGR);
-    img = 0.65 * img + 0.35 * gray;
+    cv::addWeighted(img, 0.65, gray, 0.35, 0.0, img);  // what `img = 0.65 * img + 0.35 * gray` does
     img *= 0.72;
   }
   // Bake the light: a horizontal surface sees ambient + diffuse * sin(sun elevation).

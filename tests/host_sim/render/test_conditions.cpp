@@ -1,10 +1,13 @@
 // The eight environment conditions: names, visible differences, determinism.
 #include "host_sim/render/camera.hpp"
 #include "host_sim/render/contact_sheet.hpp"
+#include "host_sim/render/environment.hpp"
 
 #include <gtest/gtest.h>
 
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace {
 
@@ -97,6 +100,25 @@ TEST(RenderConditions, SameInputsGiveIdenticalBytes) {
         << condition_name(c);
     EXPECT_TRUE(identical(a.render_gray(pose.position_m, pose.attitude, 1.25), a.render_gray(pose.position_m, pose.attitude, 1.25)))
         << condition_name(c);
+  }
+}
+
+// make_ground_texture keeps its working images per thread (condition.cpp, Workspace): each
+// texture, built after every other condition and seed in this thread, has the bytes it has
+// when it is the first a new thread builds.
+TEST(RenderConditions, AGroundTextureDoesNotDependOnTheTexturesBuiltBeforeIt) {
+  const auto scene = cfn::render::demo_scene();
+  std::vector<cv::Mat> first;
+  for (Condition c : kAllConditions) {
+    std::thread fresh([&] { first.push_back(cfn::render::detail::make_ground_texture(c, scene, 5).bgr); });
+    fresh.join();
+  }
+  for (int round = 0; round < 2; ++round) {
+    std::size_t i = 0;
+    for (Condition c : kAllConditions) {
+      cfn::render::detail::make_ground_texture(c, scene, 6 + round);  // leaves other values behind
+      EXPECT_TRUE(identical(cfn::render::detail::make_ground_texture(c, scene, 5).bgr, first[i++])) << condition_name(c);
+    }
   }
 }
 
