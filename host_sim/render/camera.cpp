@@ -1,6 +1,7 @@
 #include "host_sim/render/camera.hpp"
 
 #include "host_sim/render/background.hpp"
+#include "host_sim/render/downsample.hpp"
 #include "host_sim/render/environment.hpp"
 
 #include <opencv2/imgproc.hpp>
@@ -639,7 +640,7 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
 
   if (ss == 1) return img.clone();  // img is this thread's scratch
   cv::Mat out;
-  cv::resize(img, out, cv::Size(params_.width, params_.height), 0, 0, cv::INTER_AREA);
+  detail::downsample_area(img, ss, out);  // cv::resize(INTER_AREA)'s bytes (downsample.hpp)
   return out;
 }
 
