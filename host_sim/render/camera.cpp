@@ -3,6 +3,7 @@
 #include "host_sim/render/background.hpp"
 #include "host_sim/render/downsample.hpp"
 #include "host_sim/render/environment.hpp"
+#include "host_sim/render/ground_warp.hpp"
 
 #include <opencv2/imgproc.hpp>
 
@@ -178,6 +179,7 @@ int clip(const Eigen::Vector3d* in, int n, const View& view, Polygon& out) {
 // Only the returned image is allocated per frame.
 struct Scratch {
   cv::Mat img, ground_mask, ground_fog, warped, shadow, streaks;
+  std::vector<std::uint8_t> warped_row;  // one ROI row of the warped texture (GroundWarp::row)
 };
 
 Scratch& scratch() {
@@ -455,13 +457,22 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
     tex_to_world << tex.texel_m, 0, scene_.field_x_min + 0.5 * tex.texel_m, 0, -tex.texel_m,
         scene_.field_y_max - 0.5 * tex.texel_m, 0, 0, 1;
     const Eigen::Matrix3d H = K * world_plane * tex_to_world;
-    cv::Mat Hcv(3, 3, CV_64F);
+    cv::Matx33d Hcv;
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) Hcv.at<double>(r, c) = H(r, c);
+      for (int c = 0; c < 3; ++c) Hcv(r, c) = H(r, c);
     const cv::Rect roi(gx0, gy0, gx1 - gx0 + 1, gy1 - gy0 + 1);
-    scr.warped.create(view.h, view.w, CV_8UC3);
-    cv::Mat warped = scr.warped(cv::Rect(0, 0, roi.width, roi.height));  // create() keeps it
-    cv::warpPerspective(tex.bgr, warped, Hcv, roi.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    // The texture warped into the ROI: with AVX2 a row at a time below (ground_warp.hpp, the
+    // same bytes), otherwise by cv::warpPerspective into `warped`.
+    const bool sampled = detail::ground_warp_uses_avx2();
+    const detail::GroundWarp warp(tex.bgr, Hcv, roi.width, roi.height);
+    cv::Mat warped;
+    if (sampled) {
+      scr.warped_row.resize(3 * static_cast<std::size_t>(roi.width) + detail::GroundWarp::kRowSlack);
+    } else {
+      scr.warped.create(view.h, view.w, CV_8UC3);
+      warped = scr.warped(cv::Rect(0, 0, roi.width, roi.height));  // create() keeps it
+      cv::warpPerspective(tex.bgr, warped, cv::Mat(Hcv), roi.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    }
 
     // Cast shadows of gates and markers on the ground (union of projected faces).
     cv::Mat shadow;  // empty: no shadows
@@ -497,8 +508,10 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
     }
     const float shadow_gain = static_cast<float>(env.shadow / 255.0);
     const cv::Vec3f fogc(env.fog_colour);
+    std::uint8_t* row_bgr = scr.warped_row.data();
     for (int y = 0; y < roi.height; ++y) {
-      const auto* src = warped.ptr<cv::Vec3b>(y);
+      const auto* src = sampled ? reinterpret_cast<const cv::Vec3b*>(row_bgr) : warped.ptr<cv::Vec3b>(y);
+      if (sampled) warp.row(y, row_bgr);
       auto* dst = img.ptr<cv::Vec3b>(y + gy0) + gx0;
       const auto* mask = ground_mask.ptr<std::uint8_t>(y + gy0) + gx0;
       const auto* fog = ground_fog.ptr<float>(y + gy0) + gx0;

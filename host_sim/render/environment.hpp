@@ -43,7 +43,7 @@ Environment environment_of(Condition c);
 // Ground texture covering the field; texel (0, 0) is the north-west corner (x_min, y_max),
 // rows go south. texel_m: metres per texel.
 struct GroundTexture {
-  cv::Mat bgr;  // CV_8UC3
+  cv::Mat bgr;  // CV_8UC3; its allocation has a spare row after it (GroundWarp reads past the last texel)
   double texel_m = 0.1;
 };
 

@@ -1,6 +1,7 @@
 // The camera's geometry: pinhole projection, uptilt, occlusion, clipping, frame format.
 #include "host_sim/render/camera.hpp"
 #include "host_sim/render/background.hpp"
+#include "host_sim/render/ground_warp.hpp"
 #include "host_sim/eval/job_file.hpp"
 
 #include <gtest/gtest.h>
@@ -511,6 +512,40 @@ TEST(RenderCamera, TheAvx2BackgroundGivesTheScalarLoopsBytes) {
         const cv::Mat avx2 = cam.render_color(p, q, k / 60.0);
         ++frames;
         differing += cv::norm(scalar, avx2, cv::NORM_INF) > 0 ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_EQ(differing, 0) << "of " << frames << " frames";
+}
+
+// The camera's ground with AVX2 (GroundWarp, a row at a time) and without it
+// (cv::warpPerspective into an image): the same frames, over every condition, three sizes and
+// supersamplings, poses from a long look across the field to a camera under the ground.
+TEST(RenderCamera, TheVectorGroundWarpGivesWarpPerspectivesFrames) {
+  cfn::render::detail::force_scalar_ground_warp(false);
+  if (!cfn::render::detail::ground_warp_uses_avx2()) GTEST_SKIP() << "this CPU has no AVX2: only cv::warpPerspective runs";
+  const auto pose = cfn::render::demo_pose();
+  struct Case {
+    int width, height, supersample;
+  };
+  int frames = 0, differing = 0;
+  for (const Case& size : {Case{64, 48, 3}, Case{61, 47, 1}, Case{33, 25, 2}}) {
+    CameraParams params;
+    params.width = size.width;
+    params.height = size.height;
+    params.supersample = size.supersample;
+    for (const Condition condition : cfn::render::kAllConditions) {
+      const Camera cam(cfn::render::demo_scene(), params, condition, 3);
+      for (int k = 0; k < 16; ++k) {
+        Eigen::Vector3d p = pose.position_m + Eigen::Vector3d(2.0 * k - 12.0, 0.7 * k - 5.0, 0.4 * (k % 6));
+        if (k == 15) p.z() = -0.5;
+        const Eigen::Quaterniond q = pose.attitude * yaw_pitch(23.0 * k, 40.0 - 7.0 * k);
+        cfn::render::detail::force_scalar_ground_warp(true);
+        const cv::Mat opencv = cam.render_color(p, q, k / 60.0);
+        cfn::render::detail::force_scalar_ground_warp(false);
+        const cv::Mat vector = cam.render_color(p, q, k / 60.0);
+        ++frames;
+        differing += cv::norm(opencv, vector, cv::NORM_INF) > 0 ? 1 : 0;
       }
     }
   }

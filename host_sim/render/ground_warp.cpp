@@ -1,0 +1,168 @@
+#include "host_sim/render/ground_warp.hpp"
+
+#include <algorithm>
+#include <climits>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+namespace cfn::render::detail {
+namespace {
+
+bool g_force_scalar = false;
+
+#if defined(__x86_64__)
+// OpenCV's scalar tail: std::min/std::max (a NaN product gives INT_MAX), round half to even.
+inline std::int32_t to_fixed_scalar(double v) {
+  const double clamped = std::max(static_cast<double>(INT_MIN), std::min(static_cast<double>(INT_MAX), v));
+  return _mm_cvtsd_si32(_mm_set_sd(clamped));
+}
+
+// Columns [x1_begin, x1_end) of one block, four at a time: the ops of OpenCV's SSE4.1 loop,
+// lane by lane (minpd/maxpd with the bound first, cvtpd2dq), no fused multiply-add.
+__attribute__((target("avx2"))) void block_avx2(const double* m, double X0, double Y0, double W0, int x1_end,
+                                                std::int32_t* X, std::int32_t* Y) {
+  const __m256d m0 = _mm256_set1_pd(m[0]), m3 = _mm256_set1_pd(m[3]), m6 = _mm256_set1_pd(m[6]);
+  const __m256d x0 = _mm256_set1_pd(X0), y0 = _mm256_set1_pd(Y0), w0 = _mm256_set1_pd(W0);
+  const __m256d tab = _mm256_set1_pd(32.0), zero = _mm256_setzero_pd();
+  const __m256d int_max = _mm256_set1_pd(static_cast<double>(INT_MAX)), int_min = _mm256_set1_pd(static_cast<double>(INT_MIN));
+  __m256d x1 = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+  const __m256d four = _mm256_set1_pd(4.0);
+  for (int i = 0; i < x1_end; i += 4) {
+    __m256d w = _mm256_add_pd(_mm256_mul_pd(m6, x1), w0);
+    w = _mm256_andnot_pd(_mm256_cmp_pd(w, zero, _CMP_EQ_OQ), _mm256_div_pd(tab, w));
+    const __m256d fx = _mm256_max_pd(int_min, _mm256_min_pd(int_max, _mm256_mul_pd(_mm256_add_pd(x0, _mm256_mul_pd(m0, x1)), w)));
+    const __m256d fy = _mm256_max_pd(int_min, _mm256_min_pd(int_max, _mm256_mul_pd(_mm256_add_pd(y0, _mm256_mul_pd(m3, x1)), w)));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(X + i), _mm256_cvtpd_epi32(fx));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(Y + i), _mm256_cvtpd_epi32(fy));
+    x1 = _mm256_add_pd(x1, four);
+  }
+}
+
+// Eight bilinear samples at fixed-point positions (X, Y) into 24 bytes of `out` (and up to 8
+// bytes after them). Each tap is one 32-bit gather (its three bytes and one more), each channel
+// two vpmaddwd of (tap, tap) x (weight, weight) pairs: the same integer sums as sample().
+__attribute__((target("avx2"))) void samples8_avx2(const std::uint8_t* base, int step, int cols, int rows,
+                                                   const std::int32_t* X, const std::int32_t* Y, std::uint8_t* out) {
+  const __m256i xv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(X));
+  const __m256i yv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Y));
+  const __m256i short_min = _mm256_set1_epi32(-32768), short_max = _mm256_set1_epi32(32767);
+  const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1), frac = _mm256_set1_epi32(31);
+  const __m256i sx = _mm256_max_epi32(short_min, _mm256_min_epi32(short_max, _mm256_srai_epi32(xv, 5)));
+  const __m256i sy = _mm256_max_epi32(short_min, _mm256_min_epi32(short_max, _mm256_srai_epi32(yv, 5)));
+  const __m256i x_hi = _mm256_set1_epi32(cols - 1), y_hi = _mm256_set1_epi32(rows - 1);
+  const __m256i xa = _mm256_max_epi32(zero, _mm256_min_epi32(x_hi, sx));
+  const __m256i xb = _mm256_max_epi32(zero, _mm256_min_epi32(x_hi, _mm256_add_epi32(sx, one)));
+  const __m256i ya = _mm256_max_epi32(zero, _mm256_min_epi32(y_hi, sy));
+  const __m256i yb = _mm256_max_epi32(zero, _mm256_min_epi32(y_hi, _mm256_add_epi32(sy, one)));
+  const __m256i stepv = _mm256_set1_epi32(step);
+  const __m256i ra = _mm256_mullo_epi32(ya, stepv), rb = _mm256_mullo_epi32(yb, stepv);
+  const __m256i ca = _mm256_add_epi32(xa, _mm256_add_epi32(xa, xa)), cb = _mm256_add_epi32(xb, _mm256_add_epi32(xb, xb));
+  const int* b = reinterpret_cast<const int*>(base);
+  const __m256i g00 = _mm256_i32gather_epi32(b, _mm256_add_epi32(ra, ca), 1);
+  const __m256i g01 = _mm256_i32gather_epi32(b, _mm256_add_epi32(ra, cb), 1);
+  const __m256i g10 = _mm256_i32gather_epi32(b, _mm256_add_epi32(rb, ca), 1);
+  const __m256i g11 = _mm256_i32gather_epi32(b, _mm256_add_epi32(rb, cb), 1);
+  const __m256i ax = _mm256_and_si256(xv, frac), ay = _mm256_and_si256(yv, frac);
+  const __m256i full = _mm256_set1_epi32(32);
+  const __m256i nax = _mm256_sub_epi32(full, ax), nay = _mm256_sub_epi32(full, ay);
+  // Weight pairs in 16-bit halves: (w00, w01) and (w10, w11).
+  const __m256i w00 = _mm256_mullo_epi32(nax, nay), w01 = _mm256_mullo_epi32(ax, nay);
+  const __m256i w10 = _mm256_mullo_epi32(nax, ay), w11 = _mm256_mullo_epi32(ax, ay);
+  const __m256i wa = _mm256_or_si256(w00, _mm256_slli_epi32(w01, 16));
+  const __m256i wb = _mm256_or_si256(w10, _mm256_slli_epi32(w11, 16));
+  const __m256i byte = _mm256_set1_epi32(0xFF), round = _mm256_set1_epi32(512);
+  __m256i packed = zero;
+  for (int c = 0; c < 3; ++c) {
+    const __m128i shift = _mm_cvtsi32_si128(8 * c);
+    const __m256i t00 = _mm256_and_si256(_mm256_srl_epi32(g00, shift), byte);
+    const __m256i t01 = _mm256_and_si256(_mm256_srl_epi32(g01, shift), byte);
+    const __m256i t10 = _mm256_and_si256(_mm256_srl_epi32(g10, shift), byte);
+    const __m256i t11 = _mm256_and_si256(_mm256_srl_epi32(g11, shift), byte);
+    const __m256i pa = _mm256_or_si256(t00, _mm256_slli_epi32(t01, 16));
+    const __m256i pb = _mm256_or_si256(t10, _mm256_slli_epi32(t11, 16));
+    const __m256i sum = _mm256_add_epi32(_mm256_madd_epi16(pa, wa), _mm256_madd_epi16(pb, wb));
+    const __m256i v = _mm256_srli_epi32(_mm256_add_epi32(sum, round), 10);
+    packed = _mm256_or_si256(packed, _mm256_sll_epi32(v, shift));
+  }
+  // Four 3-byte pixels in the low 12 bytes of each 128-bit half.
+  const __m256i squeeze = _mm256_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
+                                           0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
+  const __m256i tight = _mm256_shuffle_epi8(packed, squeeze);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm256_castsi256_si128(tight));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 12), _mm256_extracti128_si256(tight, 1));
+}
+#endif
+
+}  // namespace
+
+bool ground_warp_uses_avx2() {
+#if defined(__x86_64__)
+  return !g_force_scalar && __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+void force_scalar_ground_warp(bool on) { g_force_scalar = on; }
+
+GroundWarp::GroundWarp(const cv::Mat& texture, const cv::Matx33d& to_image, int width, int height)
+    : tex_(texture), width_(width) {
+  CV_Assert(texture.type() == CV_8UC3 && width > 0 && height > 0 && texture.rows > 0 && texture.cols > 0);
+  // The gathers read each texel as four bytes: the allocation goes on after the last texel.
+  CV_Assert(texture.datalimit - (texture.ptr(texture.rows - 1) + 3 * texture.cols) >= 1);
+  cv::Matx33d inverse;
+  cv::invert(to_image, inverse);  // warpPerspective's inversion (DECOMP_LU)
+  for (int i = 0; i < 9; ++i) m_[i] = inverse.val[i];
+  constexpr int kBlock = 32;  // OpenCV's blocks: 32 x 32 pixels' worth, at most 16 rows high
+  const int block_h = std::min(kBlock / 2, height);
+  block_w_ = std::min(kBlock * kBlock / block_h, width);
+}
+
+void GroundWarp::row(int y, std::uint8_t* bgr) const {
+#if defined(__x86_64__)
+  x_.resize(static_cast<std::size_t>(width_));
+  y_.resize(static_cast<std::size_t>(width_));
+  row_positions(y, x_.data(), y_.data());
+  const int step = static_cast<int>(tex_.step[0]);
+  int x = 0;
+  for (; x + 8 <= width_; x += 8) samples8_avx2(tex_.data, step, tex_.cols, tex_.rows, x_.data() + x, y_.data() + x, bgr + 3 * x);
+  for (; x < width_; ++x) {
+    const cv::Vec3b v = sample(x_[static_cast<std::size_t>(x)], y_[static_cast<std::size_t>(x)]);
+    for (int c = 0; c < 3; ++c) bgr[3 * x + c] = v[c];
+  }
+#else
+  (void)y;
+  (void)bgr;
+  CV_Error(cv::Error::StsNotImplemented, "GroundWarp::row needs AVX2");
+#endif
+}
+
+void GroundWarp::row_positions(int y, std::int32_t* X, std::int32_t* Y) const {
+#if defined(__x86_64__)
+  CV_Assert(ground_warp_uses_avx2());
+  const double* m = m_;
+  for (int x0 = 0; x0 < width_; x0 += block_w_) {
+    const int bw = std::min(block_w_, width_ - x0);
+    const double X0 = m[0] * x0 + m[1] * y + m[2];
+    const double Y0 = m[3] * x0 + m[4] * y + m[5];
+    const double W0 = m[6] * x0 + m[7] * y + m[8];
+    const int vector_end = bw / 16 * 16;
+    block_avx2(m, X0, Y0, W0, vector_end, X + x0, Y + x0);
+    for (int x1 = vector_end; x1 < bw; ++x1) {
+      double w = W0 + m[6] * x1;
+      w = w != 0.0 ? 32.0 / w : 0.0;
+      X[x0 + x1] = to_fixed_scalar((X0 + m[0] * x1) * w);
+      Y[x0 + x1] = to_fixed_scalar((Y0 + m[3] * x1) * w);
+    }
+  }
+#else
+  (void)y;
+  (void)X;
+  (void)Y;
+  CV_Error(cv::Error::StsNotImplemented, "GroundWarp::row_positions needs AVX2");
+#endif
+}
+
+}  // namespace cfn::render::detail
