@@ -5,7 +5,7 @@
 
 namespace cfn::render::detail {
 
-// dst = src (CV_8UC3, each side a multiple of `factor` >= 2) shrunk by `factor`, each pixel
+// dst = src (CV_8UC3, each side a multiple of `factor`, 2..8) shrunk by `factor`, each pixel
 // the mean of its factor x factor block as cv::resize(..., INTER_AREA) computes it. For a
 // factor of 3 or more that is OpenCV's scalar loop, written here without its per-sample offset
 // table and thread dispatch: the block's integer sum times the float 1/factor^2, rounded half

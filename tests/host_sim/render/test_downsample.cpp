@@ -21,7 +21,7 @@ int differing(const cv::Mat& src, int factor) {
 
 TEST(RenderDownsample, GivesResizeAreasBytesForWholeFactors) {
   cv::RNG rng(5);
-  for (int factor = 2; factor <= 6; ++factor) {
+  for (int factor = 2; factor <= 8; ++factor) {
     for (const cv::Size out : {cv::Size(64, 48), cv::Size(1, 1), cv::Size(7, 3), cv::Size(160, 120)}) {
       cv::Mat src(out.height * factor, out.width * factor, CV_8UC3);
       rng.fill(src, cv::RNG::UNIFORM, 0, 256);
