@@ -516,6 +516,10 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
       const auto* mask = ground_mask.ptr<std::uint8_t>(y + gy0) + gx0;
       const auto* fog = ground_fog.ptr<float>(y + gy0) + gx0;
       const std::uint8_t* sh = shadow.empty() ? nullptr : shadow.ptr<std::uint8_t>(y + gy0) + gx0;
+      if (sampled) {  // the loop below, eight pixels at a time
+        detail::blend_ground_row(row_bgr, reinterpret_cast<std::uint8_t*>(dst), mask, fog, sh, shadow_gain, fogc, roi.width);
+        continue;
+      }
       for (int x = 0; x < roi.width; ++x) {
         if (!mask[x]) continue;
         cv::Vec3f c(src[x]);

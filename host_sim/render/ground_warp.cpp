@@ -93,9 +93,95 @@ __attribute__((target("avx2"))) void samples8_avx2(const std::uint8_t* base, int
   _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm256_castsi256_si128(tight));
   _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 12), _mm256_extracti128_si256(tight, 1));
 }
+
+// 24 bytes of 8 BGR pixels <-> three planes of 8 bytes (the low 8 bytes of each result).
+__attribute__((target("avx2"))) inline void split_bgr(__m128i lo, __m128i hi, __m128i* plane) {
+  const __m128i lo_b = _mm_setr_epi8(0, 3, 6, 9, 12, 15, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m128i hi_b = _mm_setr_epi8(-1, -1, -1, -1, -1, -1, 2, 5, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m128i lo_g = _mm_setr_epi8(1, 4, 7, 10, 13, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m128i hi_g = _mm_setr_epi8(-1, -1, -1, -1, -1, 0, 3, 6, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m128i lo_r = _mm_setr_epi8(2, 5, 8, 11, 14, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m128i hi_r = _mm_setr_epi8(-1, -1, -1, -1, -1, 1, 4, 7, -1, -1, -1, -1, -1, -1, -1, -1);
+  plane[0] = _mm_or_si128(_mm_shuffle_epi8(lo, lo_b), _mm_shuffle_epi8(hi, hi_b));
+  plane[1] = _mm_or_si128(_mm_shuffle_epi8(lo, lo_g), _mm_shuffle_epi8(hi, hi_g));
+  plane[2] = _mm_or_si128(_mm_shuffle_epi8(lo, lo_r), _mm_shuffle_epi8(hi, hi_r));
+}
+
+// The inverse: plane[c] byte i goes to byte 3 i + c; `lo` gets bytes 0-15, `hi` 16-23.
+__attribute__((target("avx2"))) inline void join_bgr(const __m128i* plane, __m128i* lo, __m128i* hi) {
+  // The three planes side by side: b0..b7 g0..g7 in one register, r0..r7 in another.
+  const __m128i bg = _mm_unpacklo_epi64(plane[0], plane[1]);
+  const __m128i r = plane[2];
+  const __m128i lo_bg = _mm_setr_epi8(0, 8, -1, 1, 9, -1, 2, 10, -1, 3, 11, -1, 4, 12, -1, 5);
+  const __m128i lo_r = _mm_setr_epi8(-1, -1, 0, -1, -1, 1, -1, -1, 2, -1, -1, 3, -1, -1, 4, -1);
+  const __m128i hi_bg = _mm_setr_epi8(13, -1, 6, 14, -1, 7, 15, -1, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m128i hi_r = _mm_setr_epi8(-1, 5, -1, -1, 6, -1, -1, 7, -1, -1, -1, -1, -1, -1, -1, -1);
+  *lo = _mm_or_si128(_mm_shuffle_epi8(bg, lo_bg), _mm_shuffle_epi8(r, lo_r));
+  *hi = _mm_or_si128(_mm_shuffle_epi8(bg, hi_bg), _mm_shuffle_epi8(r, hi_r));
+}
+
+__attribute__((target("avx2"))) void blend_avx2(const std::uint8_t* src, std::uint8_t* dst, const std::uint8_t* mask,
+                                                const float* fog, const std::uint8_t* shadow, float shadow_gain,
+                                                const cv::Vec3f& fog_colour, int n) {
+  const __m256 one = _mm256_set1_ps(1.0f), gain = _mm256_set1_ps(shadow_gain);
+  const __m256 fc[3] = {_mm256_set1_ps(fog_colour[0]), _mm256_set1_ps(fog_colour[1]), _mm256_set1_ps(fog_colour[2])};
+  // Each mask byte to the three bytes of its pixel.
+  const __m128i spread_lo = _mm_setr_epi8(0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4, 5);
+  const __m128i spread_hi = _mm_setr_epi8(5, 5, 6, 6, 6, 7, 7, 7, -1, -1, -1, -1, -1, -1, -1, -1);
+  int x = 0;
+  for (; x + 8 <= n; x += 8) {
+    const __m128i set = _mm_xor_si128(_mm_cmpeq_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(mask + x)), _mm_setzero_si128()),
+                                      _mm_set1_epi8(-1));
+    if (_mm_movemask_epi8(_mm_unpacklo_epi64(set, _mm_setzero_si128())) == 0) continue;
+    const std::uint8_t* s = src + 3 * x;
+    __m128i plane[3];
+    split_bgr(_mm_loadu_si128(reinterpret_cast<const __m128i*>(s)), _mm_loadl_epi64(reinterpret_cast<const __m128i*>(s + 16)), plane);
+    const __m256 f = _mm256_loadu_ps(fog + x);
+    const __m256 keep = _mm256_sub_ps(one, f);
+    __m256 lit = one;
+    if (shadow) {
+      const __m256 sh = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(shadow + x))));
+      lit = _mm256_sub_ps(one, _mm256_mul_ps(gain, sh));
+    }
+    __m128i out[3];
+    for (int c = 0; c < 3; ++c) {
+      __m256 v = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(plane[c]));
+      if (shadow) v = _mm256_mul_ps(v, lit);
+      v = _mm256_add_ps(_mm256_mul_ps(v, keep), _mm256_mul_ps(fc[c], f));
+      const __m256i q = _mm256_cvtps_epi32(v);  // round half to even, as cvRound
+      const __m128i words = _mm_packs_epi32(_mm256_castsi256_si128(q), _mm256_extracti128_si256(q, 1));
+      out[c] = _mm_packus_epi16(words, words);  // saturate to 0..255, as saturate_cast<uchar>
+    }
+    __m128i lo, hi;
+    join_bgr(out, &lo, &hi);
+    std::uint8_t* d = dst + 3 * x;
+    const __m128i old_lo = _mm_loadu_si128(reinterpret_cast<const __m128i*>(d));
+    const __m128i old_hi = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(d + 16));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(d), _mm_blendv_epi8(old_lo, lo, _mm_shuffle_epi8(set, spread_lo)));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(d + 16), _mm_blendv_epi8(old_hi, hi, _mm_shuffle_epi8(set, spread_hi)));
+  }
+  for (; x < n; ++x) {
+    if (!mask[x]) continue;
+    cv::Vec3f c(cv::Vec3b(src[3 * x], src[3 * x + 1], src[3 * x + 2]));
+    if (shadow) c *= 1.0f - shadow_gain * shadow[x];
+    const cv::Vec3b v = c * (1.0f - fog[x]) + fog_colour * fog[x];
+    for (int k = 0; k < 3; ++k) dst[3 * x + k] = v[k];
+  }
+}
 #endif
 
 }  // namespace
+
+void blend_ground_row(const std::uint8_t* src, std::uint8_t* dst, const std::uint8_t* mask, const float* fog,
+                      const std::uint8_t* shadow, float shadow_gain, const cv::Vec3f& fog_colour, int n) {
+#if defined(__x86_64__)
+  CV_Assert(ground_warp_uses_avx2());
+  blend_avx2(src, dst, mask, fog, shadow, shadow_gain, fog_colour, n);
+#else
+  (void)src, (void)dst, (void)mask, (void)fog, (void)shadow, (void)shadow_gain, (void)fog_colour, (void)n;
+  CV_Error(cv::Error::StsNotImplemented, "blend_ground_row needs AVX2");
+#endif
+}
 
 bool ground_warp_uses_avx2() {
 #if defined(__x86_64__)

@@ -30,6 +30,15 @@ namespace cfn::render::detail {
 bool ground_warp_uses_avx2();
 void force_scalar_ground_warp(bool on);
 
+// The camera's ground, eight pixels at a time: for each pixel x of n whose mask is set,
+// dst[x] = saturate_cast<uchar>(c (1 - fog[x]) + fog_colour fog[x]) per channel, where
+// c = src[x] times (1 - shadow_gain shadow[x]) when `shadow` is given: render_color's scalar
+// loop, the same float operations in its order (no fused multiply-add), rounded half to even.
+// Pixels whose mask is 0 keep their bytes. src has GroundWarp::kRowSlack bytes of room after
+// its n pixels. Needs ground_warp_uses_avx2().
+void blend_ground_row(const std::uint8_t* src, std::uint8_t* dst, const std::uint8_t* mask, const float* fog,
+                      const std::uint8_t* shadow, float shadow_gain, const cv::Vec3f& fog_colour, int n);
+
 class GroundWarp {
  public:
   // `to_image` maps texture pixels to pixels of a `width` x `height` destination (the matrix

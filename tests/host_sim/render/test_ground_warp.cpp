@@ -131,4 +131,45 @@ TEST(GroundWarp, RejectsATextureWithNoByteAfterItsLastTexel) {
   EXPECT_NO_THROW(GroundWarp(random_texture(8, 8, fill), cv::Matx33d::eye(), 4, 4));
 }
 
+// blend_ground_row against the camera's scalar loop (camera.cpp, "2. Ground"), on random rows:
+// masks with runs and single pixels, fog weights over [0, 1], shadows or none, lengths that
+// leave tails. Pixels outside the mask keep their bytes.
+TEST(GroundWarp, BlendGroundRowGivesTheScalarLoopsBytes) {
+  if (!cfn::render::detail::ground_warp_uses_avx2()) GTEST_SKIP() << "no AVX2: the camera uses its scalar loop";
+  std::mt19937 rng(13);
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  long differing = 0, blended = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const int n = 1 + trial % 203;
+    const bool with_shadow = trial % 3 != 0;
+    const float gain = unit(rng) * 0.6f;
+    const cv::Vec3f fog_colour(255.0f * unit(rng), 255.0f * unit(rng), 255.0f * unit(rng));
+    std::vector<std::uint8_t> src(3 * n + GroundWarp::kRowSlack), mask(n), shadow(n), before(3 * n);
+    std::vector<float> fog(n);
+    for (auto& v : src) v = static_cast<std::uint8_t>(byte(rng));
+    for (auto& v : before) v = static_cast<std::uint8_t>(byte(rng));
+    std::uint8_t run = 0;
+    for (int x = 0; x < n; ++x) {
+      if (byte(rng) < 40) run = run ? 0 : 255;  // runs of field and not, with flips
+      mask[x] = byte(rng) < 12 ? static_cast<std::uint8_t>(255 - run) : run;
+      fog[x] = byte(rng) < 20 ? (byte(rng) < 128 ? 0.0f : 1.0f) : unit(rng);
+      shadow[x] = static_cast<std::uint8_t>(byte(rng) < 128 ? 0 : byte(rng));
+    }
+    std::vector<std::uint8_t> expected = before, got = before;
+    for (int x = 0; x < n; ++x) {
+      if (!mask[x]) continue;
+      cv::Vec3f c(cv::Vec3b(src[3 * x], src[3 * x + 1], src[3 * x + 2]));
+      if (with_shadow) c *= 1.0f - gain * shadow[x];
+      const cv::Vec3b v = c * (1.0f - fog[x]) + fog_colour * fog[x];
+      for (int k = 0; k < 3; ++k) expected[3 * x + k] = v[k];
+      ++blended;
+    }
+    cfn::render::detail::blend_ground_row(src.data(), got.data(), mask.data(), fog.data(),
+                                          with_shadow ? shadow.data() : nullptr, gain, fog_colour, n);
+    for (int i = 0; i < 3 * n; ++i) differing += expected[i] != got[i];
+  }
+  EXPECT_EQ(differing, 0) << "bytes, of " << blended << " pixels blended";
+}
+
 }  // namespace
