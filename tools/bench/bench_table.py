@@ -133,8 +133,8 @@ def main():
     race = google_benchmark(os.path.join(b, "host_sim/eval/bench_race"), ".", reps,
                             "bench_race (physics, races, plot)")
     render = google_benchmark(os.path.join(b, "tests/host_sim/render/bench_render"),
-                              "BM_Gray64x48_RaceCourse(ScalarBackground)?/", reps,
-                              "bench_render (64x48 frames, 8 conditions, both builds of the background pass)")
+                              "BM_Gray64x48_RaceCourse(NoAvx2)?/", reps,
+                              "bench_render (64x48 frames, 8 conditions, with and without the AVX2 builds)")
     nn = google_benchmark(os.path.join(b, "tools/export/bench_nn"), "BM_Perception(Int8Firmware|FloatEigen)$", reps,
                           "bench_nn (int8 and float perception)")
     sil = bench_sil_formats(b, a.netns_run, reps)
@@ -152,8 +152,8 @@ def main():
     plot_share = race_gt / rt("BM_TrajectoryPlot20s")
     frames = [seconds(r, "cpu_time") for name, r in render.items() if name.startswith("BM_Gray64x48_RaceCourse/")]
     frame_mean, frame_max = statistics.mean(frames), max(frames)
-    # The scalar background pass, the build a CPU without AVX2 takes (host_sim/render/background.hpp).
-    scalar_frames = [seconds(r, "cpu_time") for name, r in render.items() if "ScalarBackground/" in name]
+    # The builds a CPU without AVX2 takes (host_sim/render/background.hpp, ground_warp.hpp).
+    scalar_frames = [seconds(r, "cpu_time") for name, r in render.items() if "NoAvx2/" in name]
     int8 = seconds(need(nn, "BM_PerceptionInt8Firmware"), "cpu_time")
     eigen = nn.get("BM_PerceptionFloatEigen")
     eigen_s = seconds(eigen, "cpu_time") if eigen else None

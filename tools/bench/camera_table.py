@@ -17,7 +17,7 @@ CONDITIONS = ["grass", "grass-hd", "mud", "snow", "fog", "rain", "sunrise", "nig
 VIEWS = [
     (("BM_Gray64x48", "0"), "gray 64 × 48", "demo (5 gates, 32 markers)", "3 (default)"),
     (("BM_Gray64x48_RaceCourse", None), "gray 64 × 48", "race course (20 gates, 110 markers)", "3 (default)"),
-    (("BM_Gray64x48_RaceCourseScalarBackground", None), "gray 64 × 48, scalar background pass (no AVX2)",
+    (("BM_Gray64x48_RaceCourseNoAvx2", None), "gray 64 × 48, without AVX2 (scalar background, cv::warpPerspective)",
      "race course", "3 (default)"),
     (("BM_Gray64x48", "2"), "gray 64 × 48", "demo", "2"),
     (("BM_Gray64x48", "4"), "gray 64 × 48", "demo", "4"),

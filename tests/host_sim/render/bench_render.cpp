@@ -1,6 +1,7 @@
 // Frames per second of the onboard camera on the demo scene: the network's 64 x 48 gray view
 // (what the race renders at 60 Hz) and the 320 x 240 colour view. Not a test.
 #include "host_sim/render/background.hpp"
+#include "host_sim/render/ground_warp.hpp"
 #include "host_sim/render/camera.hpp"
 
 #include <benchmark/benchmark.h>
@@ -70,14 +71,17 @@ void fly_race_course(benchmark::State& state) {
 void BM_Gray64x48_RaceCourse(benchmark::State& state) { fly_race_course(state); }
 BENCHMARK(BM_Gray64x48_RaceCourse)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
 
-// The same frames with the background pass's scalar loop, the build a CPU without AVX2 takes
-// (host_sim/render/background.hpp): beside the one above, the AVX2 build's gain in one run.
-void BM_Gray64x48_RaceCourseScalarBackground(benchmark::State& state) {
+// The same frames as a CPU without AVX2 draws them: the background pass's scalar loop
+// (host_sim/render/background.hpp) and the ground by cv::warpPerspective and the scalar blend
+// (ground_warp.hpp); beside the one above, the AVX2 builds' gain in one run.
+void BM_Gray64x48_RaceCourseNoAvx2(benchmark::State& state) {
   cfn::render::detail::force_scalar_background(true);
+  cfn::render::detail::force_scalar_ground_warp(true);
   fly_race_course(state);
+  cfn::render::detail::force_scalar_ground_warp(false);
   cfn::render::detail::force_scalar_background(false);
 }
-BENCHMARK(BM_Gray64x48_RaceCourseScalarBackground)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Gray64x48_RaceCourseNoAvx2)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
 
 void BM_Color320x240(benchmark::State& state) {
   CameraParams p;
