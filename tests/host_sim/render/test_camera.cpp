@@ -9,8 +9,10 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace {
 
@@ -482,13 +484,12 @@ TEST(RenderCamera, PixelsArePinnedForTheShippedPerceptionNetworks) {
   }
 }
 
-// The background pass has two builds, the scalar loop and four pixels at a time with AVX2
-// (host_sim/render/background.hpp); the pinned hashes above hold only for the build the machine
-// takes. Both must give the same bytes in every condition: sky, clouds, sun, field, the ground
-// outside it, a camera below the ground plane, and rows whose width is not a multiple of 4.
-TEST(RenderCamera, TheAvx2BackgroundGivesTheScalarLoopsBytes) {
-  cfn::render::detail::force_scalar_background(false);
-  if (!cfn::render::detail::background_uses_avx2()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar loop runs";
+// Frames rendered with `use_scalar(true)` and `use_scalar(false)` that differ, and the frames
+// rendered, over every condition, three sizes and supersamplings (rows whose width is not a
+// multiple of 4 or 8) and 16 poses each: yaw round the field, pitch from the sky (sun, clouds)
+// down to the ground, `pitch_top_deg` - `pitch_step_deg` * k, the last one under the ground.
+std::pair<int, int> frames_differing(const std::function<void(bool)>& use_scalar, double pitch_top_deg,
+                                     double pitch_step_deg) {
   const auto pose = cfn::render::demo_pose();
   struct Case {
     int width, height, supersample;
@@ -504,51 +505,37 @@ TEST(RenderCamera, TheAvx2BackgroundGivesTheScalarLoopsBytes) {
       for (int k = 0; k < 16; ++k) {
         Eigen::Vector3d p = pose.position_m + Eigen::Vector3d(2.0 * k - 12.0, 0.7 * k - 5.0, 0.4 * (k % 6));
         if (k == 15) p.z() = -0.5;  // under the ground plane: only ground to see
-        // Yaw round the field; pitch from looking at the sky (sun, clouds) to the ground.
-        const Eigen::Quaterniond q = pose.attitude * yaw_pitch(23.0 * k, 75.0 - 11.0 * k);
-        cfn::render::detail::force_scalar_background(true);
+        const Eigen::Quaterniond q = pose.attitude * yaw_pitch(23.0 * k, pitch_top_deg - pitch_step_deg * k);
+        use_scalar(true);
         const cv::Mat scalar = cam.render_color(p, q, k / 60.0);
-        cfn::render::detail::force_scalar_background(false);
-        const cv::Mat avx2 = cam.render_color(p, q, k / 60.0);
+        use_scalar(false);
+        const cv::Mat vector = cam.render_color(p, q, k / 60.0);
         ++frames;
-        differing += cv::norm(scalar, avx2, cv::NORM_INF) > 0 ? 1 : 0;
+        differing += cv::norm(scalar, vector, cv::NORM_INF) > 0 ? 1 : 0;
       }
     }
   }
+  return {differing, frames};
+}
+
+// The background pass has two builds, the scalar loop and four pixels at a time with AVX2
+// (host_sim/render/background.hpp); the pinned hashes above hold only for the build the machine
+// takes. Both must give the same bytes in every condition: sky, clouds, sun, field, the ground
+// outside it, a camera below the ground plane, and rows whose width is not a multiple of 4.
+TEST(RenderCamera, TheAvx2BackgroundGivesTheScalarLoopsBytes) {
+  cfn::render::detail::force_scalar_background(false);
+  if (!cfn::render::detail::background_uses_avx2()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar loop runs";
+  const auto [differing, frames] = frames_differing(cfn::render::detail::force_scalar_background, 75.0, 11.0);
   EXPECT_EQ(differing, 0) << "of " << frames << " frames";
 }
 
-// The camera's ground with AVX2 (GroundWarp, a row at a time) and without it
-// (cv::warpPerspective into an image): the same frames, over every condition, three sizes and
-// supersamplings, poses from a long look across the field to a camera under the ground.
+// The camera's ground with AVX2 (GroundWarp and its blend, a row at a time) and without it
+// (cv::warpPerspective into an image, the scalar blend): the same frames, with poses from a
+// long look across the field to a camera under the ground.
 TEST(RenderCamera, TheVectorGroundWarpGivesWarpPerspectivesFrames) {
   cfn::render::detail::force_scalar_ground_warp(false);
   if (!cfn::render::detail::ground_warp_uses_avx2()) GTEST_SKIP() << "this CPU has no AVX2: only cv::warpPerspective runs";
-  const auto pose = cfn::render::demo_pose();
-  struct Case {
-    int width, height, supersample;
-  };
-  int frames = 0, differing = 0;
-  for (const Case& size : {Case{64, 48, 3}, Case{61, 47, 1}, Case{33, 25, 2}}) {
-    CameraParams params;
-    params.width = size.width;
-    params.height = size.height;
-    params.supersample = size.supersample;
-    for (const Condition condition : cfn::render::kAllConditions) {
-      const Camera cam(cfn::render::demo_scene(), params, condition, 3);
-      for (int k = 0; k < 16; ++k) {
-        Eigen::Vector3d p = pose.position_m + Eigen::Vector3d(2.0 * k - 12.0, 0.7 * k - 5.0, 0.4 * (k % 6));
-        if (k == 15) p.z() = -0.5;
-        const Eigen::Quaterniond q = pose.attitude * yaw_pitch(23.0 * k, 40.0 - 7.0 * k);
-        cfn::render::detail::force_scalar_ground_warp(true);
-        const cv::Mat opencv = cam.render_color(p, q, k / 60.0);
-        cfn::render::detail::force_scalar_ground_warp(false);
-        const cv::Mat vector = cam.render_color(p, q, k / 60.0);
-        ++frames;
-        differing += cv::norm(opencv, vector, cv::NORM_INF) > 0 ? 1 : 0;
-      }
-    }
-  }
+  const auto [differing, frames] = frames_differing(cfn::render::detail::force_scalar_ground_warp, 40.0, 7.0);
   EXPECT_EQ(differing, 0) << "of " << frames << " frames";
 }
 
