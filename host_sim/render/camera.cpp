@@ -510,16 +510,16 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
     const cv::Vec3f fogc(env.fog_colour);
     std::uint8_t* row_bgr = scr.warped_row.data();
     for (int y = 0; y < roi.height; ++y) {
-      const auto* src = sampled ? reinterpret_cast<const cv::Vec3b*>(row_bgr) : warped.ptr<cv::Vec3b>(y);
-      if (sampled) warp.row(y, row_bgr);
       auto* dst = img.ptr<cv::Vec3b>(y + gy0) + gx0;
       const auto* mask = ground_mask.ptr<std::uint8_t>(y + gy0) + gx0;
       const auto* fog = ground_fog.ptr<float>(y + gy0) + gx0;
       const std::uint8_t* sh = shadow.empty() ? nullptr : shadow.ptr<std::uint8_t>(y + gy0) + gx0;
-      if (sampled) {  // the loop below, eight pixels at a time
+      if (sampled) {  // the row, then the loop below eight pixels at a time
+        warp.row(y, row_bgr);
         detail::blend_ground_row(row_bgr, reinterpret_cast<std::uint8_t*>(dst), mask, fog, sh, shadow_gain, fogc, roi.width);
         continue;
       }
+      const auto* src = warped.ptr<cv::Vec3b>(y);
       for (int x = 0; x < roi.width; ++x) {
         if (!mask[x]) continue;
         cv::Vec3f c(src[x]);

@@ -49,16 +49,17 @@ Eigen::Vector3d sun_from(double elevation_deg, double azimuth_deg) {
 // The texture's working images, kept per thread from one texture to the next. A race builds
 // its camera, and so its texture, at every reset; images of a field's size (13.6 MB for a
 // 1420 x 800 float texture, 38 MB for grass-hd's) allocated afresh each time came from the
-// kernel page by page, which was about two thirds of building a texture. Each image is
-// written whole before it is read, so a texture does not depend on what the thread built
-// before it (test_render_conditions pins the textures' bytes).
-// Three images serve every condition (four with rain's), so that the first texture a thread
-// builds touches no more fresh pages than it must.
+// kernel page by page, which was about two thirds of building a texture. Three images serve
+// every condition (five with rain), so that the first texture a thread builds touches no more
+// fresh pages than it must. Each image is written whole before it is read, so a texture does
+// not depend on what the thread built before it
+// (RenderConditions.AGroundTextureDoesNotDependOnTheTexturesBuiltBeforeIt).
 struct Workspace {
-  cv::Mat img;     // CV_32FC3, the texture being built
-  cv::Mat noise;   // fractal_noise's octaves summed, then its result
-  cv::Mat scratch; // one octave of noise; grain's result
-  cv::Mat gray;    // rain's desaturation
+  cv::Mat img;       // CV_32FC3, the texture being built
+  cv::Mat noise;     // fractal_noise's octaves summed, then its result
+  cv::Mat scratch;   // one octave of noise; grain's result
+  cv::Mat gray;      // rain's desaturation: the luma ...
+  cv::Mat gray_bgr;  // ... as three channels
 };
 
 Workspace& workspace() {
@@ -330,10 +331,9 @@ GroundTexture make_ground_texture(Condition c, const Scene& s, std::uint64_t see
   paint_pitch(img, s, out.texel_m, line_colour);
   if (c == Condition::rain) {
     // Wet grass: darker and less saturated.
-    cv::Mat& gray = ws.gray;
-    cv::cvtColor(img, gray, cv::COLOR_BGR2GRAY);
-    cv::cvtColor(gray, gray, cv::COLOR_GRAY2BGR);
-    cv::addWeighted(img, 0.65, gray, 0.35, 0.0, img);  // what `img = 0.65 * img + 0.35 * gray` does
+    cv::cvtColor(img, ws.gray, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(ws.gray, ws.gray_bgr, cv::COLOR_GRAY2BGR);
+    cv::addWeighted(img, 0.65, ws.gray_bgr, 0.35, 0.0, img);  // what `img = 0.65 * img + 0.35 * gray` does
     img *= 0.72;
   }
   // Bake the light: a horizontal surface sees ambient + diffuse * sin(sun elevation).

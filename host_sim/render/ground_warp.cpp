@@ -19,7 +19,7 @@ inline std::int32_t to_fixed_scalar(double v) {
   return _mm_cvtsd_si32(_mm_set_sd(clamped));
 }
 
-// Columns [x1_begin, x1_end) of one block, four at a time: the ops of OpenCV's SSE4.1 loop,
+// Columns [0, x1_end) of one block, four at a time: the ops of OpenCV's SSE4.1 loop,
 // lane by lane (minpd/maxpd with the bound first, cvtpd2dq), no fused multiply-add.
 __attribute__((target("avx2"))) void block_avx2(const double* m, double X0, double Y0, double W0, int x1_end,
                                                 std::int32_t* X, std::int32_t* Y) {
@@ -198,6 +198,8 @@ GroundWarp::GroundWarp(const cv::Mat& texture, const cv::Matx33d& to_image, int 
   CV_Assert(texture.type() == CV_8UC3 && width > 0 && height > 0 && texture.rows > 0 && texture.cols > 0);
   // The gathers read each texel as four bytes: the allocation goes on after the last texel.
   CV_Assert(texture.datalimit - (texture.ptr(texture.rows - 1) + 3 * texture.cols) >= 1);
+  // and takes their offsets as 32-bit integers.
+  CV_Assert(texture.step[0] * static_cast<std::size_t>(texture.rows) < static_cast<std::size_t>(INT_MAX));
   cv::Matx33d inverse;
   cv::invert(to_image, inverse);  // warpPerspective's inversion (DECOMP_LU)
   for (int i = 0; i < 9; ++i) m_[i] = inverse.val[i];
