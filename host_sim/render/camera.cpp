@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <optional>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -464,9 +465,10 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
     // The texture warped into the ROI: with AVX2 a row at a time below (ground_warp.hpp, the
     // same bytes), otherwise by cv::warpPerspective into `warped`.
     const bool sampled = detail::ground_warp_uses_avx2();
-    const detail::GroundWarp warp(tex.bgr, Hcv, roi.width, roi.height);
+    std::optional<detail::GroundWarp> warp;
     cv::Mat warped;
     if (sampled) {
+      warp.emplace(tex.bgr, Hcv, roi.width, roi.height);
       scr.warped_row.resize(3 * static_cast<std::size_t>(roi.width) + detail::GroundWarp::kRowSlack);
     } else {
       scr.warped.create(view.h, view.w, CV_8UC3);
@@ -515,16 +517,14 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
       const auto* fog = ground_fog.ptr<float>(y + gy0) + gx0;
       const std::uint8_t* sh = shadow.empty() ? nullptr : shadow.ptr<std::uint8_t>(y + gy0) + gx0;
       if (sampled) {  // the row, then the loop below eight pixels at a time
-        warp.row(y, row_bgr);
+        warp->row(y, row_bgr);
         detail::blend_ground_row(row_bgr, reinterpret_cast<std::uint8_t*>(dst), mask, fog, sh, shadow_gain, fogc, roi.width);
         continue;
       }
       const auto* src = warped.ptr<cv::Vec3b>(y);
       for (int x = 0; x < roi.width; ++x) {
         if (!mask[x]) continue;
-        cv::Vec3f c(src[x]);
-        if (sh) c *= 1.0f - shadow_gain * sh[x];
-        dst[x] = c * (1.0f - fog[x]) + fogc * fog[x];
+        dst[x] = detail::blend_ground_pixel(src[x], sh != nullptr, sh ? sh[x] : 0, shadow_gain, fog[x], fogc);
       }
     }
   }

@@ -27,7 +27,7 @@ void downsample_area(const cv::Mat& src, int factor, cv::Mat& dst) {
   thread_local std::vector<std::uint16_t> columns;
   thread_local std::vector<std::int32_t> sums;
   columns.resize(static_cast<std::size_t>(in_values));
-  sums.resize(static_cast<std::size_t>(out_values) + 4);  // + 4: the vector loop's last group
+  sums.resize(static_cast<std::size_t>(out_values));
   for (int y = 0; y < size.height; ++y) {
     std::uint16_t* col = columns.data();
     const std::uint8_t* first = src.ptr<std::uint8_t>(y * factor);

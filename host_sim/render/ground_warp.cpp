@@ -162,9 +162,8 @@ __attribute__((target("avx2"))) void blend_avx2(const std::uint8_t* src, std::ui
   }
   for (; x < n; ++x) {
     if (!mask[x]) continue;
-    cv::Vec3f c(cv::Vec3b(src[3 * x], src[3 * x + 1], src[3 * x + 2]));
-    if (shadow) c *= 1.0f - shadow_gain * shadow[x];
-    const cv::Vec3b v = c * (1.0f - fog[x]) + fog_colour * fog[x];
+    const cv::Vec3b v = blend_ground_pixel(cv::Vec3b(src[3 * x], src[3 * x + 1], src[3 * x + 2]), shadow != nullptr,
+                                           shadow ? shadow[x] : 0, shadow_gain, fog[x], fog_colour);
     for (int k = 0; k < 3; ++k) dst[3 * x + k] = v[k];
   }
 }
@@ -210,14 +209,16 @@ GroundWarp::GroundWarp(const cv::Mat& texture, const cv::Matx33d& to_image, int 
 
 void GroundWarp::row(int y, std::uint8_t* bgr) const {
 #if defined(__x86_64__)
-  x_.resize(static_cast<std::size_t>(width_));
-  y_.resize(static_cast<std::size_t>(width_));
-  row_positions(y, x_.data(), y_.data());
+  // The row's positions, kept per thread: no allocation per frame (the camera's Scratch rule).
+  thread_local std::vector<std::int32_t> xs, ys;
+  xs.resize(static_cast<std::size_t>(width_));
+  ys.resize(static_cast<std::size_t>(width_));
+  row_positions(y, xs.data(), ys.data());
   const int step = static_cast<int>(tex_.step[0]);
   int x = 0;
-  for (; x + 8 <= width_; x += 8) samples8_avx2(tex_.data, step, tex_.cols, tex_.rows, x_.data() + x, y_.data() + x, bgr + 3 * x);
+  for (; x + 8 <= width_; x += 8) samples8_avx2(tex_.data, step, tex_.cols, tex_.rows, xs.data() + x, ys.data() + x, bgr + 3 * x);
   for (; x < width_; ++x) {
-    const cv::Vec3b v = sample(x_[static_cast<std::size_t>(x)], y_[static_cast<std::size_t>(x)]);
+    const cv::Vec3b v = sample(xs[static_cast<std::size_t>(x)], ys[static_cast<std::size_t>(x)]);
     for (int c = 0; c < 3; ++c) bgr[3 * x + c] = v[c];
   }
 #else

@@ -30,6 +30,16 @@ namespace cfn::render::detail {
 bool ground_warp_uses_avx2();
 void force_scalar_ground_warp(bool on);
 
+// One ground pixel: saturate_cast<uchar>(c (1 - fog) + fog_colour fog) per channel, where
+// c = src times (1 - shadow_gain shadow) when `shadowed`. The camera's scalar loop and the
+// tail of blend_ground_row both take it.
+inline cv::Vec3b blend_ground_pixel(const cv::Vec3b& src, bool shadowed, std::uint8_t shadow, float shadow_gain,
+                                    float fog, const cv::Vec3f& fog_colour) {
+  cv::Vec3f c(src);
+  if (shadowed) c *= 1.0f - shadow_gain * shadow;
+  return c * (1.0f - fog) + fog_colour * fog;
+}
+
 // The camera's ground, eight pixels at a time: for each pixel x of n whose mask is set,
 // dst[x] = saturate_cast<uchar>(c (1 - fog[x]) + fog_colour fog[x]) per channel, where
 // c = src[x] times (1 - shadow_gain shadow[x]) when `shadow` is given: render_color's scalar
@@ -59,7 +69,6 @@ class GroundWarp {
 
   const cv::Mat& tex_;
   double m_[9];
-  mutable std::vector<std::int32_t> x_, y_;  // row()'s positions
   int width_ = 0;
   int block_w_ = 1;
 };
