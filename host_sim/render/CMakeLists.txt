@@ -10,6 +10,7 @@ add_library(cfn_render STATIC
   contact_sheet.cpp
   downsample.cpp
   ground_warp.cpp
+  polygon_fill.cpp
   scene.cpp)
 target_include_directories(cfn_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../.. ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(cfn_render PUBLIC Eigen3::Eigen ${OpenCV_LIBS})

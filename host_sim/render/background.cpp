@@ -34,29 +34,33 @@ struct Consts {
 
 // Pixels [x_begin, w) of row y, the ray starting at (rx, ry, rz) for pixel x_begin.
 void row_scalar(const BackgroundFrame& f, const Consts& k0, int y, int x_begin, int w, double rx, double ry,
-                double rz, cv::Vec3b* px, std::uint8_t* mask, float* fog, FieldBox& box) {
+                double rz, const std::uint8_t* covered, cv::Vec3b* px, std::uint8_t* mask, float* fog, FieldBox& box) {
   const Environment& env = *f.env;
   const Eigen::Vector3d& C = f.centre;
   const Eigen::Vector3d& dx = f.dx;
   const double fx0 = f.field_x_min, fx1 = f.field_x_max, fy0 = f.field_y_min, fy1 = f.field_y_max;
   for (int x = x_begin; x < w; ++x, rx += dx.x(), ry += dx.y(), rz += dx.z()) {
+    const bool hidden = covered != nullptr && covered[x] != 0;
     if (rz < -1e-9) {
       if (C.z() <= 0) {  // under the ground plane: only ground to see
-        px[x] = k0.outside_fogged;
+        if (!hidden) px[x] = k0.outside_fogged;
         continue;
       }
       const double t = -C.z() / rz;
       const double gxw = C.x() + t * rx, gyw = C.y() + t * ry;
       if (gxw >= fx0 && gxw <= fx1 && gyw >= fy0 && gyw <= fy1) {
-        mask[x] = 255;
-        fog[x] = fog_alpha(f, t * std::sqrt(rx * rx + ry * ry + rz * rz));
+        if (!hidden) {
+          mask[x] = 255;
+          fog[x] = fog_alpha(f, t * std::sqrt(rx * rx + ry * ry + rz * rz));
+        }
         box.x0 = std::min(box.x0, x); box.x1 = std::max(box.x1, x);
         box.y0 = std::min(box.y0, y); box.y1 = std::max(box.y1, y);
-      } else {
+      } else if (!hidden) {
         px[x] = k0.outside_fogged;
       }
       continue;
     }
+    if (hidden) continue;
     const double len = std::sqrt(rx * rx + ry * ry + rz * rz);
     const double s = std::min(1.0, std::max(0.0, rz / len));
     const double k = 1.0 - (1.0 - s) * (1.0 - s) * (1.0 - s);
@@ -94,8 +98,8 @@ void row_scalar(const BackgroundFrame& f, const Consts& k0, int y, int x_begin, 
 // The ray is still stepped one pixel at a time (the same running sums), the exponential of the
 // sun's glow is libm's per lane, and a field pixel's fog weight comes from the same table.
 __attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Consts& k0, int y, int w,
-                                              double rx, double ry, double rz, cv::Vec3b* px,
-                                              std::uint8_t* mask, float* fog, FieldBox& box) {
+                                              double rx, double ry, double rz, const std::uint8_t* covered,
+                                              cv::Vec3b* px, std::uint8_t* mask, float* fog, FieldBox& box) {
   const Environment& env = *f.env;
   const Eigen::Vector3d& C = f.centre;
   const Eigen::Vector3d& dx = f.dx;
@@ -142,23 +146,38 @@ __attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Co
     }
     const __m256d vx = _mm256_load_pd(lane_x), vy = _mm256_load_pd(lane_y), vz = _mm256_load_pd(lane_z);
     const __m256d ground = _mm256_cmp_pd(vz, ground_below, _CMP_LT_OQ);
-    const __m256d n2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(vx, vx), _mm256_mul_pd(vy, vy)), _mm256_mul_pd(vz, vz));
-    const __m256d len = _mm256_sqrt_pd(n2);
+    const int ground_lanes = _mm256_movemask_pd(ground);
 
     // The field: where the ray meets z = 0 inside the field's rectangle.
     __m256d field = _mm256_setzero_pd();
     __m256d t = _mm256_setzero_pd();
-    if (!under_ground) {
+    if (!under_ground && ground_lanes != 0) {
       t = _mm256_div_pd(neg_cz, vz);
       const __m256d gx = _mm256_add_pd(cx, _mm256_mul_pd(t, vx)), gy = _mm256_add_pd(cy, _mm256_mul_pd(t, vy));
       field = _mm256_and_pd(ground, _mm256_and_pd(_mm256_and_pd(_mm256_cmp_pd(gx, fx0, _CMP_GE_OQ), _mm256_cmp_pd(gx, fx1, _CMP_LE_OQ)),
                                                   _mm256_and_pd(_mm256_cmp_pd(gy, fy0, _CMP_GE_OQ), _mm256_cmp_pd(gy, fy1, _CMP_LE_OQ))));
     }
     const int field_lanes = _mm256_movemask_pd(field);
-    const int ground_lanes = _mm256_movemask_pd(ground);
+    // Lanes under a polygon drawn before this pass: the field test still counts them (the
+    // ground's box does not depend on what covers it), nothing else is computed or stored.
+    int hidden_lanes = 0;
+    if (covered != nullptr) {
+      std::uint32_t bytes;
+      std::memcpy(&bytes, covered + x, 4);
+      hidden_lanes = (bytes & 0xFFu ? 1 : 0) | (bytes & 0xFF00u ? 2 : 0) | (bytes & 0xFF0000u ? 4 : 0) | (bytes & 0xFF000000u ? 8 : 0);
+    }
+    const int painted_lanes = ~(field_lanes | hidden_lanes) & 0xF;  // lanes whose colour this pass stores
+    const int fogged_lanes = field_lanes & ~hidden_lanes;            // field lanes the ground will draw
+    // The ray's length, for the sky's colour and the field's fog; neither is needed under a polygon.
+    const bool sky_seen = painted_lanes != 0 && ground_lanes != 0xF;
+    const __m256d len = sky_seen || fogged_lanes != 0
+                            ? _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(vx, vx), _mm256_mul_pd(vy, vy)), _mm256_mul_pd(vz, vz)))
+                            : zero;
 
     __m256d c[3];
-    if (ground_lanes != 0xF) {
+    if (painted_lanes == 0) {
+      // Nothing of this pass's colour is seen: every lane is field or covered.
+    } else if (sky_seen) {
       // The sky. Lanes of the ground compute it too and are blended away below.
       const __m256d s = _mm256_min_pd(_mm256_max_pd(_mm256_div_pd(vz, len), zero), one);
       const __m256d m = _mm256_sub_pd(one, s);
@@ -222,7 +241,7 @@ __attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Co
       for (int i = 0; i < 3; ++i) c[i] = outside[i];
     }
 
-    if (field_lanes != 0xF) {
+    if (painted_lanes != 0) {
       // Round to nearest (cvRound) and saturate to a byte, as cv::saturate_cast<uchar>; then
       // interleave the channels into four pixels (12 bytes).
       __m128i q[3];
@@ -231,35 +250,36 @@ __attribute__((target("avx2"))) void row_avx2(const BackgroundFrame& f, const Co
       alignas(16) std::uint8_t pixels[16];
       _mm_store_si128(reinterpret_cast<__m128i*>(pixels), _mm_shuffle_epi8(bytes, interleave));
       std::uint8_t* out = reinterpret_cast<std::uint8_t*>(px) + 3 * x;  // a row of cv::Vec3b: packed bytes
-      if (field_lanes == 0) {
+      if (painted_lanes == 0xF) {
         std::memcpy(out, pixels, 12);
       } else {
         for (int i = 0; i < 4; ++i) {
-          if (!(field_lanes >> i & 1)) std::memcpy(out + 3 * i, pixels + 3 * i, 3);
+          if (painted_lanes >> i & 1) std::memcpy(out + 3 * i, pixels + 3 * i, 3);
         }
       }
     }
-    if (field_lanes) {
+    if (fogged_lanes) {
       // The field's fog weight from the same table: index floor(distance / visibility * 128),
       // the last entry from 1024 on (other lanes read it too, and are not stored).
       const __m256d at = _mm256_mul_pd(_mm256_div_pd(_mm256_mul_pd(t, len), visibility), lut_scale);
       const __m256d index = _mm256_blendv_pd(lut_last, at, _mm256_and_pd(field, _mm256_cmp_pd(at, lut_last, _CMP_LT_OQ)));
       const __m128 weight = _mm_i32gather_ps(f.fog_lut, _mm256_cvttpd_epi32(index), 4);
-      const __m128i lanes = _mm_setr_epi32(-(field_lanes & 1), -(field_lanes >> 1 & 1), -(field_lanes >> 2 & 1),
-                                           -(field_lanes >> 3 & 1));
+      const __m128i lanes = _mm_setr_epi32(-(fogged_lanes & 1), -(fogged_lanes >> 1 & 1), -(fogged_lanes >> 2 & 1),
+                                           -(fogged_lanes >> 3 & 1));
       _mm_maskstore_ps(fog + x, lanes, weight);
       // The mask row starts zeroed, so the other lanes' zeros change nothing.
-      const std::uint32_t marks = static_cast<std::uint32_t>(_mm_movemask_epi8(_mm_packs_epi16(_mm_packs_epi32(lanes, zero_i), zero_i)));
-      const std::uint32_t word = (marks & 1 ? 0xFFu : 0u) | (marks & 2 ? 0xFF00u : 0u) | (marks & 4 ? 0xFF0000u : 0u) |
-                                 (marks & 8 ? 0xFF000000u : 0u);
+      const std::uint32_t word = (fogged_lanes & 1 ? 0xFFu : 0u) | (fogged_lanes & 2 ? 0xFF00u : 0u) |
+                                 (fogged_lanes & 4 ? 0xFF0000u : 0u) | (fogged_lanes & 8 ? 0xFF000000u : 0u);
       std::memcpy(mask + x, &word, 4);
+    }
+    if (field_lanes) {
       box.x0 = std::min(box.x0, x + __builtin_ctz(static_cast<unsigned>(field_lanes)));
       box.x1 = std::max(box.x1, x + 31 - __builtin_clz(static_cast<unsigned>(field_lanes)));
       box.y0 = std::min(box.y0, y);
       box.y1 = std::max(box.y1, y);
     }
   }
-  row_scalar(f, k0, y, x, w, rx, ry, rz, px, mask, fog, box);
+  row_scalar(f, k0, y, x, w, rx, ry, rz, covered, px, mask, fog, box);
 }
 #endif
 
@@ -275,7 +295,7 @@ bool background_uses_avx2() {
 #endif
 }
 
-FieldBox draw_background(const BackgroundFrame& f, cv::Mat& img, cv::Mat& mask, cv::Mat& fog) {
+FieldBox draw_background(const BackgroundFrame& f, const cv::Mat* covered, cv::Mat& img, cv::Mat& mask, cv::Mat& fog) {
   const Consts k0(f);
   FieldBox box{img.cols, -1, img.rows, -1};
   const bool avx2 = background_uses_avx2();
@@ -283,15 +303,16 @@ FieldBox draw_background(const BackgroundFrame& f, cv::Mat& img, cv::Mat& mask, 
     auto* px = img.ptr<cv::Vec3b>(y);
     auto* m = mask.ptr<std::uint8_t>(y);
     auto* fg = fog.ptr<float>(y);
+    const std::uint8_t* cov = covered != nullptr ? covered->ptr<std::uint8_t>(y) : nullptr;
     // Stepping the ray along the row: d = d0 + y * dy + x * dx.
     const double rx = f.d0.x() + f.dy.x() * y, ry = f.d0.y() + f.dy.y() * y, rz = f.d0.z() + f.dy.z() * y;
 #if defined(__x86_64__)
     if (avx2) {
-      row_avx2(f, k0, y, img.cols, rx, ry, rz, px, m, fg, box);
+      row_avx2(f, k0, y, img.cols, rx, ry, rz, cov, px, m, fg, box);
       continue;
     }
 #endif
-    row_scalar(f, k0, y, 0, img.cols, rx, ry, rz, px, m, fg, box);
+    row_scalar(f, k0, y, 0, img.cols, rx, ry, rz, cov, px, m, fg, box);
   }
   return box;
 }

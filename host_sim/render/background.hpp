@@ -37,7 +37,10 @@ struct FieldBox {
 // Fills `img` (CV_8UC3) except at field pixels, sets `mask` (CV_8U, zeroed by the caller) to
 // 255 at field pixels and `fog` (CV_32F) to their fog weight there; other pixels of `fog` are
 // left as they were. Returns the field pixels' bounding box.
-FieldBox draw_background(const BackgroundFrame& frame, cv::Mat& img, cv::Mat& mask, cv::Mat& fog);
+// `covered` (CV_8U, or nullptr): pixels where it is nonzero are already drawn (the polygons in
+// front of the background): neither `img`, `mask` nor `fog` is written there, and their colour
+// is not computed. They still count towards the field's box, which does not depend on them.
+FieldBox draw_background(const BackgroundFrame& frame, const cv::Mat* covered, cv::Mat& img, cv::Mat& mask, cv::Mat& fog);
 
 // Tests and benchmarks: true forces the scalar loop on a CPU with AVX2. Not thread-safe; set
 // it before rendering.

@@ -4,6 +4,7 @@
 #include "host_sim/render/downsample.hpp"
 #include "host_sim/render/environment.hpp"
 #include "host_sim/render/ground_warp.hpp"
+#include "host_sim/render/polygon_fill.hpp"
 
 #include <opencv2/imgproc.hpp>
 
@@ -136,17 +137,14 @@ struct View {
   }
   cv::Point to_pixel_fixed(const Eigen::Vector3d& pc) const {
     constexpr double scale = 1 << kPolySubpixelBits;
-    return {static_cast<int>(std::lround((cx + f * pc.x() / pc.z()) * scale)),
-            static_cast<int>(std::lround((cy + f * pc.y() / pc.z()) * scale))};
+    return {static_cast<int>(detail::round_half_away((cx + f * pc.x() / pc.z()) * scale)),
+            static_cast<int>(detail::round_half_away((cy + f * pc.y() / pc.z()) * scale))};
   }
 };
 
 // Sutherland-Hodgman against the near plane and a guard band around the frustum. Returns the
 // number of vertices left (0 when the polygon is entirely outside).
 int clip(const Eigen::Vector3d* in, int n, const View& view, Polygon& out) {
-  std::array<Eigen::Vector3d, Polygon::kMaxVertices> a, b;
-  int na = std::min(n, Polygon::kMaxVertices);
-  for (int i = 0; i < na; ++i) a[i] = in[i];
   const double g = view.guard;
   const auto plane = [&](int k, const Eigen::Vector3d& p) {
     switch (k) {
@@ -157,7 +155,23 @@ int clip(const Eigen::Vector3d* in, int n, const View& view, Polygon& out) {
       default: return g * p.z() + p.y();
     }
   };
+  int na = std::min(n, Polygon::kMaxVertices);
+  // Most polygons lie inside every plane, and then each pass keeps the vertices as they are.
+  bool inside = true;
+  for (int i = 0; i < na && inside; ++i) {
+    for (int k = 0; k < 5; ++k) inside = inside && plane(k, in[i]) >= 0;
+  }
+  if (inside) {
+    out.n = na < 3 ? 0 : na;
+    for (int i = 0; i < out.n; ++i) out.v[i] = in[i];
+    return out.n;
+  }
+  std::array<Eigen::Vector3d, Polygon::kMaxVertices> buffers[2];
+  for (int i = 0; i < na; ++i) buffers[0][i] = in[i];
+  int from = 0;  // the buffer holding the polygon so far; each pass writes the other
   for (int k = 0; k < 5 && na > 0; ++k) {
+    const auto& a = buffers[from];
+    auto& b = buffers[1 - from];
     int nb = 0;
     for (int i = 0; i < na; ++i) {
       const Eigen::Vector3d& p = a[i];
@@ -166,11 +180,11 @@ int clip(const Eigen::Vector3d* in, int n, const View& view, Polygon& out) {
       if (dp >= 0 && nb < Polygon::kMaxVertices) b[nb++] = p;
       if ((dp >= 0) != (dq >= 0) && nb < Polygon::kMaxVertices) b[nb++] = p + (q - p) * (dp / (dp - dq));
     }
-    a = b;
+    from = 1 - from;
     na = nb;
   }
   out.n = na < 3 ? 0 : na;
-  for (int i = 0; i < out.n; ++i) out.v[i] = a[i];
+  for (int i = 0; i < out.n; ++i) out.v[i] = buffers[from][i];
   return out.n;
 }
 
@@ -179,7 +193,7 @@ int clip(const Eigen::Vector3d* in, int n, const View& view, Polygon& out) {
 // through cv::Mat::operator=(Scalar): together about a sixth of a frame (perf, 2026-12-18).
 // Only the returned image is allocated per frame.
 struct Scratch {
-  cv::Mat img, ground_mask, ground_fog, warped, shadow, streaks;
+  cv::Mat img, covered, ground_mask, ground_fog, warped, shadow, streaks;
   std::vector<std::uint8_t> warped_row;  // one ROI row of the warped texture (GroundWarp::row)
 };
 
@@ -339,6 +353,7 @@ struct Painter {
   const View& view;
   const detail::Environment& env;
   std::vector<Polygon> polys;
+  std::vector<std::uint32_t> order;  // draw()'s order of `polys`
 
   // Face colour under the condition's light, then fog by distance. `normal` may be zero for
   // billboards (lit as if facing the sun's horizontal direction, half strength).
@@ -366,16 +381,23 @@ struct Painter {
     polys.push_back(p);
   }
 
-  void draw(cv::Mat& img, bool sort) {
+  void draw(cv::Mat& img, bool sort, cv::Mat* coverage = nullptr) {
+    // Far to near when sorting: a stable sort of the polygons' indices (the polygons are large
+    // to move), so equal depths keep the order they were added in.
+    order.resize(polys.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<std::uint32_t>(i);
     if (sort) {
-      std::stable_sort(polys.begin(), polys.end(),
-                       [](const Polygon& a, const Polygon& b) { return a.depth > b.depth; });
+      std::stable_sort(order.begin(), order.end(),
+                       [this](std::uint32_t a, std::uint32_t b) { return polys[a].depth > polys[b].depth; });
     }
     std::array<cv::Point, Polygon::kMaxVertices> pts;
-    for (const Polygon& p : polys) {
+    for (const std::uint32_t index : order) {
+      const Polygon& p = polys[index];
       for (int i = 0; i < p.n; ++i) pts[i] = view.to_pixel_fixed(p.v[i]);
-      cv::fillConvexPoly(img, pts.data(), p.n, cv::Scalar(p.colour[0], p.colour[1], p.colour[2]),
-                         cv::LINE_8, kPolySubpixelBits);
+      // cv::fillConvexPoly(LINE_8)'s bytes, its Scalar rounded as it rounds it (polygon_fill.hpp).
+      const std::uint8_t colour[3] = {cv::saturate_cast<std::uint8_t>(p.colour[0]), cv::saturate_cast<std::uint8_t>(p.colour[1]),
+                                      cv::saturate_cast<std::uint8_t>(p.colour[2])};
+      detail::fill_convex_poly(img, pts.data(), p.n, colour, kPolySubpixelBits, coverage);
     }
     polys.clear();
   }
@@ -410,7 +432,114 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
   cv::Mat& ground_fog = scr.ground_fog;
   ground_fog.create(view.h, view.w, CV_32F);
 
-  // 1. Background, per pixel: the ray of pixel (x, y) is d = d0 + x * dx + y * dy (world).
+  // The polygons come first, each pixel they write marked in `covered`: they are opaque, so
+  // the background and the ground are computed only where none fell (a third of a frame's
+  // pixels on a race course). The pixels are those of drawing them last.
+  cv::Mat& covered = zeroed(scr.covered, view.h, view.w, CV_8U);
+  Painter painter{view, env, {}, {}};
+  painter.polys.reserve(256);
+  const float* lut = im.fog_lut.data();
+
+  // 1. The stadium: advertising boards on the field border, stands rising behind them.
+  {
+    const double x0 = scene_.field_x_min, x1 = scene_.field_x_max, y0 = scene_.field_y_min, y1 = scene_.field_y_max;
+    // Corners of the field, counter-clockwise, and the outward direction of each corner.
+    const std::array<Eigen::Vector2d, 4> corner = {Eigen::Vector2d(x0, y0), Eigen::Vector2d(x1, y0),
+                                                   Eigen::Vector2d(x1, y1), Eigen::Vector2d(x0, y1)};
+    const std::array<Eigen::Vector2d, 4> out = {Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, -1),
+                                                Eigen::Vector2d(1, 1), Eigen::Vector2d(-1, 1)};
+    constexpr int kTiers = 4;
+    for (int side = 0; side < 4; ++side) {
+      const int n = (side + 1) % 4;
+      const Eigen::Vector2d a = corner[side], b = corner[n];
+      const Eigen::Vector2d edge = b - a;
+      const Eigen::Vector3d inward = Eigen::Vector3d(-edge.y(), edge.x(), 0).normalized();
+      for (int tier = 0; tier < kTiers; ++tier) {
+        const double f0 = double(tier) / kTiers, f1 = double(tier + 1) / kTiers;
+        const auto at = [&](const Eigen::Vector2d& c, const Eigen::Vector2d& o, double f) {
+          const Eigen::Vector2d p = c + o * (kStandDepth_m * f);
+          return Eigen::Vector3d(p.x(), p.y(), kBoardHeight_m + (kStandTop_m - kBoardHeight_m) * f);
+        };
+        const std::array<Eigen::Vector3d, 4> q = {at(a, out[side], f0), at(b, out[n], f0), at(b, out[n], f1), at(a, out[side], f1)};
+        const Eigen::Vector3d normal = (inward * (kStandTop_m - kBoardHeight_m) + Eigen::Vector3d::UnitZ() * kStandDepth_m).normalized();
+        if (normal.dot(C - q[0]) <= 0) continue;
+        painter.add(q.data(), 4, painter.lit(tier % 2 ? env.stand_a : env.stand_b, normal, false), 1.0, lut, env.visibility_m);
+      }
+      {  // The roof over the stands: a dark canopy seen from below, for the skyline.
+        const auto roof = [&](const Eigen::Vector2d& c, const Eigen::Vector2d& o, double reach) {
+          const Eigen::Vector2d p = c + o * reach;
+          return Eigen::Vector3d(p.x(), p.y(), kStandTop_m + 2.5);
+        };
+        const std::array<Eigen::Vector3d, 4> q = {roof(a, out[side], kStandDepth_m * 0.55), roof(b, out[n], kStandDepth_m * 0.55),
+                                                  roof(b, out[n], kStandDepth_m * 1.05), roof(a, out[side], kStandDepth_m * 1.05)};
+        if (C.z() < q[0].z()) painter.add(q.data(), 4, painter.lit(env.roof, -Eigen::Vector3d::UnitZ(), false), 1.0, lut, env.visibility_m);
+      }
+      // Boards in 10 m panels of alternating sponsors.
+      if (inward.dot(C - Eigen::Vector3d(a.x(), a.y(), 0)) > 0) {
+        const int panels = std::max(1, static_cast<int>(std::ceil(edge.norm() / 10.0)));
+        for (int i = 0; i < panels; ++i) {
+          const Eigen::Vector2d p = a + edge * (double(i) / panels), r = a + edge * (double(i + 1) / panels);
+          const std::array<Eigen::Vector3d, 4> q = {Eigen::Vector3d(p.x(), p.y(), 0), Eigen::Vector3d(r.x(), r.y(), 0),
+                                                    Eigen::Vector3d(r.x(), r.y(), kBoardHeight_m),
+                                                    Eigen::Vector3d(p.x(), p.y(), kBoardHeight_m)};
+          painter.add(q.data(), 4, painter.lit((i + side) % 2 ? env.board_a : env.board_b, inward, env.stadium_lights),
+                      env.stadium_lights ? 0.6 : 1.0, lut, env.visibility_m);
+        }
+      }
+      if (env.stadium_lights) {  // floodlight banks along the top of the stands
+        const int lights = std::max(1, static_cast<int>(edge.norm() / 20.0));
+        for (int i = 0; i < lights; ++i) {
+          const Eigen::Vector2d m = a + edge * ((i + 0.5) / lights);
+          const Eigen::Vector3d base(m.x() - inward.x() * kStandDepth_m, m.y() - inward.y() * kStandDepth_m, kStandTop_m + 1.0);
+          const Eigen::Vector3d along = Eigen::Vector3d(edge.x(), edge.y(), 0).normalized();
+          const std::array<Eigen::Vector3d, 4> q = {base - along * 1.5, base + along * 1.5,
+                                                    base + along * 1.5 + Eigen::Vector3d(0, 0, 1.2),
+                                                    base - along * 1.5 + Eigen::Vector3d(0, 0, 1.2)};
+          painter.add(q.data(), 4, cv::Vec3d(225, 250, 255), 0.0, lut, env.visibility_m);
+        }
+      }
+    }
+    painter.draw(img, true, &covered);
+  }
+
+  // 2. Gates and markers, far to near (painter's algorithm on the clipped polygons).
+  {
+    const double gate_fog = env.lit_gates ? 0.35 : 1.0;  // lit gates shine through the dark
+    for (const Box& b : im.bars) {
+      if (view.sphere_unseen(b.centre, b.radius())) continue;
+      box_faces(b, C, true, [&](const Eigen::Vector3d* q, const Eigen::Vector3d& n) {
+        painter.add(q, 4, painter.lit(env.gate_colour, n, true), gate_fog, lut, env.visibility_m);
+      });
+    }
+    for (const Box& b : im.posts) {
+      if (view.sphere_unseen(b.centre, b.radius())) continue;
+      box_faces(b, C, true, [&](const Eigen::Vector3d* q, const Eigen::Vector3d& n) {
+        painter.add(q, 4, painter.lit(env.post_colour, n, false), 1.0, lut, env.visibility_m);
+      });
+    }
+    for (const auto* list : {&scene_.left_markers, &scene_.right_markers}) {
+      for (const auto& m : *list) {
+        const Eigen::Vector3d mid = m + Eigen::Vector3d(0, 0, 0.5 * kMarkerHeight_m);
+        if (view.sphere_unseen(mid, std::hypot(0.5 * kMarkerHeight_m, 0.5 * kMarkerWidth_m))) continue;
+        Eigen::Vector3d to_eye = C - m;
+        to_eye.z() = 0;
+        if (to_eye.norm() < 1e-6) continue;
+        const Eigen::Vector3d across = Eigen::Vector3d(-to_eye.y(), to_eye.x(), 0).normalized() * (0.5 * kMarkerWidth_m);
+        const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+        const std::array<Eigen::Vector3d, 4> low = {m - across, m + across, m + across + up * kMarkerTipFrom_m,
+                                                    m - across + up * kMarkerTipFrom_m};
+        const std::array<Eigen::Vector3d, 4> high = {low[3], low[2], m + across + up * kMarkerHeight_m,
+                                                     m - across + up * kMarkerHeight_m};
+        const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+        painter.add(low.data(), 4, painter.lit(env.marker_low, zero, false), 1.0, lut, env.visibility_m);
+        painter.add(high.data(), 4, painter.lit(env.marker_high, zero, true), env.lit_gates ? 0.35 : 1.0, lut,
+                    env.visibility_m);
+      }
+    }
+    painter.draw(img, true, &covered);
+  }
+
+  // 3. Background, per pixel: the ray of pixel (x, y) is d = d0 + x * dx + y * dy (world).
   //    Above the horizon: sky gradient, sun, clouds. Below it: where the ray meets the field
   //    (masked for the textured ground), else the ground outside the stadium.
   const Eigen::Vector3d d0 = world_from_cam * Eigen::Vector3d(-view.cx / view.f, -view.cy / view.f, 1.0);
@@ -430,22 +559,18 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
   bg.cloud_height_m = kCloudHeight_m;
   bg.fog_lut = im.fog_lut.data();
   bg.cos_sun_disc = std::cos(1.8 * kDegToRad);
-  const detail::FieldBox field = detail::draw_background(bg, img, ground_mask, ground_fog);
+  const detail::FieldBox field = detail::draw_background(bg, &covered, img, ground_mask, ground_fog);
   const int gx0 = field.x0, gx1 = field.x1, gy0 = field.y0, gy1 = field.y1;
   for (const Eigen::Vector3d& sd : im.stars) {
     const Eigen::Vector3d pc = view.cam_from_world * sd;
     if (pc.z() <= 0) continue;
     const int u = static_cast<int>(std::lround(view.cx + view.f * pc.x() / pc.z()));
     const int v = static_cast<int>(std::lround(view.cy + view.f * pc.y() / pc.z()));
-    if (u < 0 || v < 0 || u >= view.w || v >= view.h || ground_mask.at<std::uint8_t>(v, u)) continue;
+    if (u < 0 || v < 0 || u >= view.w || v >= view.h || ground_mask.at<std::uint8_t>(v, u) || covered.at<std::uint8_t>(v, u)) continue;
     img.at<cv::Vec3b>(v, u) = cv::Vec3b(230, 230, 220);
   }
 
-  Painter painter{view, env, {}};
-  painter.polys.reserve(256);
-  const float* lut = im.fog_lut.data();
-
-  // 2. Ground: the field texture by the homography texture -> image, for the masked pixels.
+  // 4. Ground: the field texture by the homography texture -> image, for the masked pixels.
   if (gx1 >= gx0) {
     const detail::GroundTexture& tex = im.ground;
     Eigen::Matrix3d world_plane;  // (X, Y, 1) on z = 0 -> camera coordinates
@@ -527,105 +652,6 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
         dst[x] = detail::blend_ground_pixel(src[x], sh != nullptr, sh ? sh[x] : 0, shadow_gain, fog[x], fogc);
       }
     }
-  }
-
-  // 3. The stadium: advertising boards on the field border, stands rising behind them.
-  {
-    const double x0 = scene_.field_x_min, x1 = scene_.field_x_max, y0 = scene_.field_y_min, y1 = scene_.field_y_max;
-    // Corners of the field, counter-clockwise, and the outward direction of each corner.
-    const std::array<Eigen::Vector2d, 4> corner = {Eigen::Vector2d(x0, y0), Eigen::Vector2d(x1, y0),
-                                                   Eigen::Vector2d(x1, y1), Eigen::Vector2d(x0, y1)};
-    const std::array<Eigen::Vector2d, 4> out = {Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, -1),
-                                                Eigen::Vector2d(1, 1), Eigen::Vector2d(-1, 1)};
-    constexpr int kTiers = 4;
-    for (int side = 0; side < 4; ++side) {
-      const int n = (side + 1) % 4;
-      const Eigen::Vector2d a = corner[side], b = corner[n];
-      const Eigen::Vector2d edge = b - a;
-      const Eigen::Vector3d inward = Eigen::Vector3d(-edge.y(), edge.x(), 0).normalized();
-      for (int tier = 0; tier < kTiers; ++tier) {
-        const double f0 = double(tier) / kTiers, f1 = double(tier + 1) / kTiers;
-        const auto at = [&](const Eigen::Vector2d& c, const Eigen::Vector2d& o, double f) {
-          const Eigen::Vector2d p = c + o * (kStandDepth_m * f);
-          return Eigen::Vector3d(p.x(), p.y(), kBoardHeight_m + (kStandTop_m - kBoardHeight_m) * f);
-        };
-        const std::array<Eigen::Vector3d, 4> q = {at(a, out[side], f0), at(b, out[n], f0), at(b, out[n], f1), at(a, out[side], f1)};
-        const Eigen::Vector3d normal = (inward * (kStandTop_m - kBoardHeight_m) + Eigen::Vector3d::UnitZ() * kStandDepth_m).normalized();
-        if (normal.dot(C - q[0]) <= 0) continue;
-        painter.add(q.data(), 4, painter.lit(tier % 2 ? env.stand_a : env.stand_b, normal, false), 1.0, lut, env.visibility_m);
-      }
-      {  // The roof over the stands: a dark canopy seen from below, for the skyline.
-        const auto roof = [&](const Eigen::Vector2d& c, const Eigen::Vector2d& o, double reach) {
-          const Eigen::Vector2d p = c + o * reach;
-          return Eigen::Vector3d(p.x(), p.y(), kStandTop_m + 2.5);
-        };
-        const std::array<Eigen::Vector3d, 4> q = {roof(a, out[side], kStandDepth_m * 0.55), roof(b, out[n], kStandDepth_m * 0.55),
-                                                  roof(b, out[n], kStandDepth_m * 1.05), roof(a, out[side], kStandDepth_m * 1.05)};
-        if (C.z() < q[0].z()) painter.add(q.data(), 4, painter.lit(env.roof, -Eigen::Vector3d::UnitZ(), false), 1.0, lut, env.visibility_m);
-      }
-      // Boards in 10 m panels of alternating sponsors.
-      if (inward.dot(C - Eigen::Vector3d(a.x(), a.y(), 0)) > 0) {
-        const int panels = std::max(1, static_cast<int>(std::ceil(edge.norm() / 10.0)));
-        for (int i = 0; i < panels; ++i) {
-          const Eigen::Vector2d p = a + edge * (double(i) / panels), r = a + edge * (double(i + 1) / panels);
-          const std::array<Eigen::Vector3d, 4> q = {Eigen::Vector3d(p.x(), p.y(), 0), Eigen::Vector3d(r.x(), r.y(), 0),
-                                                    Eigen::Vector3d(r.x(), r.y(), kBoardHeight_m),
-                                                    Eigen::Vector3d(p.x(), p.y(), kBoardHeight_m)};
-          painter.add(q.data(), 4, painter.lit((i + side) % 2 ? env.board_a : env.board_b, inward, env.stadium_lights),
-                      env.stadium_lights ? 0.6 : 1.0, lut, env.visibility_m);
-        }
-      }
-      if (env.stadium_lights) {  // floodlight banks along the top of the stands
-        const int lights = std::max(1, static_cast<int>(edge.norm() / 20.0));
-        for (int i = 0; i < lights; ++i) {
-          const Eigen::Vector2d m = a + edge * ((i + 0.5) / lights);
-          const Eigen::Vector3d base(m.x() - inward.x() * kStandDepth_m, m.y() - inward.y() * kStandDepth_m, kStandTop_m + 1.0);
-          const Eigen::Vector3d along = Eigen::Vector3d(edge.x(), edge.y(), 0).normalized();
-          const std::array<Eigen::Vector3d, 4> q = {base - along * 1.5, base + along * 1.5,
-                                                    base + along * 1.5 + Eigen::Vector3d(0, 0, 1.2),
-                                                    base - along * 1.5 + Eigen::Vector3d(0, 0, 1.2)};
-          painter.add(q.data(), 4, cv::Vec3d(225, 250, 255), 0.0, lut, env.visibility_m);
-        }
-      }
-    }
-    painter.draw(img, true);
-  }
-
-  // 4. Gates and markers, far to near (painter's algorithm on the clipped polygons).
-  {
-    const double gate_fog = env.lit_gates ? 0.35 : 1.0;  // lit gates shine through the dark
-    for (const Box& b : im.bars) {
-      if (view.sphere_unseen(b.centre, b.radius())) continue;
-      box_faces(b, C, true, [&](const Eigen::Vector3d* q, const Eigen::Vector3d& n) {
-        painter.add(q, 4, painter.lit(env.gate_colour, n, true), gate_fog, lut, env.visibility_m);
-      });
-    }
-    for (const Box& b : im.posts) {
-      if (view.sphere_unseen(b.centre, b.radius())) continue;
-      box_faces(b, C, true, [&](const Eigen::Vector3d* q, const Eigen::Vector3d& n) {
-        painter.add(q, 4, painter.lit(env.post_colour, n, false), 1.0, lut, env.visibility_m);
-      });
-    }
-    for (const auto* list : {&scene_.left_markers, &scene_.right_markers}) {
-      for (const auto& m : *list) {
-        const Eigen::Vector3d mid = m + Eigen::Vector3d(0, 0, 0.5 * kMarkerHeight_m);
-        if (view.sphere_unseen(mid, std::hypot(0.5 * kMarkerHeight_m, 0.5 * kMarkerWidth_m))) continue;
-        Eigen::Vector3d to_eye = C - m;
-        to_eye.z() = 0;
-        if (to_eye.norm() < 1e-6) continue;
-        const Eigen::Vector3d across = Eigen::Vector3d(-to_eye.y(), to_eye.x(), 0).normalized() * (0.5 * kMarkerWidth_m);
-        const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-        const std::array<Eigen::Vector3d, 4> low = {m - across, m + across, m + across + up * kMarkerTipFrom_m,
-                                                    m - across + up * kMarkerTipFrom_m};
-        const std::array<Eigen::Vector3d, 4> high = {low[3], low[2], m + across + up * kMarkerHeight_m,
-                                                     m - across + up * kMarkerHeight_m};
-        const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
-        painter.add(low.data(), 4, painter.lit(env.marker_low, zero, false), 1.0, lut, env.visibility_m);
-        painter.add(high.data(), 4, painter.lit(env.marker_high, zero, true), env.lit_gates ? 0.35 : 1.0, lut,
-                    env.visibility_m);
-      }
-    }
-    painter.draw(img, true);
   }
 
   // 5. Rain: seeded streaks, a new set each camera frame (60 Hz) so (seed, t) fixes the image.
