@@ -642,7 +642,7 @@ cv::Mat Camera::render_color(const Eigen::Vector3d& position_m, const Eigen::Qua
       const auto* fog = ground_fog.ptr<float>(y + gy0) + gx0;
       const std::uint8_t* sh = shadow.empty() ? nullptr : shadow.ptr<std::uint8_t>(y + gy0) + gx0;
       if (sampled) {  // the row, then the loop below eight pixels at a time
-        warp->row(y, row_bgr);
+        warp->row(y, row_bgr, mask);  // only the pixels drawn below are sampled
         detail::blend_ground_row(row_bgr, reinterpret_cast<std::uint8_t*>(dst), mask, fog, sh, shadow_gain, fogc, roi.width);
         continue;
       }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <climits>
+#include <cstring>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -207,7 +208,7 @@ GroundWarp::GroundWarp(const cv::Mat& texture, const cv::Matx33d& to_image, int 
   block_w_ = std::min(kBlock * kBlock / block_h, width);
 }
 
-void GroundWarp::row(int y, std::uint8_t* bgr) const {
+void GroundWarp::row(int y, std::uint8_t* bgr, const std::uint8_t* mask) const {
 #if defined(__x86_64__)
   // The row's positions, kept per thread: no allocation per frame (the camera's Scratch rule).
   thread_local std::vector<std::int32_t> xs, ys;
@@ -216,8 +217,16 @@ void GroundWarp::row(int y, std::uint8_t* bgr) const {
   row_positions(y, xs.data(), ys.data());
   const int step = static_cast<int>(tex_.step[0]);
   int x = 0;
-  for (; x + 8 <= width_; x += 8) samples8_avx2(tex_.data, step, tex_.cols, tex_.rows, xs.data() + x, ys.data() + x, bgr + 3 * x);
+  for (; x + 8 <= width_; x += 8) {
+    if (mask != nullptr) {
+      std::uint64_t group;
+      std::memcpy(&group, mask + x, 8);
+      if (group == 0) continue;  // no pixel of the eight is drawn
+    }
+    samples8_avx2(tex_.data, step, tex_.cols, tex_.rows, xs.data() + x, ys.data() + x, bgr + 3 * x);
+  }
   for (; x < width_; ++x) {
+    if (mask != nullptr && mask[x] == 0) continue;
     const cv::Vec3b v = sample(xs[static_cast<std::size_t>(x)], ys[static_cast<std::size_t>(x)]);
     for (int c = 0; c < 3; ++c) bgr[3 * x + c] = v[c];
   }

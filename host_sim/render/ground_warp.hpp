@@ -58,8 +58,11 @@ class GroundWarp {
 
   // Row y of the warped texture: `width` BGR pixels into `bgr`, which has room for
   // kRowSlack bytes more (the vector stores' overhang). Needs ground_warp_uses_avx2().
+  // With a `mask` (width bytes), only the pixels the ground will draw are sampled: a pixel
+  // whose mask is 0 is left as it was when the other seven of its group of eight (columns
+  // 8k .. 8k+7, as blend_ground_row takes them) are 0 too, and in the row's last columns.
   static constexpr int kRowSlack = 32;
-  void row(int y, std::uint8_t* bgr) const;
+  void row(int y, std::uint8_t* bgr, const std::uint8_t* mask = nullptr) const;
 
  private:
   // Row y's source positions, 1/32 texel fixed point: column x samples at (X[x], Y[x]).
