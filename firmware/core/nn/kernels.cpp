@@ -95,14 +95,16 @@ bool channels_vectorisable(const QuantizedLayer& q, int32_t out_c) {
   return true;
 }
 
-__attribute__((always_inline)) inline void emit_channels(const OutputStage& stage, const int32_t* acc, int32_t first,
-                                                         int32_t count, int8_t* dst) {
-  // Locals, so that the int8 stores (which may alias anything) do not reload them per lane.
-  const int32_t* __restrict bias = stage.bias + first;
-  const int32_t* __restrict multiplier = stage.multiplier + first;
-  const int32_t* __restrict shift = stage.shift + first;
-  const int32_t zero_point = stage.zero_point;
-  const int32_t activation_min = stage.activation_min;
+constexpr int32_t kEmitChunk = 64;  // channels whose sums are held before their output stage
+
+// The vectorised output stage of `count` <= kMax sums, each with its own channel's parameters.
+template <int32_t kMax>
+__attribute__((always_inline)) inline void emit_lanes(const int32_t* __restrict bias, const int32_t* __restrict multiplier,
+                                                      const int32_t* __restrict shift, int32_t zero_point,
+                                                      int32_t activation_min, const int32_t* acc, int32_t count, int8_t* dst) {
+  // In two loops, the int32 arithmetic and then the narrowing to int8: one loop over both
+  // would be vectorised for the int8 stores' width, unpacking every lane to 64 bits.
+  int32_t values[static_cast<std::size_t>(kMax)];
   for (int32_t i = 0; i < count; ++i) {
     const int32_t a = acc[i];
     const int32_t b = bias[i];
@@ -122,11 +124,17 @@ __attribute__((always_inline)) inline void emit_channels(const OutputStage& stag
     v += zero_point;
     v = v < activation_min ? activation_min : v;
     v = v > kInt8Max ? kInt8Max : v;
-    dst[i] = static_cast<int8_t>(v);
+    values[i] = v;
   }
+  for (int32_t i = 0; i < count; ++i) dst[i] = static_cast<int8_t>(values[i]);
 }
 
-constexpr int32_t kEmitChunk = 64;  // channels whose sums are held before their output stage
+// Channels first .. first + count - 1 (count <= kEmitChunk).
+__attribute__((always_inline)) inline void emit_channels(const OutputStage& stage, const int32_t* acc, int32_t first,
+                                                         int32_t count, int8_t* dst) {
+  emit_lanes<kEmitChunk>(stage.bias + first, stage.multiplier + first, stage.shift + first, stage.zero_point,
+                         stage.activation_min, acc, count, dst);
+}
 
 __attribute__((always_inline)) inline void emit_run(const OutputStage& stage, bool vector_emit, const int32_t* acc,
                                                     int32_t first, int32_t count, int8_t* dst) {
@@ -550,6 +558,113 @@ __attribute__((always_inline)) inline void conv2d_widened_weights_body(const spe
 #endif
 
 #if !defined(__ARM_FEATURE_DSP)
+// Small filters (the first layer: 5 x 5 taps of one channel). Against a filter of a few dozen
+// taps, the widened-weights loop spends more on the horizontal sums of its dot products than on
+// the products. Here the vector lanes are the output channels instead: the weights transposed
+// to [tap][channel], the input widened once with its offset into a zero-padded image, and each
+// output pixel summed tap by tap over all its channels at once (no horizontal sums). The
+// sums are the same exact integers.
+constexpr int32_t kSmallFilterTaps = 64;         // filter_size at most
+constexpr int32_t kSmallFilterChannels = 32;     // out_c at most
+constexpr int32_t kSmallFilterPaddedInput = 8192;  // (in_h + 2 pad) (in_w + 2 pad) in_c at most: 16 KiB
+constexpr int32_t kSmallFilterRow = 1024;          // out_w out_c at most: one output row's sums
+
+bool small_filter_fits(const spec::Layer& layer) {
+  const int64_t padded_input = int64_t{layer.in_h + 2 * layer.pad} * (layer.in_w + 2 * layer.pad) * layer.in_c;
+  // Every window inside the padded image: true unless the kernel is larger than the padded
+  // input, where the output's one pixel has a window reaching past it.
+  const bool windows_inside = layer.in_h + 2 * layer.pad >= layer.kernel && layer.in_w + 2 * layer.pad >= layer.kernel;
+  return windows_inside && layer.kernel * layer.kernel * layer.in_c <= kSmallFilterTaps &&
+         layer.out_c <= kSmallFilterChannels && padded_input <= kSmallFilterPaddedInput &&
+         int64_t{layer.out_w()} * layer.out_c <= kSmallFilterRow;
+}
+
+// Eight int32 lanes (GCC's and Clang's vector extension: portable C++ with vector arithmetic,
+// two SSE2 registers in the baseline build, one in the AVX2 build).
+typedef int32_t Int32x8 __attribute__((vector_size(32)));
+
+// kVectors: out_c in vectors of eight channels (a constant, so the sums stay in registers).
+template <int32_t kVectors>
+__attribute__((always_inline)) inline void conv2d_small_filter_lanes(const spec::Layer& layer, const QuantizedLayer& q,
+                                                                      const OutputStage& emit, const int8_t* in, int8_t* out) {
+  const int32_t k = layer.kernel;
+  const int32_t in_c = layer.in_c;
+  const int32_t out_c = layer.out_c;
+  const int32_t filter_size = k * k * in_c;
+  const bool vector_emit = channels_vectorisable(q, out_c);
+  Int32x8 weights[kSmallFilterTaps][static_cast<std::size_t>(kVectors)];  // [tap][channel / 8], 0 past out_c
+  for (int32_t tap = 0; tap < filter_size; ++tap) {
+    for (int32_t v = 0; v < kVectors; ++v) {
+      for (int32_t lane = 0; lane < 8; ++lane) {
+        const int32_t oc = 8 * v + lane;
+        weights[tap][v][lane] = oc < out_c ? int32_t{q.weights[static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size) +
+                                                             static_cast<std::size_t>(tap)]}
+                                           : 0;
+      }
+    }
+  }
+  // The input plus its offset, with `pad` rows and columns of zeros around it (a padded tap
+  // adds nothing, as the other loops skip it).
+  const int32_t padded_w = layer.in_w + 2 * layer.pad;
+  const int32_t padded_h = layer.in_h + 2 * layer.pad;
+  const int32_t input_offset = -q.input_zero_point;
+  int16_t padded[kSmallFilterPaddedInput];
+  for (int32_t i = 0; i < padded_h * padded_w * in_c; ++i) padded[i] = 0;
+  for (int32_t y = 0; y < layer.in_h; ++y) {
+    const int8_t* src = in + static_cast<std::size_t>(y) * static_cast<std::size_t>(layer.in_w * in_c);
+    int16_t* dst = padded + ((y + layer.pad) * padded_w + layer.pad) * in_c;
+    for (int32_t i = 0; i < layer.in_w * in_c; ++i) dst[i] = static_cast<int16_t>(int32_t{src[i]} + input_offset);
+  }
+  const int32_t out_w = layer.out_w();
+  const int32_t out_h = layer.out_h();
+  const int32_t row_len = k * in_c;
+  const int32_t row_values = out_w * out_c;
+  // A row of output pixels goes through the output stage at once, its channels' parameters
+  // repeated for each pixel (the same arithmetic per value, in one long vectorised loop).
+  int32_t row_bias[kSmallFilterRow], row_multiplier[kSmallFilterRow], row_shift[kSmallFilterRow];
+  int32_t row_sums[kSmallFilterRow];
+  if (vector_emit) {
+    for (int32_t i = 0; i < row_values; ++i) {
+      row_bias[i] = emit.bias[i % out_c];
+      row_multiplier[i] = emit.multiplier[i % out_c];
+      row_shift[i] = emit.shift[i % out_c];
+    }
+  }
+  int8_t* dst = out;
+  for (int32_t oy = 0; oy < out_h; ++oy) {
+    for (int32_t ox = 0; ox < out_w; ++ox) {
+      Int32x8 acc[static_cast<std::size_t>(kVectors)] = {};
+      const int16_t* window = padded + (oy * layer.stride * padded_w + ox * layer.stride) * in_c;
+      for (int32_t ky = 0; ky < k; ++ky) {
+        const int16_t* row = window + ky * padded_w * in_c;
+        const Int32x8(*w)[static_cast<std::size_t>(kVectors)] = weights + ky * row_len;
+        for (int32_t i = 0; i < row_len; ++i) {
+          const Int32x8 x = Int32x8{} + int32_t{row[i]};  // broadcast
+          for (int32_t v = 0; v < kVectors; ++v) acc[v] += x * w[i][v];
+        }
+      }
+      int32_t sums[static_cast<std::size_t>(8 * kVectors)];
+      __builtin_memcpy(sums, acc, sizeof sums);
+      for (int32_t oc = 0; oc < out_c; ++oc) row_sums[ox * out_c + oc] = sums[oc];
+    }
+    if (vector_emit) {
+      emit_lanes<kSmallFilterRow>(row_bias, row_multiplier, row_shift, emit.zero_point, emit.activation_min, row_sums,
+                                  row_values, dst);
+    } else {
+      for (int32_t i = 0; i < row_values; ++i) dst[i] = emit(row_sums[i], i % out_c);
+    }
+    dst += row_values;
+  }
+}
+
+__attribute__((always_inline)) inline void conv2d_small_filter_body(const spec::Layer& layer, const QuantizedLayer& q,
+                                                                     const OutputStage& emit, const int8_t* in, int8_t* out) {
+  if (layer.out_c <= 8) return conv2d_small_filter_lanes<1>(layer, q, emit, in, out);
+  if (layer.out_c <= 16) return conv2d_small_filter_lanes<2>(layer, q, emit, in, out);
+  if (layer.out_c <= 24) return conv2d_small_filter_lanes<3>(layer, q, emit, in, out);
+  conv2d_small_filter_lanes<4>(layer, q, emit, in, out);
+}
+
 // The host's dense layer: the input widened once, then rows in fours against it.
 __attribute__((always_inline)) inline void dense_host_body(const spec::Layer& layer, const QuantizedLayer& q,
                                                           const OutputStage& emit, const int8_t* in, int8_t* out) {
@@ -594,6 +709,10 @@ __attribute__((target("avx2"))) void conv2d_widened_weights_avx2(const spec::Lay
                                                                   int8_t* out, int32_t padded_size) {
   conv2d_widened_weights_body(layer, q, emit, in, out, padded_size);
 }
+__attribute__((target("avx2"))) void conv2d_small_filter_avx2(const spec::Layer& layer, const QuantizedLayer& q,
+                                                               const OutputStage& emit, const int8_t* in, int8_t* out) {
+  conv2d_small_filter_body(layer, q, emit, in, out);
+}
 __attribute__((target("avx2"))) void dense_host_avx2(const spec::Layer& layer, const QuantizedLayer& q,
                                                       const OutputStage& emit, const int8_t* in, int8_t* out) {
   dense_host_body(layer, q, emit, in, out);
@@ -606,6 +725,26 @@ void conv2d_widened_weights(const spec::Layer& layer, const QuantizedLayer& q, c
   if (use_avx2()) return conv2d_widened_weights_avx2(layer, q, emit, in, out, padded_size);
 #endif
   conv2d_widened_weights_body(layer, q, emit, in, out, padded_size);
+}
+
+// Only in the AVX2 build (false otherwise: the caller takes another loop). The baseline's SSE2
+// has no 32-bit lane multiply (pmulld is SSE4.1); emulated, the layer was slower than the
+// widened-weights loop.
+bool conv2d_small_filter(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit, const int8_t* in,
+                         int8_t* out) {
+#if defined(CFN_HOST_AVX2)
+  if (use_avx2()) {
+    conv2d_small_filter_avx2(layer, q, emit, in, out);
+    return true;
+  }
+#else
+  (void)layer;
+  (void)q;
+  (void)emit;
+  (void)in;
+  (void)out;
+#endif
+  return false;
 }
 
 void dense_host(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit, const int8_t* in,
@@ -661,6 +800,7 @@ Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* i
   const bool widen = filter_size <= kMaxWidened;
   // filter_size rounded up to the vector block; the column is 0 beyond filter_size.
   const int32_t padded_size = (filter_size + kWidenBlock - 1) / kWidenBlock * kWidenBlock;
+  if (small_filter_fits(layer) && conv2d_small_filter(layer, q, emit, in, out)) return Status::Ok;
   if (widen && int64_t{out_c} * padded_size <= kMaxWidenedWeights) {
     conv2d_widened_weights(layer, q, emit, in, out, padded_size);
     return Status::Ok;
