@@ -253,6 +253,37 @@ void gate_boxes(const GateGeometry& g, std::vector<Box>& bars, std::vector<Box>&
   }
 }
 
+// The ground texture of a condition, field and seed, kept per thread for the last two such
+// keys. Races flown one after another on one track and condition (eval's pilots, a dataset's
+// pilots, learn's episodes, a benchmark's repetitions) then share one texture instead of each
+// camera building it (11-65 ms for grass on test-01-oval, 46-200 ms for grass-hd). The texture
+// is a function of the key alone (make_ground_texture reads nothing else of the scene;
+// RenderConditions.AGroundTextureDoesNotDependOnTheTexturesBuiltBeforeIt), cameras only
+// read it, and cv::Mat shares its bytes with a thread-safe count: the frames are the same.
+detail::GroundTexture ground_texture(Condition condition, const Scene& scene, std::uint64_t seed) {
+  struct Entry {
+    Condition condition;
+    double x_min, x_max, y_min, y_max;
+    std::uint64_t seed;
+    detail::GroundTexture texture;
+    bool matches(Condition c, const Scene& s, std::uint64_t sd) const {
+      return condition == c && x_min == s.field_x_min && x_max == s.field_x_max && y_min == s.field_y_min &&
+             y_max == s.field_y_max && seed == sd;
+    }
+  };
+  thread_local std::array<std::optional<Entry>, 2> kept;  // [0]: the latest
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    if (kept[i] && kept[i]->matches(condition, scene, seed)) {
+      if (i != 0) std::swap(kept[0], kept[i]);
+      return kept[0]->texture;
+    }
+  }
+  kept[1] = std::move(kept[0]);
+  kept[0] = Entry{condition, scene.field_x_min, scene.field_x_max, scene.field_y_min, scene.field_y_max, seed,
+                  detail::make_ground_texture(condition, scene, seed)};
+  return kept[0]->texture;
+}
+
 }  // namespace
 
 struct Camera::Impl {
@@ -279,7 +310,7 @@ Camera::Camera(Scene scene, CameraParams params, Condition condition, std::uint6
   impl_ = std::make_unique<Impl>();
   impl_->env = detail::environment_of(condition_);
   for (const auto& g : scene_.gates) gate_boxes(g, impl_->bars, impl_->posts);
-  impl_->ground = detail::make_ground_texture(condition_, scene_, seed_);
+  impl_->ground = ground_texture(condition_, scene_, seed_);
   for (std::size_t i = 0; i < impl_->fog_lut.size(); ++i)
     impl_->fog_lut[i] = static_cast<float>(1.0 - std::exp(-static_cast<double>(i) / 128.0));
   if (impl_->env.clouds) {

@@ -12,7 +12,9 @@
 #include <functional>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <utility>
+#include <vector>
 
 namespace {
 
@@ -482,6 +484,40 @@ TEST(RenderCamera, PixelsArePinnedForTheShippedPerceptionNetworks) {
                                 << " (hash 0x" << std::hex << hash << std::dec
                                 << "): see the comment above this test";
   }
+}
+
+// Cameras built one after another keep the last two ground textures of their thread (camera.cpp,
+// ground_texture). A camera whose texture came from that store draws the frames of one that
+// built its own in a fresh thread, across keys that evict each other: two seeds, two fields and
+// two conditions in turn.
+TEST(RenderCamera, ACameraDrawsTheSameFramesWithAKeptGroundTexture) {
+  const auto pose = cfn::render::demo_pose();
+  cfn::render::Scene wide = cfn::render::demo_scene();
+  wide.field_x_max += 7.0;
+  struct Key {
+    const cfn::render::Scene* scene;
+    Condition condition;
+    std::uint64_t seed;
+  };
+  const cfn::render::Scene demo = cfn::render::demo_scene();
+  const std::array<Key, 7> keys = {Key{&demo, Condition::grass, 1}, Key{&demo, Condition::grass, 2},
+                                   Key{&demo, Condition::grass, 1}, Key{&wide, Condition::grass, 1},
+                                   Key{&demo, Condition::snow, 1},  Key{&demo, Condition::grass, 1},
+                                   Key{&wide, Condition::grass, 1}};
+  const auto frame = [&](const Key& key) {
+    const Camera cam(*key.scene, CameraParams{}, key.condition, key.seed);
+    return cam.render_color(pose.position_m, pose.attitude, 0.0);
+  };
+  std::vector<cv::Mat> kept;
+  for (const Key& key : keys) kept.push_back(frame(key));
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    cv::Mat fresh;
+    std::thread([&] { fresh = frame(keys[i]); }).join();  // a new thread keeps no texture
+    EXPECT_EQ(cv::norm(kept[i], fresh, cv::NORM_INF), 0.0) << "camera " << i;
+  }
+  // The keys draw different grounds, so a texture of the wrong key would have shown.
+  EXPECT_GT(cv::norm(kept[0], kept[1], cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(kept[0], kept[3], cv::NORM_INF), 0.0);
 }
 
 // Frames rendered with `use_scalar(true)` and `use_scalar(false)` that differ, and the frames
