@@ -342,7 +342,8 @@ GroundTexture make_ground_texture(Condition c, const Scene& s, std::uint64_t see
                                env.sun_colour[2] / 255.0 * shade),
                img);
   if (c == Condition::night) img *= 0.55;
-  // One spare row after the texture: GroundWarp's vector loop reads each texel as 4 bytes.
+  // One spare row after the texture: GroundWarp's vector loop reads a texel and its right
+  // neighbour as 8 bytes, so 5 past the last texel.
   cv::Mat storage(size.height + 1, size.width, CV_8UC3, cv::Scalar::all(0));
   out.bgr = storage.rowRange(0, size.height);
   img.convertTo(out.bgr, CV_8UC3);

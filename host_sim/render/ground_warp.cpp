@@ -42,8 +42,13 @@ __attribute__((target("avx2"))) void block_avx2(const double* m, double X0, doub
 }
 
 // Eight bilinear samples at fixed-point positions (X, Y) into 24 bytes of `out` (and up to 8
-// bytes after them). Each tap is one 32-bit gather (its three bytes and one more), each channel
-// two vpmaddwd of (tap, tap) x (weight, weight) pairs: the same integer sums as sample().
+// bytes after them): the same integer sums as sample(). A tap pair (x, x + 1) of one texture row
+// is one 64-bit gather lane (both texels' six bytes and two more), so a row of taps is two
+// gathers of four and the eight pixels take four gathers, half the elements of one 32-bit
+// gather per tap (AMD's gathers cost per element). Where the pair is clamped to one texel (the
+// texture's left and right edges) both taps take the first texel's bytes. The pixels are
+// computed in the order 0 4 1 5 2 6 3 7 (how the two halves' lanes interleave) and put back in
+// order at the end. Each channel is two vpmaddwd of (tap, tap) x (weight, weight) pairs.
 __attribute__((target("avx2"))) void samples8_avx2(const std::uint8_t* base, int step, int cols, int rows,
                                                    const std::int32_t* X, const std::int32_t* Y, std::uint8_t* out) {
   const __m256i xv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(X));
@@ -58,14 +63,28 @@ __attribute__((target("avx2"))) void samples8_avx2(const std::uint8_t* base, int
   const __m256i ya = _mm256_max_epi32(zero, _mm256_min_epi32(y_hi, sy));
   const __m256i yb = _mm256_max_epi32(zero, _mm256_min_epi32(y_hi, _mm256_add_epi32(sy, one)));
   const __m256i stepv = _mm256_set1_epi32(step);
-  const __m256i ra = _mm256_mullo_epi32(ya, stepv), rb = _mm256_mullo_epi32(yb, stepv);
-  const __m256i ca = _mm256_add_epi32(xa, _mm256_add_epi32(xa, xa)), cb = _mm256_add_epi32(xb, _mm256_add_epi32(xb, xb));
-  const int* b = reinterpret_cast<const int*>(base);
-  const __m256i g00 = _mm256_i32gather_epi32(b, _mm256_add_epi32(ra, ca), 1);
-  const __m256i g01 = _mm256_i32gather_epi32(b, _mm256_add_epi32(ra, cb), 1);
-  const __m256i g10 = _mm256_i32gather_epi32(b, _mm256_add_epi32(rb, ca), 1);
-  const __m256i g11 = _mm256_i32gather_epi32(b, _mm256_add_epi32(rb, cb), 1);
-  const __m256i ax = _mm256_and_si256(xv, frac), ay = _mm256_and_si256(yv, frac);
+  const __m256i ca = _mm256_add_epi32(xa, _mm256_add_epi32(xa, xa));
+  const __m256i at_a = _mm256_add_epi32(_mm256_mullo_epi32(ya, stepv), ca);
+  const __m256i at_b = _mm256_add_epi32(_mm256_mullo_epi32(yb, stepv), ca);
+  const long long* b = reinterpret_cast<const long long*>(base);
+  // Pixels 0-3 and 4-7 of each texture row: [b g r b' g' r' . .] per 64-bit lane.
+  const __m256i a_lo = _mm256_i32gather_epi64(b, _mm256_castsi256_si128(at_a), 1);
+  const __m256i a_hi = _mm256_i32gather_epi64(b, _mm256_extracti128_si256(at_a, 1), 1);
+  const __m256i b_lo = _mm256_i32gather_epi64(b, _mm256_castsi256_si128(at_b), 1);
+  const __m256i b_hi = _mm256_i32gather_epi64(b, _mm256_extracti128_si256(at_b, 1), 1);
+  // The interleaved order 0 4 1 5 2 6 3 7 of the lanes below, for the per-pixel values.
+  const __m256i interleaved = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+  // Per 64-bit lane, the byte shuffle of channel 0 into a 32-bit word (tap x, 0, tap x + 1, 0):
+  // bytes 0 and 3 of the lane, or 0 and 0 where the pair is one clamped texel (xa == xb).
+  const __m256i pair_ctrl = _mm256_setr_epi8(0, -128, 3, -128, -128, -128, -128, -128, 8, -128, 11, -128, -128, -128, -128, -128,
+                                             0, -128, 3, -128, -128, -128, -128, -128, 8, -128, 11, -128, -128, -128, -128, -128);
+  const __m256i same_ctrl = _mm256_setr_epi8(0, -128, 0, -128, -128, -128, -128, -128, 8, -128, 8, -128, -128, -128, -128, -128,
+                                             0, -128, 0, -128, -128, -128, -128, -128, 8, -128, 8, -128, -128, -128, -128, -128);
+  const __m256i clamped = _mm256_cmpeq_epi32(xa, xb);  // pixel order; widened below to the gathers' lanes
+  const __m256i ctrl_lo0 = _mm256_blendv_epi8(pair_ctrl, same_ctrl, _mm256_cvtepi32_epi64(_mm256_castsi256_si128(clamped)));
+  const __m256i ctrl_hi0 = _mm256_blendv_epi8(pair_ctrl, same_ctrl, _mm256_cvtepi32_epi64(_mm256_extracti128_si256(clamped, 1)));
+  const __m256i ax = _mm256_permutevar8x32_epi32(_mm256_and_si256(xv, frac), interleaved);
+  const __m256i ay = _mm256_permutevar8x32_epi32(_mm256_and_si256(yv, frac), interleaved);
   const __m256i full = _mm256_set1_epi32(32);
   const __m256i nax = _mm256_sub_epi32(full, ax), nay = _mm256_sub_epi32(full, ay);
   // Weight pairs in 16-bit halves: (w00, w01) and (w10, w11).
@@ -73,21 +92,22 @@ __attribute__((target("avx2"))) void samples8_avx2(const std::uint8_t* base, int
   const __m256i w10 = _mm256_mullo_epi32(nax, ay), w11 = _mm256_mullo_epi32(ax, ay);
   const __m256i wa = _mm256_or_si256(w00, _mm256_slli_epi32(w01, 16));
   const __m256i wb = _mm256_or_si256(w10, _mm256_slli_epi32(w11, 16));
-  const __m256i byte = _mm256_set1_epi32(0xFF), round = _mm256_set1_epi32(512);
+  const __m256i round = _mm256_set1_epi32(512);
   __m256i packed = zero;
   for (int c = 0; c < 3; ++c) {
-    const __m128i shift = _mm_cvtsi32_si128(8 * c);
-    const __m256i t00 = _mm256_and_si256(_mm256_srl_epi32(g00, shift), byte);
-    const __m256i t01 = _mm256_and_si256(_mm256_srl_epi32(g01, shift), byte);
-    const __m256i t10 = _mm256_and_si256(_mm256_srl_epi32(g10, shift), byte);
-    const __m256i t11 = _mm256_and_si256(_mm256_srl_epi32(g11, shift), byte);
-    const __m256i pa = _mm256_or_si256(t00, _mm256_slli_epi32(t01, 16));
-    const __m256i pb = _mm256_or_si256(t10, _mm256_slli_epi32(t11, 16));
+    // Channel c: the shuffle's source bytes moved on by c (the -128 bytes stay negative: zero).
+    const __m256i add = _mm256_setr_epi8(c, 0, c, 0, 0, 0, 0, 0, c, 0, c, 0, 0, 0, 0, 0, c, 0, c, 0, 0, 0, 0, 0, c, 0, c, 0, 0, 0, 0, 0);
+    const __m256i ctrl_lo = _mm256_add_epi8(ctrl_lo0, add), ctrl_hi = _mm256_add_epi8(ctrl_hi0, add);
+    // (tap x | tap x + 1 << 16) in the low 32 bits of each 64-bit lane; the halves merged.
+    const __m256i pa = _mm256_or_si256(_mm256_shuffle_epi8(a_lo, ctrl_lo), _mm256_slli_epi64(_mm256_shuffle_epi8(a_hi, ctrl_hi), 32));
+    const __m256i pb = _mm256_or_si256(_mm256_shuffle_epi8(b_lo, ctrl_lo), _mm256_slli_epi64(_mm256_shuffle_epi8(b_hi, ctrl_hi), 32));
     const __m256i sum = _mm256_add_epi32(_mm256_madd_epi16(pa, wa), _mm256_madd_epi16(pb, wb));
     const __m256i v = _mm256_srli_epi32(_mm256_add_epi32(sum, round), 10);
-    packed = _mm256_or_si256(packed, _mm256_sll_epi32(v, shift));
+    packed = _mm256_or_si256(packed, _mm256_sll_epi32(v, _mm_cvtsi32_si128(8 * c)));
   }
-  // Four 3-byte pixels in the low 12 bytes of each 128-bit half.
+  // Back in pixel order (lane 2k holds pixel k, lane 2k + 1 pixel k + 4), then four 3-byte
+  // pixels in the low 12 bytes of each 128-bit half.
+  packed = _mm256_permutevar8x32_epi32(packed, _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7));
   const __m256i squeeze = _mm256_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
                                            0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
   const __m256i tight = _mm256_shuffle_epi8(packed, squeeze);
@@ -196,8 +216,9 @@ void force_scalar_ground_warp(bool on) { g_force_scalar = on; }
 GroundWarp::GroundWarp(const cv::Mat& texture, const cv::Matx33d& to_image, int width, int height)
     : tex_(texture), width_(width) {
   CV_Assert(texture.type() == CV_8UC3 && width > 0 && height > 0 && texture.rows > 0 && texture.cols > 0);
-  // The gathers read each texel as four bytes: the allocation goes on after the last texel.
-  CV_Assert(texture.datalimit - (texture.ptr(texture.rows - 1) + 3 * texture.cols) >= 1);
+  // The gathers read a texel and its right neighbour as eight bytes: the allocation goes on
+  // for five bytes after the last texel.
+  CV_Assert(texture.datalimit - (texture.ptr(texture.rows - 1) + 3 * texture.cols) >= 5);
   // and takes their offsets as 32-bit integers.
   CV_Assert(texture.step[0] * static_cast<std::size_t>(texture.rows) < static_cast<std::size_t>(INT_MAX));
   cv::Matx33d inverse;

@@ -2,7 +2,7 @@
 // The field texture seen through the camera, as cv::warpPerspective(INTER_LINEAR,
 // BORDER_REPLICATE) of the 8-bit 3-channel texture computes it, a destination row at a time
 // in AVX2: the row's source positions four at a time, then its bilinear samples eight at a
-// time (one 32-bit gather per tap). docs/performance.md, "The camera".
+// time (a 64-bit gather lane per pair of horizontal taps). docs/performance.md, "The camera".
 //
 // The bytes are OpenCV 4's (test_ground_warp compares them with cv::warpPerspective):
 //  - the inverse homography from cv::invert, as warpPerspective inverts its matrix;
@@ -53,7 +53,7 @@ class GroundWarp {
  public:
   // `to_image` maps texture pixels to pixels of a `width` x `height` destination (the matrix
   // warpPerspective takes without WARP_INVERSE_MAP). `texture` is CV_8UC3, outlives this and
-  // has at least one byte of its allocation after its last texel (cv::Exception otherwise).
+  // has at least five bytes of its allocation after its last texel (cv::Exception otherwise).
   GroundWarp(const cv::Mat& texture, const cv::Matx33d& to_image, int width, int height);
 
   // Row y of the warped texture: `width` BGR pixels into `bgr`, which has room for
