@@ -83,8 +83,9 @@ bool use_avx2() { return !g_force_baseline && __builtin_cpu_supports("avx2"); }
 #endif
 
 // The host's output stage over a run of channels, written without branches so that the
-// compiler vectorises it (vpmuldq, vpsravd with AVX2). It gives OutputStage's value for a
-// layer whose shifts are all <= 0 and whose multipliers are not INT32_MIN (channels_vectorisable
+// compiler vectorises it (with AVX2: vpsravd for the shifts; the 64-bit products come out as
+// vpmuludq sequences, GCC 12 not finding vpmuldq). It gives OutputStage's value for a layer
+// whose shifts are all <= 0 and whose multipliers are not INT32_MIN (channels_vectorisable
 // checks; the trained models are so): the saturating bias as 32-bit lane arithmetic, the high
 // multiply as floor((s m + 2^30) / 2^31) (gemmlowp's rounding, see the M7 branch above), the
 // rounding right shift with gemmlowp's ties away from zero.
