@@ -580,8 +580,8 @@ bool small_filter_fits(const spec::Layer& layer) {
          int64_t{layer.out_w()} * layer.out_c <= kSmallFilterRow;
 }
 
-// Eight int32 lanes (GCC's and Clang's vector extension: portable C++ with vector arithmetic,
-// two SSE2 registers in the baseline build, one in the AVX2 build).
+// Eight int32 lanes: GCC's and Clang's vector extension, portable C++ with vector arithmetic
+// (one register of the AVX2 build, the only one that takes this loop: conv2d_small_filter).
 typedef int32_t Int32x8 __attribute__((vector_size(32)));
 
 // kVectors: out_c in vectors of eight channels (a constant, so the sums stay in registers).
