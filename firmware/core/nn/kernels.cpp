@@ -1,5 +1,18 @@
 #include "firmware/core/nn/kernels.hpp"
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__ARM_FEATURE_DSP)
+// GCC 12's AVX-512 intrinsics start some results from a self-initialised "undefined" vector,
+// which -Wmaybe-uninitialized reports inside the header (GCC PR 105593): quiet for the header.
+#if !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#include <immintrin.h>  // host only: the VNNI loops' vpdpbusd
+#if !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+#endif
+
 namespace cfn::nn {
 namespace {
 
@@ -76,10 +89,21 @@ OutputStage output_stage(const spec::Layer& layer, const QuantizedLayer& q) {
 // and each call takes the AVX2 build when the CPU has it (set_host_kernels can force the
 // baseline, so that tests check both on any machine). The sums are exact integers, so both
 // give the same bits and flights stay identical across machines.
+//
+// A third build, VNNI (AVX-512's vpdpbusd: four uint8 x int8 products summed into each int32
+// lane), takes the layers whose inputs all lie at or above their zero point (every layer that
+// follows a ReLU, and the camera's frame): x - zero_point is then a byte in [0, 255], the
+// instruction's unsigned operand, and the weights are its signed one as they are stored. Its
+// sums are the same exact integers as well.
 #if defined(__x86_64__) && defined(__GNUC__)
 #define CFN_HOST_AVX2 1
-bool g_force_baseline = false;  // set_host_kernels(HostKernels::Baseline)
-bool use_avx2() { return !g_force_baseline && __builtin_cpu_supports("avx2"); }
+HostKernels g_cap = HostKernels::Auto;  // set_host_kernels: Auto, or the most a call may use
+bool use_avx2() { return g_cap != HostKernels::Baseline && __builtin_cpu_supports("avx2"); }
+bool cpu_has_vnni() {
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512vnni");
+}
+bool use_vnni() { return g_cap == HostKernels::Auto && cpu_has_vnni(); }
 #endif
 
 // The host's output stage over a run of channels, written without branches so that the
@@ -625,10 +649,12 @@ __attribute__((always_inline)) inline void conv2d_small_filter_lanes(const spec:
   int32_t row_bias[kSmallFilterRow], row_multiplier[kSmallFilterRow], row_shift[kSmallFilterRow];
   int32_t row_sums[kSmallFilterRow];
   if (vector_emit) {
-    for (int32_t i = 0; i < row_values; ++i) {
-      row_bias[i] = emit.bias[i % out_c];
-      row_multiplier[i] = emit.multiplier[i % out_c];
-      row_shift[i] = emit.shift[i % out_c];
+    for (int32_t i = 0; i < row_values; i += out_c) {
+      for (int32_t oc = 0; oc < out_c; ++oc) {
+        row_bias[i + oc] = emit.bias[oc];
+        row_multiplier[i + oc] = emit.multiplier[oc];
+        row_shift[i + oc] = emit.shift[oc];
+      }
     }
   }
   int8_t* dst = out;
@@ -703,6 +729,321 @@ __attribute__((always_inline)) inline void dense_host_body(const spec::Layer& la
   }
 }
 
+#if defined(CFN_HOST_AVX2)
+// The VNNI build (see use_vnni). A layer takes it when every input value x is at or above the
+// input zero point, so that x + input_offset is a byte in [0, 255]: vpdpbusd's unsigned
+// operand. The weights are its signed operand as they are stored. One instruction sums four
+// products into each int32 lane, without saturation; check_layer's bound keeps every sum
+// inside int32, so the sums are the exact integers of the other builds.
+#define CFN_VNNI_TARGET __attribute__((target("avx2,avx512f,avx512bw,avx512vl,avx512vnni")))
+
+// emit_lanes in AVX-512 words, sixteen channels at a time, for the VNNI build: the same
+// arithmetic, written with the instructions GCC does not find for it (vpmuldq for the signed
+// high multiply, vpsraq for its 64-bit shift, vpmovdb for the narrowing). Lane by lane:
+// the saturating bias, floor((s m + 2^30) / 2^31) (fits int32: channels_vectorisable excludes
+// the one multiplier that could overflow), the rounding right shift with ties away from zero,
+// the clamps and the zero point.
+CFN_VNNI_TARGET inline void emit_lanes_vnni(const int32_t* bias, const int32_t* multiplier, const int32_t* shift,
+                                            int32_t zero_point, int32_t activation_min, const int32_t* acc, int32_t count,
+                                            int8_t* dst) {
+  const __m512i zero = _mm512_setzero_si512(), one = _mm512_set1_epi32(1);
+  const __m512i int_max = _mm512_set1_epi32(std::numeric_limits<int32_t>::max());
+  const __m512i round = _mm512_set1_epi64(int64_t{1} << 30);
+  const __m512i lo = _mm512_set1_epi32(-1024), hi = _mm512_set1_epi32(1024);
+  const __m512i zp = _mm512_set1_epi32(zero_point), floor = _mm512_set1_epi32(activation_min);
+  const __m512i top = _mm512_set1_epi32(kInt8Max);
+  for (int32_t i = 0; i < count; i += 16) {
+    const __mmask16 lanes = count - i >= 16 ? __mmask16{0xFFFF} : static_cast<__mmask16>((1U << (count - i)) - 1U);
+    const __m512i a = _mm512_maskz_loadu_epi32(lanes, acc + i);
+    const __m512i b = _mm512_maskz_loadu_epi32(lanes, bias + i);
+    const __m512i m = _mm512_maskz_loadu_epi32(lanes, multiplier + i);
+    const __m512i e = _mm512_sub_epi32(zero, _mm512_maskz_loadu_epi32(lanes, shift + i));  // [0, 31]
+    const __m512i wrapped = _mm512_add_epi32(a, b);
+    const __mmask16 overflow =
+        _mm512_cmplt_epi32_mask(_mm512_and_si512(_mm512_xor_si512(a, wrapped), _mm512_xor_si512(b, wrapped)), zero);
+    const __m512i saturated = _mm512_xor_si512(int_max, _mm512_srai_epi32(a, 31));  // INT32_MIN for a < 0
+    const __m512i sum = _mm512_mask_blend_epi32(overflow, wrapped, saturated);
+    const __m512i even = _mm512_srai_epi64(_mm512_add_epi64(_mm512_mul_epi32(sum, m), round), 31);
+    const __m512i odd = _mm512_srai_epi64(
+        _mm512_add_epi64(_mm512_mul_epi32(_mm512_srli_epi64(sum, 32), _mm512_srli_epi64(m, 32)), round), 31);
+    const __m512i high = _mm512_mask_blend_epi32(__mmask16{0xAAAA}, even, _mm512_slli_epi64(odd, 32));
+    const __m512i mask = _mm512_sub_epi32(_mm512_sllv_epi32(one, e), one);
+    const __m512i remainder = _mm512_and_si512(high, mask);
+    const __m512i threshold = _mm512_add_epi32(_mm512_srli_epi32(mask, 1), _mm512_srli_epi32(high, 31));
+    __m512i v = _mm512_srav_epi32(high, e);
+    v = _mm512_mask_add_epi32(v, _mm512_cmpgt_epu32_mask(remainder, threshold), v, one);
+    v = _mm512_max_epi32(_mm512_min_epi32(v, hi), lo);
+    v = _mm512_add_epi32(v, zp);
+    v = _mm512_min_epi32(_mm512_max_epi32(v, floor), top);
+    _mm512_mask_cvtepi32_storeu_epi8(dst + i, lanes, v);
+  }
+}
+
+CFN_VNNI_TARGET inline void emit_run_vnni(const OutputStage& stage, bool vector_emit, const int32_t* acc, int32_t first,
+                                          int32_t count, int8_t* dst) {
+  if (vector_emit) {
+    emit_lanes_vnni(stage.bias + first, stage.multiplier + first, stage.shift + first, stage.zero_point,
+                    stage.activation_min, acc, count, dst);
+  } else {
+    for (int32_t i = 0; i < count; ++i) dst[i] = stage(acc[i], first + i);
+  }
+}
+
+bool inputs_at_or_above(const int8_t* in, int32_t n, int32_t zero_point) {
+  int32_t low = kInt8Max;
+  for (int32_t i = 0; i < n; ++i) low = in[i] < low ? in[i] : low;
+  return low >= zero_point;
+}
+
+__attribute__((always_inline)) inline uint8_t offset_byte(int8_t x, int32_t input_offset) {
+  return static_cast<uint8_t>(int32_t{x} + input_offset);  // in [0, 255] for x at or above the zero point
+}
+
+// Convolutions, any kernel: the vector lanes are the output channels (eight per 256-bit vector,
+// as in the small-filter loop), and each vpdpbusd takes four consecutive taps of one kernel row:
+// the four input bytes broadcast to every lane against each channel's four weights. A kernel
+// row of k in_c taps is ceil(k in_c / 4) groups; the weights past the row's end are 0, so the
+// bytes a last group reads beyond its window (the next pixel's, or the padding) add nothing.
+// Four output pixels at a time keep four times as many sums in flight as one would.
+constexpr int32_t kVnniChannels = 32;          // out_c at most: four vectors
+constexpr int32_t kVnniGroups = 256;           // kernel rows x groups per row, at most
+constexpr int32_t kVnniPaddedInput = 32768;    // bytes of the padded input, with its slack
+constexpr int32_t kVnniRow = kSmallFilterRow;  // out_w out_c at most: one output row's sums
+constexpr int32_t kVnniPixels = 4;             // output pixels summed together
+constexpr int32_t kVnniLanesMinPixels = 32;    // fewer output pixels take conv2d_vnni_columns
+
+bool conv_vnni_fits(const spec::Layer& layer) {
+  const int64_t padded_input = int64_t{layer.in_h + 2 * layer.pad} * (layer.in_w + 2 * layer.pad) * layer.in_c;
+  const bool windows_inside = layer.in_h + 2 * layer.pad >= layer.kernel && layer.in_w + 2 * layer.pad >= layer.kernel;
+  const int64_t groups = int64_t{layer.kernel} * ((int64_t{layer.kernel} * layer.in_c + 3) / 4);
+  return windows_inside && layer.out_c <= kVnniChannels && groups <= kVnniGroups && padded_input + 4 <= kVnniPaddedInput &&
+         int64_t{layer.out_w()} * layer.out_c <= kVnniRow;
+}
+
+template <int32_t kVectors>
+CFN_VNNI_TARGET void conv2d_vnni_lanes(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit,
+                                       const int8_t* in, int8_t* out) {
+  const int32_t k = layer.kernel;
+  const int32_t in_c = layer.in_c;
+  const int32_t out_c = layer.out_c;
+  const int32_t filter_size = k * k * in_c;
+  const int32_t row_len = k * in_c;
+  const int32_t groups = (row_len + 3) / 4;
+  const bool vector_emit = channels_vectorisable(q, out_c);
+  // [ky][group][vector]: lane l of vector v holds channel 8 v + l's taps 4 g .. 4 g + 3 of
+  // kernel row ky (0 past the row and past out_c).
+  alignas(32) int8_t weights[static_cast<std::size_t>(kVnniGroups * kVectors * 32)];
+  for (int32_t ky = 0; ky < k; ++ky) {
+    for (int32_t g = 0; g < groups; ++g) {
+      int8_t* dst = weights + ((ky * groups + g) * kVectors) * 32;
+      for (int32_t oc = 0; oc < 8 * kVectors; ++oc) {
+        for (int32_t j = 0; j < 4; ++j) {
+          const int32_t tap = 4 * g + j;
+          dst[4 * oc + j] = oc < out_c && tap < row_len
+                                ? q.weights[static_cast<std::size_t>(oc) * static_cast<std::size_t>(filter_size) +
+                                            static_cast<std::size_t>(ky * row_len + tap)]
+                                : int8_t{0};
+        }
+      }
+    }
+  }
+  // The input as offset bytes, with `pad` rows and columns of zeros around it (a padded tap
+  // adds nothing) and four bytes of slack after it for the last group's reads.
+  const int32_t padded_w = layer.in_w + 2 * layer.pad;
+  const int32_t padded_h = layer.in_h + 2 * layer.pad;
+  const int32_t padded_row = padded_w * in_c;
+  const int32_t input_offset = -q.input_zero_point;
+  alignas(32) uint8_t padded[kVnniPaddedInput];
+  for (int32_t i = 0; i < padded_h * padded_row + 4; ++i) padded[i] = 0;
+  for (int32_t y = 0; y < layer.in_h; ++y) {
+    const int8_t* src = in + static_cast<std::size_t>(y) * static_cast<std::size_t>(layer.in_w * in_c);
+    uint8_t* dst = padded + (y + layer.pad) * padded_row + layer.pad * in_c;
+    for (int32_t i = 0; i < layer.in_w * in_c; ++i) dst[i] = offset_byte(src[i], input_offset);
+  }
+  const int32_t out_w = layer.out_w();
+  const int32_t out_h = layer.out_h();
+  const int32_t row_values = out_w * out_c;
+  int32_t row_bias[kVnniRow], row_multiplier[kVnniRow], row_shift[kVnniRow];
+  // A pixel's last vector runs past its out_c channels into the next pixel's (stored after
+  // it, in order) or into the slack after the row.
+  int32_t row_sums[kVnniRow + 8 * kVnniChannels];
+  if (vector_emit) {
+    for (int32_t i = 0; i < row_values; i += out_c) {
+      for (int32_t oc = 0; oc < out_c; ++oc) {
+        row_bias[i + oc] = emit.bias[oc];
+        row_multiplier[i + oc] = emit.multiplier[oc];
+        row_shift[i + oc] = emit.shift[oc];
+      }
+    }
+  }
+  int8_t* dst = out;
+  for (int32_t oy = 0; oy < out_h; ++oy) {
+    const uint8_t* band = padded + oy * layer.stride * padded_row;
+    for (int32_t ox = 0; ox < out_w; ox += kVnniPixels) {
+      // Past the row's end the last pixel is summed again, and not stored.
+      const uint8_t* window[kVnniPixels];
+      for (int32_t p = 0; p < kVnniPixels; ++p) {
+        const int32_t x = ox + p < out_w ? ox + p : out_w - 1;
+        window[p] = band + x * layer.stride * in_c;
+      }
+      __m256i acc[kVnniPixels][static_cast<std::size_t>(kVectors)];
+      for (int32_t p = 0; p < kVnniPixels; ++p) {
+        for (int32_t v = 0; v < kVectors; ++v) acc[p][v] = _mm256_setzero_si256();
+      }
+      for (int32_t ky = 0; ky < k; ++ky) {
+        const int8_t* w = weights + ky * groups * kVectors * 32;
+        const int32_t row = ky * padded_row;
+        for (int32_t g = 0; g < groups; ++g, w += kVectors * 32) {
+          __m256i wv[static_cast<std::size_t>(kVectors)];
+          for (int32_t v = 0; v < kVectors; ++v) wv[v] = _mm256_load_si256(reinterpret_cast<const __m256i*>(w + 32 * v));
+          for (int32_t p = 0; p < kVnniPixels; ++p) {
+            int32_t four;
+            __builtin_memcpy(&four, window[p] + row + 4 * g, 4);
+            const __m256i x = _mm256_set1_epi32(four);
+            for (int32_t v = 0; v < kVectors; ++v) acc[p][v] = _mm256_dpbusd_epi32(acc[p][v], x, wv[v]);
+          }
+        }
+      }
+      const int32_t count = out_w - ox < kVnniPixels ? out_w - ox : kVnniPixels;
+      for (int32_t p = 0; p < count; ++p) {
+        int32_t* sums = row_sums + (ox + p) * out_c;
+        for (int32_t v = 0; v < kVectors; ++v) _mm256_storeu_si256(reinterpret_cast<__m256i*>(sums + 8 * v), acc[p][v]);
+      }
+    }
+    if (vector_emit) {
+      emit_lanes_vnni(row_bias, row_multiplier, row_shift, emit.zero_point, emit.activation_min, row_sums, row_values,
+                      dst);
+    } else {
+      for (int32_t i = 0; i < row_values; ++i) dst[i] = emit(row_sums[i], i % out_c);
+    }
+    dst += row_values;
+  }
+}
+
+void conv2d_vnni(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit, const int8_t* in,
+                 int8_t* out) {
+  if (layer.out_c <= 8) return conv2d_vnni_lanes<1>(layer, q, emit, in, out);
+  if (layer.out_c <= 16) return conv2d_vnni_lanes<2>(layer, q, emit, in, out);
+  if (layer.out_c <= 24) return conv2d_vnni_lanes<3>(layer, q, emit, in, out);
+  conv2d_vnni_lanes<4>(layer, q, emit, in, out);
+}
+
+// The four sums of four vectors' lanes: a transposing tree of 32-bit and 64-bit interleaves,
+// then the four 128-bit quarters added.
+CFN_VNNI_TARGET inline void sum_lanes4(__m512i a0, __m512i a1, __m512i a2, __m512i a3, int32_t* sums) {
+  const __m512i t0 = _mm512_add_epi32(_mm512_unpacklo_epi32(a0, a1), _mm512_unpackhi_epi32(a0, a1));
+  const __m512i t1 = _mm512_add_epi32(_mm512_unpacklo_epi32(a2, a3), _mm512_unpackhi_epi32(a2, a3));
+  __m512i u = _mm512_add_epi32(_mm512_unpacklo_epi64(t0, t1), _mm512_unpackhi_epi64(t0, t1));  // quarters: a0 a1 a2 a3
+  u = _mm512_add_epi32(u, _mm512_shuffle_i64x2(u, u, 0x4E));
+  u = _mm512_add_epi32(u, _mm512_shuffle_i64x2(u, u, 0xB1));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(sums), _mm512_castsi512_si128(u));
+}
+
+// `rows` dot products of the offset bytes x (n of them, then zeros to the next multiple of
+// 64) with the rows of w (n weights each, one after the other): four rows at a time, 64 bytes
+// a vpdpbusd. A row's last partial block is a masked load, so nothing past a row is read.
+CFN_VNNI_TARGET inline void dot_rows_vnni(const uint8_t* x, const int8_t* w, int32_t n, int32_t rows, int32_t* acc) {
+  const int32_t blocks = n / 64;
+  const int32_t tail = n % 64;
+  const __mmask64 tail_mask = tail == 0 ? __mmask64{0} : (~__mmask64{0} >> (64 - tail));
+  const std::size_t stride = static_cast<std::size_t>(n);
+  int32_t r = 0;
+  for (; r < rows; r += 4) {
+    // The last group of a count not divisible by four repeats its last row.
+    const int8_t* w0 = w + static_cast<std::size_t>(r) * stride;
+    const int8_t* w1 = r + 1 < rows ? w0 + stride : w0;
+    const int8_t* w2 = r + 2 < rows ? w0 + 2 * stride : w0;
+    const int8_t* w3 = r + 3 < rows ? w0 + 3 * stride : w0;
+    __m512i a0 = _mm512_setzero_si512(), a1 = _mm512_setzero_si512(), a2 = _mm512_setzero_si512(),
+            a3 = _mm512_setzero_si512();
+    for (int32_t b = 0; b < blocks; ++b) {
+      const __m512i xb = _mm512_load_si512(x + 64 * b);
+      a0 = _mm512_dpbusd_epi32(a0, xb, _mm512_loadu_si512(w0 + 64 * b));
+      a1 = _mm512_dpbusd_epi32(a1, xb, _mm512_loadu_si512(w1 + 64 * b));
+      a2 = _mm512_dpbusd_epi32(a2, xb, _mm512_loadu_si512(w2 + 64 * b));
+      a3 = _mm512_dpbusd_epi32(a3, xb, _mm512_loadu_si512(w3 + 64 * b));
+    }
+    if (tail != 0) {
+      const __m512i xb = _mm512_load_si512(x + 64 * blocks);
+      a0 = _mm512_dpbusd_epi32(a0, xb, _mm512_maskz_loadu_epi8(tail_mask, w0 + 64 * blocks));
+      a1 = _mm512_dpbusd_epi32(a1, xb, _mm512_maskz_loadu_epi8(tail_mask, w1 + 64 * blocks));
+      a2 = _mm512_dpbusd_epi32(a2, xb, _mm512_maskz_loadu_epi8(tail_mask, w2 + 64 * blocks));
+      a3 = _mm512_dpbusd_epi32(a3, xb, _mm512_maskz_loadu_epi8(tail_mask, w3 + 64 * blocks));
+    }
+    int32_t sums[4];
+    sum_lanes4(a0, a1, a2, a3, sums);
+    const int32_t valid = rows - r < 4 ? rows - r : 4;
+    for (int32_t i = 0; i < valid; ++i) acc[r + i] = sums[i];
+  }
+}
+
+// Dense layers: the offset input once, then the rows in output-stage chunks.
+CFN_VNNI_TARGET void dense_vnni(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit,
+                                const int8_t* in, int8_t* out) {
+  const int32_t n = layer.in_c;
+  const int32_t input_offset = -q.input_zero_point;
+  const bool vector_emit = channels_vectorisable(q, layer.out_c);
+  alignas(64) uint8_t x[kMaxWidened + 64];
+  for (int32_t i = 0; i < n; ++i) x[i] = offset_byte(in[i], input_offset);
+  for (int32_t i = n; i < (n / 64 + 1) * 64; ++i) x[i] = 0;
+  for (int32_t first = 0; first < layer.out_c; first += kEmitChunk) {
+    const int32_t count = layer.out_c - first < kEmitChunk ? layer.out_c - first : kEmitChunk;
+    int32_t acc[kEmitChunk];
+    dot_rows_vnni(x, q.weights + static_cast<std::size_t>(first) * static_cast<std::size_t>(n), n, count, acc);
+    emit_run_vnni(emit, vector_emit, acc, first, count, out + first);
+  }
+}
+
+// Convolutions with few output pixels, where laying the weights out for the channel lanes
+// would cost more than the layer: each pixel's window as offset bytes (0 at padded taps),
+// then its dot products with every filter as a dense layer's rows.
+CFN_VNNI_TARGET void conv2d_vnni_columns(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit,
+                                         const int8_t* in, int8_t* out) {
+  const int32_t k = layer.kernel;
+  const int32_t in_c = layer.in_c;
+  const int32_t out_c = layer.out_c;
+  const int32_t filter_size = k * k * in_c;
+  const int32_t row_len = k * in_c;
+  const int32_t input_offset = -q.input_zero_point;
+  const bool vector_emit = channels_vectorisable(q, out_c);
+  alignas(64) uint8_t column[kMaxWidened + 64];
+  for (int32_t i = filter_size; i < (filter_size / 64 + 1) * 64; ++i) column[i] = 0;
+  int8_t* dst = out;
+  for (int32_t oy = 0; oy < layer.out_h(); ++oy) {
+    const int32_t y0 = oy * layer.stride - layer.pad;
+    for (int32_t ox = 0; ox < layer.out_w(); ++ox) {
+      const int32_t x0 = ox * layer.stride - layer.pad;
+      // The window clipped to the image: taps [seg_begin, seg_begin + seg_len) of each kernel
+      // row inside it are contiguous in the input (HWC).
+      const int32_t kx_begin = x0 < 0 ? -x0 : 0;
+      const int32_t kx_end = x0 + k > layer.in_w ? layer.in_w - x0 : k;
+      const int32_t seg_begin = kx_begin * in_c;
+      const int32_t seg_end = kx_end * in_c;
+      for (int32_t ky = 0; ky < k; ++ky) {
+        uint8_t* col = column + ky * row_len;
+        const int32_t y = y0 + ky;
+        if (y < 0 || y >= layer.in_h) {
+          for (int32_t i = 0; i < row_len; ++i) col[i] = 0;
+          continue;
+        }
+        const int8_t* src = in + (y * layer.in_w + x0) * in_c;
+        for (int32_t i = 0; i < seg_begin; ++i) col[i] = 0;
+        for (int32_t i = seg_begin; i < seg_end; ++i) col[i] = offset_byte(src[i], input_offset);
+        for (int32_t i = seg_end; i < row_len; ++i) col[i] = 0;
+      }
+      for (int32_t first = 0; first < out_c; first += kEmitChunk) {
+        const int32_t count = out_c - first < kEmitChunk ? out_c - first : kEmitChunk;
+        int32_t acc[kEmitChunk];
+        dot_rows_vnni(column, q.weights + static_cast<std::size_t>(first) * static_cast<std::size_t>(filter_size),
+                      filter_size, count, acc);
+        emit_run_vnni(emit, vector_emit, acc, first, count, dst + first);
+      }
+      dst += out_c;
+    }
+  }
+}
+#endif
+
 // The two builds of each layer loop (see use_avx2) and the call that picks one.
 #if defined(CFN_HOST_AVX2)
 __attribute__((target("avx2"))) void conv2d_widened_weights_avx2(const spec::Layer& layer, const QuantizedLayer& q,
@@ -751,6 +1092,9 @@ bool conv2d_small_filter(const spec::Layer& layer, const QuantizedLayer& q, cons
 void dense_host(const spec::Layer& layer, const QuantizedLayer& q, const OutputStage& emit, const int8_t* in,
                 int8_t* out) {
 #if defined(CFN_HOST_AVX2)
+  if (use_vnni() && layer.in_c <= kMaxWidened && inputs_at_or_above(in, layer.in_c, q.input_zero_point)) {
+    return dense_vnni(layer, q, emit, in, out);
+  }
   if (use_avx2()) return dense_host_avx2(layer, q, emit, in, out);
 #endif
   dense_host_body(layer, q, emit, in, out);
@@ -762,7 +1106,7 @@ void dense_host(const spec::Layer& layer, const QuantizedLayer& q, const OutputS
 #if !defined(__ARM_FEATURE_DSP)
 void set_host_kernels(HostKernels kernels) {
 #if defined(CFN_HOST_AVX2)
-  g_force_baseline = kernels == HostKernels::Baseline;
+  g_cap = kernels == HostKernels::Vnni ? HostKernels::Auto : kernels;
 #else
   (void)kernels;
 #endif
@@ -770,9 +1114,18 @@ void set_host_kernels(HostKernels kernels) {
 
 HostKernels host_kernels() {
 #if defined(CFN_HOST_AVX2)
+  if (use_vnni()) return HostKernels::Vnni;
   return use_avx2() ? HostKernels::Avx2 : HostKernels::Baseline;
 #else
   return HostKernels::Baseline;
+#endif
+}
+
+bool host_cpu_has_vnni() {
+#if defined(CFN_HOST_AVX2)
+  return cpu_has_vnni();
+#else
+  return false;
 #endif
 }
 #endif
@@ -801,6 +1154,16 @@ Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* i
   const bool widen = filter_size <= kMaxWidened;
   // filter_size rounded up to the vector block; the column is 0 beyond filter_size.
   const int32_t padded_size = (filter_size + kWidenBlock - 1) / kWidenBlock * kWidenBlock;
+#if defined(CFN_HOST_AVX2)
+  if (use_vnni() && filter_size <= kMaxWidened && inputs_at_or_above(in, layer.in_size(), q.input_zero_point)) {
+    if (conv_vnni_fits(layer) && out_h * out_w >= kVnniLanesMinPixels) {
+      conv2d_vnni(layer, q, emit, in, out);
+    } else {
+      conv2d_vnni_columns(layer, q, emit, in, out);
+    }
+    return Status::Ok;
+  }
+#endif
   if (small_filter_fits(layer) && conv2d_small_filter(layer, q, emit, in, out)) return Status::Ok;
   if (widen && int64_t{out_c} * padded_size <= kMaxWidenedWeights) {
     conv2d_widened_weights(layer, q, emit, in, out, padded_size);

@@ -104,11 +104,14 @@ Status run_layer(const spec::Layer& layer, const QuantizedLayer& q, const int8_t
 
 #if !defined(__ARM_FEATURE_DSP)
 // Host builds: the instruction set of the layer loops. On x86-64 they are built for the
-// baseline (SSE2) and for AVX2, and AVX2 is used when the CPU has it; both give the same bits.
-// Forcing the baseline lets a test check that build on any machine; Auto restores the choice.
-enum class HostKernels : uint8_t { Auto, Baseline, Avx2 };
-void set_host_kernels(HostKernels kernels);  // Auto or Baseline
-HostKernels host_kernels();                   // the build in use: Baseline or Avx2
+// baseline (SSE2), for AVX2 and, for the layers whose inputs lie at or above their zero point,
+// for AVX-512 VNNI; each call takes the most the CPU has. All give the same bits. Capping the
+// choice (Baseline, or Avx2: no VNNI) lets a test check each build on any machine that can run
+// it; Auto (or Vnni) restores the choice.
+enum class HostKernels : uint8_t { Auto, Baseline, Avx2, Vnni };
+void set_host_kernels(HostKernels kernels);
+HostKernels host_kernels();  // the most the layer loops use now: Baseline, Avx2 or Vnni
+bool host_cpu_has_vnni();    // AVX-512 F, BW, VL and VNNI, and AVX2
 #endif
 
 }  // namespace cfn::nn

@@ -107,11 +107,14 @@ void reference_layer(const Layer& s, const QuantizedLayer& q, const int8_t* in, 
 
 // One random layer (extreme: inputs at -128/127, weights at +-127, biases near the int32
 // limits, left shifts), run through the kernels and the reference; returns the mismatches.
-int sweep_one(Rng& rng, const Layer& s, bool extreme) {
+// from_zero_point: every input at or above the input zero point, as a ReLU leaves them (the
+// inputs the host's VNNI loops take; extreme: inputs at the zero point or 127).
+int sweep_one(Rng& rng, const Layer& s, bool extreme, bool from_zero_point = false) {
   QuantizedLayer q{g_w, g_bias, g_mult, g_shift, 0, 0};
   q.input_zero_point = extreme ? (rng.integer(0, 1) ? 127 : -128) : rng.integer(-128, 127);
   q.output_zero_point = rng.integer(-128, 127);
-  for (int i = 0; i < s.in_size(); ++i) g_in[i] = static_cast<int8_t>(extreme ? (rng.integer(0, 1) ? 127 : -128) : rng.integer(-128, 127));
+  const int32_t low = from_zero_point ? q.input_zero_point : -128;
+  for (int i = 0; i < s.in_size(); ++i) g_in[i] = static_cast<int8_t>(extreme ? (rng.integer(0, 1) ? 127 : low) : rng.integer(low, 127));
   for (int i = 0; i < s.weight_count(); ++i) g_w[i] = static_cast<int8_t>(extreme ? (rng.integer(0, 1) ? 127 : -127) : rng.integer(-127, 127));
   const int32_t fan_in = s.kernel * s.kernel * s.in_c;
   for (int c = 0; c < s.out_c; ++c) {
@@ -132,15 +135,15 @@ int sweep_one(Rng& rng, const Layer& s, bool extreme) {
   return bad;
 }
 
-void conv_sweep() {
-  Rng rng{12345};
+void conv_sweep(bool from_zero_point = false) {
+  Rng rng{from_zero_point ? 54321ULL : 12345ULL};
   int layers = 0, mismatches = 0;
   while (layers < 300) {
     const int32_t k = rng.integer(1, 5);
     const Layer s{Op::Conv2d, rng.integer(1, 9), rng.integer(1, 9), rng.integer(1, 13), rng.integer(1, 12),
                   k, rng.integer(1, 3), rng.integer(0, k - 1), rng.integer(0, 1) == 1, false};
     if (s.out_h() <= 0 || s.out_w() <= 0 || s.out_size() > kMaxOut || s.in_size() > kMaxIn || s.weight_count() > kMaxWeights) continue;
-    const int bad = sweep_one(rng, s, layers % 4 == 3);
+    const int bad = sweep_one(rng, s, layers % 4 == 3, from_zero_point);
     if (bad != 0 && mismatches == 0) {
       EXPECT_EQ(bad, 0) << "conv in " << s.in_h << "x" << s.in_w << "x" << s.in_c << " out_c " << s.out_c << " k " << k
                         << " stride " << s.stride << " pad " << s.pad;
@@ -154,29 +157,31 @@ void conv_sweep() {
 // Shapes the random sweep does not reach, one per branch of the host kernels: more channels
 // than one output-stage chunk (64), and more weights than the host widens on its stack (16384
 // int16), which takes the int8 path.
-void wide_and_large_convs() {
-  Rng rng{4242};
+void wide_and_large_convs(bool from_zero_point = false) {
+  Rng rng{from_zero_point ? 2424ULL : 4242ULL};
   const Layer wide{Op::Conv2d, 5, 5, 3, 70, 3, 2, 1, true, false};
   const Layer large{Op::Conv2d, 4, 4, 40, 17, 5, 2, 2, true, false};
   ASSERT_GT(int64_t{large.out_c} * 1008, 16384);  // filter 1000 taps, padded to 1008
   for (int round = 0; round < 4; ++round) {
-    EXPECT_EQ(sweep_one(rng, wide, round % 2 == 1), 0) << "wide conv, round " << round;
-    EXPECT_EQ(sweep_one(rng, large, round % 2 == 1), 0) << "large conv, round " << round;
+    EXPECT_EQ(sweep_one(rng, wide, round % 2 == 1, from_zero_point), 0) << "wide conv, round " << round;
+    EXPECT_EQ(sweep_one(rng, large, round % 2 == 1, from_zero_point), 0) << "large conv, round " << round;
   }
 }
 
-void wide_dense() {
-  Rng rng{99};
+void wide_dense(bool from_zero_point = false) {
+  Rng rng{from_zero_point ? 999ULL : 99ULL};
   const Layer s{Op::Dense, 1, 1, 150, 75, 1, 1, 0, true, false};
-  for (int round = 0; round < 4; ++round) EXPECT_EQ(sweep_one(rng, s, round % 2 == 1), 0) << "round " << round;
+  for (int round = 0; round < 4; ++round) {
+    EXPECT_EQ(sweep_one(rng, s, round % 2 == 1, from_zero_point), 0) << "round " << round;
+  }
 }
 
-void dense_sweep() {
-  Rng rng{777};
+void dense_sweep(bool from_zero_point = false) {
+  Rng rng{from_zero_point ? 7777ULL : 777ULL};
   int mismatches = 0;
   for (int layers = 0; layers < 300; ++layers) {
     const Layer s{Op::Dense, 1, 1, rng.integer(1, 300), rng.integer(1, 12), 1, 1, 0, rng.integer(0, 1) == 1, false};
-    const int bad = sweep_one(rng, s, layers % 4 == 3);
+    const int bad = sweep_one(rng, s, layers % 4 == 3, from_zero_point);
     if (bad != 0 && mismatches == 0) {
       EXPECT_EQ(bad, 0) << "dense " << s.in_c << " -> " << s.out_c;
     }
@@ -190,6 +195,16 @@ TEST(NnRandomSweep, WideAndLargeConvLayersMatchReference) { wide_and_large_convs
 TEST(NnRandomSweep, DenseLayerWiderThanOneOutputChunkMatchesReference) { wide_dense(); }
 TEST(NnRandomSweep, RandomDenseSizesAndSaturatingValuesMatchReference) { dense_sweep(); }
 
+// The same sweeps with every input at or above its zero point (the inputs of a layer after a
+// ReLU): on a host with AVX-512 VNNI these take the VNNI loops.
+void sweeps_from_zero_point() {
+  conv_sweep(true);
+  wide_and_large_convs(true);
+  wide_dense(true);
+  dense_sweep(true);
+}
+TEST(NnRandomSweep, LayersWhoseInputsLieAtOrAboveTheirZeroPointMatchReference) { sweeps_from_zero_point(); }
+
 #if !defined(__ARM_FEATURE_DSP)
 // The host kernels' baseline build (SSE2 on x86-64) forced: a CPU without AVX2 runs it, so it
 // is checked on every machine, not only where it would be picked.
@@ -200,7 +215,31 @@ TEST(NnRandomSweep, BaselineHostKernelsMatchReference) {
   wide_and_large_convs();
   wide_dense();
   dense_sweep();
+  sweeps_from_zero_point();
   cfn::nn::set_host_kernels(cfn::nn::HostKernels::Auto);
+}
+
+// AVX2 without VNNI forced, on a host that has AVX2: the loops an AVX2 CPU without AVX-512 runs.
+TEST(NnRandomSweep, Avx2HostKernelsMatchReference) {
+  cfn::nn::set_host_kernels(cfn::nn::HostKernels::Avx2);
+  if (cfn::nn::host_kernels() != cfn::nn::HostKernels::Avx2) {
+    cfn::nn::set_host_kernels(cfn::nn::HostKernels::Auto);
+    GTEST_SKIP() << "this CPU has no AVX2";
+  }
+  conv_sweep();
+  wide_and_large_convs();
+  wide_dense();
+  dense_sweep();
+  sweeps_from_zero_point();
+  cfn::nn::set_host_kernels(cfn::nn::HostKernels::Auto);
+}
+
+// The VNNI loops are the choice wherever the CPU has them; where it does not, the sweeps above
+// ran the AVX2 or baseline loops instead, and this says so.
+TEST(NnRandomSweep, VnniHostKernelsAreChosenWhereTheCpuHasThem) {
+  cfn::nn::set_host_kernels(cfn::nn::HostKernels::Auto);
+  if (!cfn::nn::host_cpu_has_vnni()) GTEST_SKIP() << "this CPU has no AVX-512 VNNI (F, BW, VL, VNNI)";
+  EXPECT_EQ(cfn::nn::host_kernels(), cfn::nn::HostKernels::Vnni);
 }
 #endif
 
