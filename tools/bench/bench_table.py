@@ -135,7 +135,7 @@ def main():
     render = google_benchmark(os.path.join(b, "tests/host_sim/render/bench_render"),
                               "BM_Gray64x48_RaceCourse(NoAvx2)?/", reps,
                               "bench_render (64x48 frames, 8 conditions, with and without the AVX2 builds)")
-    nn = google_benchmark(os.path.join(b, "tools/export/bench_nn"), "BM_Perception(Int8Firmware|FloatEigen)$", reps,
+    nn = google_benchmark(os.path.join(b, "tools/export/bench_nn"), "BM_Perception(Int8Firmware|Int8FirmwareAvx2|FloatEigen)$", reps,
                           "bench_nn (int8 and float perception)")
     sil = bench_sil_formats(b, a.netns_run, reps)
     progress("")
@@ -155,6 +155,8 @@ def main():
     # The builds a CPU without AVX2 takes (host_sim/render/background.hpp, ground_warp.hpp).
     scalar_frames = [seconds(r, "cpu_time") for name, r in render.items() if "NoAvx2/" in name]
     int8 = seconds(need(nn, "BM_PerceptionInt8Firmware"), "cpu_time")
+    # The kernels capped at AVX2: what a CPU without AVX-512 VNNI takes (firmware/core/nn/kernels.hpp).
+    int8_avx2 = seconds(need(nn, "BM_PerceptionInt8FirmwareAvx2"), "cpu_time")
     eigen = nn.get("BM_PerceptionFloatEigen")
     eigen_s = seconds(eigen, "cpu_time") if eigen else None
 
@@ -184,11 +186,12 @@ def main():
         frame_max <= 1e-4)
     if eigen_s is not None:
         row("int8 perception on the host (`BM_PerceptionInt8Firmware`)",
-            f"{int8 * 1e3:.3f} ms, {eigen_s / int8:.2f}× the speed of the Eigen float model ({eigen_s * 1e3:.3f} ms)",
+            f"{int8 * 1e3:.3f} ms, {eigen_s / int8:.2f}× the speed of the Eigen float model ({eigen_s * 1e3:.3f} ms; "
+            f"without AVX-512 VNNI: {int8_avx2 * 1e3:.3f} ms)",
             "≤ 0.25 ms, and faster than the Eigen float model", int8 <= 2.5e-4 and int8 < eigen_s)
     else:
         row("int8 perception on the host (`BM_PerceptionInt8Firmware`)", f"{int8 * 1e3:.3f} ms "
-            "(no Eigen float model in this build)", "≤ 0.25 ms, and faster than the Eigen float model", False)
+            f"(without AVX-512 VNNI: {int8_avx2 * 1e3:.3f} ms; no Eigen float model in this build)", "≤ 0.25 ms, and faster than the Eigen float model", False)
     row("trajectory PNG of a race (`BM_TrajectoryPlot20s` over `BM_RaceInProcess`)",
         f"{100 * plot_share:.1f} % of the race", "≤ 5 % of the race", plot_share <= 0.05)
 

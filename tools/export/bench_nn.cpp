@@ -40,7 +40,7 @@ void set_rates(benchmark::State& state, double macs) {
 }
 
 // The committed perception network through the firmware's int8 kernels, one frame per
-// iteration, with the host kernels' build `kernels` (Auto: AVX2 where the CPU has it).
+// iteration, with the host kernels' build `kernels` (Auto: the most the CPU has).
 void perception_int8(benchmark::State& state, nn::HostKernels kernels) {
   nn::set_host_kernels(kernels);
   auto p = std::make_unique<nn::Perception>(weights::perception::kModel);
@@ -62,8 +62,15 @@ BENCHMARK(BM_PerceptionInt8Firmware);
 void BM_PerceptionInt8FirmwareBaseline(benchmark::State& state) { perception_int8(state, nn::HostKernels::Baseline); }
 BENCHMARK(BM_PerceptionInt8FirmwareBaseline);
 
-// One perception layer of the committed weights on a fixed pseudo-random input (the kernels'
-// time does not depend on the values): where the frame's time goes, layer by layer.
+// The same capped at AVX2 (no AVX-512 VNNI): what an AVX2 CPU without AVX-512 gets, and the
+// gain of the VNNI build on a CPU that has it.
+void BM_PerceptionInt8FirmwareAvx2(benchmark::State& state) { perception_int8(state, nn::HostKernels::Avx2); }
+BENCHMARK(BM_PerceptionInt8FirmwareAvx2);
+
+// One perception layer of the committed weights on a fixed pseudo-random input: where the
+// frame's time goes, layer by layer. The kernels' time depends on the values only through
+// whether all lie at or above the layer's input zero point (the VNNI build's condition); the
+// committed layers' zero points are -128, so every input does, as in a flight.
 void BM_PerceptionLayerInt8(benchmark::State& state) {
   const auto index = static_cast<std::size_t>(state.range(0));
   const spec::Layer& layer = spec::perception::kLayers[index];
