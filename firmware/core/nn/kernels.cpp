@@ -939,6 +939,14 @@ CFN_VNNI_TARGET inline void sum_lanes4(__m512i a0, __m512i a1, __m512i a2, __m51
   _mm_storeu_si128(reinterpret_cast<__m128i*>(sums), _mm512_castsi512_si128(u));
 }
 
+// A prefetch of the bytes `ahead` past p (the next four rows' block): in a flight the camera
+// and the physics leave the 1.7 MB of dense weights out of the caches between two frames.
+// The address is formed as an integer, as it may lie past the weights' end (a prefetch never
+// faults, and no byte is read from it).
+CFN_VNNI_TARGET inline void prefetch_ahead(const int8_t* p, std::size_t ahead) {
+  _mm_prefetch(reinterpret_cast<const char*>(reinterpret_cast<std::uintptr_t>(p) + ahead), _MM_HINT_T0);
+}
+
 // `rows` dot products of the offset bytes x (n of them, then zeros to the next multiple of
 // 64) with the rows of w (n weights each, one after the other): four rows at a time, 64 bytes
 // a vpdpbusd. A row's last partial block is a masked load, so nothing past a row is read.
@@ -958,6 +966,10 @@ CFN_VNNI_TARGET inline void dot_rows_vnni(const uint8_t* x, const int8_t* w, int
             a3 = _mm512_setzero_si512();
     for (int32_t b = 0; b < blocks; ++b) {
       const __m512i xb = _mm512_load_si512(x + 64 * b);
+      prefetch_ahead(w0, 4 * stride + 64 * static_cast<std::size_t>(b));
+      prefetch_ahead(w1, 4 * stride + 64 * static_cast<std::size_t>(b));
+      prefetch_ahead(w2, 4 * stride + 64 * static_cast<std::size_t>(b));
+      prefetch_ahead(w3, 4 * stride + 64 * static_cast<std::size_t>(b));
       a0 = _mm512_dpbusd_epi32(a0, xb, _mm512_loadu_si512(w0 + 64 * b));
       a1 = _mm512_dpbusd_epi32(a1, xb, _mm512_loadu_si512(w1 + 64 * b));
       a2 = _mm512_dpbusd_epi32(a2, xb, _mm512_loadu_si512(w2 + 64 * b));
