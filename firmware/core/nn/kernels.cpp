@@ -161,9 +161,68 @@ __attribute__((always_inline)) inline void emit_channels(const OutputStage& stag
                          stage.activation_min, acc, count, dst);
 }
 
+#if defined(CFN_HOST_AVX2)
+// emit_lanes in AVX2 words, eight channels at a time, for the AVX2 build: the same arithmetic,
+// with the signed high multiply as vpmuldq (GCC's vectoriser emits an unsigned vpmuludq
+// sequence with sign corrections for it). AVX2 has no 64-bit arithmetic shift, but only the
+// low 32 bits of (s m + 2^30) >> 31 are kept, and those are the same for a logical shift.
+// Out of line: it is called from loop bodies that are built for both the baseline and AVX2.
+__attribute__((target("avx2"), noinline)) void emit_lanes_avx2(const int32_t* bias, const int32_t* multiplier,
+                                                               const int32_t* shift, int32_t zero_point,
+                                                               int32_t activation_min, const int32_t* acc,
+                                                               int32_t count, int8_t* dst) {
+  const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);
+  const __m256i int_max = _mm256_set1_epi32(std::numeric_limits<int32_t>::max());
+  const __m256i round = _mm256_set1_epi64x(int64_t{1} << 30);
+  const __m256i lo = _mm256_set1_epi32(-1024), hi = _mm256_set1_epi32(1024);
+  const __m256i zp = _mm256_set1_epi32(zero_point), floor = _mm256_set1_epi32(activation_min);
+  const __m256i top = _mm256_set1_epi32(kInt8Max);
+  int32_t i = 0;
+  for (; i + 8 <= count; i += 8) {
+    const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(acc + i));
+    const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bias + i));
+    const __m256i m = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(multiplier + i));
+    const __m256i e = _mm256_sub_epi32(zero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(shift + i)));
+    const __m256i wrapped = _mm256_add_epi32(a, b);
+    const __m256i overflow =
+        _mm256_srai_epi32(_mm256_and_si256(_mm256_xor_si256(a, wrapped), _mm256_xor_si256(b, wrapped)), 31);
+    const __m256i saturated = _mm256_xor_si256(int_max, _mm256_srai_epi32(a, 31));  // INT32_MIN for a < 0
+    const __m256i sum = _mm256_blendv_epi8(wrapped, saturated, overflow);
+    const __m256i even = _mm256_srli_epi64(_mm256_add_epi64(_mm256_mul_epi32(sum, m), round), 31);
+    const __m256i odd = _mm256_srli_epi64(
+        _mm256_add_epi64(_mm256_mul_epi32(_mm256_srli_epi64(sum, 32), _mm256_srli_epi64(m, 32)), round), 31);
+    const __m256i high = _mm256_blend_epi32(even, _mm256_slli_epi64(odd, 32), 0xAA);
+    const __m256i mask = _mm256_sub_epi32(_mm256_sllv_epi32(one, e), one);
+    const __m256i remainder = _mm256_and_si256(high, mask);
+    const __m256i threshold = _mm256_add_epi32(_mm256_srli_epi32(mask, 1), _mm256_srli_epi32(high, 31));
+    // remainder <= mask and threshold <= mask / 2 + 1, mask < 2^31: a signed compare is exact.
+    const __m256i up = _mm256_cmpgt_epi32(remainder, threshold);
+    __m256i v = _mm256_sub_epi32(_mm256_srav_epi32(high, e), up);  // up is -1 where true
+    v = _mm256_max_epi32(_mm256_min_epi32(v, hi), lo);
+    v = _mm256_add_epi32(v, zp);
+    v = _mm256_min_epi32(_mm256_max_epi32(v, floor), top);
+    // Eight values in [-128, 127] to bytes: the packs saturate nothing.
+    const __m256i words = _mm256_packs_epi32(v, v);
+    const __m256i bytes = _mm256_packs_epi16(words, words);
+    const __m128i eight = _mm_unpacklo_epi32(_mm256_castsi256_si128(bytes), _mm256_extracti128_si256(bytes, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(dst + i), eight);
+  }
+  if (i < count) emit_lanes<8>(bias + i, multiplier + i, shift + i, zero_point, activation_min, acc + i, count - i, dst + i);
+}
+#endif
+
+// kAvx2: the caller is a loop body inlined into its AVX2 build.
+template <bool kAvx2>
 __attribute__((always_inline)) inline void emit_run(const OutputStage& stage, bool vector_emit, const int32_t* acc,
                                                     int32_t first, int32_t count, int8_t* dst) {
   if (vector_emit) {
+#if defined(CFN_HOST_AVX2)
+    if constexpr (kAvx2) {
+      emit_lanes_avx2(stage.bias + first, stage.multiplier + first, stage.shift + first, stage.zero_point,
+                      stage.activation_min, acc, count, dst);
+      return;
+    }
+#endif
     emit_channels(stage, acc, first, count, dst);
   } else {
     for (int32_t i = 0; i < count; ++i) dst[i] = stage(acc[i], first + i);
@@ -528,6 +587,7 @@ __attribute__((always_inline)) inline void im2col_widened(const spec::Layer& lay
 
 // The whole conv layer with widened weights (the caller checked filter_size <= kMaxWidened
 // and out_c * padded_size <= kMaxWidenedWeights): output pixels in pairs, filters in fours.
+template <bool kAvx2>
 __attribute__((always_inline)) inline void conv2d_widened_weights_body(const spec::Layer& layer, const QuantizedLayer& q,
                                                                         const OutputStage& emit, const int8_t* in,
                                                                         int8_t* out, int32_t padded_size) {
@@ -575,8 +635,8 @@ __attribute__((always_inline)) inline void conv2d_widened_weights_body(const spe
         acc0[i] = dot_widened_both(columns[0], row, padded_size);
         acc1[i] = dot_widened_both(second, row, padded_size);
       }
-      emit_run(emit, vector_emit, acc0, first, count, dst0 + first);
-      if (pair) emit_run(emit, vector_emit, acc1, first, count, dst1 + first);
+      emit_run<kAvx2>(emit, vector_emit, acc0, first, count, dst0 + first);
+      if (pair) emit_run<kAvx2>(emit, vector_emit, acc1, first, count, dst1 + first);
     }
   }
 }
@@ -675,8 +735,8 @@ __attribute__((always_inline)) inline void conv2d_small_filter_lanes(const spec:
       for (int32_t oc = 0; oc < out_c; ++oc) row_sums[ox * out_c + oc] = sums[oc];
     }
     if (vector_emit) {
-      emit_lanes<kSmallFilterRow>(row_bias, row_multiplier, row_shift, emit.zero_point, emit.activation_min, row_sums,
-                                  row_values, dst);
+      emit_lanes_avx2(row_bias, row_multiplier, row_shift, emit.zero_point, emit.activation_min, row_sums, row_values,
+                      dst);
     } else {
       for (int32_t i = 0; i < row_values; ++i) dst[i] = emit(row_sums[i], i % out_c);
     }
@@ -693,6 +753,7 @@ __attribute__((always_inline)) inline void conv2d_small_filter_body(const spec::
 }
 
 // The host's dense layer: the input widened once, then rows in fours against it.
+template <bool kAvx2>
 __attribute__((always_inline)) inline void dense_host_body(const spec::Layer& layer, const QuantizedLayer& q,
                                                           const OutputStage& emit, const int8_t* in, int8_t* out) {
   const int32_t n = layer.in_c;
@@ -725,7 +786,7 @@ __attribute__((always_inline)) inline void dense_host_body(const spec::Layer& la
       const int8_t* w = q.weights + static_cast<std::size_t>(first + i) * static_cast<std::size_t>(n);
       acc[i] = widen ? dot_widened(widened, w, n) : dot_direct(in, w, n, input_offset);
     }
-    emit_run(emit, vector_emit, acc, first, count, out + first);
+    emit_run<kAvx2>(emit, vector_emit, acc, first, count, out + first);
   }
 }
 
@@ -1061,7 +1122,7 @@ CFN_VNNI_TARGET void conv2d_vnni_columns(const spec::Layer& layer, const Quantiz
 __attribute__((target("avx2"))) void conv2d_widened_weights_avx2(const spec::Layer& layer, const QuantizedLayer& q,
                                                                   const OutputStage& emit, const int8_t* in,
                                                                   int8_t* out, int32_t padded_size) {
-  conv2d_widened_weights_body(layer, q, emit, in, out, padded_size);
+  conv2d_widened_weights_body<true>(layer, q, emit, in, out, padded_size);
 }
 __attribute__((target("avx2"))) void conv2d_small_filter_avx2(const spec::Layer& layer, const QuantizedLayer& q,
                                                                const OutputStage& emit, const int8_t* in, int8_t* out) {
@@ -1069,7 +1130,7 @@ __attribute__((target("avx2"))) void conv2d_small_filter_avx2(const spec::Layer&
 }
 __attribute__((target("avx2"))) void dense_host_avx2(const spec::Layer& layer, const QuantizedLayer& q,
                                                       const OutputStage& emit, const int8_t* in, int8_t* out) {
-  dense_host_body(layer, q, emit, in, out);
+  dense_host_body<true>(layer, q, emit, in, out);
 }
 #endif
 
@@ -1078,7 +1139,7 @@ void conv2d_widened_weights(const spec::Layer& layer, const QuantizedLayer& q, c
 #if defined(CFN_HOST_AVX2)
   if (use_avx2()) return conv2d_widened_weights_avx2(layer, q, emit, in, out, padded_size);
 #endif
-  conv2d_widened_weights_body(layer, q, emit, in, out, padded_size);
+  conv2d_widened_weights_body<false>(layer, q, emit, in, out, padded_size);
 }
 
 // Only in the AVX2 build (false otherwise: the caller takes another loop). The baseline's SSE2
@@ -1109,7 +1170,7 @@ void dense_host(const spec::Layer& layer, const QuantizedLayer& q, const OutputS
   }
   if (use_avx2()) return dense_host_avx2(layer, q, emit, in, out);
 #endif
-  dense_host_body(layer, q, emit, in, out);
+  dense_host_body<false>(layer, q, emit, in, out);
 }
 #endif
 

@@ -22,7 +22,7 @@ TEST(NnPerceptionGolden, GoldenWasMadeForTheCommittedWeights) {
               cfn::weights::perception::kModelHash);
 }
 
-TEST(NnPerceptionGolden, InferMatchesReferenceOnSyntheticAndNoiseFrames) {
+void infer_matches_reference() {
   for (int32_t f = 0; f < golden::kFrameCount; ++f) {
     int32_t waypoints[kOut] = {};
     const cfn::nn::Status s = perception.infer(golden::kFrames + f * static_cast<int32_t>(cfn::nn::kFrameBytes), waypoints);
@@ -34,5 +34,20 @@ TEST(NnPerceptionGolden, InferMatchesReferenceOnSyntheticAndNoiseFrames) {
     }
   }
 }
+
+TEST(NnPerceptionGolden, InferMatchesReferenceOnSyntheticAndNoiseFrames) { infer_matches_reference(); }
+
+#if !defined(__ARM_FEATURE_DSP)
+// The host kernels' builds capped one by one (the test above took the most this CPU has, the
+// VNNI build where it has AVX-512 VNNI): each gives the golden outputs for the shipped network.
+TEST(NnPerceptionGolden, EveryHostKernelBuildGivesTheGoldenOutputs) {
+  for (const cfn::nn::HostKernels cap : {cfn::nn::HostKernels::Baseline, cfn::nn::HostKernels::Avx2}) {
+    cfn::nn::set_host_kernels(cap);
+    SCOPED_TRACE(static_cast<int>(cfn::nn::host_kernels()));
+    infer_matches_reference();
+  }
+  cfn::nn::set_host_kernels(cfn::nn::HostKernels::Auto);
+}
+#endif
 
 }  // namespace
