@@ -86,9 +86,9 @@ OutputStage output_stage(const spec::Layer& layer, const QuantizedLayer& q) {
 
 #if !defined(__ARM_FEATURE_DSP)
 // On x86-64 the host's layer loops are compiled twice, for the baseline (SSE2) and for AVX2,
-// and each call takes the AVX2 build when the CPU has it (set_host_kernels can force the
-// baseline, so that tests check both on any machine). The sums are exact integers, so both
-// give the same bits and flights stay identical across machines.
+// and each call takes the AVX2 build when the CPU has it (set_host_kernels can cap the
+// choice, so that tests check each build on any machine that runs it). The sums are exact
+// integers, so every build gives the same bits and flights stay identical across machines.
 //
 // A third build, VNNI (AVX-512's vpdpbusd: four uint8 x int8 products summed into each int32
 // lane), takes the layers whose inputs all lie at or above their zero point (every layer that
@@ -664,6 +664,19 @@ bool small_filter_fits(const spec::Layer& layer) {
          int64_t{layer.out_w()} * layer.out_c <= kSmallFilterRow;
 }
 
+// The output stage's parameters of a row of pixels (row_values = pixels x out_c), each
+// pixel's channels in turn, for one vectorised pass over the row's sums.
+void repeat_channels(const OutputStage& emit, int32_t out_c, int32_t row_values, int32_t* bias, int32_t* multiplier,
+                     int32_t* shift) {
+  for (int32_t i = 0; i < row_values; i += out_c) {
+    for (int32_t oc = 0; oc < out_c; ++oc) {
+      bias[i + oc] = emit.bias[oc];
+      multiplier[i + oc] = emit.multiplier[oc];
+      shift[i + oc] = emit.shift[oc];
+    }
+  }
+}
+
 // Eight int32 lanes: GCC's and Clang's vector extension, portable C++ with vector arithmetic
 // (one register of the AVX2 build, the only one that takes this loop: conv2d_small_filter).
 typedef int32_t Int32x8 __attribute__((vector_size(32)));
@@ -708,15 +721,7 @@ __attribute__((always_inline)) inline void conv2d_small_filter_lanes(const spec:
   // repeated for each pixel (the same arithmetic per value, in one long vectorised loop).
   int32_t row_bias[kSmallFilterRow], row_multiplier[kSmallFilterRow], row_shift[kSmallFilterRow];
   int32_t row_sums[kSmallFilterRow];
-  if (vector_emit) {
-    for (int32_t i = 0; i < row_values; i += out_c) {
-      for (int32_t oc = 0; oc < out_c; ++oc) {
-        row_bias[i + oc] = emit.bias[oc];
-        row_multiplier[i + oc] = emit.multiplier[oc];
-        row_shift[i + oc] = emit.shift[oc];
-      }
-    }
-  }
+  if (vector_emit) repeat_channels(emit, out_c, row_values, row_bias, row_multiplier, row_shift);
   int8_t* dst = out;
   for (int32_t oy = 0; oy < out_h; ++oy) {
     for (int32_t ox = 0; ox < out_w; ++ox) {
@@ -928,15 +933,7 @@ CFN_VNNI_TARGET void conv2d_vnni_lanes(const spec::Layer& layer, const Quantized
   // A pixel's last vector runs past its out_c channels into the next pixel's (stored after
   // it, in order) or into the slack after the row.
   int32_t row_sums[kVnniRow + 8 * kVnniChannels];
-  if (vector_emit) {
-    for (int32_t i = 0; i < row_values; i += out_c) {
-      for (int32_t oc = 0; oc < out_c; ++oc) {
-        row_bias[i + oc] = emit.bias[oc];
-        row_multiplier[i + oc] = emit.multiplier[oc];
-        row_shift[i + oc] = emit.shift[oc];
-      }
-    }
-  }
+  if (vector_emit) repeat_channels(emit, out_c, row_values, row_bias, row_multiplier, row_shift);
   int8_t* dst = out;
   for (int32_t oy = 0; oy < out_h; ++oy) {
     const uint8_t* band = padded + oy * layer.stride * padded_row;

@@ -206,16 +206,20 @@ void sweeps_from_zero_point() {
 TEST(NnRandomSweep, LayersWhoseInputsLieAtOrAboveTheirZeroPointMatchReference) { sweeps_from_zero_point(); }
 
 #if !defined(__ARM_FEATURE_DSP)
-// The host kernels' baseline build (SSE2 on x86-64) forced: a CPU without AVX2 runs it, so it
-// is checked on every machine, not only where it would be picked.
-TEST(NnRandomSweep, BaselineHostKernelsMatchReference) {
-  cfn::nn::set_host_kernels(cfn::nn::HostKernels::Baseline);
-  EXPECT_EQ(cfn::nn::host_kernels(), cfn::nn::HostKernels::Baseline);
+void every_sweep() {
   conv_sweep();
   wide_and_large_convs();
   wide_dense();
   dense_sweep();
   sweeps_from_zero_point();
+}
+
+// The host kernels' baseline build (SSE2 on x86-64) forced: a CPU without AVX2 runs it, so it
+// is checked on every machine, not only where it would be picked.
+TEST(NnRandomSweep, BaselineHostKernelsMatchReference) {
+  cfn::nn::set_host_kernels(cfn::nn::HostKernels::Baseline);
+  EXPECT_EQ(cfn::nn::host_kernels(), cfn::nn::HostKernels::Baseline);
+  every_sweep();
   cfn::nn::set_host_kernels(cfn::nn::HostKernels::Auto);
 }
 
@@ -226,11 +230,7 @@ TEST(NnRandomSweep, Avx2HostKernelsMatchReference) {
     cfn::nn::set_host_kernels(cfn::nn::HostKernels::Auto);
     GTEST_SKIP() << "this CPU has no AVX2";
   }
-  conv_sweep();
-  wide_and_large_convs();
-  wide_dense();
-  dense_sweep();
-  sweeps_from_zero_point();
+  every_sweep();
   cfn::nn::set_host_kernels(cfn::nn::HostKernels::Auto);
 }
 
