@@ -154,13 +154,6 @@ __attribute__((always_inline)) inline void emit_lanes(const int32_t* __restrict 
   for (int32_t i = 0; i < count; ++i) dst[i] = static_cast<int8_t>(values[i]);
 }
 
-// Channels first .. first + count - 1 (count <= kEmitChunk).
-__attribute__((always_inline)) inline void emit_channels(const OutputStage& stage, const int32_t* acc, int32_t first,
-                                                         int32_t count, int8_t* dst) {
-  emit_lanes<kEmitChunk>(stage.bias + first, stage.multiplier + first, stage.shift + first, stage.zero_point,
-                         stage.activation_min, acc, count, dst);
-}
-
 #if defined(CFN_HOST_AVX2)
 // emit_lanes in AVX2 words, eight channels at a time, for the AVX2 build: the same arithmetic,
 // with the signed high multiply as vpmuldq (GCC's vectoriser emits an unsigned vpmuludq
@@ -209,23 +202,102 @@ __attribute__((target("avx2"), noinline)) void emit_lanes_avx2(const int32_t* bi
   }
   if (i < count) emit_lanes<8>(bias + i, multiplier + i, shift + i, zero_point, activation_min, acc + i, count - i, dst + i);
 }
+
+// The VNNI build's target (see use_vnni and the VNNI section below).
+#define CFN_VNNI_TARGET __attribute__((target("avx2,avx512f,avx512bw,avx512vl,avx512vnni")))
+
+// emit_lanes in AVX-512 words, sixteen channels at a time, for the VNNI build: the same
+// arithmetic, written with the instructions GCC does not find for it (vpmuldq for the signed
+// high multiply, vpsraq for its 64-bit shift, vpmovdb for the narrowing). Lane by lane:
+// the saturating bias, floor((s m + 2^30) / 2^31) (fits int32: channels_vectorisable excludes
+// the one multiplier that could overflow), the rounding right shift with ties away from zero,
+// the clamps and the zero point.
+CFN_VNNI_TARGET inline void emit_lanes_vnni(const int32_t* bias, const int32_t* multiplier, const int32_t* shift,
+                                            int32_t zero_point, int32_t activation_min, const int32_t* acc, int32_t count,
+                                            int8_t* dst) {
+  const __m512i zero = _mm512_setzero_si512(), one = _mm512_set1_epi32(1);
+  const __m512i int_max = _mm512_set1_epi32(std::numeric_limits<int32_t>::max());
+  const __m512i round = _mm512_set1_epi64(int64_t{1} << 30);
+  const __m512i lo = _mm512_set1_epi32(-1024), hi = _mm512_set1_epi32(1024);
+  const __m512i zp = _mm512_set1_epi32(zero_point), floor = _mm512_set1_epi32(activation_min);
+  const __m512i top = _mm512_set1_epi32(kInt8Max);
+  for (int32_t i = 0; i < count; i += 16) {
+    const __mmask16 lanes = count - i >= 16 ? __mmask16{0xFFFF} : static_cast<__mmask16>((1U << (count - i)) - 1U);
+    const __m512i a = _mm512_maskz_loadu_epi32(lanes, acc + i);
+    const __m512i b = _mm512_maskz_loadu_epi32(lanes, bias + i);
+    const __m512i m = _mm512_maskz_loadu_epi32(lanes, multiplier + i);
+    const __m512i e = _mm512_sub_epi32(zero, _mm512_maskz_loadu_epi32(lanes, shift + i));  // [0, 31]
+    const __m512i wrapped = _mm512_add_epi32(a, b);
+    const __mmask16 overflow =
+        _mm512_cmplt_epi32_mask(_mm512_and_si512(_mm512_xor_si512(a, wrapped), _mm512_xor_si512(b, wrapped)), zero);
+    const __m512i saturated = _mm512_xor_si512(int_max, _mm512_srai_epi32(a, 31));  // INT32_MIN for a < 0
+    const __m512i sum = _mm512_mask_blend_epi32(overflow, wrapped, saturated);
+    const __m512i even = _mm512_srai_epi64(_mm512_add_epi64(_mm512_mul_epi32(sum, m), round), 31);
+    const __m512i odd = _mm512_srai_epi64(
+        _mm512_add_epi64(_mm512_mul_epi32(_mm512_srli_epi64(sum, 32), _mm512_srli_epi64(m, 32)), round), 31);
+    const __m512i high = _mm512_mask_blend_epi32(__mmask16{0xAAAA}, even, _mm512_slli_epi64(odd, 32));
+    const __m512i mask = _mm512_sub_epi32(_mm512_sllv_epi32(one, e), one);
+    const __m512i remainder = _mm512_and_si512(high, mask);
+    const __m512i threshold = _mm512_add_epi32(_mm512_srli_epi32(mask, 1), _mm512_srli_epi32(high, 31));
+    __m512i v = _mm512_srav_epi32(high, e);
+    v = _mm512_mask_add_epi32(v, _mm512_cmpgt_epu32_mask(remainder, threshold), v, one);
+    v = _mm512_max_epi32(_mm512_min_epi32(v, hi), lo);
+    v = _mm512_add_epi32(v, zp);
+    v = _mm512_min_epi32(_mm512_max_epi32(v, floor), top);
+    _mm512_mask_cvtepi32_storeu_epi8(dst + i, lanes, v);
+  }
+}
 #endif
 
-// kAvx2: the caller is a loop body inlined into its AVX2 build.
-template <bool kAvx2>
+// The layer loops' builds on the host: which output stage a loop body inlined into a build
+// calls (Vnni: the loops of the VNNI section below).
+enum class Build : uint8_t { Baseline, Avx2, Vnni };
+
+// emit_lanes' arithmetic is written out for each vector build: the vectoriser finds neither
+// the signed high multiply (vpmuldq) nor, for AVX-512, the 64-bit arithmetic shift.
+// The vectorised output stage of `count` <= kMax sums, each with its own parameters, in the
+// words of build kBuild.
+template <Build kBuild, int32_t kMax>
+__attribute__((always_inline)) inline void emit_lanes_of(const int32_t* bias, const int32_t* multiplier,
+                                                         const int32_t* shift, int32_t zero_point, int32_t activation_min,
+                                                         const int32_t* acc, int32_t count, int8_t* dst) {
+#if defined(CFN_HOST_AVX2)
+  if constexpr (kBuild == Build::Avx2) {
+    emit_lanes_avx2(bias, multiplier, shift, zero_point, activation_min, acc, count, dst);
+  } else if constexpr (kBuild == Build::Vnni) {
+    emit_lanes_vnni(bias, multiplier, shift, zero_point, activation_min, acc, count, dst);
+  } else {
+    emit_lanes<kMax>(bias, multiplier, shift, zero_point, activation_min, acc, count, dst);
+  }
+#else
+  emit_lanes<kMax>(bias, multiplier, shift, zero_point, activation_min, acc, count, dst);
+#endif
+}
+
+// Channels first .. first + count - 1 (count <= kEmitChunk).
+template <Build kBuild>
 __attribute__((always_inline)) inline void emit_run(const OutputStage& stage, bool vector_emit, const int32_t* acc,
                                                     int32_t first, int32_t count, int8_t* dst) {
   if (vector_emit) {
-#if defined(CFN_HOST_AVX2)
-    if constexpr (kAvx2) {
-      emit_lanes_avx2(stage.bias + first, stage.multiplier + first, stage.shift + first, stage.zero_point,
-                      stage.activation_min, acc, count, dst);
-      return;
-    }
-#endif
-    emit_channels(stage, acc, first, count, dst);
+    emit_lanes_of<kBuild, kEmitChunk>(stage.bias + first, stage.multiplier + first, stage.shift + first,
+                                      stage.zero_point, stage.activation_min, acc, count, dst);
   } else {
     for (int32_t i = 0; i < count; ++i) dst[i] = stage(acc[i], first + i);
+  }
+}
+
+// A row of output pixels' sums (row_values = pixels x out_c <= kMax) at once, with each
+// pixel's channel parameters repeated along the row (repeat_channels).
+template <Build kBuild, int32_t kMax>
+__attribute__((always_inline)) inline void emit_row(const OutputStage& stage, bool vector_emit, int32_t out_c,
+                                                    const int32_t* row_bias, const int32_t* row_multiplier,
+                                                    const int32_t* row_shift, const int32_t* sums, int32_t row_values,
+                                                    int8_t* dst) {
+  if (vector_emit) {
+    emit_lanes_of<kBuild, kMax>(row_bias, row_multiplier, row_shift, stage.zero_point, stage.activation_min, sums,
+                                row_values, dst);
+  } else {
+    for (int32_t i = 0; i < row_values; ++i) dst[i] = stage(sums[i], i % out_c);
   }
 }
 #endif
@@ -557,10 +629,12 @@ __attribute__((always_inline)) inline int32_t dot_direct(const int8_t* x, const 
 #endif
 
 #if !defined(__ARM_FEATURE_DSP)
-// im2col of output pixel (oy, ox): the whole window as int16 (x + offset), 0 for padded taps,
-// in OHWI order (filter_size values).
-__attribute__((always_inline)) inline void im2col_widened(const spec::Layer& layer, const int8_t* in, int32_t oy, int32_t ox, int32_t input_offset,
-                    int16_t* column) {
+// im2col of output pixel (oy, ox): the whole window as x + offset, 0 for padded taps, in OHWI
+// order (filter_size values). T: int16_t (the widened loops) or uint8_t (the VNNI loops, whose
+// inputs lie at or above their zero point, so x + offset is in [0, 255]).
+template <class T>
+__attribute__((always_inline)) inline void im2col(const spec::Layer& layer, const int8_t* in, int32_t oy, int32_t ox,
+                                                  int32_t input_offset, T* column) {
   const int32_t k = layer.kernel;
   const int32_t in_c = layer.in_c;
   const int32_t y0 = oy * layer.stride - layer.pad;
@@ -573,21 +647,36 @@ __attribute__((always_inline)) inline void im2col_widened(const spec::Layer& lay
   const int32_t seg_len = (kx_end - kx_begin) * in_c;
   const int32_t row_len = k * in_c;
   for (int32_t ky = 0; ky < k; ++ky) {
-    int16_t* col = column + ky * row_len;
+    T* col = column + ky * row_len;
     if (ky < ky_begin || ky >= ky_end) {
       for (int32_t i = 0; i < row_len; ++i) col[i] = 0;
       continue;
     }
     const int8_t* src = in + ((y0 + ky) * layer.in_w + x0) * in_c + seg_begin;
     for (int32_t i = 0; i < seg_begin; ++i) col[i] = 0;
-    for (int32_t i = 0; i < seg_len; ++i) col[seg_begin + i] = static_cast<int16_t>(int32_t{src[i]} + input_offset);
+    for (int32_t i = 0; i < seg_len; ++i) col[seg_begin + i] = static_cast<T>(int32_t{src[i]} + input_offset);
     for (int32_t i = seg_begin + seg_len; i < row_len; ++i) col[i] = 0;
+  }
+}
+
+// The input plus its offset into a zero-padded image: `pad` rows and columns of zeros around
+// it (a padded tap adds nothing), and `slack` zeros after it. T as for im2col.
+template <class T>
+__attribute__((always_inline)) inline void pad_input(const spec::Layer& layer, const int8_t* in, int32_t input_offset,
+                                                     int32_t slack, T* padded) {
+  const int32_t padded_row = (layer.in_w + 2 * layer.pad) * layer.in_c;
+  const int32_t row_len = layer.in_w * layer.in_c;
+  for (int32_t i = 0; i < (layer.in_h + 2 * layer.pad) * padded_row + slack; ++i) padded[i] = 0;
+  for (int32_t y = 0; y < layer.in_h; ++y) {
+    const int8_t* src = in + static_cast<std::size_t>(y) * static_cast<std::size_t>(row_len);
+    T* dst = padded + (y + layer.pad) * padded_row + layer.pad * layer.in_c;
+    for (int32_t i = 0; i < row_len; ++i) dst[i] = static_cast<T>(int32_t{src[i]} + input_offset);
   }
 }
 
 // The whole conv layer with widened weights (the caller checked filter_size <= kMaxWidened
 // and out_c * padded_size <= kMaxWidenedWeights): output pixels in pairs, filters in fours.
-template <bool kAvx2>
+template <Build kBuild>
 __attribute__((always_inline)) inline void conv2d_widened_weights_body(const spec::Layer& layer, const QuantizedLayer& q,
                                                                         const OutputStage& emit, const int8_t* in,
                                                                         int8_t* out, int32_t padded_size) {
@@ -611,9 +700,9 @@ __attribute__((always_inline)) inline void conv2d_widened_weights_body(const spe
   const int32_t pixels = layer.out_h() * out_w;
   for (int32_t p = 0; p < pixels; p += 2) {
     const bool pair = p + 1 < pixels;
-    im2col_widened(layer, in, p / out_w, p % out_w, input_offset, columns[0]);
+    im2col(layer, in, p / out_w, p % out_w, input_offset, columns[0]);
     // The last pixel of an odd count pairs with itself: its second result is dropped.
-    if (pair) im2col_widened(layer, in, (p + 1) / out_w, (p + 1) % out_w, input_offset, columns[1]);
+    if (pair) im2col(layer, in, (p + 1) / out_w, (p + 1) % out_w, input_offset, columns[1]);
     const int16_t* second = pair ? columns[1] : columns[0];
     int8_t* dst0 = out + static_cast<std::size_t>(p) * static_cast<std::size_t>(out_c);
     int8_t* dst1 = dst0 + out_c;
@@ -635,8 +724,8 @@ __attribute__((always_inline)) inline void conv2d_widened_weights_body(const spe
         acc0[i] = dot_widened_both(columns[0], row, padded_size);
         acc1[i] = dot_widened_both(second, row, padded_size);
       }
-      emit_run<kAvx2>(emit, vector_emit, acc0, first, count, dst0 + first);
-      if (pair) emit_run<kAvx2>(emit, vector_emit, acc1, first, count, dst1 + first);
+      emit_run<kBuild>(emit, vector_emit, acc0, first, count, dst0 + first);
+      if (pair) emit_run<kBuild>(emit, vector_emit, acc1, first, count, dst1 + first);
     }
   }
 }
@@ -701,18 +790,10 @@ __attribute__((always_inline)) inline void conv2d_small_filter_lanes(const spec:
       }
     }
   }
-  // The input plus its offset, with `pad` rows and columns of zeros around it (a padded tap
-  // adds nothing, as the other loops skip it).
+  // The input plus its offset, zero-padded (a padded tap adds nothing, as the other loops skip it).
   const int32_t padded_w = layer.in_w + 2 * layer.pad;
-  const int32_t padded_h = layer.in_h + 2 * layer.pad;
-  const int32_t input_offset = -q.input_zero_point;
   int16_t padded[kSmallFilterPaddedInput];
-  for (int32_t i = 0; i < padded_h * padded_w * in_c; ++i) padded[i] = 0;
-  for (int32_t y = 0; y < layer.in_h; ++y) {
-    const int8_t* src = in + static_cast<std::size_t>(y) * static_cast<std::size_t>(layer.in_w * in_c);
-    int16_t* dst = padded + ((y + layer.pad) * padded_w + layer.pad) * in_c;
-    for (int32_t i = 0; i < layer.in_w * in_c; ++i) dst[i] = static_cast<int16_t>(int32_t{src[i]} + input_offset);
-  }
+  pad_input(layer, in, -q.input_zero_point, 0, padded);
   const int32_t out_w = layer.out_w();
   const int32_t out_h = layer.out_h();
   const int32_t row_len = k * in_c;
@@ -739,12 +820,8 @@ __attribute__((always_inline)) inline void conv2d_small_filter_lanes(const spec:
       __builtin_memcpy(sums, acc, sizeof sums);
       for (int32_t oc = 0; oc < out_c; ++oc) row_sums[ox * out_c + oc] = sums[oc];
     }
-    if (vector_emit) {
-      emit_lanes_avx2(row_bias, row_multiplier, row_shift, emit.zero_point, emit.activation_min, row_sums, row_values,
-                      dst);
-    } else {
-      for (int32_t i = 0; i < row_values; ++i) dst[i] = emit(row_sums[i], i % out_c);
-    }
+    emit_row<Build::Avx2, kSmallFilterRow>(emit, vector_emit, out_c, row_bias, row_multiplier, row_shift, row_sums,
+                                           row_values, dst);
     dst += row_values;
   }
 }
@@ -758,7 +835,7 @@ __attribute__((always_inline)) inline void conv2d_small_filter_body(const spec::
 }
 
 // The host's dense layer: the input widened once, then rows in fours against it.
-template <bool kAvx2>
+template <Build kBuild>
 __attribute__((always_inline)) inline void dense_host_body(const spec::Layer& layer, const QuantizedLayer& q,
                                                           const OutputStage& emit, const int8_t* in, int8_t* out) {
   const int32_t n = layer.in_c;
@@ -791,7 +868,7 @@ __attribute__((always_inline)) inline void dense_host_body(const spec::Layer& la
       const int8_t* w = q.weights + static_cast<std::size_t>(first + i) * static_cast<std::size_t>(n);
       acc[i] = widen ? dot_widened(widened, w, n) : dot_direct(in, w, n, input_offset);
     }
-    emit_run<kAvx2>(emit, vector_emit, acc, first, count, out + first);
+    emit_run<kBuild>(emit, vector_emit, acc, first, count, out + first);
   }
 }
 
@@ -801,68 +878,11 @@ __attribute__((always_inline)) inline void dense_host_body(const spec::Layer& la
 // operand. The weights are its signed operand as they are stored. One instruction sums four
 // products into each int32 lane, without saturation; check_layer's bound keeps every sum
 // inside int32, so the sums are the exact integers of the other builds.
-#define CFN_VNNI_TARGET __attribute__((target("avx2,avx512f,avx512bw,avx512vl,avx512vnni")))
-
-// emit_lanes in AVX-512 words, sixteen channels at a time, for the VNNI build: the same
-// arithmetic, written with the instructions GCC does not find for it (vpmuldq for the signed
-// high multiply, vpsraq for its 64-bit shift, vpmovdb for the narrowing). Lane by lane:
-// the saturating bias, floor((s m + 2^30) / 2^31) (fits int32: channels_vectorisable excludes
-// the one multiplier that could overflow), the rounding right shift with ties away from zero,
-// the clamps and the zero point.
-CFN_VNNI_TARGET inline void emit_lanes_vnni(const int32_t* bias, const int32_t* multiplier, const int32_t* shift,
-                                            int32_t zero_point, int32_t activation_min, const int32_t* acc, int32_t count,
-                                            int8_t* dst) {
-  const __m512i zero = _mm512_setzero_si512(), one = _mm512_set1_epi32(1);
-  const __m512i int_max = _mm512_set1_epi32(std::numeric_limits<int32_t>::max());
-  const __m512i round = _mm512_set1_epi64(int64_t{1} << 30);
-  const __m512i lo = _mm512_set1_epi32(-1024), hi = _mm512_set1_epi32(1024);
-  const __m512i zp = _mm512_set1_epi32(zero_point), floor = _mm512_set1_epi32(activation_min);
-  const __m512i top = _mm512_set1_epi32(kInt8Max);
-  for (int32_t i = 0; i < count; i += 16) {
-    const __mmask16 lanes = count - i >= 16 ? __mmask16{0xFFFF} : static_cast<__mmask16>((1U << (count - i)) - 1U);
-    const __m512i a = _mm512_maskz_loadu_epi32(lanes, acc + i);
-    const __m512i b = _mm512_maskz_loadu_epi32(lanes, bias + i);
-    const __m512i m = _mm512_maskz_loadu_epi32(lanes, multiplier + i);
-    const __m512i e = _mm512_sub_epi32(zero, _mm512_maskz_loadu_epi32(lanes, shift + i));  // [0, 31]
-    const __m512i wrapped = _mm512_add_epi32(a, b);
-    const __mmask16 overflow =
-        _mm512_cmplt_epi32_mask(_mm512_and_si512(_mm512_xor_si512(a, wrapped), _mm512_xor_si512(b, wrapped)), zero);
-    const __m512i saturated = _mm512_xor_si512(int_max, _mm512_srai_epi32(a, 31));  // INT32_MIN for a < 0
-    const __m512i sum = _mm512_mask_blend_epi32(overflow, wrapped, saturated);
-    const __m512i even = _mm512_srai_epi64(_mm512_add_epi64(_mm512_mul_epi32(sum, m), round), 31);
-    const __m512i odd = _mm512_srai_epi64(
-        _mm512_add_epi64(_mm512_mul_epi32(_mm512_srli_epi64(sum, 32), _mm512_srli_epi64(m, 32)), round), 31);
-    const __m512i high = _mm512_mask_blend_epi32(__mmask16{0xAAAA}, even, _mm512_slli_epi64(odd, 32));
-    const __m512i mask = _mm512_sub_epi32(_mm512_sllv_epi32(one, e), one);
-    const __m512i remainder = _mm512_and_si512(high, mask);
-    const __m512i threshold = _mm512_add_epi32(_mm512_srli_epi32(mask, 1), _mm512_srli_epi32(high, 31));
-    __m512i v = _mm512_srav_epi32(high, e);
-    v = _mm512_mask_add_epi32(v, _mm512_cmpgt_epu32_mask(remainder, threshold), v, one);
-    v = _mm512_max_epi32(_mm512_min_epi32(v, hi), lo);
-    v = _mm512_add_epi32(v, zp);
-    v = _mm512_min_epi32(_mm512_max_epi32(v, floor), top);
-    _mm512_mask_cvtepi32_storeu_epi8(dst + i, lanes, v);
-  }
-}
-
-CFN_VNNI_TARGET inline void emit_run_vnni(const OutputStage& stage, bool vector_emit, const int32_t* acc, int32_t first,
-                                          int32_t count, int8_t* dst) {
-  if (vector_emit) {
-    emit_lanes_vnni(stage.bias + first, stage.multiplier + first, stage.shift + first, stage.zero_point,
-                    stage.activation_min, acc, count, dst);
-  } else {
-    for (int32_t i = 0; i < count; ++i) dst[i] = stage(acc[i], first + i);
-  }
-}
 
 bool inputs_at_or_above(const int8_t* in, int32_t n, int32_t zero_point) {
   int32_t low = kInt8Max;
   for (int32_t i = 0; i < n; ++i) low = in[i] < low ? in[i] : low;
   return low >= zero_point;
-}
-
-__attribute__((always_inline)) inline uint8_t offset_byte(int8_t x, int32_t input_offset) {
-  return static_cast<uint8_t>(int32_t{x} + input_offset);  // in [0, 255] for x at or above the zero point
 }
 
 // Convolutions, any kernel: the vector lanes are the output channels (eight per 256-bit vector,
@@ -913,19 +933,11 @@ CFN_VNNI_TARGET void conv2d_vnni_lanes(const spec::Layer& layer, const Quantized
       }
     }
   }
-  // The input as offset bytes, with `pad` rows and columns of zeros around it (a padded tap
-  // adds nothing) and four bytes of slack after it for the last group's reads.
-  const int32_t padded_w = layer.in_w + 2 * layer.pad;
-  const int32_t padded_h = layer.in_h + 2 * layer.pad;
-  const int32_t padded_row = padded_w * in_c;
-  const int32_t input_offset = -q.input_zero_point;
+  // The input as offset bytes, zero-padded, with four bytes of slack after it for the last
+  // group's reads.
+  const int32_t padded_row = (layer.in_w + 2 * layer.pad) * in_c;
   alignas(32) uint8_t padded[kVnniPaddedInput];
-  for (int32_t i = 0; i < padded_h * padded_row + 4; ++i) padded[i] = 0;
-  for (int32_t y = 0; y < layer.in_h; ++y) {
-    const int8_t* src = in + static_cast<std::size_t>(y) * static_cast<std::size_t>(layer.in_w * in_c);
-    uint8_t* dst = padded + (y + layer.pad) * padded_row + layer.pad * in_c;
-    for (int32_t i = 0; i < layer.in_w * in_c; ++i) dst[i] = offset_byte(src[i], input_offset);
-  }
+  pad_input(layer, in, -q.input_zero_point, 4, padded);
   const int32_t out_w = layer.out_w();
   const int32_t out_h = layer.out_h();
   const int32_t row_values = out_w * out_c;
@@ -968,12 +980,8 @@ CFN_VNNI_TARGET void conv2d_vnni_lanes(const spec::Layer& layer, const Quantized
         for (int32_t v = 0; v < kVectors; ++v) _mm256_storeu_si256(reinterpret_cast<__m256i*>(sums + 8 * v), acc[p][v]);
       }
     }
-    if (vector_emit) {
-      emit_lanes_vnni(row_bias, row_multiplier, row_shift, emit.zero_point, emit.activation_min, row_sums, row_values,
-                      dst);
-    } else {
-      for (int32_t i = 0; i < row_values; ++i) dst[i] = emit(row_sums[i], i % out_c);
-    }
+    emit_row<Build::Vnni, kVnniRow>(emit, vector_emit, out_c, row_bias, row_multiplier, row_shift, row_sums, row_values,
+                                     dst);
     dst += row_values;
   }
 }
@@ -1054,13 +1062,13 @@ CFN_VNNI_TARGET void dense_vnni(const spec::Layer& layer, const QuantizedLayer& 
   const int32_t input_offset = -q.input_zero_point;
   const bool vector_emit = channels_vectorisable(q, layer.out_c);
   alignas(64) uint8_t x[kMaxWidened + 64];
-  for (int32_t i = 0; i < n; ++i) x[i] = offset_byte(in[i], input_offset);
+  for (int32_t i = 0; i < n; ++i) x[i] = static_cast<uint8_t>(int32_t{in[i]} + input_offset);  // in [0, 255]
   for (int32_t i = n; i < (n / 64 + 1) * 64; ++i) x[i] = 0;
   for (int32_t first = 0; first < layer.out_c; first += kEmitChunk) {
     const int32_t count = layer.out_c - first < kEmitChunk ? layer.out_c - first : kEmitChunk;
     int32_t acc[kEmitChunk];
     dot_rows_vnni(x, q.weights + static_cast<std::size_t>(first) * static_cast<std::size_t>(n), n, count, acc);
-    emit_run_vnni(emit, vector_emit, acc, first, count, out + first);
+    emit_run<Build::Vnni>(emit, vector_emit, acc, first, count, out + first);
   }
 }
 
@@ -1073,40 +1081,20 @@ CFN_VNNI_TARGET void conv2d_vnni_columns(const spec::Layer& layer, const Quantiz
   const int32_t in_c = layer.in_c;
   const int32_t out_c = layer.out_c;
   const int32_t filter_size = k * k * in_c;
-  const int32_t row_len = k * in_c;
   const int32_t input_offset = -q.input_zero_point;
   const bool vector_emit = channels_vectorisable(q, out_c);
   alignas(64) uint8_t column[kMaxWidened + 64];
   for (int32_t i = filter_size; i < (filter_size / 64 + 1) * 64; ++i) column[i] = 0;
   int8_t* dst = out;
   for (int32_t oy = 0; oy < layer.out_h(); ++oy) {
-    const int32_t y0 = oy * layer.stride - layer.pad;
     for (int32_t ox = 0; ox < layer.out_w(); ++ox) {
-      const int32_t x0 = ox * layer.stride - layer.pad;
-      // The window clipped to the image: taps [seg_begin, seg_begin + seg_len) of each kernel
-      // row inside it are contiguous in the input (HWC).
-      const int32_t kx_begin = x0 < 0 ? -x0 : 0;
-      const int32_t kx_end = x0 + k > layer.in_w ? layer.in_w - x0 : k;
-      const int32_t seg_begin = kx_begin * in_c;
-      const int32_t seg_end = kx_end * in_c;
-      for (int32_t ky = 0; ky < k; ++ky) {
-        uint8_t* col = column + ky * row_len;
-        const int32_t y = y0 + ky;
-        if (y < 0 || y >= layer.in_h) {
-          for (int32_t i = 0; i < row_len; ++i) col[i] = 0;
-          continue;
-        }
-        const int8_t* src = in + (y * layer.in_w + x0) * in_c;
-        for (int32_t i = 0; i < seg_begin; ++i) col[i] = 0;
-        for (int32_t i = seg_begin; i < seg_end; ++i) col[i] = offset_byte(src[i], input_offset);
-        for (int32_t i = seg_end; i < row_len; ++i) col[i] = 0;
-      }
+      im2col(layer, in, oy, ox, input_offset, column);
       for (int32_t first = 0; first < out_c; first += kEmitChunk) {
         const int32_t count = out_c - first < kEmitChunk ? out_c - first : kEmitChunk;
         int32_t acc[kEmitChunk];
         dot_rows_vnni(column, q.weights + static_cast<std::size_t>(first) * static_cast<std::size_t>(filter_size),
                       filter_size, count, acc);
-        emit_run_vnni(emit, vector_emit, acc, first, count, dst + first);
+        emit_run<Build::Vnni>(emit, vector_emit, acc, first, count, dst + first);
       }
       dst += out_c;
     }
@@ -1119,7 +1107,7 @@ CFN_VNNI_TARGET void conv2d_vnni_columns(const spec::Layer& layer, const Quantiz
 __attribute__((target("avx2"))) void conv2d_widened_weights_avx2(const spec::Layer& layer, const QuantizedLayer& q,
                                                                   const OutputStage& emit, const int8_t* in,
                                                                   int8_t* out, int32_t padded_size) {
-  conv2d_widened_weights_body<true>(layer, q, emit, in, out, padded_size);
+  conv2d_widened_weights_body<Build::Avx2>(layer, q, emit, in, out, padded_size);
 }
 __attribute__((target("avx2"))) void conv2d_small_filter_avx2(const spec::Layer& layer, const QuantizedLayer& q,
                                                                const OutputStage& emit, const int8_t* in, int8_t* out) {
@@ -1127,7 +1115,7 @@ __attribute__((target("avx2"))) void conv2d_small_filter_avx2(const spec::Layer&
 }
 __attribute__((target("avx2"))) void dense_host_avx2(const spec::Layer& layer, const QuantizedLayer& q,
                                                       const OutputStage& emit, const int8_t* in, int8_t* out) {
-  dense_host_body<true>(layer, q, emit, in, out);
+  dense_host_body<Build::Avx2>(layer, q, emit, in, out);
 }
 #endif
 
@@ -1136,7 +1124,7 @@ void conv2d_widened_weights(const spec::Layer& layer, const QuantizedLayer& q, c
 #if defined(CFN_HOST_AVX2)
   if (use_avx2()) return conv2d_widened_weights_avx2(layer, q, emit, in, out, padded_size);
 #endif
-  conv2d_widened_weights_body<false>(layer, q, emit, in, out, padded_size);
+  conv2d_widened_weights_body<Build::Baseline>(layer, q, emit, in, out, padded_size);
 }
 
 // Only in the AVX2 build (false otherwise: the caller takes another loop). The baseline's SSE2
@@ -1167,7 +1155,7 @@ void dense_host(const spec::Layer& layer, const QuantizedLayer& q, const OutputS
   }
   if (use_avx2()) return dense_host_avx2(layer, q, emit, in, out);
 #endif
-  dense_host_body<false>(layer, q, emit, in, out);
+  dense_host_body<Build::Baseline>(layer, q, emit, in, out);
 }
 #endif
 
@@ -1313,7 +1301,7 @@ Status conv2d(const spec::Layer& layer, const QuantizedLayer& q, const int8_t* i
       }
 #else
       if (widen) {
-        im2col_widened(layer, in, oy, ox, input_offset, column);
+        im2col(layer, in, oy, ox, input_offset, column);
         // A dot product may run on to the padded length (the column is 0 there: no scalar
         // tail) while the bytes it reads past its filter still lie inside the weights array
         // (the next filters); otherwise it takes the exact length.
