@@ -18,6 +18,7 @@
 #include <sys/wait.h>
 
 #include "transport/udp_multicast.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -41,9 +42,7 @@ std::string slurp(const fs::path& p) {
 }
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("cfn-sil-udp-" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
+  const fs::path d = cfn::test_support::fresh_scratch_dir("sil-udp-" + name);
   return d;
 }
 

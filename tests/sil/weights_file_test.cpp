@@ -10,12 +10,11 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include "firmware/core/nn/model_blob.hpp"
 #include "firmware/platform/posix/weights_file.hpp"
 #include "firmware/weights/cfn_weights.h"
 #include "firmware/weights/perception_weights.h"
+#include "tests/support/scratch.hpp"
 
 namespace {
 
@@ -34,8 +33,7 @@ std::vector<uint8_t> blob(const std::array<spec::Layer, N>& layers, const nn::Qu
 class WeightsFile : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("cfn_weights_file_test_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
+    dir_ = cfn::test_support::fresh_scratch_dir("weights_file_test");
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string put(const std::string& name, const std::vector<uint8_t>& bytes) {

@@ -9,6 +9,7 @@
 #include "host_sim/eval/race.hpp"
 #include "transport/candump.hpp"
 #include "transport/mem_bus.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <gtest/gtest.h>
 
@@ -57,9 +58,7 @@ std::string fly(const eval::RaceOptions& o, FcLink& link) {
 }
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("cfn-bus-link-" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
+  const fs::path d = cfn::test_support::fresh_scratch_dir("bus-link-" + name);
   return d;
 }
 

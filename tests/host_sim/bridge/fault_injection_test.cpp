@@ -4,6 +4,7 @@
 #include "host_sim/bridge/fault_injection.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/race.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <gtest/gtest.h>
 
@@ -114,7 +115,7 @@ std::vector<LogRow> read_log(const fs::path& p) {
 }
 
 TEST(FaultInjection, InProcessRaceLogShowsTheFailsafeRowByRow) {
-  const fs::path dir = fs::temp_directory_path() / "cfn-fault-injection";
+  const fs::path dir = cfn::test_support::scratch_path("fault-injection");
   fs::remove_all(dir);
   eval::RaceOptions o;
   o.track_file = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/test/test-01-oval.json";

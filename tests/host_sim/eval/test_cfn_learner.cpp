@@ -13,6 +13,7 @@
 #include "tools/export/quantizer.hpp"
 
 #include "tests/host_sim/world/test_tracks.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <gtest/gtest.h>
 
@@ -27,7 +28,7 @@ using namespace cfn;
 namespace {
 
 fs::path small_loop() {
-  return world::testing::write_small_loop_track(fs::temp_directory_path() / "cfn-learner-test");
+  return world::testing::write_small_loop_track(cfn::test_support::scratch_path("learner-test"));
 }
 
 eval::LearnOptions small_options(int episodes) {
@@ -125,7 +126,7 @@ TEST(CfnLearner, AWeightAverageLeavesTrainingUnchangedAndIsAnotherNetwork) {
   eval::RaceOptions o;
   o.track_file = small_loop();
   o.show_progress = false;
-  o.out_dir = fs::temp_directory_path() / "cfn-learner-test" / "average";
+  o.out_dir = cfn::test_support::scratch_path("learner-test") / "average";
   const eval::RaceResult r = eval::fly_float_cfn(avg, o);
   EXPECT_GE(r.gates_passed, 1) << eval::result_row(r);
 }
@@ -152,7 +153,7 @@ TEST(CfnLearner, LossFallsAndTheInt8CfnPassesGatesInTheFirmware) {
   o.track_file = small_loop();
   o.pilot = "cfn";
   o.show_progress = false;
-  o.out_dir = fs::temp_directory_path() / "cfn-learner-test" / "race";
+  o.out_dir = cfn::test_support::scratch_path("learner-test") / "race";
   const eval::RaceResult r = eval::run_race(o, link);
   EXPECT_EQ(state.errors, 0u) << "every int8 inference ran";
   EXPECT_GE(r.gates_passed, 1) << eval::result_row(r);

@@ -7,13 +7,12 @@
 #include <filesystem>
 #include <string>
 
-#include <unistd.h>
-
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/dataset_recorder.hpp"
 #include "host_sim/eval/perturbed_view.hpp"
 #include "host_sim/eval/race.hpp"
 #include "tools/export/exporter.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace {
 
@@ -165,8 +164,7 @@ TEST(DatasetRecorder, RejectsAFrameOfTheWrongSizeAndBadOptions) {
 }
 
 TEST(DatasetRecorder, CalibrationFilesAreReadByTheExporter) {
-  const fs::path dir = fs::temp_directory_path() / ("cfn_recorder_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const fs::path dir = cfn::test_support::fresh_scratch_dir("recorder_test");
   DatasetRecorder rec;
   for (uint64_t k = 0; k < 10; ++k) {
     std::vector<uint8_t> frame(3072, static_cast<uint8_t>(10 * k));
@@ -204,7 +202,7 @@ TEST(RollPitch, FollowTheFluZyxSigns) {
 }
 
 TEST(RaceHook, CameraTicksArriveAtSixtyHertzWithFramesAndTheTimeLimitEndsTheRace) {
-  const fs::path dir = fs::temp_directory_path() / ("cfn_race_hook_test_" + std::to_string(::getpid()));
+  const fs::path dir = cfn::test_support::scratch_path("race_hook_test");
   cfn::eval::RaceOptions o;
   o.track_file = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/train/train-01-rounded-rectangle.json";
   o.camera = true;
@@ -237,7 +235,7 @@ TEST(RaceHook, CameraTicksArriveAtSixtyHertzWithFramesAndTheTimeLimitEndsTheRace
 // camera at that tilt sees at the tick's pose (the track views' camera of the same track,
 // condition and seed), and not what the shipped 25-degree camera sees there.
 TEST(RaceHook, TheRacesCameraIsTiltedByCameraUptilt) {
-  const fs::path dir = fs::temp_directory_path() / ("cfn_race_tilt_test_" + std::to_string(::getpid()));
+  const fs::path dir = cfn::test_support::scratch_path("race_tilt_test");
   cfn::eval::RaceOptions o;
   o.track_file = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/train/train-01-rounded-rectangle.json";
   o.camera = true;

@@ -3,6 +3,7 @@
 #include "host_sim/eval/episode.hpp"
 
 #include "tests/host_sim/world/test_tracks.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <gtest/gtest.h>
 
@@ -20,7 +21,7 @@ class LeaveTrack : public ::testing::Test {
  protected:
   void SetUp() override {
     const fs::path file =
-        cfn::world::testing::write_small_loop_track(fs::temp_directory_path() / "cfn-episode-leave");
+        cfn::world::testing::write_small_loop_track(cfn::test_support::scratch_path("episode-leave"));
     track_ = cfn::world::load_track(file);
     centerline_ = std::make_unique<cfn::world::Centerline>(track_.points());
     referee_ = std::make_unique<cfn::world::Referee>(track_, *centerline_);

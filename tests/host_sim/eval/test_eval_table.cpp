@@ -4,13 +4,12 @@
 
 #include "host_sim/eval/eval_table.hpp"
 #include "host_sim/eval/policy.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <filesystem>
 #include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
-
-#include <unistd.h>
 
 namespace {
 
@@ -50,7 +49,7 @@ TEST(EvalPolicy, AnInt8CfnMayNameItsOwnCalibrationAfterAColon) {
 }
 
 TEST(EvalPolicy, BrokenModelFileIsRefusedNamingTheFile) {
-  const fs::path file = fs::temp_directory_path() / ("cfn_eval_broken_" + std::to_string(::getpid()) + ".cfnm");
+  const fs::path file = cfn::test_support::scratch_path("eval_broken.cfnm");
   std::ofstream(file) << "not a model";
   const std::string e = load_error(parse_policy("cfn-float=" + file.string(), ""));
   fs::remove(file);
@@ -91,8 +90,7 @@ TEST(EvalTable, RowOfARefusedPolicyStaysAndSaysWhy) {
 }
 
 TEST(EvalTable, TheTrajectorySheetHasATilePerCellAndNamesAnUnreadablePlot) {
-  const fs::path dir = fs::temp_directory_path() / ("cfn_sheet_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const fs::path dir = cfn::test_support::fresh_scratch_dir("sheet");
   EvalTable t;
   t.tracks = {"a", "b"};
   t.reference_time_s = {1, 1};

@@ -12,6 +12,7 @@
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/learn/perception_network.hpp"
 #include "host_sim/world/waypoints.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace fs = std::filesystem;
 using cfn::eval::RaceOptions;
@@ -63,7 +64,7 @@ class WaypointProbe : public cfn::eval::EpisodeObserver {
 class HostPerception : public ::testing::Test {
  protected:
   void SetUp() override {
-    file_ = fs::temp_directory_path() / "cfn_host_perception_test.cfnm";
+    file_ = cfn::test_support::scratch_path("host_perception_test.cfnm");
     const auto arch = cfn::learn::perception_architecture("wide-trunk");
     cfn::learn::save_model(cfn::learn::Model(arch.network_name, arch.layers, 11), file_);
     track_ = cfn::world::load_track(fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/train" / "train-04-hairpin.json");
@@ -98,7 +99,7 @@ TEST_F(HostPerception, EveryCameraFrameSendsTheFloatNetworksWaypointsForThatFram
 }
 
 TEST_F(HostPerception, AnAttitudeNetworkIsGivenEachFramesAttitude) {
-  const fs::path file = fs::temp_directory_path() / "cfn_host_perception_attitude_test.cfnm";
+  const fs::path file = cfn::test_support::scratch_path("host_perception_attitude_test.cfnm");
   cfn::learn::PerceptionNetwork::make(cfn::learn::perception_architecture("attitude"), 13).save(file);
   const WaypointProbe probe = fly_half_second("pid2", file, "attitude");  // PID2 pitches at once
   fs::remove(file);

@@ -6,12 +6,11 @@
 #include "host_sim/eval/eval_grid.hpp"
 #include "host_sim/eval/job_file.hpp"
 #include "host_sim/eval/learn_sweep.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <filesystem>
 #include <fstream>
 #include <set>
-
-#include <unistd.h>
 
 namespace {
 
@@ -31,9 +30,7 @@ std::string error_of(F&& f) {
 }
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("cfn_job_file_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
+  const fs::path d = cfn::test_support::fresh_scratch_dir("job_file_" + name);
   return d;
 }
 

@@ -3,6 +3,7 @@
 #include "host_sim/eval/pilot_gains.hpp"
 #include "host_sim/eval/policy.hpp"
 #include "host_sim/eval/race.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <gtest/gtest.h>
 
@@ -86,9 +87,7 @@ TEST(PilotGains, BadFilesAreRefusedNamingTheLineAndTheField) {
 }
 
 TEST(PilotGains, AnEvalPolicyFliesTheRetunedPilotAndRefusesABrokenFile) {
-  const fs::path dir = fs::temp_directory_path() / "cfn-pilot-gains";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = cfn::test_support::fresh_scratch_dir("pilot-gains");
   const fs::path slow = dir / "pid2-slow.gains";
   std::ofstream(slow) << "cruise_speed_m_s 6\ncruise_elevator 0.22\n";
   const fs::path broken = dir / "broken.gains";

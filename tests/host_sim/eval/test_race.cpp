@@ -4,6 +4,7 @@
 #include "host_sim/eval/race.hpp"
 
 #include "tests/host_sim/world/test_tracks.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -57,7 +58,7 @@ RaceResult fly(RaceOptions o) {
 }  // namespace
 
 TEST(Race, SameRaceTwiceGivesByteIdenticalFlightLogs) {
-  const fs::path out = fs::temp_directory_path() / "cfn-race-determinism";
+  const fs::path out = cfn::test_support::scratch_path("race-determinism");
   fs::remove_all(out);
   RaceOptions o;
   o.track_file = kOval;
@@ -79,7 +80,7 @@ TEST(Race, SameRaceTwiceGivesByteIdenticalFlightLogs) {
 }
 
 TEST(Race, AFinishedRaceWritesACompleteLogAPlotAndItsScoreRow) {
-  const fs::path dir = fs::temp_directory_path() / "cfn-race-outputs";
+  const fs::path dir = cfn::test_support::scratch_path("race-outputs");
   RaceOptions o = pid1_on_small_track(dir);
   const RaceResult r = fly(o);
 
@@ -112,7 +113,7 @@ TEST(Race, AFinishedRaceWritesACompleteLogAPlotAndItsScoreRow) {
 TEST(Race, Pid2FliesFarFasterThanPid1) {
   // The paper's character: the aggressive pilot's mean speed is well above twice the
   // conservative one's (it may miss gates doing so; that is the point of the CFN).
-  const fs::path dir = fs::temp_directory_path() / "cfn-race-character";
+  const fs::path dir = cfn::test_support::scratch_path("race-character");
   fs::remove_all(dir);
   RaceOptions o;
   o.track_file = kOval;
@@ -134,7 +135,7 @@ TEST(Race, Pid2FliesFarFasterThanPid1) {
 // (the flight logs differ). Both logs have one row per firmware step, at the same times, up to
 // the finish.
 TEST(Race, TheRk3PhysicsStepFliesTheDefaultsRaceWithinCentimetres) {
-  const fs::path dir = fs::temp_directory_path() / "cfn-race-physics";
+  const fs::path dir = cfn::test_support::scratch_path("race-physics");
   RaceOptions o = pid1_on_small_track(dir);
   o.run_name = "rk2";
   const RaceResult rk2 = fly(o);
@@ -186,7 +187,7 @@ TEST(Race, AnUnknownPilotIsAnErrorNamingIt) {
   o.track_file = kOval;
   o.pilot = "pid3";
   o.show_progress = false;
-  o.out_dir = fs::temp_directory_path() / "cfn-race-bad-pilot";
+  o.out_dir = cfn::test_support::scratch_path("race-bad-pilot");
   try {
     fly(o);
     FAIL() << "expected an error";

@@ -15,8 +15,6 @@
 #include <sstream>
 #include <string>
 
-#include <unistd.h>
-
 #include "firmware/core/nn/network.hpp"
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/dataset_recorder.hpp"
@@ -26,6 +24,7 @@
 #include "tools/export/exporter.hpp"
 #include "tools/export/firmware_view.hpp"
 #include "tools/export/int8_reference.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace {
 
@@ -72,7 +71,7 @@ int compile_generated(const fs::path& dir, const ex::GeneratedFiles& files, std:
 class TrainingPipeline : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("cfn_training_pipeline_" + std::to_string(::getpid())));
+    dir_ = new fs::path(cfn::test_support::scratch_path("training_pipeline"));
     fs::create_directories(*dir_);
     // 3 s of a training track with the camera on (180 frames): the tiny dataset.
     recorder_ = new cfn::eval::DatasetRecorder({0.5, 1});

@@ -3,12 +3,11 @@
 #include <gtest/gtest.h>
 
 #include "host_sim/eval/trajectory_plot.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 
 #include <filesystem>
-
-#include <unistd.h>
 
 namespace {
 
@@ -26,7 +25,7 @@ PlotTrack square_track() {
 cv::Vec3b pixel_at_middle(double speed, double scale) {
   std::vector<PlotSample> samples;
   for (int i = 0; i <= 400; ++i) samples.push_back({Eigen::Vector3d(0.1 * i, 0.0, 2.0), speed, true});
-  const fs::path file = fs::temp_directory_path() / ("cfn_plot_test_" + std::to_string(::getpid()) + ".png");
+  const fs::path file = cfn::test_support::scratch_path("plot_test.png");
   write_trajectory_png(file, square_track(), samples, {}, "test", scale);
   const cv::Mat img = cv::imread(file.string());
   fs::remove(file);

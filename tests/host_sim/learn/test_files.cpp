@@ -6,6 +6,7 @@
 
 #include "host_sim/learn/dataset.hpp"
 #include "host_sim/learn/model_file.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace cfn::learn {
 namespace {
@@ -15,10 +16,8 @@ namespace fs = std::filesystem;
 class LearnFiles : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("cfn_learn_files_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = cfn::test_support::fresh_scratch_dir(
+        "learn_files_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
   }
   void TearDown() override { fs::remove_all(dir_); }
 

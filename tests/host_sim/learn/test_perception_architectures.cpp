@@ -9,6 +9,7 @@
 #include "host_sim/learn/model_file.hpp"
 #include "host_sim/learn/perception_architectures.hpp"
 #include "host_sim/learn/perception_network.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace cfn::learn {
 namespace {
@@ -49,7 +50,7 @@ TEST(PerceptionArchitectures, AnUnknownNameIsRefusedByName) {
 TEST(PerceptionArchitectures, AWideTrunkFileLoadsAsItselfAndIsRefusedAsTheFirmwaresNetwork) {
   const PerceptionArchitecture wide = perception_architecture("wide-trunk");
   const PerceptionArchitecture spec_arch = perception_architecture("spec");
-  const fs::path file = fs::temp_directory_path() / "cfn_wide_trunk_test.cfnm";
+  const fs::path file = cfn::test_support::scratch_path("wide_trunk_test.cfnm");
   const Model saved(wide.network_name, wide.layers, 7);
   save_model(saved, file);
   Model loaded = load_model(file, wide.layers, wide.network_name);
@@ -101,7 +102,7 @@ TEST(PerceptionArchitectures, TheAttitudeBytesAreTheUpDirectionInTheBodyFrameAnd
 
 TEST(PerceptionArchitectures, AnAttitudeNetworkReadsItsAttitudeAndItsFileLoadsOnlyAsItself) {
   const PerceptionArchitecture att = perception_architecture("attitude");
-  const fs::path file = fs::temp_directory_path() / "cfn_attitude_arch_test.cfnm";
+  const fs::path file = cfn::test_support::scratch_path("attitude_arch_test.cfnm");
   PerceptionNetwork saved = PerceptionNetwork::make(att, 5);
   saved.save(file);
   PerceptionNetwork loaded = PerceptionNetwork::load(file, att);

@@ -1,6 +1,7 @@
 // The track files satisfy the design constraints: 7 train + 7 test (+ the generated ones), 6-15 gates a lap, inside
 // the football-stadium field, flyable turns, no self-crossing at one height, gates above ground.
 #include "host_sim/world/gate.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <gtest/gtest.h>
 
@@ -150,8 +151,7 @@ TEST(TrackFiles, AMissingPathOrAnEmptyFolderIsAnErrorNamingIt) {
   } catch (const cfn::world::TrackError& e) {
     EXPECT_NE(std::string(e.what()).find("no-such-track.json"), std::string::npos) << e.what();
   }
-  const fs::path empty = fs::temp_directory_path() / "cfn-empty-track-folder";
-  fs::create_directories(empty);
+  const fs::path empty = cfn::test_support::fresh_scratch_dir("empty-track-folder");
   EXPECT_THROW(cfn::world::resolve_track_files(empty), cfn::world::TrackError);
   fs::remove_all(empty);
 }

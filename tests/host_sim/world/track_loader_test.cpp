@@ -1,6 +1,7 @@
 // The strict cfn-track-1 loader: every track in the repo loads; each kind of bad file is
 // rejected with a TrackError that names the file and the field.
 #include "host_sim/world/track.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -188,8 +189,7 @@ TEST(TrackLoader, RejectsATrackWithoutGates) {
 }
 
 fs::path write_temp(const std::string& stem, const std::string& text) {
-  const fs::path dir = fs::temp_directory_path() / "cfn_world_loader_test";
-  fs::create_directories(dir);
+  const fs::path dir = cfn::test_support::fresh_scratch_dir("world_loader_test");
   const fs::path file = dir / (stem + ".json");
   std::ofstream(file) << text;
   return file;
@@ -209,7 +209,7 @@ TEST(TrackLoader, LoadsAFileAndRequiresItsStemToEqualTheName) {
 }
 
 TEST(TrackLoader, NamesAFileThatCannotBeOpened) {
-  const fs::path missing = fs::temp_directory_path() / "cfn_world_loader_test" / "absent.json";
+  const fs::path missing = cfn::test_support::scratch_path("world_loader_test") / "absent.json";
   try {
     cfn::world::load_track(missing);
     ADD_FAILURE() << "a missing file loaded";

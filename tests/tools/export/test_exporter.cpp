@@ -10,12 +10,11 @@
 #include <regex>
 #include <sstream>
 
-#include <unistd.h>
-
 #include "tools/export/exporter.hpp"
 #include "tools/export/golden.hpp"
 #include "tools/export/random_model.hpp"
 #include "tests/tools/export/committed_weights.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace {
 
@@ -38,14 +37,12 @@ GeneratedFiles seed_one(NetId id) {
                            random_provenance(id, 1, static_cast<int>(calib.size())));
 }
 
-// A fresh scratch folder under the build tree, removed at the end of the test.
+// A fresh scratch folder of the test's own (tests/support/scratch.hpp), removed at its end.
 class ScratchDir : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("cfn_export_test_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = cfn::test_support::fresh_scratch_dir(std::string("export_test_") +
+                                                ::testing::UnitTest::GetInstance()->current_test_info()->name());
   }
   void TearDown() override { fs::remove_all(dir_); }
   fs::path dir_;

@@ -5,11 +5,10 @@
 #include <filesystem>
 #include <fstream>
 
-#include <unistd.h>
-
 #include "firmware/weights/cfn_weights.h"
 #include "host_sim/learn/model_file.hpp"
 #include "tools/export/exporter.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace {
 
@@ -19,8 +18,7 @@ namespace fs = std::filesystem;
 class ModelFile : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("cfn_model_file_test_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
+    dir_ = cfn::test_support::fresh_scratch_dir("model_file_test");
   }
   void TearDown() override { fs::remove_all(dir_); }
   fs::path dir_;
