@@ -5,6 +5,7 @@
 #include <arpa/inet.h>
 #include <net/if.h>
 #include <netinet/in.h>
+#include <netinet/udp.h>
 #include <poll.h>
 #include <sched.h>
 #include <sys/socket.h>
@@ -21,6 +22,17 @@ namespace cfn::transport {
 namespace {
 
 constexpr std::uint32_t kLoopbackBe = 0x7F000001U;  // 127.0.0.1, host order
+
+// UDP segmentation offload (Linux 4.18) and receive coalescing (5.0), from linux/udp.h, for C
+// libraries whose netinet/udp.h predates them.
+#ifndef UDP_SEGMENT
+#define UDP_SEGMENT 103
+#endif
+#ifndef UDP_GRO
+#define UDP_GRO 104
+#endif
+// The kernel's limit on the segments of one send (UDP_MAX_SEGMENTS, 64 before Linux 6.9).
+constexpr std::size_t kMaxSegments = 64;
 
 std::string errno_text() { return std::strerror(errno); }
 
@@ -202,25 +214,44 @@ std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t 
 }
 
 // The buffers of one sendmmsg and one recvmmsg call, allocated with the bus.
+//
+// python-can's format puts one frame in each datagram, and on loopback a step's round trip costs
+// per datagram (docs/performance.md). So consecutive datagrams of one size (the frames of a
+// multi-frame transfer, all but its last full) go to the kernel as one send with UDP
+// segmentation (UDP_SEGMENT): it cuts them back into those same datagrams, but passes them
+// through the stack as one. A receiver that asked for coalescing (UDP_GRO, as ours do) reads
+// them back as one buffer and a cmsg naming the segment size; any other (python-can, candump
+// tools) reads the datagrams one by one, as if each had been sent alone. The wire is the same.
 struct UdpMulticastBus::Batches {
   static constexpr std::size_t kDatagrams = 32;
   static constexpr std::size_t kTxBytes = std::max(kMaxDatagramBytes, kCannelloniMaxDatagramBytes);
+  // A receive buffer holds one datagram, or one coalesced run of them: up to UDP's 65 507 bytes.
+  static constexpr std::size_t kRxBytes = 65536;
   // The most frames one received cannelloni datagram can hold (5 bytes each, none empty).
   static constexpr std::size_t kFramesPerDatagram = (kMaxReceivedDatagramBytes - kCannelloniHeaderBytes) / 5;
   std::array<std::array<std::uint8_t, kTxBytes>, kDatagrams> tx{};
-  std::array<std::size_t, kDatagrams> tx_frames{};  // frames in each datagram
+  std::array<std::size_t, kDatagrams> tx_frames{};       // frames in each datagram
+  std::array<std::size_t, kDatagrams> tx_send_frames{};  // frames in each send
+  std::array<std::size_t, kDatagrams> tx_send_first{};   // each send's first datagram
   std::array<mmsghdr, kDatagrams> tx_msgs{};
-  std::array<iovec, kDatagrams> tx_iov{};
-  std::array<std::array<std::uint8_t, kMaxReceivedDatagramBytes>, kDatagrams> rx{};
+  std::array<iovec, kDatagrams> tx_iov{};  // one per datagram; a send of a run takes several
+  std::array<std::size_t, kDatagrams> tx_bytes{};  // bytes of each send
+  std::array<std::array<char, CMSG_SPACE(sizeof(std::uint16_t))>, kDatagrams> tx_control{};
+  std::vector<std::uint8_t> rx = std::vector<std::uint8_t>(kDatagrams * kRxBytes);
   std::array<sockaddr_in, kDatagrams> rx_from{};
-  std::array<std::array<char, CMSG_SPACE(sizeof(in_pktinfo))>, kDatagrams> rx_control{};
+  std::array<std::array<char, CMSG_SPACE(sizeof(in_pktinfo)) + CMSG_SPACE(sizeof(int))>, kDatagrams> rx_control{};
   std::array<mmsghdr, kDatagrams> rx_msgs{};
   std::array<iovec, kDatagrams> rx_iov{};
-  std::size_t rx_next = 0;   // the next buffered datagram to look at
-  std::size_t rx_count = 0;  // datagrams buffered by the last recvmmsg
+  std::size_t rx_next = 0;   // the next buffer of the last recvmmsg to look at
+  std::size_t rx_count = 0;  // buffers filled by the last recvmmsg
+  // The buffer being split into its datagrams: what is left of it, and the segment size.
+  const std::uint8_t* rx_data = nullptr;
+  std::size_t rx_left = 0;
+  std::size_t rx_segment = 0;
   std::array<CanFrame, kFramesPerDatagram> rx_frames{};  // a cannelloni datagram's frames
   std::size_t rx_frame_next = 0;
   std::size_t rx_frame_count = 0;
+  std::uint8_t* rx_buffer(std::size_t i) { return rx.data() + i * kRxBytes; }
 };
 
 UdpMulticastBus::UdpMulticastBus(const UdpConfig& config)
@@ -265,6 +296,9 @@ UdpMulticastBus::UdpMulticastBus(const UdpConfig& config)
   const int zero = 0;
   if (setsockopt(rx_fd_, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero) != 0) rx_failed("IP_MULTICAST_ALL");
   if (setsockopt(rx_fd_, IPPROTO_IP, IP_PKTINFO, &one, sizeof one) != 0) rx_failed("IP_PKTINFO");
+  // Runs of datagrams sent with UDP_SEGMENT are read as one buffer (next_buffered() splits it).
+  // A kernel without UDP_GRO delivers them one by one, which reads the same.
+  (void)setsockopt(rx_fd_, IPPROTO_UDP, UDP_GRO, &one, sizeof one);
   if (::bind(rx_fd_, reinterpret_cast<sockaddr*>(&bind_addr), sizeof bind_addr) != 0) {
     // Every bus's receive socket sets SO_REUSEADDR, so a conflict is a socket without it bound
     // to the port on all addresses or on the group's (docs/protocol.md, "Ports").
@@ -293,6 +327,10 @@ UdpMulticastBus::UdpMulticastBus(const UdpConfig& config)
     fail(config_, "setting up the loopback sender: " + e);
   }
   tx_port_be_ = tx_addr.sin_port;
+  // Segmentation is asked per send (a cmsg); a kernel that knows the option answers this.
+  std::uint16_t segment = 0;
+  socklen_t segment_len = sizeof segment;
+  segmentation_ = getsockopt(tx_fd_, IPPROTO_UDP, UDP_SEGMENT, &segment, &segment_len) == 0;
 }
 
 UdpMulticastBus::~UdpMulticastBus() {
@@ -338,23 +376,27 @@ void UdpMulticastBus::send_batch(const CanFrame* frames, std::size_t count) {
       }
       done += b.tx_frames[n];
       b.tx_iov[n] = iovec{b.tx[n].data(), size};
-      b.tx_msgs[n] = mmsghdr{};
-      b.tx_msgs[n].msg_hdr.msg_name = &to;
-      b.tx_msgs[n].msg_hdr.msg_namelen = sizeof to;
-      b.tx_msgs[n].msg_hdr.msg_iov = &b.tx_iov[n];
-      b.tx_msgs[n].msg_hdr.msg_iovlen = 1;
     }
+    std::size_t sends = plan_sends(0, n, to);
     std::size_t sent = 0;
-    while (sent < n) {
-      const int r = ::sendmmsg(tx_fd_, b.tx_msgs.data() + sent, static_cast<unsigned>(n - sent), 0);
+    while (sent < sends) {
+      const int r = ::sendmmsg(tx_fd_, b.tx_msgs.data() + sent, static_cast<unsigned>(sends - sent), 0);
       if (r < 0) {
         if (errno == EINTR) continue;
+        if ((errno == EIO || errno == EINVAL) && b.tx_msgs[sent].msg_hdr.msg_controllen != 0) {
+          // The kernel knows UDP_SEGMENT but will not segment on this route (a device without
+          // checksum offload, an IPsec policy): the rest go out one datagram per send.
+          segmentation_ = false;
+          sends = plan_sends(b.tx_send_first[sent], n, to);
+          sent = 0;
+          continue;
+        }
         fail(config_, "sendmmsg(): " + errno_text());
       }
       for (int i = 0; i < r; ++i) {
         const std::size_t k = sent + static_cast<std::size_t>(i);
-        if (b.tx_msgs[k].msg_len != b.tx_iov[k].iov_len) fail(config_, "sendmmsg(): a datagram went out short");
-        stats_.sent += b.tx_frames[k];
+        if (b.tx_msgs[k].msg_len != b.tx_bytes[k]) fail(config_, "sendmmsg(): a datagram went out short");
+        stats_.sent += b.tx_send_frames[k];
       }
       sent += static_cast<std::size_t>(r);
     }
@@ -362,65 +404,135 @@ void UdpMulticastBus::send_batch(const CanFrame* frames, std::size_t count) {
   if (!invalid.empty()) throw TransportError(invalid);
 }
 
+// The sends of the packed datagrams [first, n), into tx_msgs; returns how many. A run of
+// datagrams of one size, and one shorter after them, is one segmented send (the kernel cuts
+// the payload every segment-size bytes, so only the last may be shorter); any other datagram
+// is a send of its own. The order stays the frames' order.
+std::size_t UdpMulticastBus::plan_sends(std::size_t first, std::size_t n, const sockaddr_in& to) {
+  Batches& b = *batches_;
+  std::size_t sends = 0;
+  for (; first < n; ++sends) {
+    std::size_t last = first + 1;
+    const std::size_t segment = b.tx_iov[first].iov_len;
+    if (segmentation_) {
+      while (last < n && last - first < kMaxSegments && b.tx_iov[last].iov_len == segment) ++last;
+      if (last < n && last - first < kMaxSegments && b.tx_iov[last].iov_len < segment) ++last;
+    }
+    mmsghdr& m = b.tx_msgs[sends];
+    m = mmsghdr{};
+    m.msg_hdr.msg_name = const_cast<sockaddr_in*>(&to);
+    m.msg_hdr.msg_namelen = sizeof to;
+    m.msg_hdr.msg_iov = &b.tx_iov[first];
+    m.msg_hdr.msg_iovlen = last - first;
+    b.tx_send_first[sends] = first;
+    b.tx_send_frames[sends] = 0;
+    b.tx_bytes[sends] = 0;
+    for (std::size_t k = first; k < last; ++k) {
+      b.tx_send_frames[sends] += b.tx_frames[k];
+      b.tx_bytes[sends] += b.tx_iov[k].iov_len;
+    }
+    if (last - first > 1) {
+      const auto size = static_cast<std::uint16_t>(segment);
+      m.msg_hdr.msg_control = b.tx_control[sends].data();
+      m.msg_hdr.msg_controllen = b.tx_control[sends].size();
+      cmsghdr* c = CMSG_FIRSTHDR(&m.msg_hdr);
+      c->cmsg_level = IPPROTO_UDP;
+      c->cmsg_type = UDP_SEGMENT;
+      c->cmsg_len = CMSG_LEN(sizeof size);
+      std::memcpy(CMSG_DATA(c), &size, sizeof size);
+    }
+    first = last;
+  }
+  return sends;
+}
+
 // Hands out the next buffered frame for us, counting the datagrams that are not.
 std::optional<CanFrame> UdpMulticastBus::next_buffered() {
   Batches& b = *batches_;
-  if (b.rx_frame_next < b.rx_frame_count) {
-    ++stats_.received;
-    return b.rx_frames[b.rx_frame_next++];
-  }
-  while (b.rx_next < b.rx_count) {
-    const std::size_t i = b.rx_next++;
-    msghdr& msg = b.rx_msgs[i].msg_hdr;
-    const sockaddr_in& from = b.rx_from[i];
-    const std::uint32_t source = ntohl(from.sin_addr.s_addr);
-    int arrived_on = -1;
-    std::uint32_t sent_to_be = 0;  // the datagram's destination address (the group)
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-      if (c->cmsg_level == IPPROTO_IP && c->cmsg_type == IP_PKTINFO) {
-        in_pktinfo info{};
-        std::memcpy(&info, CMSG_DATA(c), sizeof info);
-        arrived_on = info.ipi_ifindex;
-        sent_to_be = info.ipi_addr.s_addr;
-      }
+  for (;;) {
+    if (b.rx_frame_next < b.rx_frame_count) {
+      ++stats_.received;
+      return b.rx_frames[b.rx_frame_next++];
     }
-    // Local: arrived on loopback, from 127.0.0.0/8 or from 0.0.0.0 (what a sender that sets
-    // no IP_MULTICAST_IF, like python-can, gets when the group's route on lo names no source
-    // address, as in tests/transport/netns_run.sh).
-    const bool local = arrived_on == loopback_index_ && ((source >> 24) == 127U || source == 0U);
-    if (!local) {
-      ++stats_.dropped_foreign;
-    } else if (sent_to_be != group_be_) {
-      ++stats_.dropped_other_group;
-    } else if (from.sin_port == tx_port_be_ && source == kLoopbackBe) {
-      ++stats_.dropped_own;
-    } else if ((msg.msg_flags & MSG_TRUNC) != 0) {
+    if (b.rx_left == 0 && !next_received_buffer()) return std::nullopt;
+    // The next datagram of the buffer: all of it, or one segment of a coalesced run.
+    const std::uint8_t* data = b.rx_data;
+    const std::size_t size = std::min(b.rx_left, b.rx_segment);
+    b.rx_data += size;
+    b.rx_left -= size;
+    if (size > kMaxReceivedDatagramBytes) {
       ++stats_.dropped_malformed;  // longer than any datagram we read
-    } else if (b.rx_msgs[i].msg_len > 0 && b.rx[i][0] == kCannelloniVersion) {
+    } else if (size > 0 && data[0] == kCannelloniVersion) {
       // A msgpack map never starts with 0x02, so the first byte tells the formats apart.
-      if (const auto n = unpack_cannelloni(b.rx[i].data(), b.rx_msgs[i].msg_len, b.rx_frames.data(),
-                                           b.rx_frames.size())) {
+      if (const auto n = unpack_cannelloni(data, size, b.rx_frames.data(), b.rx_frames.size())) {
         b.rx_frame_count = *n;
-        b.rx_frame_next = 1;
-        ++stats_.received;
-        return b.rx_frames[0];
+        b.rx_frame_next = 0;
+        continue;
       }
       ++stats_.dropped_malformed;
-    } else if (auto frame = unpack_python_can(b.rx[i].data(), b.rx_msgs[i].msg_len)) {
+    } else if (auto frame = unpack_python_can(data, size)) {
       ++stats_.received;
       return frame;
     } else {
       ++stats_.dropped_malformed;
     }
   }
-  return std::nullopt;
 }
 
-// Reads what is waiting, up to kFrames datagrams, without blocking; returns how many.
+// Moves to the next received buffer whose datagrams are for us; false when none is left. A
+// buffer refused whole (not local, another group, our own, cut short) counts each datagram in it.
+bool UdpMulticastBus::next_received_buffer() {
+  Batches& b = *batches_;
+  while (b.rx_next < b.rx_count) {
+    const std::size_t i = b.rx_next++;
+    msghdr& msg = b.rx_msgs[i].msg_hdr;
+    const std::size_t bytes = b.rx_msgs[i].msg_len;
+    const sockaddr_in& from = b.rx_from[i];
+    const std::uint32_t source = ntohl(from.sin_addr.s_addr);
+    int arrived_on = -1;
+    std::uint32_t sent_to_be = 0;  // the datagram's destination address (the group)
+    std::size_t segment = bytes;   // a coalesced run's datagram size (UDP_GRO)
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level == IPPROTO_IP && c->cmsg_type == IP_PKTINFO) {
+        in_pktinfo info{};
+        std::memcpy(&info, CMSG_DATA(c), sizeof info);
+        arrived_on = info.ipi_ifindex;
+        sent_to_be = info.ipi_addr.s_addr;
+      } else if (c->cmsg_level == IPPROTO_UDP && c->cmsg_type == UDP_GRO) {
+        int size = 0;
+        std::memcpy(&size, CMSG_DATA(c), sizeof size);
+        if (size > 0) segment = static_cast<std::size_t>(size);
+      }
+    }
+    const std::size_t datagrams = bytes == 0 ? 1 : (bytes + segment - 1) / segment;
+    // Local: arrived on loopback, from 127.0.0.0/8 or from 0.0.0.0 (what a sender that sets
+    // no IP_MULTICAST_IF, like python-can, gets when the group's route on lo names no source
+    // address, as in tests/transport/netns_run.sh).
+    const bool local = arrived_on == loopback_index_ && ((source >> 24) == 127U || source == 0U);
+    if (!local) {
+      stats_.dropped_foreign += datagrams;
+    } else if (sent_to_be != group_be_) {
+      stats_.dropped_other_group += datagrams;
+    } else if (from.sin_port == tx_port_be_ && source == kLoopbackBe) {
+      stats_.dropped_own += datagrams;
+    } else if ((msg.msg_flags & MSG_TRUNC) != 0) {
+      stats_.dropped_malformed += datagrams;  // longer than the buffer: cannot be split
+    } else {
+      b.rx_data = b.rx_buffer(i);
+      b.rx_left = bytes;
+      b.rx_segment = segment;
+      if (bytes == 0) ++stats_.dropped_malformed;  // an empty datagram is no frame
+      if (bytes > 0) return true;
+    }
+  }
+  return false;
+}
+
+// Reads what is waiting, up to kDatagrams buffers, without blocking; returns how many.
 std::size_t UdpMulticastBus::read_batch() {
   Batches& b = *batches_;
   for (std::size_t i = 0; i < Batches::kDatagrams; ++i) {
-    b.rx_iov[i] = iovec{b.rx[i].data(), b.rx[i].size()};
+    b.rx_iov[i] = iovec{b.rx_buffer(i), Batches::kRxBytes};
     b.rx_msgs[i] = mmsghdr{};
     msghdr& msg = b.rx_msgs[i].msg_hdr;
     msg.msg_name = &b.rx_from[i];

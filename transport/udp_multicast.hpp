@@ -24,6 +24,8 @@
 
 #include "transport/bus.hpp"
 
+#include <netinet/in.h>
+
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -75,10 +77,11 @@ class UdpMulticastBus final : public Bus {
 
   void send(const CanFrame& frame) override;
   // sendmmsg, 32 datagrams at a time: one per frame (python-can), or as many frames to a
-  // datagram as fit (cannelloni).
+  // datagram as fit (cannelloni). A run of datagrams of one size goes to the kernel as one
+  // segmented send (UDP_SEGMENT) where the kernel has it: the same datagrams on the wire.
   void send_batch(const CanFrame* frames, std::size_t count) override;
-  // Datagrams are read in batches (recvmmsg, up to 32 per call) and their frames handed out
-  // one by one. BusStats' sent and received count frames; the dropped_* counters count datagrams.
+  // Datagrams are read in batches (recvmmsg, up to 32 buffers per call, each one datagram or
+  // one coalesced run of them, UDP_GRO) and their frames handed out one by one. BusStats' sent and received count frames; the dropped_* counters count datagrams.
   std::optional<CanFrame> receive(std::chrono::microseconds timeout) override;
   BusStats stats() const override { return stats_; }
   std::string spec() const override;
@@ -91,12 +94,15 @@ class UdpMulticastBus final : public Bus {
   std::uint32_t group_be_ = 0;
   std::uint16_t tx_port_be_ = 0;
   std::uint8_t tx_seq_ = 0;       // cannelloni's sequence number, one per datagram
+  bool segmentation_ = false;     // the kernel takes UDP_SEGMENT sends
   int loopback_index_ = 0;        // datagrams must arrive on this interface
   BusStats stats_;
   struct Batches;                  // the datagram buffers of sendmmsg and recvmmsg, allocated once
   std::unique_ptr<Batches> batches_;
 
   std::optional<CanFrame> next_buffered();
+  bool next_received_buffer();
+  std::size_t plan_sends(std::size_t first, std::size_t n, const sockaddr_in& to);
   std::size_t read_batch();
   std::size_t pack_datagrams(const CanFrame* frames, std::size_t count, std::size_t* packed_frames,
                              std::string* invalid);

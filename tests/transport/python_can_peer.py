@@ -20,7 +20,8 @@ READY_ID = 0x1FFFFF00
 DONE_ID = 0x1FFFFF01
 CPP_BASE = 0x10600000
 PY_BASE = 0x10700000
-LENGTHS = [0, 1, 7, 8, 12, 16, 20, 24, 32, 48, 64]
+# As the C++ side's kLengths: the last five are one segmented send there.
+LENGTHS = [0, 1, 7, 8, 12, 16, 20, 24, 32, 48, 64, 64, 64, 64, 12]
 KEYS = {"timestamp", "arbitration_id", "is_extended_id", "is_remote_frame", "is_error_frame",
         "channel", "dlc", "data", "is_fd", "bitrate_switch", "error_state_indicator"}
 

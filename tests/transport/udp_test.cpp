@@ -198,19 +198,99 @@ class DatagramCounter {
     setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   }
   ~DatagramCounter() { ::close(fd_); }
-  std::vector<std::size_t> sizes() {  // every datagram that arrived, until 200 ms of silence
-    std::vector<std::size_t> out;
+  // Every datagram that arrived, until 200 ms of silence. The socket does not ask for UDP_GRO,
+  // as python-can's does not: it reads what is on the wire, one datagram at a time.
+  std::vector<std::vector<std::uint8_t>> datagrams() {
+    std::vector<std::vector<std::uint8_t>> out;
     std::array<std::uint8_t, 4096> buf{};
     for (;;) {
       const ssize_t n = ::recv(fd_, buf.data(), buf.size(), 0);
       if (n < 0) return out;
-      out.push_back(static_cast<std::size_t>(n));
+      out.emplace_back(buf.begin(), buf.begin() + n);
     }
+  }
+  std::vector<std::size_t> sizes() {
+    std::vector<std::size_t> out;
+    for (const auto& d : datagrams()) out.push_back(d.size());
+    return out;
   }
 
  private:
   int fd_ = -1;
 };
+
+// python-can's format sends a run of datagrams of one size (and one shorter after it) as one
+// segmented send (UDP_SEGMENT). On the wire they are the same datagrams, in the same order, as
+// one send per frame: a socket without UDP_GRO (python-can's) reads each frame's own datagram.
+// A bus reads the run back as one coalesced buffer and splits it; the sender's own datagrams
+// are still dropped and counted one by one.
+TEST_F(UdpMulticast, RunsOfEqualDatagramsGoOutSegmentedAndAreTheSameDatagramsOnTheWire) {
+  auto a = open_bus(kDefaultSpec);
+  auto b = open_bus(kDefaultSpec + std::string("?spin_us=0"));
+  DatagramCounter wire;
+  std::vector<CanFrame> frames;
+  for (std::uint32_t i = 0; i < 49; ++i) frames.push_back(frame(0x10600000U + i, 64));  // a camera transfer
+  frames.push_back(frame(0x10600100U, 20));                                                // its shorter last
+  for (const std::uint8_t len : {16, 32, 8, 8}) frames.push_back(frame(0x10600200U + len, len));
+  for (std::uint32_t i = 0; i < 70; ++i) frames.push_back(frame(0x10600300U + i, 12));  // past 64 segments
+  a->send_batch(frames.data(), frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto got = b->receive(2'000'000us);
+    ASSERT_TRUE(got.has_value()) << "frame " << i;
+    EXPECT_EQ(*got, frames[i]) << "frame " << i;
+  }
+  EXPECT_FALSE(b->receive(100'000us).has_value());
+  const BusStats rx = b->stats();
+  EXPECT_EQ(rx.received, frames.size());
+  EXPECT_EQ(rx.dropped_malformed + rx.dropped_foreign + rx.dropped_own + rx.dropped_other_group, 0U);
+  EXPECT_EQ(a->stats().sent, frames.size());
+
+  const auto datagrams = wire.datagrams();
+  ASSERT_EQ(datagrams.size(), frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) EXPECT_EQ(datagrams[i], pack_python_can(frames[i])) << "datagram " << i;
+
+  EXPECT_FALSE(a->receive(100'000us).has_value());  // its own frames, each counted
+  EXPECT_EQ(a->stats().dropped_own, frames.size());
+  EXPECT_EQ(a->stats().received, 0U);
+}
+
+// A run another sender segmented is split at its segment size by any bus; a malformed datagram
+// inside it is dropped alone, and the frames around it arrive.
+TEST_F(UdpMulticast, ASegmentedRunFromAnotherSenderIsSplitAndAMalformedDatagramInItDroppedAlone) {
+  auto b = open_bus(kDefaultSpec + std::string("?spin_us=0"));
+  const std::vector<std::uint8_t> first = pack_python_can(frame(0x300, 24)), last = pack_python_can(frame(0x302, 24));
+  std::vector<std::uint8_t> run = first;
+  run.insert(run.end(), first.size(), 0xC1);  // 0xC1: never used in msgpack
+  run.insert(run.end(), last.begin(), last.end());
+  const std::vector<std::uint8_t> tail = pack_python_can(frame(0x303, 8));  // shorter, ends the run
+  run.insert(run.end(), tail.begin(), tail.end());
+
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in from{};
+  from.sin_family = AF_INET;
+  inet_pton(AF_INET, "127.0.0.1", &from.sin_addr);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&from), sizeof from), 0);
+  ASSERT_EQ(setsockopt(fd, IPPROTO_IP, IP_MULTICAST_IF, &from.sin_addr, sizeof from.sin_addr), 0);
+  const int segment = static_cast<int>(first.size());
+  ASSERT_EQ(setsockopt(fd, IPPROTO_UDP, 103 /* UDP_SEGMENT */, &segment, sizeof segment), 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(43113);
+  inet_pton(AF_INET, "239.74.163.2", &to.sin_addr);
+  ASSERT_EQ(::sendto(fd, run.data(), run.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof to),
+            static_cast<ssize_t>(run.size()));
+  ::close(fd);
+
+  for (const std::uint32_t id : {0x300U, 0x302U, 0x303U}) {
+    const auto got = b->receive(2'000'000us);
+    ASSERT_TRUE(got.has_value()) << std::hex << id;
+    EXPECT_EQ(got->id, id);
+  }
+  EXPECT_FALSE(b->receive(100'000us).has_value());
+  EXPECT_EQ(b->stats().received, 3U);
+  EXPECT_EQ(b->stats().dropped_malformed, 1U);
+}
 
 // With ?format=cannelloni a batch goes out in as few datagrams as fit 1472 bytes each, and
 // arrives whole and in order at a bus of either format (every bus reads both).
@@ -278,7 +358,9 @@ TEST_F(UdpMulticast, MalformedCannelloniDatagramsAreDroppedWholeAndCounted) {
 // Shared with python_can_peer.py.
 constexpr std::uint32_t kReadyId = 0x1FFFFF00, kDoneId = 0x1FFFFF01;
 constexpr std::uint32_t kCppBase = 0x10600000, kPyBase = 0x10700000;
-constexpr std::array<std::uint8_t, 11> kLengths{0, 1, 7, 8, 12, 16, 20, 24, 32, 48, 64};
+// The last four follow a 64-byte frame: with it they are a run of four equal datagrams and a
+// shorter one, which the bus sends segmented; python-can must read them as five datagrams.
+constexpr std::array<std::uint8_t, 15> kLengths{0, 1, 7, 8, 12, 16, 20, 24, 32, 48, 64, 64, 64, 64, 12};
 
 CanFrame pattern(std::uint32_t base, std::size_t i) {
   CanFrame f;
@@ -310,7 +392,9 @@ TEST_F(UdpMulticast, PythonCanUdpMulticastExchangesFramesBothWays) {
     collect();
     FAIL() << "python-can never sent READY:\n" << output;
   }
-  for (std::size_t i = 0; i < kLengths.size(); ++i) bus->send(pattern(kCppBase, i));
+  std::vector<CanFrame> ours;
+  for (std::size_t i = 0; i < kLengths.size(); ++i) ours.push_back(pattern(kCppBase, i));
+  bus->send_batch(ours.data(), ours.size());
   CanFrame classic;
   classic.id = 0x123;
   classic.extended = false;
