@@ -63,12 +63,14 @@ constexpr double kRaceSeconds = 20.0;
 enum class Flown { GroundTruth, GroundTruthWithCamera, PaperSystem };
 
 void race(benchmark::State& state, Flown flown,
-          cfn::eval::PhysicsStep physics = cfn::eval::PhysicsStep::Rk2Every1ms) {
+          cfn::eval::PhysicsStep physics = cfn::eval::PhysicsStep::Rk2Every1ms,
+          int camera_supersample = cfn::render::kShippedSupersample) {
   double sim_s = 0.0;
   for (auto _ : state) {
     cfn::eval::RaceOptions o;
     o.track_file = kTrack;
     o.physics = physics;
+    o.camera_supersample = camera_supersample;
     o.pilot = flown == Flown::PaperSystem ? "cfn" : "pid2";
     o.camera = flown != Flown::GroundTruth;
     o.perception = flown == Flown::PaperSystem;
@@ -90,6 +92,14 @@ void BM_RaceInProcessRk3Every2ms(benchmark::State& state) {
 }
 void BM_RacePaperSystemInProcessRk3Every2ms(benchmark::State& state) {
   race(state, Flown::PaperSystem, cfn::eval::PhysicsStep::Rk3Every2ms);
+}
+// The camera at two times supersampling (`--camera-supersample 2`): not the shipped network's
+// camera, so these answer no goal (docs/performance.md).
+void BM_RaceInProcessWithCameraSupersample2(benchmark::State& state) {
+  race(state, Flown::GroundTruthWithCamera, cfn::eval::PhysicsStep::Rk2Every1ms, 2);
+}
+void BM_RacePaperSystemInProcessSupersample2(benchmark::State& state) {
+  race(state, Flown::PaperSystem, cfn::eval::PhysicsStep::Rk2Every1ms, 2);
 }
 
 // The plot of a 20 s race: one sample per 500 Hz firmware step, as the flight log has them,
@@ -121,4 +131,6 @@ BENCHMARK(BM_TrajectoryPlot20s)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PhysicsAloneRk3Every2ms)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RaceInProcessRk3Every2ms)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RacePaperSystemInProcessRk3Every2ms)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RaceInProcessWithCameraSupersample2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RacePaperSystemInProcessSupersample2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -115,6 +115,7 @@ void Episode::reset(const world::Track& track, const RaceOptions& opt) {
     render::CameraParams params;
     params.network_input = opt.camera_input;
     params.uptilt_deg = opt.camera_uptilt_deg;
+    params.supersample = opt.camera_supersample;
     camera_ = std::make_unique<render::Camera>(scene_of(track_, *centerline_, referee_->gates()), params,
                                                render::parse_condition(opt.condition), opt.seed);
   }

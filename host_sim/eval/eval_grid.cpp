@@ -76,6 +76,8 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
     diag << "truth_frames " << static_cast<int>(t.when) << " " << t.share << " " << t.waypoint
          << (t.when == TruthFrames::When::AfterReset ? " " + std::to_string(t.seconds) : std::string()) << "\n";
   if (options_.camera_uptilt_deg != render::kShippedCameraUptiltDeg) diag << "camera_uptilt " << options_.camera_uptilt_deg << "\n";
+  if (options_.camera_supersample != render::kShippedSupersample)
+    diag << "camera_supersample " << options_.camera_supersample << "\n";
   if (options_.physics != PhysicsStep::Rk2Every1ms) diag << "physics " << physics_step_name(options_.physics) << "\n";
   if (!options_.host_perception_model.empty())
     diag << "host_perception " << options_.host_perception_arch << " " << options_.host_perception_model.string() << "\n";
@@ -235,6 +237,7 @@ CellRecord CellRunner::run(const EvalCell& cell) {
   o.condition = cell.condition;
   o.camera_input = render::parse_network_input(g.camera_input);
   o.camera_uptilt_deg = g.camera_uptilt_deg;
+  o.camera_supersample = g.camera_supersample;
   o.physics = g.physics;
   o.out_dir = out_dir_;
   o.run_name = grid_.run_name(cell);

@@ -45,6 +45,7 @@ struct EvalGridOptions {
   std::string host_perception_arch = "spec";
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   double camera_uptilt_deg = render::kShippedCameraUptiltDeg;  // RaceOptions::camera_uptilt_deg
+  int camera_supersample = render::kShippedSupersample;        // RaceOptions::camera_supersample
   PhysicsStep physics = PhysicsStep::Rk2Every1ms;              // RaceOptions::physics
   VehicleLimits limits;                    // for the reference laps
 };

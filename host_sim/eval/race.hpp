@@ -84,6 +84,10 @@ struct RaceOptions {
   // views it was trained on: flying one at another tilt than its frames were recorded with is
   // an experiment, not a race (docs/training.md, "A camera tilted further up").
   double camera_uptilt_deg = render::kShippedCameraUptiltDeg;
+  // The camera's supersampling (render::CameraParams::supersample): fewer internal pixels, a
+  // faster race, edges less anti-aliased. Like the tilt, another value than the shipped
+  // network's is an experiment (docs/performance.md, "The camera at two times supersampling").
+  int camera_supersample = render::kShippedSupersample;
   bool camera = false;                // render the onboard camera at 60 Hz
   bool perception = false;            // the firmware's perception CNN finds the waypoints in
                                       // the camera frames (implies camera); else ground truth

@@ -58,7 +58,9 @@ void validate(const CameraParams& p) {
   require(p.uptilt_deg >= kMinUptiltDeg && p.uptilt_deg <= kMaxUptiltDeg,
           "CameraParams.uptilt_deg must be in [-60, 80] (got " + num(p.uptilt_deg) + ")");
   static_assert(kMinUptiltDeg == -60.0 && kMaxUptiltDeg == 80.0, "the message above names the range");
-  require(p.supersample >= 1 && p.supersample <= 8, "CameraParams.supersample must be in [1, 8] (got " + std::to_string(p.supersample) + ")");
+  require(p.supersample >= kMinSupersample && p.supersample <= kMaxSupersample,
+          "CameraParams.supersample must be in [1, 8] (got " + std::to_string(p.supersample) + ")");
+  static_assert(kMinSupersample == 1 && kMaxSupersample == 8, "the message above names the range");
   require(p.offset_body_m.allFinite(), "CameraParams.offset_body_m must be finite");
 }
 

@@ -43,6 +43,11 @@ inline constexpr NetworkInput kShippedPerceptionInput = NetworkInput::Red;
 // camera tilted further up"), and the range CameraParams accepts.
 inline constexpr double kShippedCameraUptiltDeg = 25.0;
 inline constexpr double kMinUptiltDeg = -60.0, kMaxUptiltDeg = 80.0;
+// The supersampling the shipped perception network's frames were drawn with, and the range
+// CameraParams accepts. Fewer internal pixels draw a frame faster and anti-alias its edges less
+// (docs/camera.md, "Speed"); a network reads the views it was trained on.
+inline constexpr int kShippedSupersample = 3;
+inline constexpr int kMinSupersample = 1, kMaxSupersample = 8;
 
 struct CameraParams {
   int width = 64;              // output pixels
@@ -50,7 +55,7 @@ struct CameraParams {
   double hfov_deg = 90.0;      // horizontal field of view, (0, 170]
   double uptilt_deg = kShippedCameraUptiltDeg;  // optical axis above body +x, [kMinUptiltDeg, kMaxUptiltDeg]
   Eigen::Vector3d offset_body_m{0.08, 0.0, 0.03};  // camera centre in the body frame
-  int supersample = 3;         // internal resolution factor, 1..8
+  int supersample = kShippedSupersample;  // internal resolution factor, [kMinSupersample, kMaxSupersample]
   NetworkInput network_input = NetworkInput::Luma;  // what render_gray returns
 };
 

@@ -19,4 +19,12 @@ inline void add_camera_uptilt_option(CLI::App& app, double& uptilt_deg) {
       ->check(camera_uptilt_range());
 }
 
+inline void add_camera_supersample_option(CLI::App& app, int& supersample) {
+  app.add_option("--camera-supersample", supersample,
+                 "the camera's internal pixels per output pixel along each axis (default 3, the shipped "
+                 "network's; 2 draws a frame in about half the time, edges less anti-aliased: an experiment, "
+                 "docs/performance.md)")
+      ->check(CLI::Range(render::kMinSupersample, render::kMaxSupersample));
+}
+
 }  // namespace cfn::cli

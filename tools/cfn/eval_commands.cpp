@@ -56,6 +56,7 @@ struct EvalArgs {
   // The frame's single channel (the perception network's input).
   std::string camera_input = cfn::render::network_input_name(cfn::render::kShippedPerceptionInput);
   double camera_uptilt_deg = cfn::render::kShippedCameraUptiltDeg;
+  int camera_supersample = cfn::render::kShippedSupersample;
   cfn::eval::PhysicsStep physics = cfn::eval::PhysicsStep::Rk2Every1ms;
   double waypoint_noise_m = 0.0, waypoint_noise_s = 0.0;  // on ground-truth waypoints; 0 = off
   std::vector<double> waypoint_gain{1.0, 1.0, 1.0}, waypoint_offset{0.0, 0.0, 0.0};  // per body axis x, y, z
@@ -155,6 +156,7 @@ void run_eval(const EvalArgs& a) {
   g.waypoint_filter_milli = cfn::sil::waypoint_filter_milli(a.waypoint_filter, a.perception);
   g.camera_input = a.camera_input;
   g.camera_uptilt_deg = a.camera_uptilt_deg;
+  g.camera_supersample = a.camera_supersample;
   g.physics = a.physics;
   g.waypoint_noise.sigma_m = a.waypoint_noise_m;
   g.waypoint_noise.correlation_s = a.waypoint_noise_s;
@@ -372,6 +374,7 @@ void register_eval(CLI::App& app) {
                    "with --host-perception: the file's architecture, spec (the firmware's), wide-trunk or attitude")
       ->capture_default_str();
   cfn::cli::add_camera_uptilt_option(*eval, args->camera_uptilt_deg);
+  cfn::cli::add_camera_supersample_option(*eval, args->camera_supersample);
   cfn::cli::add_physics_option(*eval, args->physics);
   eval->add_option("--camera-input", args->camera_input,
                    "the camera frame's single channel, luma or red (must match the perception network's training)")

@@ -7,6 +7,7 @@
 #include "firmware/platform/posix/weights_file.hpp"
 #include "firmware/platform/posix/waypoint_filter_option.hpp"
 #include "host_sim/world/track.hpp"
+#include "tools/cfn/camera_option.hpp"
 #include "tools/cfn/physics_option.hpp"
 #include "tools/cfn/registry.hpp"
 
@@ -42,6 +43,7 @@ struct RaceArgs {
   std::string cfn_model;
   double waypoint_filter = cfn::sil::default_waypoint_filter_gain();  // 0 = off
   cfn::eval::PhysicsStep physics = cfn::eval::PhysicsStep::Rk2Every1ms;
+  int camera_supersample = cfn::render::kShippedSupersample;
 };
 
 // The run-time networks of --perception-model / --cfn-model, read once per command.
@@ -142,6 +144,7 @@ int fly(const RaceArgs& a, bool print_outputs) {
       o.seed = a.seed;
       o.time_limit_s = a.time_limit_s;
       o.physics = a.physics;
+      o.camera_supersample = a.camera_supersample;
       if (!a.inject.empty()) {
         o.faults = cfn::bridge::parse_faults(a.inject);
         o.time_limit_ends_race = true;  // a vehicle that lost its inputs lands: no finish expected
@@ -184,6 +187,7 @@ void register_race(CLI::App& app) {
   race->add_option("--out", args->out, "folder for flight logs and plots")->capture_default_str();
   race->add_option("--seed", args->seed, "seed for everything random")->capture_default_str();
   cfn::cli::add_physics_option(*race, args->physics);
+  cfn::cli::add_camera_supersample_option(*race, args->camera_supersample);
   race->add_flag("--sil", args->sil, "fly over the CAN bus with fc_sil started as a child process");
   race->add_flag("--sil-connect", args->sil_connect, "fly over the CAN bus with an fc_sil already running")
       ->excludes("--sil");

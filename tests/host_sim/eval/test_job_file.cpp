@@ -210,6 +210,11 @@ TEST(EvalGrid, CellsNestConditionSeedPolicyTrackAndRowsAreLabelled) {
   EvalGridOptions tilted = perceived;
   tilted.camera_uptilt_deg = 30.0;
   EXPECT_NE(EvalGrid(tilted).fingerprint(), EvalGrid(perceived).fingerprint()) << "the camera's tilt changes flights";
+  EvalGridOptions coarser = perceived;
+  coarser.camera_supersample = 2;
+  EXPECT_NE(EvalGrid(coarser).fingerprint(), EvalGrid(perceived).fingerprint()) << "the camera's pixels change flights";
+  coarser.camera_supersample = cfn::render::kShippedSupersample;
+  EXPECT_EQ(EvalGrid(coarser).fingerprint(), EvalGrid(perceived).fingerprint()) << "the default keeps older grids' fingerprints";
   EvalGridOptions rk3 = o;
   rk3.physics = cfn::eval::PhysicsStep::Rk3Every2ms;
   EXPECT_NE(EvalGrid(rk3).fingerprint(), g.fingerprint()) << "the physics step changes flights";

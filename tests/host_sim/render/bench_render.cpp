@@ -39,7 +39,7 @@ void BM_Gray64x48(benchmark::State& state) {
 BENCHMARK(BM_Gray64x48)->ArgsProduct({benchmark::CreateDenseRange(0, 7, 1), {0, 2, 4}})->Unit(benchmark::kMicrosecond);
 
 // A race-sized course: 20 gates on a 70 m circle, markers every 4 m on both sides (220).
-void fly_race_course(benchmark::State& state) {
+void fly_race_course(benchmark::State& state, int supersample = cfn::render::kShippedSupersample) {
   cfn::render::Scene scene;
   constexpr double kRadius = 35.0, kPi = 3.14159265358979323846;
   for (int i = 0; i < 20; ++i) {
@@ -55,7 +55,9 @@ void fly_race_course(benchmark::State& state) {
     scene.left_markers.push_back({(kRadius - 3) * std::cos(a), (kRadius - 3) * std::sin(a), 0});
     scene.right_markers.push_back({(kRadius + 3) * std::cos(a), (kRadius + 3) * std::sin(a), 0});
   }
-  const Camera cam(scene, CameraParams{}, static_cast<Condition>(state.range(0)), 1);
+  CameraParams params;
+  params.supersample = supersample;
+  const Camera cam(scene, params, static_cast<Condition>(state.range(0)), 1);
   int k = 0;
   for (auto _ : state) {
     const double a = 0.01 * k;
@@ -70,6 +72,11 @@ void fly_race_course(benchmark::State& state) {
 }
 void BM_Gray64x48_RaceCourse(benchmark::State& state) { fly_race_course(state); }
 BENCHMARK(BM_Gray64x48_RaceCourse)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
+
+// The same course at two times supersampling instead of three (`--camera-supersample 2`): not
+// the shipped network's camera, so it answers no goal (docs/performance.md).
+void BM_Gray64x48_RaceCourseSupersample2(benchmark::State& state) { fly_race_course(state, 2); }
+BENCHMARK(BM_Gray64x48_RaceCourseSupersample2)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
 
 // The same frames as a CPU without AVX2 draws them: the background pass's scalar loop
 // (host_sim/render/background.hpp) and the ground by cv::warpPerspective and the scalar blend

@@ -167,4 +167,16 @@ short_learn() { "$cfn" learn --tracks $track --episodes 2 --explore-episodes 1 -
   "$@" > /dev/null 2>&1 || fail "learn $*"; }
 short_learn --out "$dir/rk2.cfnm"; short_learn --physics rk3-2ms --out "$dir/rk3.cfnm"
 cmp -s "$dir/rk2.cfnm" "$dir/rk3.cfnm" && fail "learn --physics rk3-2ms learned from the default's flights"
+# --camera-supersample: the camera's internal resolution, on eval and race. The default's value
+# changes nothing; 2 draws other pixels, so a perception flight changes, and race flies what eval
+# flies. Out of range is refused.
+refused ev "--camera-supersample" --camera-supersample 0 --out "$dir/x"
+refused ev "--camera-supersample" --camera-supersample 9 --out "$dir/x"
+pe() { ev --perception "$@" > /dev/null || fail "eval --perception $*"; }
+pe --out "$dir/ss-default"; pe --camera-supersample 3 --out "$dir/ss3"; pe --camera-supersample 2 --out "$dir/ss2"
+cmp -s <(steps ss-default) <(steps ss3) || fail "--camera-supersample 3 (the default) changed the flight"
+cmp -s <(steps ss-default) <(steps ss2) && fail "--camera-supersample 2 did not change the perception flight"
+"$cfn" race --track $track --pilot pid1 --perception --camera-supersample 2 --out "$dir/race-ss2" \
+  > /dev/null 2>&1
+cmp -s <(grep -v '^#' "$dir/race-ss2/short-a-pid1.csv") <(steps ss2) || fail "race --camera-supersample 2: not eval's flight"
 echo "eval_diagnostics_test: passed (random:0.5 flew $k of $n frames on ground truth)"
