@@ -101,7 +101,7 @@ bench-detail: build
 # flights, a round on the generated tracks, then the mean of four seeds' fine-tunes on the
 # pilots' flights there, without its offset on gen-val; its EPOCHS0, ROUNDS, EPOCHS, GEN_EPOCHS,
 # MEAN_SEEDS, DEBIAS, DROPOUT,
-# CAMERA_INPUT come from the environment),
+# CAMERA_INPUT, CAMERA_SUPERSAMPLE come from the environment),
 # shipped in firmware/weights;
 # then the CFN learned online (Algorithm 1, cfn learn) and exported, and the CFN learned with
 # CFN-flown episodes on the training and the generated tracks, PID2 retuned to 8 m/s as its fast

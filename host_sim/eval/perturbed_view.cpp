@@ -49,13 +49,14 @@ PerturbedView render_perturbed_view(const render::Camera& camera, const world::C
 }
 
 TrackViews::TrackViews(const std::filesystem::path& track_file, const std::string& condition, uint64_t seed,
-                       render::NetworkInput input, double uptilt_deg) {
+                       render::NetworkInput input, double uptilt_deg, int supersample) {
   const world::Track track = world::load_track(track_file);
   centerline_ = std::make_unique<world::Centerline>(track.points());
   const std::vector<world::Gate> gates = world::make_gates(track, *centerline_);
   render::CameraParams params;
   params.network_input = input;
   params.uptilt_deg = uptilt_deg;
+  params.supersample = supersample;
   camera_ = std::make_unique<render::Camera>(scene_of(track, *centerline_, gates), params,
                                              render::parse_condition(condition), seed);
 }

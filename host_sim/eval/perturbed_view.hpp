@@ -71,7 +71,8 @@ class TrackViews {
  public:
   TrackViews(const std::filesystem::path& track_file, const std::string& condition, uint64_t seed,
              render::NetworkInput input = render::kShippedPerceptionInput,
-             double uptilt_deg = render::kShippedCameraUptiltDeg);
+             double uptilt_deg = render::kShippedCameraUptiltDeg,
+             int supersample = render::kShippedSupersample);
   const render::Camera& camera() const { return *camera_; }
   const world::Centerline& centerline() const { return *centerline_; }
 

@@ -82,6 +82,7 @@ struct DatasetArgs {
   // The frame's single channel: luma | red.
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   double camera_uptilt_deg = render::kShippedCameraUptiltDeg;  // RaceOptions::camera_uptilt_deg
+  int camera_supersample = render::kShippedSupersample;        // RaceOptions::camera_supersample
   eval::PhysicsStep physics = eval::PhysicsStep::Rk2Every1ms;   // RaceOptions::physics
   // The stored frames' camera tilt when another than the flight's (RecorderOptions::rerender_frames).
   std::optional<double> record_camera_uptilt_deg;
@@ -139,6 +140,7 @@ void run_dataset(const DatasetArgs& a) {
         o.perception = a.perception;
         o.camera_input = render::parse_network_input(a.camera_input);
         o.camera_uptilt_deg = a.camera_uptilt_deg;
+        o.camera_supersample = a.camera_supersample;
         o.physics = a.physics;
         o.out_dir = a.log_dir;
         o.run_name = track.stem().string() + "-" + pilot + "-" + condition;
@@ -149,7 +151,8 @@ void run_dataset(const DatasetArgs& a) {
         o.on_camera_frame = [&rec](const eval::CameraSample& s) { rec.add(s); };
         std::unique_ptr<eval::TrackViews> views;
         if (a.perturbed_views > 0 || ro.rerender_frames)
-          views = std::make_unique<eval::TrackViews>(track, condition, a.seed, o.camera_input, views_uptilt_deg);
+          views = std::make_unique<eval::TrackViews>(track, condition, a.seed, o.camera_input, views_uptilt_deg,
+                                                     a.camera_supersample);
         rec.begin_run(views.get());
         const eval::RaceResult r = run_race(o, link);
         rec.end_run();
@@ -824,6 +827,7 @@ void register_train_commands(CLI::App& app) {
   ds->add_flag("--perception", d->perception,
                "the pilots fly on the firmware's perception waypoints (labels stay ground truth)");
   cli::add_camera_uptilt_option(*ds, d->camera_uptilt_deg);
+  cli::add_camera_supersample_option(*ds, d->camera_supersample);
   cli::add_physics_option(*ds, d->physics);
   ds->add_option("--record-camera-uptilt", d->record_camera_uptilt_deg,
                  "store the frames (and perturbed views) of a camera at this up-tilt, deg, rendered at the flight's poses, "

@@ -84,6 +84,17 @@ TEST(PerturbedView, TheFrameIsTheCameraAtTheDisplacedPoseAndTheZeroOffsetIsTheOr
   EXPECT_GE(eval::displace(f.position, f.attitude, {0.0, -50.0, 0.0}).position_m.z(), eval::kMinViewHeight_m);
 }
 
+// `cfn dataset --camera-supersample`: the views are drawn at the race camera's supersampling.
+TEST(PerturbedView, TheViewsCameraDrawsAtTheSupersamplingAsked) {
+  const Fixture f;
+  const eval::TrackViews coarse(kTrack, "grass", 1, render::kShippedPerceptionInput, render::kShippedCameraUptiltDeg, 2);
+  EXPECT_EQ(f.views.camera().params().supersample, render::kShippedSupersample);
+  EXPECT_EQ(coarse.camera().params().supersample, 2);
+  const cv::Mat fine = f.views.camera().render_gray(f.position, f.attitude, 0.5);
+  const cv::Mat two = coarse.camera().render_gray(f.position, f.attitude, 0.5);
+  EXPECT_NE(std::vector<uint8_t>(fine.datastart, fine.dataend), std::vector<uint8_t>(two.datastart, two.dataend));
+}
+
 TEST(PerturbedView, OffsetsAreSeededAndStayInTheirRanges) {
   const eval::ViewRanges r{1.5, 0.75, 20.0};
   double max_lat = 0.0;

@@ -179,4 +179,11 @@ cmp -s <(steps ss-default) <(steps ss2) && fail "--camera-supersample 2 did not 
 "$cfn" race --track $track --pilot pid1 --perception --camera-supersample 2 --out "$dir/race-ss2" \
   > /dev/null 2>&1
 cmp -s <(grep -v '^#' "$dir/race-ss2/short-a-pid1.csv") <(steps ss2) || fail "race --camera-supersample 2: not eval's flight"
+# A dataset at 2x: the same flight (pid1 on ground truth), other pixels, in the frames and in the
+# perturbed views rendered beside them.
+short_ds --camera-supersample 3 --out "$dir/ss3.ds"
+cmp -s "$dir/rk2.ds" "$dir/ss3.ds" || fail "dataset --camera-supersample 3 (the default) changed the frames"
+short_ds --camera-supersample 2 --perturbed-views 1 --out "$dir/ss2v.ds"
+short_ds --perturbed-views 1 --out "$dir/ss3v.ds"
+cmp -s "$dir/ss3v.ds" "$dir/ss2v.ds" && fail "dataset --camera-supersample 2 recorded the default's frames"
 echo "eval_diagnostics_test: passed (random:0.5 flew $k of $n frames on ground truth)"
