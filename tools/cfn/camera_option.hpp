@@ -1,6 +1,6 @@
-// The camera's up-tilt as a `cfn` option, the same for every subcommand that renders the camera
-// or reads its geometry (dataset, eval, perception-error), so that an experiment records,
-// measures and flies one camera.
+// The camera's up-tilt and supersampling as `cfn` options, the same for every subcommand that
+// renders the camera or reads its geometry (dataset, eval, race, perception-error), so that an
+// experiment records, measures and flies one camera.
 #pragma once
 
 #include "host_sim/render/camera.hpp"
