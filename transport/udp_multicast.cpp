@@ -220,8 +220,8 @@ std::optional<CanFrame> unpack_python_can(const std::uint8_t* data, std::size_t 
 // multi-frame transfer, all but its last full) go to the kernel as one send with UDP
 // segmentation (UDP_SEGMENT): it cuts them back into those same datagrams, but passes them
 // through the stack as one. A receiver that asked for coalescing (UDP_GRO, as ours do) reads
-// them back as one buffer and a cmsg naming the segment size; any other (python-can, candump
-// tools) reads the datagrams one by one, as if each had been sent alone. The wire is the same.
+// them back as one buffer and a cmsg naming the segment size; any other socket (python-can's, a
+// capture) reads the datagrams one by one, as if each had been sent alone. The wire is the same.
 struct UdpMulticastBus::Batches {
   static constexpr std::size_t kDatagrams = 32;
   static constexpr std::size_t kTxBytes = std::max(kMaxDatagramBytes, kCannelloniMaxDatagramBytes);
