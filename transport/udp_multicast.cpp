@@ -517,12 +517,13 @@ bool UdpMulticastBus::next_received_buffer() {
       stats_.dropped_own += datagrams;
     } else if ((msg.msg_flags & MSG_TRUNC) != 0) {
       stats_.dropped_malformed += datagrams;  // longer than the buffer: cannot be split
+    } else if (bytes == 0) {
+      ++stats_.dropped_malformed;  // an empty datagram is no frame
     } else {
       b.rx_data = b.rx_buffer(i);
       b.rx_left = bytes;
       b.rx_segment = segment;
-      if (bytes == 0) ++stats_.dropped_malformed;  // an empty datagram is no frame
-      if (bytes > 0) return true;
+      return true;
     }
   }
   return false;

@@ -32,6 +32,7 @@ namespace cfn::bridge {
 namespace {
 
 namespace fs = std::filesystem;
+using cfn::test_support::fresh_scratch_dir;
 const std::string kSpec = "udp://239.74.163.2:43113";
 
 std::string slurp(const fs::path& p) {
@@ -39,11 +40,6 @@ std::string slurp(const fs::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = cfn::test_support::fresh_scratch_dir("sil-udp-" + name);
-  return d;
 }
 
 eval::RaceOptions short_race(const fs::path& out, const std::string& name) {
@@ -72,7 +68,7 @@ void fly_to_time_limit(const eval::RaceOptions& o, FcLink& link) {
 
 TEST(SilUdp, FcSilProcessFliesTheInProcessFlightLogAndTheRecordingReplays) {
   refuse_outside_private_namespace();
-  const fs::path dir = fresh_dir("race");
+  const fs::path dir = fresh_scratch_dir("race");
   InProcessLink in_process;
   fly_to_time_limit(short_race(dir, "inproc"), in_process);
   {
@@ -90,7 +86,7 @@ TEST(SilUdp, FcSilProcessFliesTheInProcessFlightLogAndTheRecordingReplays) {
 
 TEST(SilUdp, KilledFcSilEndsTheRaceWithAClearErrorWithinASecond) {
   refuse_outside_private_namespace();
-  const fs::path dir = fresh_dir("killed");
+  const fs::path dir = fresh_scratch_dir("killed");
   auto bus = transport::open_bus(kSpec);
   FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
   BusLinkOptions o;
@@ -125,7 +121,7 @@ TEST(SilUdp, KilledFcSilEndsTheRaceWithAClearErrorWithinASecond) {
 
 // The same 1.5 s race flown over udp with faults, both ways: in-process is the reference.
 std::string reference_log(const std::string& name, bool camera) {
-  const fs::path dir = fresh_dir("ref-" + name);
+  const fs::path dir = fresh_scratch_dir("ref-" + name);
   InProcessLink in_process;
   eval::RaceOptions o = short_race(dir, "race");
   o.camera = camera;
@@ -139,7 +135,7 @@ TEST(SilUdp, OnePercentFaultsBothWaysLeaveTheFlightLogByteIdentical) {
   // sends (its own seed), with the camera on (49-frame transfers).
   const std::string faults = "drop=0.01&duplicate=0.01&reorder=0.01&delay=0.01";
   const std::string expected = reference_log("faults", true);
-  const fs::path dir = fresh_dir("faults");
+  const fs::path dir = fresh_scratch_dir("faults");
   BusLinkOptions o;
   o.retry_after = std::chrono::milliseconds(2);
   o.retry_max = std::chrono::milliseconds(8);
@@ -163,7 +159,7 @@ TEST(SilUdp, OnePercentFaultsBothWaysLeaveTheFlightLogByteIdentical) {
 TEST(SilUdp, CannelloniDatagramsFlyTheInProcessFlightWithTheCamera) {
   refuse_outside_private_namespace();
   const std::string expected = reference_log("cannelloni", true);
-  const fs::path dir = fresh_dir("cannelloni");
+  const fs::path dir = fresh_scratch_dir("cannelloni");
   const std::string spec = kSpec + "?format=cannelloni";
   {
     auto bus = transport::open_bus(spec);
@@ -186,7 +182,7 @@ TEST(SilUdp, CannelloniDatagramsFlyTheInProcessFlightWithTheCamera) {
 TEST(SilUdp, FcSilStoppedForTwoSecondsFliesTheSameFlight) {
   refuse_outside_private_namespace();
   const std::string expected = reference_log("sigstop", false);
-  const fs::path dir = fresh_dir("sigstop");
+  const fs::path dir = fresh_scratch_dir("sigstop");
   {
     auto bus = transport::open_bus(kSpec);
     FcSilProcess fc_sil(CFN_FC_SIL, kSpec);
@@ -223,7 +219,7 @@ TEST(SilUdp, FcSilStoppedForTwoSecondsFliesTheSameFlight) {
 // (and exit 0) as the same race flown in-process by `cfn race`.
 TEST(SilUdp, HostStoppedForTwoSecondsFliesTheSameFlightAndExitsZero) {
   refuse_outside_private_namespace();
-  const fs::path dir = fresh_dir("host-stop");
+  const fs::path dir = fresh_scratch_dir("host-stop");
   const fs::path track = world::testing::write_small_loop_track(dir);
   const std::string cli = CFN_CLI;
   ASSERT_EQ(std::system((cli + " race --track " + track.string() + " --out " + (dir / "inproc").string() +
@@ -254,7 +250,7 @@ TEST(SilUdp, TwoRacesOnDifferentGroupsInOneNamespaceDoNotMix) {
   refuse_outside_private_namespace();
   const std::string expected = reference_log("two", false);
   const std::string spec_a = "udp://239.74.163.21:43400", spec_b = "udp://239.74.163.22:43400";
-  const fs::path dir_a = fresh_dir("two-a"), dir_b = fresh_dir("two-b");
+  const fs::path dir_a = fresh_scratch_dir("two-a"), dir_b = fresh_scratch_dir("two-b");
   auto race = [](const std::string& spec, const fs::path& dir) {
     auto bus = transport::open_bus(spec);
     FcSilProcess fc_sil(CFN_FC_SIL, spec);
@@ -290,7 +286,7 @@ std::string run_python(const std::string& cmd, FILE** keep = nullptr) {
 
 TEST(SilUdp, PythonCanRecordsTheSilBusAndTheDecoderReadsIt) {
   refuse_outside_private_namespace();
-  const fs::path dir = fresh_dir("python");
+  const fs::path dir = fresh_scratch_dir("python");
   const fs::path py_log = dir / "python-can.log";
   FILE* recorder = nullptr;
   const std::string ready = run_python(std::string("/usr/bin/python3 ") + CFN_SIL_TEST_DIR +

@@ -26,6 +26,7 @@ namespace cfn::bridge {
 namespace {
 
 namespace fs = std::filesystem;
+using cfn::test_support::fresh_scratch_dir;
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -57,11 +58,6 @@ std::string fly(const eval::RaceOptions& o, FcLink& link) {
   return "";
 }
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = cfn::test_support::fresh_scratch_dir("bus-link-" + name);
-  return d;
-}
-
 // The firmware loop on a mem bus in a thread, stopped and joined on destruction.
 class FirmwareThread {
  public:
@@ -86,7 +82,7 @@ class FirmwareThread {
 };
 
 TEST(BusLink, RaceOverMemBusGivesTheInProcessFlightLogAndReplaysIdentically) {
-  const fs::path dir = fresh_dir("mem");
+  const fs::path dir = fresh_scratch_dir("mem");
   InProcessLink in_process;
   const std::string why_in = fly(short_race(dir, "inproc", true), in_process);
 
@@ -114,7 +110,7 @@ TEST(BusLink, RaceOverMemBusGivesTheInProcessFlightLogAndReplaysIdentically) {
 }
 
 TEST(BusLink, InjectedFaultsFlyTheSameInProcessAndOverTheBus) {
-  const fs::path dir = fresh_dir("faults");
+  const fs::path dir = fresh_scratch_dir("faults");
   eval::RaceOptions in_o = short_race(dir, "inproc", true), bus_o = short_race(dir, "bus", true);
   in_o.faults = bus_o.faults = parse_faults("imu-loss@0.6,camera-loss@0.4,waypoints-loss@0.5");
   InProcessLink in_process;
@@ -142,7 +138,7 @@ class BusLinkFaults : public ::testing::TestWithParam<FaultCase> {};
 TEST_P(BusLinkFaults, OnePercentFaultsLeaveTheFlightLogByteIdentical) {
   const FaultCase c = GetParam();
   const std::string tag = std::string(c.fault) + (c.host_sends ? "-host" : "-firmware");
-  const fs::path ref_dir = fresh_dir("faults-ref-" + tag), dir = fresh_dir("faults-" + tag);
+  const fs::path ref_dir = fresh_scratch_dir("faults-ref-" + tag), dir = fresh_scratch_dir("faults-" + tag);
   InProcessLink in_process;
   fly(short_race(ref_dir, "race", true), in_process);
 
@@ -182,7 +178,7 @@ TEST(BusLink, BitFlipsAreCountedAndNeverCrashTheRace) {
   // Cyphal/CAN protects multi-frame transfers by their CRC; single frames rely on the CAN
   // controller's CRC, which a virtual bus does not have. So a flip is either caught (counted)
   // or changes a value: the race stays identical or ends with a clear error, never a crash.
-  const fs::path ref_dir = fresh_dir("flip-ref"), dir = fresh_dir("flip");
+  const fs::path ref_dir = fresh_scratch_dir("flip-ref"), dir = fresh_scratch_dir("flip");
   InProcessLink in_process;
   fly(short_race(ref_dir, "race", true), in_process);
   BusLinkOptions o;
@@ -210,7 +206,7 @@ TEST(BusLink, BitFlipsAreCountedAndNeverCrashTheRace) {
 TEST(BusLink, AHostThatStallsTwoSecondsFliesTheSameFlight) {
   // From the firmware's side a SIGSTOPped host and a host stuck in one step look the same: no
   // frame for 2 s. The firmware must not reboot, disarm or step: the flight is unchanged.
-  const fs::path ref_dir = fresh_dir("stall-ref"), dir = fresh_dir("stall");
+  const fs::path ref_dir = fresh_scratch_dir("stall-ref"), dir = fresh_scratch_dir("stall");
   InProcessLink in_process;
   fly(short_race(ref_dir, "race"), in_process);
   FirmwareThread firmware("mem:stall");
@@ -229,7 +225,7 @@ TEST(BusLink, AHostThatStallsTwoSecondsFliesTheSameFlight) {
 }
 
 TEST(BusLink, ReplayNamesTheFirstDivergingFrameOfAnEditedRecording) {
-  const fs::path dir = fresh_dir("edit");
+  const fs::path dir = fresh_scratch_dir("edit");
   {
     FirmwareThread firmware("mem:bus-link-edit");
     BusLink link(transport::open_bus("mem:bus-link-edit"));
@@ -268,7 +264,7 @@ TEST(BusLink, EmptyAndCutRecordingsAreErrorsNotIdenticalReplays) {
   } catch (const transport::CandumpError& e) {
     EXPECT_NE(std::string(e.what()).find("empty.candump.log: no records"), std::string::npos) << e.what();
   }
-  const fs::path dir = fresh_dir("cut");
+  const fs::path dir = fresh_scratch_dir("cut");
   {
     FirmwareThread firmware("mem:bus-link-cut");
     BusLink link(transport::open_bus("mem:bus-link-cut"));
@@ -293,7 +289,7 @@ TEST(BusLink, EmptyAndCutRecordingsAreErrorsNotIdenticalReplays) {
 }
 
 TEST(BusLink, SilentFirmwareEndsTheRaceWithAClearErrorAndAFlushedLog) {
-  const fs::path dir = fresh_dir("silent");
+  const fs::path dir = fresh_scratch_dir("silent");
   BusLinkOptions o;
   o.answer_timeout = std::chrono::milliseconds(200);
   o.wait_for_announce = false;  // nobody will announce: the first step must time out
@@ -311,7 +307,7 @@ TEST(BusLink, SilentFirmwareEndsTheRaceWithAClearErrorAndAFlushedLog) {
 }
 
 TEST(BusLink, FirmwareThatStopsMidRaceEndsItWithTheStepNamedAndRowsKept) {
-  const fs::path dir = fresh_dir("stops");
+  const fs::path dir = fresh_scratch_dir("stops");
   BusLinkOptions o;
   o.answer_timeout = std::chrono::milliseconds(1000);  // generous: the machine may be loaded
   auto firmware = std::make_unique<FirmwareThread>("mem:bus-link-stops");

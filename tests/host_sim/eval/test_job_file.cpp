@@ -16,6 +16,7 @@ namespace {
 
 using namespace cfn::eval;
 namespace fs = std::filesystem;
+using cfn::test_support::fresh_scratch_dir;
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
@@ -27,11 +28,6 @@ std::string error_of(F&& f) {
     return e.what();
   }
   return "";
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = cfn::test_support::fresh_scratch_dir("job_file_" + name);
-  return d;
 }
 
 // A grid of `jobs` jobs whose row for job i is "i<TAB>value-i".
@@ -85,7 +81,7 @@ TEST(JobFile, FieldsEscapeTabsNewlinesAndBackslashes) {
 }
 
 TEST(JobFile, RoundTripsThroughItsText) {
-  const fs::path d = fresh_dir("roundtrip");
+  const fs::path d = fresh_scratch_dir("roundtrip");
   const JobFile f = grid_file(7, Shard{1, 3});
   write_job_file(f, d / "x.tsv");
   EXPECT_FALSE(fs::exists(d / "x.tsv.partial"));
@@ -98,7 +94,7 @@ TEST(JobFile, RoundTripsThroughItsText) {
 }
 
 TEST(JobFile, AnUnfinishedOrForeignFileIsRefusedNamingWhy) {
-  const fs::path d = fresh_dir("broken");
+  const fs::path d = fresh_scratch_dir("broken");
   std::string text = format_job_file(grid_file(4, Shard{0, 2}));
   auto write = [&](const std::string& t) {
     std::ofstream(d / "f.tsv", std::ios::trunc) << t;
@@ -122,7 +118,7 @@ TEST(JobFile, AnUnfinishedOrForeignFileIsRefusedNamingWhy) {
 }
 
 TEST(ShardMerge, AllShardsMergeToTheSingleRunsFile) {
-  const fs::path d = fresh_dir("merge");
+  const fs::path d = fresh_scratch_dir("merge");
   write_shards(d, 11, 4);
   const JobFile merged = merge_shards(scan_shards(d, "jobs", "test-jobs"));
   EXPECT_EQ(format_job_file(merged), format_job_file(grid_file(11, std::nullopt)));
@@ -130,7 +126,7 @@ TEST(ShardMerge, AllShardsMergeToTheSingleRunsFile) {
 }
 
 TEST(ShardMerge, AMissingShardIsNamedWithTheArrayToResubmit) {
-  const fs::path d = fresh_dir("missing");
+  const fs::path d = fresh_scratch_dir("missing");
   write_shards(d, 11, 4);
   fs::remove(shard_file_name(d, "jobs", {2, 4}));
   const ShardScan scan = scan_shards(d, "jobs", "test-jobs");
@@ -143,7 +139,7 @@ TEST(ShardMerge, AMissingShardIsNamedWithTheArrayToResubmit) {
 }
 
 TEST(ShardMerge, AnUnfinishedShardCountsAsMissing) {
-  const fs::path d = fresh_dir("unfinished");
+  const fs::path d = fresh_scratch_dir("unfinished");
   write_shards(d, 6, 3);
   const fs::path f = shard_file_name(d, "jobs", {0, 3});
   const std::string text = format_job_file(grid_file(6, Shard{0, 3}));
@@ -160,7 +156,7 @@ TEST(ShardMerge, AnUnfinishedShardCountsAsMissing) {
 }
 
 TEST(ShardMerge, DuplicatedJobsAndForeignGridsAreRefused) {
-  const fs::path d = fresh_dir("dup");
+  const fs::path d = fresh_scratch_dir("dup");
   write_shards(d, 6, 3);
   write_job_file(grid_file(6, Shard{1, 2}), shard_file_name(d, "jobs", {1, 2}));  // a stale run with N = 2
   const std::string e = error_of([&] { merge_shards(scan_shards(d, "jobs", "test-jobs")); });
