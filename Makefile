@@ -101,7 +101,7 @@ bench-detail: build
 # flights, a round on the generated tracks, then the mean of four seeds' fine-tunes on the
 # pilots' flights there, without its offset on gen-val; its EPOCHS0, ROUNDS, EPOCHS, GEN_EPOCHS,
 # MEAN_SEEDS, DEBIAS, DROPOUT,
-# CAMERA_INPUT, CAMERA_SUPERSAMPLE come from the environment),
+# CAMERA_INPUT, CAMERA_SUPERSAMPLE, PHYSICS come from the environment),
 # shipped in firmware/weights;
 # then the CFN learned online (Algorithm 1, cfn learn) and exported, and the CFN learned with
 # CFN-flown episodes on the training and the generated tracks, PID2 retuned to 8 m/s as its fast
@@ -110,19 +110,21 @@ DATA ?= data
 # The CFN is learned online (cfn learn, docs/training.md "Online learning"); its calibration
 # inputs come from its database D.
 LEARN_DROPOUT ?= 0.1
+# The flights' physics step (docs/physics.md), for both halves.
+PHYSICS ?= rk2-1ms
 train: build
 	@mkdir -p $(DATA) firmware/weights/trained
-	@bash tools/train_perception.sh build/host/tools/cfn $(DATA) firmware/weights/trained/perception.cfnm \
+	@PHYSICS=$(PHYSICS) bash tools/train_perception.sh build/host/tools/cfn $(DATA) firmware/weights/trained/perception.cfnm \
 	  firmware/weights/trained/perception_calib.frames
 	@build/host/tools/cfn export --net perception --model firmware/weights/trained/perception.cfnm \
 	  --calib firmware/weights/trained/perception_calib.frames --out firmware/weights --blob-out $(DATA)/perception.qmodel
-	@build/host/tools/cfn learn --tracks host_sim/tracks/train --dropout $(LEARN_DROPOUT) --waypoints ground-truth --seed 5 \
+	@build/host/tools/cfn learn --tracks host_sim/tracks/train --dropout $(LEARN_DROPOUT) --waypoints ground-truth --seed 5 --physics $(PHYSICS) \
 	  --out $(DATA)/cfn.cfnm --calib-out $(DATA)/cfn_calib.txt --checkpoint-dir $(DATA)/cfn-checkpoints --checkpoint-every 7
 	@build/host/tools/cfn export --net cfn --model $(DATA)/cfn.cfnm --calib $(DATA)/cfn_calib.txt --out $(DATA)/weights \
 	  --blob-out $(DATA)/cfn.qmodel
 	@build/host/tools/cfn learn --tracks host_sim/tracks/gen-train,host_sim/tracks/train --dropout $(LEARN_DROPOUT) \
 	  --waypoints ground-truth --episodes 223 --cfn-episodes 108 --exit-copies 3 \
-	  --pid2-gains host_sim/pilots/pid2-8.gains --seed 3 --out $(DATA)/cfn_flown.cfnm --calib-out $(DATA)/cfn_flown_calib.txt
+	  --pid2-gains host_sim/pilots/pid2-8.gains --seed 3 --physics $(PHYSICS) --out $(DATA)/cfn_flown.cfnm --calib-out $(DATA)/cfn_flown_calib.txt
 	@# The golden vectors come from the compiled-in arrays: build with the new export first.
 	$(call BUILD,host)
 	@build/host/tools/cfn nn golden

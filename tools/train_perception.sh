@@ -27,8 +27,9 @@
 #        default; 0: keep it), MEAN_LOSS_WEIGHTS (the seeds' five per-waypoint loss
 #        weights, wp1 first; empty: the plain L2), DROPOUT, CAMERA_INPUT (the frame's channel
 #        the network sees: luma | red), CAMERA_SUPERSAMPLE (the camera's internal resolution
-#        factor, 3 = the shipped network's, the default; docs/performance.md), WAYPOINT_FILTER
-#        (the own flights' waypoint filter gain, 0 = off, the default).
+#        factor, 3 = the shipped network's, the default; docs/performance.md), PHYSICS (the
+#        flights' physics step, `--physics`: rk2-1ms, the default, or rk3-2ms; docs/physics.md),
+#        WAYPOINT_FILTER (the own flights' waypoint filter gain, 0 = off, the default).
 # Every step is seeded; the files of one machine and build are the same on every run.
 set -euo pipefail
 cfn=$1 data=$2 model=$3 calib=$4
@@ -39,6 +40,7 @@ DEBIAS=${DEBIAS:-1} DROPOUT=${DROPOUT:-0.1}
 MEAN_LOSS_WEIGHTS=${MEAN_LOSS_WEIGHTS-2.11,1.23,0.79,0.53,0.34}
 CAMERA_INPUT=${CAMERA_INPUT:-red}
 CAMERA_SUPERSAMPLE=${CAMERA_SUPERSAMPLE:-3}
+PHYSICS=${PHYSICS:-rk2-1ms}
 mkdir -p "$data" "$(dirname "$model")"
 
 # The pilots' clean flights with perturbed views on TRACKS, into OUT (more dataset flags after).
@@ -46,7 +48,7 @@ clean_flights() {
   local tracks=$1 out=$2 log=$3; shift 3
   "$cfn" dataset --tracks "$tracks" --pilot pid1,pid2 --conditions grass \
     --frame-stride 4 --perturbed-views 2 --camera-input "$CAMERA_INPUT" --camera-supersample "$CAMERA_SUPERSAMPLE" \
-    --out "$out" "$@" --log-dir "$log"
+    --physics "$PHYSICS" --out "$out" "$@" --log-dir "$log"
 }
 # The pilots flown on the current network's waypoints on TRACKS (labels stay ground truth,
 # frames only inside the corridor), into OUT; the network's run-time weights go to BLOB.
@@ -58,7 +60,7 @@ own_flights() {
   "$cfn" export --net perception --model "$model" --calib "$calib" --blob-out "$blob" --blob-only
   "$cfn" dataset --tracks "$tracks" --pilot pid1,pid2 --conditions grass --frame-stride 3 \
     --perception --perception-model "$blob" --frames-on-track --camera-input "$CAMERA_INPUT" \
-    --camera-supersample "$CAMERA_SUPERSAMPLE" --waypoint-filter "$WAYPOINT_FILTER" --out "$out" --log-dir "$log"
+    --camera-supersample "$CAMERA_SUPERSAMPLE" --physics "$PHYSICS" --waypoint-filter "$WAYPOINT_FILTER" --out "$out" --log-dir "$log"
 }
 # Fine-tunes the current network on SETS for EPOCHS epochs, keeping the last, into OUT (the
 # current network's file unless given; more train flags after).
@@ -74,7 +76,7 @@ clean_flights host_sim/tracks/train "$data/grass-train.ds" out/dataset-train --c
 # The validation set: PID1's clean flights on the held-out generated tracks (gen-val). Never
 # the test tracks: the first training keeps its best-validation epoch, so this set chooses.
 "$cfn" dataset --tracks host_sim/tracks/gen-val --pilot pid1 --conditions grass --frame-stride 6 \
-  --camera-input "$CAMERA_INPUT" --camera-supersample "$CAMERA_SUPERSAMPLE" --out "$data/grass-val.ds" \
+  --camera-input "$CAMERA_INPUT" --camera-supersample "$CAMERA_SUPERSAMPLE" --physics "$PHYSICS" --out "$data/grass-val.ds" \
   --log-dir out/dataset-val
 train_sets="$data/grass-train.ds"
 "$cfn" train --net perception --data "$train_sets" --val-data "$data/grass-val.ds" \
