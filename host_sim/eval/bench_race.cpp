@@ -1,8 +1,10 @@
 // Real-time factors of the simulator (simulated seconds per wall second, the "sim_s" rate
 // counter): physics alone, physics with the camera at 60 Hz, a whole in-process race with and
 // without the camera, and the paper's system (camera + int8 perception + CFN in the firmware);
-// and the trajectory plot of a 20 s race, to compare with the race itself; then physics alone,
-// the ground-truth race and the paper's system with `--physics rk3-2ms` (not the default).
+// and the trajectory plot of a 20 s race, to compare with the race itself; then the same with
+// the defaults before 2026-12-25 (`--physics rk2-1ms`, `--camera-supersample 3`), to compare.
+// Every race takes RaceOptions' defaults unless named: the physics step kDefaultPhysics and the
+// camera at render::kShippedSupersample.
 // A benchmark, not a test: compare the rows of one run (tools/bench/bench_table.py does).
 #include "host_sim/bridge/in_process_link.hpp"
 #include "host_sim/eval/episode.hpp"
@@ -26,8 +28,7 @@ const fs::path kTrack = fs::path(CFN_SOURCE_DIR) / "host_sim/tracks/test/test-01
 constexpr double kSimSeconds = 10.0;
 
 // physics: the race's physics step (cfn::eval::PhysicsStep), as Episode sets it up.
-void fly_hover(benchmark::State& state, bool camera_on,
-               cfn::eval::PhysicsStep physics = cfn::eval::PhysicsStep::Rk2Every1ms) {
+void fly_hover(benchmark::State& state, bool camera_on, cfn::eval::PhysicsStep physics = cfn::eval::kDefaultPhysics) {
   const auto track = cfn::world::load_track(kTrack);
   const cfn::world::Centerline centerline(track.points());
   const cfn::world::Referee referee(track, centerline);
@@ -51,9 +52,9 @@ void fly_hover(benchmark::State& state, bool camera_on,
 
 void BM_PhysicsAlone(benchmark::State& state) { fly_hover(state, false); }
 void BM_PhysicsWithCamera60Hz(benchmark::State& state) { fly_hover(state, true); }
-// `--physics rk3-2ms`, the faster and more accurate step that is not the default yet.
-void BM_PhysicsAloneRk3Every2ms(benchmark::State& state) {
-  fly_hover(state, false, cfn::eval::PhysicsStep::Rk3Every2ms);
+// `--physics rk2-1ms`, the default until 2026-12-25 (docs/physics.md).
+void BM_PhysicsAloneRk2Every1ms(benchmark::State& state) {
+  fly_hover(state, false, cfn::eval::PhysicsStep::Rk2Every1ms);
 }
 
 constexpr double kRaceSeconds = 20.0;
@@ -63,7 +64,7 @@ constexpr double kRaceSeconds = 20.0;
 enum class Flown { GroundTruth, GroundTruthWithCamera, PaperSystem };
 
 void race(benchmark::State& state, Flown flown,
-          cfn::eval::PhysicsStep physics = cfn::eval::PhysicsStep::Rk2Every1ms,
+          cfn::eval::PhysicsStep physics = cfn::eval::kDefaultPhysics,
           int camera_supersample = cfn::render::kShippedSupersample) {
   double sim_s = 0.0;
   for (auto _ : state) {
@@ -87,19 +88,17 @@ void race(benchmark::State& state, Flown flown,
 void BM_RaceInProcess(benchmark::State& state) { race(state, Flown::GroundTruth); }
 void BM_RaceInProcessWithCamera(benchmark::State& state) { race(state, Flown::GroundTruthWithCamera); }
 void BM_RacePaperSystemInProcess(benchmark::State& state) { race(state, Flown::PaperSystem); }
-void BM_RaceInProcessRk3Every2ms(benchmark::State& state) {
-  race(state, Flown::GroundTruth, cfn::eval::PhysicsStep::Rk3Every2ms);
+// The defaults before 2026-12-25: RungeKutta2 every 1 ms and the camera at three times
+// supersampling. They answer no goal (docs/performance.md); the paper's system flies the
+// shipped networks on them, which were trained on the defaults' frames.
+void BM_RaceInProcessRk2Every1ms(benchmark::State& state) {
+  race(state, Flown::GroundTruth, cfn::eval::PhysicsStep::Rk2Every1ms);
 }
-void BM_RacePaperSystemInProcessRk3Every2ms(benchmark::State& state) {
-  race(state, Flown::PaperSystem, cfn::eval::PhysicsStep::Rk3Every2ms);
+void BM_RaceInProcessWithCameraRk2Supersample3(benchmark::State& state) {
+  race(state, Flown::GroundTruthWithCamera, cfn::eval::PhysicsStep::Rk2Every1ms, 3);
 }
-// The camera at two times supersampling (`--camera-supersample 2`): not the shipped network's
-// camera, so these answer no goal (docs/performance.md).
-void BM_RaceInProcessWithCameraSupersample2(benchmark::State& state) {
-  race(state, Flown::GroundTruthWithCamera, cfn::eval::PhysicsStep::Rk2Every1ms, 2);
-}
-void BM_RacePaperSystemInProcessSupersample2(benchmark::State& state) {
-  race(state, Flown::PaperSystem, cfn::eval::PhysicsStep::Rk2Every1ms, 2);
+void BM_RacePaperSystemInProcessRk2Supersample3(benchmark::State& state) {
+  race(state, Flown::PaperSystem, cfn::eval::PhysicsStep::Rk2Every1ms, 3);
 }
 
 // The plot of a 20 s race: one sample per 500 Hz firmware step, as the flight log has them,
@@ -128,9 +127,8 @@ BENCHMARK(BM_RaceInProcess)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RaceInProcessWithCamera)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RacePaperSystemInProcess)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TrajectoryPlot20s)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_PhysicsAloneRk3Every2ms)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_RaceInProcessRk3Every2ms)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_RacePaperSystemInProcessRk3Every2ms)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_RaceInProcessWithCameraSupersample2)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_RacePaperSystemInProcessSupersample2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PhysicsAloneRk2Every1ms)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RaceInProcessRk2Every1ms)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RaceInProcessWithCameraRk2Supersample3)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RacePaperSystemInProcessRk2Supersample3)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

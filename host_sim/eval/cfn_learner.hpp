@@ -100,7 +100,7 @@ struct LearnOptions {
   pilot::RacingPilotGains pid1_gains = pilot::default_pid1_gains();
   pilot::RacingPilotGains pid2_gains = pilot::default_pid2_gains();
   WaypointInput waypoints = kDefaultLearnWaypoints;
-  PhysicsStep physics = PhysicsStep::Rk2Every1ms;  // the episodes' physics (RaceOptions::physics)
+  PhysicsStep physics = kDefaultPhysics;  // the episodes' physics (RaceOptions::physics)
   // With perception waypoints: the firmware node's waypoint filter (the firmware's default).
   pilot::WaypointFilterConfig perception_filter{};
   float lr = 1e-3f;

@@ -151,7 +151,7 @@ PhysicsStep parse_physics_step(const std::string& name) {
   for (const PhysicsStep p : {PhysicsStep::Rk2Every1ms, PhysicsStep::Rk3Every2ms}) {
     if (name == physics_step_name(p)) return p;
   }
-  throw std::invalid_argument("--physics: expected rk2-1ms (the default) or rk3-2ms (got '" + name + "')");
+  throw std::invalid_argument("--physics: expected rk3-2ms (the default) or rk2-1ms (got '" + name + "')");
 }
 
 TruthFrames parse_truth_frames(const std::string& text) {

@@ -65,18 +65,20 @@ struct TruthFrames {
 // after-reset:S (S > 0 seconds); throws std::invalid_argument quoting the text otherwise.
 TruthFrames parse_truth_frames(const std::string& text);
 
-// How a race steps the physics (docs/physics.md, "Integration"): Simbody's RungeKutta2 every
-// 1 ms, the default, with which every recorded result and shipped network was made; or one
-// RungeKutta3 step per 2 ms firmware step, 70x more accurate on the test manoeuvre and 1.35x
-// faster races (docs/performance.md). Not the default yet: adopting it re-flies every result.
+// How a race steps the physics (docs/physics.md, "Integration"): one RungeKutta3 step per 2 ms
+// firmware step, the default since 2026-12-25, with which every current result and shipped
+// network was made (70x more accurate on the test manoeuvre than the step before it and faster
+// races, docs/performance.md); or Simbody's RungeKutta2 every 1 ms, the default until then,
+// which the results dated before it were flown with.
 enum class PhysicsStep { Rk2Every1ms, Rk3Every2ms };
+inline constexpr PhysicsStep kDefaultPhysics = PhysicsStep::Rk3Every2ms;
 const char* physics_step_name(PhysicsStep p);  // "rk2-1ms", "rk3-2ms"
 // Throws std::invalid_argument naming the accepted values.
 PhysicsStep parse_physics_step(const std::string& name);
 
 struct RaceOptions {
   std::filesystem::path track_file;
-  PhysicsStep physics = PhysicsStep::Rk2Every1ms;
+  PhysicsStep physics = kDefaultPhysics;
   std::string pilot = "pid1";         // pid1 | pid2 | cfn
   std::string condition = "grass";    // camera condition (used when the camera runs)
   render::NetworkInput camera_input = render::kShippedPerceptionInput;  // the frame's single channel

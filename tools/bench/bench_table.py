@@ -133,9 +133,9 @@ def main():
     race = google_benchmark(os.path.join(b, "host_sim/eval/bench_race"), ".", reps,
                             "bench_race (physics, races, plot)")
     render = google_benchmark(os.path.join(b, "tests/host_sim/render/bench_render"),
-                              "BM_Gray64x48_RaceCourse(NoAvx2|Supersample2)?/", reps,
+                              "BM_Gray64x48_RaceCourse(NoAvx2|Supersample3)?/", reps,
                               "bench_render (64x48 frames, 8 conditions, with and without the AVX2 builds, "
-                              "and at 2x supersampling)")
+                              "and at 3x supersampling)")
     nn = google_benchmark(os.path.join(b, "tools/export/bench_nn"), "BM_Perception(Int8Firmware|Int8FirmwareAvx2|FloatEigen)$", reps,
                           "bench_nn (int8 and float perception)")
     sil = bench_sil_formats(b, a.netns_run, reps)
@@ -180,7 +180,7 @@ def main():
         # Three decimals, as bench_sil prints them: at two, 0.795 would read 0.80 beside a "no".
         row(label, f"{sil_ratio:.3f} of in-process ({sil_udp:.1f}× against {sil_in:.1f}×)", "≥ 0.8 of in-process",
             sil_ratio >= 0.8)
-    row("physics alone (Simbody, 1 kHz, `BM_PhysicsAlone`)", f"{physics:.1f}×", "≥ 100×", physics >= 100)
+    row("physics alone (Simbody, one RungeKutta3 step per 2 ms, `BM_PhysicsAlone`)", f"{physics:.1f}×", "≥ 100×", physics >= 100)
     row("camera, 64×48 frame (`BM_Gray64x48_RaceCourse`, 8 conditions)",
         f"{frame_mean * 1e3:.3f} ms CPU mean, {frame_max * 1e3:.3f} ms slowest condition (without AVX2: "
         f"{statistics.mean(scalar_frames) * 1e3:.3f} and {max(scalar_frames) * 1e3:.3f} ms)", "≤ 0.1 ms",
@@ -202,36 +202,26 @@ def main():
     print("|---|---|---|---|")
     for r in rows:
         print("| " + " | ".join(r) + " |")
-    # The candidate physics step, measured in the same run: it is not what races fly by default
-    # (docs/physics.md), so it answers no goal above.
+    # The defaults before 2026-12-25, measured in the same run: RungeKutta2 every 1 ms
+    # (docs/physics.md) and the camera at 3x supersampling (docs/performance.md). Not what races
+    # fly, so they answer no goal above.
+    ss3_frames = [seconds(r, "cpu_time") for name, r in render.items() if "Supersample3/" in name]
     print()
-    print("With `--physics rk3-2ms` (one RungeKutta3 step per 2 ms firmware step; not the default, "
-          "docs/physics.md), same run:")
+    print("With the defaults before 2026-12-25 (`--physics rk2-1ms`, `--camera-supersample 3`), same run:")
     print()
-    print("| stage | with rk3-2ms | default (above) |")
+    print("| stage | rk2-1ms, camera at 3× | default (above) |")
     print("|---|---|---|")
-    for stage, name, default in (("physics alone (`BM_PhysicsAloneRk3Every2ms`)", "BM_PhysicsAloneRk3Every2ms", physics),
-                                 ("whole in-process race, ground-truth waypoints (`BM_RaceInProcessRk3Every2ms`)",
-                                  "BM_RaceInProcessRk3Every2ms", race_gt),
-                                 ("the paper's system, in process (`BM_RacePaperSystemInProcessRk3Every2ms`)",
-                                  "BM_RacePaperSystemInProcessRk3Every2ms", paper)):
+    for stage, name, default in (("physics alone (`BM_PhysicsAloneRk2Every1ms`)", "BM_PhysicsAloneRk2Every1ms", physics),
+                                 ("whole in-process race, ground-truth waypoints (`BM_RaceInProcessRk2Every1ms`)",
+                                  "BM_RaceInProcessRk2Every1ms", race_gt),
+                                 ("whole in-process race with the camera at 60 Hz "
+                                  "(`BM_RaceInProcessWithCameraRk2Supersample3`)",
+                                  "BM_RaceInProcessWithCameraRk2Supersample3", race_cam),
+                                 ("the paper's system, in process (`BM_RacePaperSystemInProcessRk2Supersample3`)",
+                                  "BM_RacePaperSystemInProcessRk2Supersample3", paper)):
         print(f"| {stage} | {rt(name):.1f}× | {default:.1f}× |")
-    # Fewer pixels, measured in the same run: not the shipped network's camera (its frames were
-    # drawn at 3x), so it answers no goal above either (docs/performance.md).
-    ss2_frames = [seconds(r, "cpu_time") for name, r in render.items() if "Supersample2/" in name]
-    print()
-    print("With `--camera-supersample 2` (the camera drawn at 2× the output resolution instead of 3×; not the "
-          "shipped network's camera, docs/performance.md), same run:")
-    print()
-    print("| stage | with --camera-supersample 2 | default (above) |")
-    print("|---|---|---|")
-    for stage, name, default in (("whole in-process race with the camera at 60 Hz (`BM_RaceInProcessWithCameraSupersample2`)",
-                                  "BM_RaceInProcessWithCameraSupersample2", race_cam),
-                                 ("the paper's system, in process (`BM_RacePaperSystemInProcessSupersample2`)",
-                                  "BM_RacePaperSystemInProcessSupersample2", paper)):
-        print(f"| {stage} | {rt(name):.1f}× | {default:.1f}× |")
-    print(f"| camera, 64×48 frame (`BM_Gray64x48_RaceCourseSupersample2`), mean / slowest condition | "
-          f"{1e3 * statistics.mean(ss2_frames):.3f} / {1e3 * max(ss2_frames):.3f} ms | "
+    print(f"| camera, 64×48 frame (`BM_Gray64x48_RaceCourseSupersample3`), mean / slowest condition | "
+          f"{1e3 * statistics.mean(ss3_frames):.3f} / {1e3 * max(ss3_frames):.3f} ms | "
           f"{1e3 * statistics.mean(frames):.3f} / {1e3 * max(frames):.3f} ms |")
     return 0
 

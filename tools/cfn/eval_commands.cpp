@@ -57,7 +57,7 @@ struct EvalArgs {
   std::string camera_input = cfn::render::network_input_name(cfn::render::kShippedPerceptionInput);
   double camera_uptilt_deg = cfn::render::kShippedCameraUptiltDeg;
   int camera_supersample = cfn::render::kShippedSupersample;
-  cfn::eval::PhysicsStep physics = cfn::eval::PhysicsStep::Rk2Every1ms;
+  cfn::eval::PhysicsStep physics = cfn::eval::kDefaultPhysics;
   double waypoint_noise_m = 0.0, waypoint_noise_s = 0.0;  // on ground-truth waypoints; 0 = off
   std::vector<double> waypoint_gain{1.0, 1.0, 1.0}, waypoint_offset{0.0, 0.0, 0.0};  // per body axis x, y, z
   double waypoint_bearing_gain = 1.0;  // on ground-truth waypoints; 1 = off

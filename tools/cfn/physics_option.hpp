@@ -22,8 +22,8 @@ inline void add_physics_option(CLI::App& app, eval::PhysicsStep& physics) {
              throw CLI::ValidationError(e.what());
            }
          },
-         "the physics step: rk2-1ms (default; every recorded result was flown with it) or rk3-2ms (one "
-         "RungeKutta3 step per firmware step: faster, more accurate; docs/physics.md)")
+         "the physics step: rk3-2ms (one RungeKutta3 step per firmware step, the default: every current result "
+         "was flown with it) or rk2-1ms (two RungeKutta2 steps, the default until 2026-12-25; docs/physics.md)")
       ->default_str(eval::physics_step_name(physics));
 }
 

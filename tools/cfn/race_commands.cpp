@@ -42,7 +42,7 @@ struct RaceArgs {
   std::string perception_model;  // run-time weights files (cfn export --blob-out); "" = compiled in
   std::string cfn_model;
   double waypoint_filter = cfn::sil::default_waypoint_filter_gain();  // 0 = off
-  cfn::eval::PhysicsStep physics = cfn::eval::PhysicsStep::Rk2Every1ms;
+  cfn::eval::PhysicsStep physics = cfn::eval::kDefaultPhysics;
   int camera_supersample = cfn::render::kShippedSupersample;
 };
 

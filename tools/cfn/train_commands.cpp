@@ -83,7 +83,7 @@ struct DatasetArgs {
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   double camera_uptilt_deg = render::kShippedCameraUptiltDeg;  // RaceOptions::camera_uptilt_deg
   int camera_supersample = render::kShippedSupersample;        // RaceOptions::camera_supersample
-  eval::PhysicsStep physics = eval::PhysicsStep::Rk2Every1ms;   // RaceOptions::physics
+  eval::PhysicsStep physics = eval::kDefaultPhysics;   // RaceOptions::physics
   // The stored frames' camera tilt when another than the flight's (RecorderOptions::rerender_frames).
   std::optional<double> record_camera_uptilt_deg;
 };

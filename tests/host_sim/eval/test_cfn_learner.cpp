@@ -101,7 +101,7 @@ TEST(CfnLearner, SameSeedGivesIdenticalWeights) {
 TEST(CfnLearner, ALearningRunGivesTheSameBitsOnEveryMachine) {
   eval::CfnLearner learner(small_options(2));
   learner.run();
-  EXPECT_EQ(eval::hex16(weights_hash(learner.weights())), "b020eee3a2756341");
+  EXPECT_EQ(eval::hex16(weights_hash(learner.weights())), "4df47d35d77bf478");
 }
 
 // The moving average only reads the trained weights: the same seed learns the same weights with
@@ -164,6 +164,9 @@ TEST(CfnLearner, ACfnFlownEpisodeLearnsPid2OnTrackAndPid1OnlyBeforeItsExits) {
   o.cfn_episodes = 1;  // explore, PID1, PID2, then the CFN flies
   o.k_cfn = 30;
   o.exit_copies = 2;
+  // A seed whose CFN leaves the track in its episode, which this test needs (seeds 2, 3, 4, 7
+  // and 8 do under the rk3-2ms physics; seed 1, which did under rk2-1ms, flies it clean).
+  o.seed = 2;
   eval::CfnLearner learner(o);
   learner.run();
   const auto& reps = learner.reports();

@@ -130,18 +130,19 @@ TEST(Race, Pid2FliesFarFasterThanPid1) {
   fs::remove_all(dir);
 }
 
-// RaceOptions::physics: one RungeKutta3 step per 2 ms firmware step flies the race the default
-// (RungeKutta2 every 1 ms) flies, to within a few centimetres, and is really another physics
-// (the flight logs differ). Both logs have one row per firmware step, at the same times, up to
+// RaceOptions::physics: the default (one RungeKutta3 step per 2 ms firmware step) flies the race
+// the step before it (RungeKutta2 every 1 ms) flies, to within a few centimetres, and the option
+// really reaches the physics (the flight logs differ). Both logs have one row per firmware step, at the same times, up to
 // the finish.
-TEST(Race, TheRk3PhysicsStepFliesTheDefaultsRaceWithinCentimetres) {
+TEST(Race, TheRk3DefaultFliesTheRk2StepsRaceWithinCentimetres) {
   const fs::path dir = cfn::test_support::scratch_path("race-physics");
   RaceOptions o = pid1_on_small_track(dir);
-  o.run_name = "rk2";
-  const RaceResult rk2 = fly(o);
-  o.physics = cfn::eval::PhysicsStep::Rk3Every2ms;
+  EXPECT_EQ(o.physics, cfn::eval::PhysicsStep::Rk3Every2ms);
   o.run_name = "rk3";
   const RaceResult rk3 = fly(o);
+  o.physics = cfn::eval::PhysicsStep::Rk2Every1ms;
+  o.run_name = "rk2";
+  const RaceResult rk2 = fly(o);
   EXPECT_TRUE(rk2.finished && rk3.finished);
   EXPECT_EQ(rk3.gates_passed, rk2.gates_passed);
   EXPECT_EQ(rk3.resets, 0);

@@ -148,42 +148,42 @@ ev --out "$dir/p25" --perception > /dev/null && ev --out "$dir/p25b" --perceptio
 [ "$(grid p40)" != "$(grid p25)" ] || fail "--camera-uptilt is not in the grid's fingerprint"
 cmp -s <(steps p25) <(steps p40) && fail "--camera-uptilt 40 did not change the perception flight"
 # --physics: the race's physics step, on every command that flies (eval, race, dataset, learn).
-# The default's name changes nothing; rk3-2ms changes the flight and the grid's fingerprint, and
-# race flies what eval flies.
-refused ev "expected rk2-1ms (the default) or rk3-2ms" --physics rk4 --out "$dir/x"
-ev --out "$dir/rk2" --physics rk2-1ms > /dev/null && ev --out "$dir/rk3" --physics rk3-2ms > /dev/null ||
+# The default's name changes nothing; rk2-1ms (the step before it) changes the flight and the
+# grid's fingerprint, and race flies what eval flies.
+refused ev "expected rk3-2ms (the default) or rk2-1ms" --physics rk4 --out "$dir/x"
+ev --out "$dir/rk3" --physics rk3-2ms > /dev/null && ev --out "$dir/rk2" --physics rk2-1ms > /dev/null ||
   fail "eval --physics failed"
-cmp -s <(steps plain) <(steps rk2) || fail "--physics rk2-1ms (the default) changed the flight"
-[ "$(grid rk2)" = "$(grid plain)" ] || fail "--physics rk2-1ms (the default) changed the grid's fingerprint"
-[ "$(grid rk3)" != "$(grid plain)" ] || fail "--physics is not in the grid's fingerprint"
-cmp -s <(steps plain) <(steps rk3) && fail "--physics rk3-2ms did not change the flight"
-"$cfn" race --track $track --pilot pid1 --physics rk3-2ms --out "$dir/race-rk3" > /dev/null || fail "race --physics failed"
-cmp -s <(grep -v '^#' "$dir/race-rk3/short-a-pid1.csv") <(steps rk3) || fail "race --physics rk3-2ms: not eval's flight"
+cmp -s <(steps plain) <(steps rk3) || fail "--physics rk3-2ms (the default) changed the flight"
+[ "$(grid rk3)" = "$(grid plain)" ] || fail "--physics rk3-2ms (the default) changed the grid's fingerprint"
+[ "$(grid rk2)" != "$(grid plain)" ] || fail "--physics is not in the grid's fingerprint"
+cmp -s <(steps plain) <(steps rk2) && fail "--physics rk2-1ms did not change the flight"
+"$cfn" race --track $track --pilot pid1 --physics rk2-1ms --out "$dir/race-rk2" > /dev/null || fail "race --physics failed"
+cmp -s <(grep -v '^#' "$dir/race-rk2/short-a-pid1.csv") <(steps rk2) || fail "race --physics rk2-1ms: not eval's flight"
 short_ds() { "$cfn" dataset --tracks $track --pilot pid1 --conditions grass --frame-stride 6 --time-limit 5 \
   --log-dir "$dir/log-phys" "$@" > /dev/null 2>&1 || fail "dataset $*"; }
-short_ds --out "$dir/rk2.ds"; short_ds --physics rk3-2ms --out "$dir/rk3.ds"
-cmp -s "$dir/rk2.ds" "$dir/rk3.ds" && fail "dataset --physics rk3-2ms recorded the default's flight"
+short_ds --out "$dir/rk3.ds"; short_ds --physics rk2-1ms --out "$dir/rk2.ds"
+cmp -s "$dir/rk2.ds" "$dir/rk3.ds" && fail "dataset --physics rk2-1ms recorded the default's flight"
 short_learn() { "$cfn" learn --tracks $track --episodes 2 --explore-episodes 1 --explore-time 2 --episode-time-limit 5 \
   "$@" > /dev/null 2>&1 || fail "learn $*"; }
-short_learn --out "$dir/rk2.cfnm"; short_learn --physics rk3-2ms --out "$dir/rk3.cfnm"
-cmp -s "$dir/rk2.cfnm" "$dir/rk3.cfnm" && fail "learn --physics rk3-2ms learned from the default's flights"
+short_learn --out "$dir/rk3.cfnm"; short_learn --physics rk2-1ms --out "$dir/rk2.cfnm"
+cmp -s "$dir/rk2.cfnm" "$dir/rk3.cfnm" && fail "learn --physics rk2-1ms learned from the default's flights"
 # --camera-supersample: the camera's internal resolution, on eval and race. The default's value
-# changes nothing; 2 draws other pixels, so a perception flight changes, and race flies what eval
+# changes nothing; 3 (the value before it) draws other pixels, so a perception flight changes, and race flies what eval
 # flies. Out of range is refused.
 refused ev "--camera-supersample" --camera-supersample 0 --out "$dir/x"
 refused ev "--camera-supersample" --camera-supersample 9 --out "$dir/x"
 pe() { ev --perception "$@" > /dev/null || fail "eval --perception $*"; }
-pe --out "$dir/ss-default"; pe --camera-supersample 3 --out "$dir/ss3"; pe --camera-supersample 2 --out "$dir/ss2"
-cmp -s <(steps ss-default) <(steps ss3) || fail "--camera-supersample 3 (the default) changed the flight"
-cmp -s <(steps ss-default) <(steps ss2) && fail "--camera-supersample 2 did not change the perception flight"
-"$cfn" race --track $track --pilot pid1 --perception --camera-supersample 2 --out "$dir/race-ss2" \
+pe --out "$dir/ss-default"; pe --camera-supersample 2 --out "$dir/ss2"; pe --camera-supersample 3 --out "$dir/ss3"
+cmp -s <(steps ss-default) <(steps ss2) || fail "--camera-supersample 2 (the default) changed the flight"
+cmp -s <(steps ss-default) <(steps ss3) && fail "--camera-supersample 3 did not change the perception flight"
+"$cfn" race --track $track --pilot pid1 --perception --camera-supersample 3 --out "$dir/race-ss3" \
   > /dev/null 2>&1
-cmp -s <(grep -v '^#' "$dir/race-ss2/short-a-pid1.csv") <(steps ss2) || fail "race --camera-supersample 2: not eval's flight"
-# A dataset at 2x: the same flight (pid1 on ground truth), other pixels, in the frames and in the
+cmp -s <(grep -v '^#' "$dir/race-ss3/short-a-pid1.csv") <(steps ss3) || fail "race --camera-supersample 3: not eval's flight"
+# A dataset at 3x: the same flight (pid1 on ground truth), other pixels, in the frames and in the
 # perturbed views rendered beside them.
-short_ds --camera-supersample 3 --out "$dir/ss3.ds"
-cmp -s "$dir/rk2.ds" "$dir/ss3.ds" || fail "dataset --camera-supersample 3 (the default) changed the frames"
-short_ds --camera-supersample 2 --perturbed-views 1 --out "$dir/ss2v.ds"
-short_ds --perturbed-views 1 --out "$dir/ss3v.ds"
-cmp -s "$dir/ss3v.ds" "$dir/ss2v.ds" && fail "dataset --camera-supersample 2 recorded the default's frames"
+short_ds --camera-supersample 2 --out "$dir/ss2.ds"
+cmp -s "$dir/rk3.ds" "$dir/ss2.ds" || fail "dataset --camera-supersample 2 (the default) changed the frames"
+short_ds --camera-supersample 3 --perturbed-views 1 --out "$dir/ss3v.ds"
+short_ds --perturbed-views 1 --out "$dir/ss2v.ds"
+cmp -s "$dir/ss3v.ds" "$dir/ss2v.ds" && fail "dataset --camera-supersample 3 recorded the default's frames"
 echo "eval_diagnostics_test: passed (random:0.5 flew $k of $n frames on ground truth)"
