@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <vector>
@@ -14,11 +15,13 @@
 namespace cfn::physics {
 namespace {
 
-constexpr double kDt = 1e-3;  // the race loop's physics step
+constexpr double kDt = 1e-3;  // the physics library's default step (RungeKutta2)
 constexpr double kAltitudeM = 20.0;
 constexpr double kCommandDelta = 0.05;  // differential command for the sign tests
 // Stated in docs/physics.md: 1 ms vs 0.1 ms over the 5 s manoeuvre (default method).
 constexpr double kStatedStepErrorM = 3e-3;
+// The same for the races' step, one RungeKutta3 step per 2 ms (docs/physics.md).
+constexpr double kStatedRaceStepErrorM = 0.3e-3;
 
 std::array<double, 4> all(double c) { return {c, c, c, c}; }
 
@@ -333,6 +336,30 @@ TEST(Quadrotor, OneMillisecondStepsStayWithinTheStatedErrorOfTenTimesSmallerStep
     max_error = std::max(max_error, (s.position_m - coarse_positions[static_cast<size_t>(k)]).norm());
   });
   EXPECT_LT(max_error, kStatedStepErrorM);
+  EXPECT_GT(max_error, 0.0);  // the two runs really used different steps
+}
+
+// The races' step (cfn::eval::PhysicsStep::Rk3Every2ms, the default since 2026-12-25): one
+// RungeKutta3 step per 2 ms command, against the same commands flown with ten RungeKutta3 steps
+// each. docs/physics.md states the bound.
+TEST(Quadrotor, TheRacesRungeKutta3StepStaysWithinItsStatedErrorOfTenTimesSmallerSteps) {
+  constexpr double kRaceStepS = 2e-3;
+  SimOptions race, fine;
+  race.method = fine.method = IntegrationMethod::RungeKutta3;
+  race.max_internal_step_s = kRaceStepS;
+  fine.max_internal_step_s = kRaceStepS / 10;
+  Quadrotor race_quad(QuadParams::racing_5inch(), race), fine_quad(QuadParams::racing_5inch(), fine);
+  std::vector<Eigen::Vector3d> race_positions;
+  testing::fly_manoeuvre(race_quad, 5.0, kRaceStepS, 1, [&](long, const RigidState& s) {
+    race_positions.push_back(s.position_m);
+  });
+  double max_error = 0;
+  testing::fly_manoeuvre(fine_quad, 5.0, kRaceStepS, 10, [&](long k, const RigidState& s) {
+    max_error = std::max(max_error, (s.position_m - race_positions[static_cast<size_t>(k)]).norm());
+  });
+  RecordProperty("max_error_mm", std::to_string(max_error * 1e3));
+  std::printf("max position error of the race step: %.4f mm\n", max_error * 1e3);
+  EXPECT_LT(max_error, kStatedRaceStepErrorM);
   EXPECT_GT(max_error, 0.0);  // the two runs really used different steps
 }
 
