@@ -36,7 +36,7 @@ void BM_Gray64x48(benchmark::State& state) {
   fly(state, cam, true);
 }
 // Args: condition (kAllConditions order), supersample (0 = the default).
-BENCHMARK(BM_Gray64x48)->ArgsProduct({benchmark::CreateDenseRange(0, 7, 1), {0, 2, 4}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Gray64x48)->ArgsProduct({benchmark::CreateDenseRange(0, 7, 1), {0, 3, 4}})->Unit(benchmark::kMicrosecond);
 
 // A race-sized course: 20 gates on a 70 m circle, markers every 4 m on both sides (220).
 void fly_race_course(benchmark::State& state, int supersample = cfn::render::kShippedSupersample) {
