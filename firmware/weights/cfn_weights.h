@@ -4,32 +4,32 @@
 //
 // Float scales, for reference only (the firmware uses the integers in the .cpp):
 //   input:    scale 1, zero point 0
-//   layer 0: output scale 0.0277108249, zero point -128
-//   layer 1: output scale 0.0251260458, zero point -128
-//   layer 2: output scale 0.0200337896, zero point -128
-//   layer 3: output scale 0.00757356742, zero point 1
+//   layer 0: output scale 0.0358264773, zero point -128
+//   layer 1: output scale 0.0286466599, zero point -128
+//   layer 2: output scale 0.0205017651, zero point -128
+//   layer 3: output scale 0.00775293766, zero point 1
 //   per-input scales (folded into layer 0; kInputQuantization holds the Q16.16 -> int8 conversions):
-//     input 0: scale 0.0122662713, zero point -128
-//     input 1: scale 0.0116148107, zero point 9
-//     input 2: scale 0.0112306483, zero point -86
-//     input 3: scale 0.0216498281, zero point -128
-//     input 4: scale 0.0186530618, zero point 9
-//     input 5: scale 0.0190163407, zero point -104
-//     input 6: scale 0.0314007927, zero point -128
-//     input 7: scale 0.0308310714, zero point 7
-//     input 8: scale 0.0281493542, zero point -108
-//     input 9: scale 0.0407865636, zero point -128
-//     input 10: scale 0.0464698343, zero point -2
-//     input 11: scale 0.037551461, zero point -108
-//     input 12: scale 0.0492779302, zero point -128
-//     input 13: scale 0.0628061332, zero point -7
-//     input 14: scale 0.046930171, zero point -109
-//     input 15: scale 0.00613373401, zero point 39
-//     input 16: scale 0.00408289292, zero point -114
-//     input 17: scale 0.0485477223, zero point -128
-//     input 18: scale 0.0721910664, zero point 25
-//     input 19: scale 0.0561130898, zero point -109
-//   output int8 -> Q16.16: multiplier 2081806360 shift 9 (= 0.00757356742 * 65536)
+//     input 0: scale 0.0115577847, zero point -128
+//     input 1: scale 0.0110061945, zero point 14
+//     input 2: scale 0.0123436423, zero point -77
+//     input 3: scale 0.0211937399, zero point -128
+//     input 4: scale 0.0193286372, zero point 16
+//     input 5: scale 0.0185495414, zero point -106
+//     input 6: scale 0.0309406355, zero point -128
+//     input 7: scale 0.0307596842, zero point 12
+//     input 8: scale 0.0270421645, zero point -114
+//     input 9: scale 0.040033677, zero point -128
+//     input 10: scale 0.0449656767, zero point 0
+//     input 11: scale 0.0364493576, zero point -113
+//     input 12: scale 0.0497926001, zero point -128
+//     input 13: scale 0.0610541849, zero point -4
+//     input 14: scale 0.0458128088, zero point -112
+//     input 15: scale 0.00535996381, zero point 14
+//     input 16: scale 0.00407014735, zero point -112
+//     input 17: scale 0.0468041513, zero point -128
+//     input 18: scale 0.0750142415, zero point 30
+//     input 19: scale 0.0537675446, zero point -122
+//   output int8 -> Q16.16: multiplier 2131111277 shift 9 (= 0.00775293766 * 65536)
 #pragma once
 
 #include <array>
@@ -44,7 +44,7 @@ namespace cfn::weights::cfn_net {
 constexpr uint32_t kFormatVersion = 2;
 static_assert(kFormatVersion == cfn::nn::kWeightsFormatVersion,
               "firmware/weights/cfn_weights.h has another format version than firmware/core/nn: re-run cfn export");
-constexpr uint64_t kModelHash = 0xBBED65E4549E15C3ULL;  // FNV-1a 64, docs/nn-int8.md
+constexpr uint64_t kModelHash = 0x806D0EE7670B5AA9ULL;  // FNV-1a 64, docs/nn-int8.md
 constexpr std::size_t kLayerCount = 4;
 
 constexpr std::array<cfn::nn::LayerShape, kLayerCount> kShapes{{

@@ -3,7 +3,9 @@
 //
 //  reset(track, options): the vehicle at rest at path[0] heading along the track, the referee
 //                         and the camera fresh, simulated time 0.
-//  step():                one physics step (1 kHz). Before it, when due: the camera tick (60 Hz:
+//  step():                one physics step (2 ms, the default rk3-2ms; 1 ms with rk2-1ms).
+//                         Before it, when due: the camera tick (60 Hz, at the first step at or
+//                         after the frame's time:
 //                         ground-truth waypoints, the frame when the camera runs) and one
 //                         lockstep firmware exchange (500 Hz, through the FcLink). After it: the
 //                         gate-frame collision check, the referee, a reset at a missed gate.
@@ -44,7 +46,7 @@ class Camera;
 
 namespace cfn::eval {
 
-inline constexpr uint64_t kPhysicsStepUs = 1000;   // 1 kHz, the default (RaceOptions::physics)
+inline constexpr uint64_t kPhysicsStepUs = 1000;   // rk2-1ms's step; the default rk3-2ms steps kFirmwareStepUs
 inline constexpr uint64_t kFirmwareStepUs = 2000;  // 500 Hz
 inline constexpr uint64_t kCameraHz = 60;
 

@@ -1,6 +1,6 @@
 // One race: a track flown by the firmware (through an FcLink) in the Simbody simulator, judged
-// by the referee, in lockstep on simulated time: physics at 1 kHz, firmware at 500 Hz, camera
-// at 60 Hz. Writes the flight log (CSV) and the top-down trajectory plot (PNG). run_race is a
+// by the referee, in lockstep on simulated time: physics and firmware at 500 Hz (physics at
+// 1 kHz with --physics rk2-1ms), camera at 60 Hz. Writes the flight log (CSV) and the top-down trajectory plot (PNG). run_race is a
 // thin driver over the steppable Episode (host_sim/eval/episode.hpp) with the flight log, the
 // plot and on_camera_frame as its observers.
 #pragma once
