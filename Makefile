@@ -110,8 +110,8 @@ DATA ?= data
 # The CFN is learned online (cfn learn, docs/training.md "Online learning"); its calibration
 # inputs come from its database D.
 LEARN_DROPOUT ?= 0.1
-# The flights' physics step (docs/physics.md), for both halves.
-PHYSICS ?= rk2-1ms
+# The flights' physics step (docs/physics.md), for both halves: rk3-2ms, or rk2-1ms (before 2026-12-25).
+PHYSICS ?= rk3-2ms
 train: build
 	@mkdir -p $(DATA) firmware/weights/trained
 	@PHYSICS=$(PHYSICS) bash tools/train_perception.sh build/host/tools/cfn $(DATA) firmware/weights/trained/perception.cfnm \
