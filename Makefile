@@ -101,7 +101,7 @@ bench-detail: build
 # flights, a round on the generated tracks, then the mean of four seeds' fine-tunes on the
 # pilots' flights there, without its offset on gen-val; its EPOCHS0, ROUNDS, EPOCHS, GEN_EPOCHS,
 # MEAN_SEEDS, DEBIAS, DROPOUT,
-# CAMERA_INPUT, CAMERA_SUPERSAMPLE, PHYSICS come from the environment),
+# CAMERA_INPUT, CAMERA_SUPERSAMPLE come from the environment, its PHYSICS from PERCEPTION_PHYSICS),
 # shipped in firmware/weights;
 # then the CFN learned online (Algorithm 1, cfn learn) and exported, and the CFN learned with
 # CFN-flown episodes on the training and the generated tracks, PID2 retuned to 8 m/s as its fast
@@ -110,11 +110,14 @@ DATA ?= data
 # The CFN is learned online (cfn learn, docs/training.md "Online learning"); its calibration
 # inputs come from its database D.
 LEARN_DROPOUT ?= 0.1
-# The flights' physics step (docs/physics.md), for both halves: rk3-2ms, or rk2-1ms (before 2026-12-25).
+# The flights' physics step (docs/physics.md): the CFN half learns on PHYSICS (the races' default,
+# rk3-2ms); the perception recipe's recordings fly PERCEPTION_PHYSICS, rk2-1ms, with which the
+# shipped perception network's were flown (tools/train_perception.sh).
 PHYSICS ?= rk3-2ms
+PERCEPTION_PHYSICS ?= rk2-1ms
 train: build
 	@mkdir -p $(DATA) firmware/weights/trained
-	@PHYSICS=$(PHYSICS) bash tools/train_perception.sh build/host/tools/cfn $(DATA) firmware/weights/trained/perception.cfnm \
+	@PHYSICS=$(PERCEPTION_PHYSICS) bash tools/train_perception.sh build/host/tools/cfn $(DATA) firmware/weights/trained/perception.cfnm \
 	  firmware/weights/trained/perception_calib.frames
 	@build/host/tools/cfn export --net perception --model firmware/weights/trained/perception.cfnm \
 	  --calib firmware/weights/trained/perception_calib.frames --out firmware/weights --blob-out $(DATA)/perception.qmodel

@@ -27,9 +27,10 @@
 #        default; 0: keep it), MEAN_LOSS_WEIGHTS (the seeds' five per-waypoint loss
 #        weights, wp1 first; empty: the plain L2), DROPOUT, CAMERA_INPUT (the frame's channel
 #        the network sees: luma | red), CAMERA_SUPERSAMPLE (the camera's internal resolution
-#        factor, 2 = the shipped network's, the default; 3 before 2026-12-25;
-#        docs/performance.md), PHYSICS (the flights' physics step, `--physics`: rk3-2ms, the
-#        default, or rk2-1ms, the step before 2026-12-25; docs/physics.md),
+#        factor, 3 = the shipped network's, the default; docs/performance.md), PHYSICS (the
+#        flights' physics step, `--physics`: rk2-1ms, the default here, with which the shipped
+#        network's recordings were flown, or rk3-2ms, the races' default since 2026-12-25;
+#        docs/physics.md),
 #        WAYPOINT_FILTER (the own flights' waypoint filter gain, 0 = off, the default).
 # Every step is seeded; the files of one machine and build are the same on every run.
 set -euo pipefail
@@ -40,8 +41,11 @@ DEBIAS=${DEBIAS:-1} DROPOUT=${DROPOUT:-0.1}
 # frames for waypoint i, scaled to a mean of 1.
 MEAN_LOSS_WEIGHTS=${MEAN_LOSS_WEIGHTS-2.11,1.23,0.79,0.53,0.34}
 CAMERA_INPUT=${CAMERA_INPUT:-red}
-CAMERA_SUPERSAMPLE=${CAMERA_SUPERSAMPLE:-2}
-PHYSICS=${PHYSICS:-rk3-2ms}
+CAMERA_SUPERSAMPLE=${CAMERA_SUPERSAMPLE:-3}
+# The shipped network's recordings were flown on rk2-1ms, the races' step until 2026-12-25
+# (docs/results.md, "The races' physics step since 2026-12-25"): the recipe keeps it so that it
+# gives that network's bytes. The poses of its frames differ from rk3-2ms's by under a millimetre.
+PHYSICS=${PHYSICS:-rk2-1ms}
 mkdir -p "$data" "$(dirname "$model")"
 
 # The pilots' clean flights with perturbed views on TRACKS, into OUT (more dataset flags after).

@@ -1,9 +1,10 @@
 // Real-time factors of the simulator (simulated seconds per wall second, the "sim_s" rate
 // counter): physics alone, physics with the camera at 60 Hz, a whole in-process race with and
 // without the camera, and the paper's system (camera + int8 perception + CFN in the firmware);
-// and the trajectory plot of a 20 s race, to compare with the race itself; then the same with
-// the defaults before 2026-12-25 (`--physics rk2-1ms`, `--camera-supersample 3`), to compare.
-// Every race takes RaceOptions' defaults unless named: the physics step kDefaultPhysics and the
+// and the trajectory plot of a 20 s race, to compare with the race itself; then physics alone,
+// the ground-truth race and the paper's system with the step before 2026-12-25 (`--physics
+// rk2-1ms`), and the camera races at two times supersampling (`--camera-supersample 2`). Every
+// race takes RaceOptions' defaults unless named: the physics step kDefaultPhysics and the
 // camera at render::kShippedSupersample.
 // A benchmark, not a test: compare the rows of one run (tools/bench/bench_table.py does).
 #include "host_sim/bridge/in_process_link.hpp"
@@ -88,17 +89,21 @@ void race(benchmark::State& state, Flown flown,
 void BM_RaceInProcess(benchmark::State& state) { race(state, Flown::GroundTruth); }
 void BM_RaceInProcessWithCamera(benchmark::State& state) { race(state, Flown::GroundTruthWithCamera); }
 void BM_RacePaperSystemInProcess(benchmark::State& state) { race(state, Flown::PaperSystem); }
-// The defaults before 2026-12-25: RungeKutta2 every 1 ms and the camera at three times
-// supersampling. They answer no goal (docs/performance.md); the paper's system flies the
-// shipped networks on them, which were trained on the defaults' frames.
+// The physics step before 2026-12-25, RungeKutta2 every 1 ms: it answers no goal
+// (docs/performance.md).
 void BM_RaceInProcessRk2Every1ms(benchmark::State& state) {
   race(state, Flown::GroundTruth, cfn::eval::PhysicsStep::Rk2Every1ms);
 }
-void BM_RaceInProcessWithCameraRk2Supersample3(benchmark::State& state) {
-  race(state, Flown::GroundTruthWithCamera, cfn::eval::PhysicsStep::Rk2Every1ms, 3);
+void BM_RacePaperSystemInProcessRk2Every1ms(benchmark::State& state) {
+  race(state, Flown::PaperSystem, cfn::eval::PhysicsStep::Rk2Every1ms);
 }
-void BM_RacePaperSystemInProcessRk2Supersample3(benchmark::State& state) {
-  race(state, Flown::PaperSystem, cfn::eval::PhysicsStep::Rk2Every1ms, 3);
+// The camera at two times supersampling (`--camera-supersample 2`): not the shipped network's
+// camera, so these answer no goal (docs/performance.md).
+void BM_RaceInProcessWithCameraSupersample2(benchmark::State& state) {
+  race(state, Flown::GroundTruthWithCamera, cfn::eval::kDefaultPhysics, 2);
+}
+void BM_RacePaperSystemInProcessSupersample2(benchmark::State& state) {
+  race(state, Flown::PaperSystem, cfn::eval::kDefaultPhysics, 2);
 }
 
 // The plot of a 20 s race: one sample per 500 Hz firmware step, as the flight log has them,
@@ -129,6 +134,7 @@ BENCHMARK(BM_RacePaperSystemInProcess)->Unit(benchmark::kMillisecond)->UseRealTi
 BENCHMARK(BM_TrajectoryPlot20s)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PhysicsAloneRk2Every1ms)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RaceInProcessRk2Every1ms)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_RaceInProcessWithCameraRk2Supersample3)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_RacePaperSystemInProcessRk2Supersample3)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RacePaperSystemInProcessRk2Every1ms)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RaceInProcessWithCameraSupersample2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RacePaperSystemInProcessSupersample2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -46,7 +46,7 @@ inline constexpr double kMinUptiltDeg = -60.0, kMaxUptiltDeg = 80.0;
 // The supersampling the shipped perception network's frames were drawn with, and the range
 // CameraParams accepts. Fewer internal pixels draw a frame faster and anti-alias its edges less
 // (docs/camera.md, "Speed"); a network reads the views it was trained on.
-inline constexpr int kShippedSupersample = 2;
+inline constexpr int kShippedSupersample = 3;
 inline constexpr int kMinSupersample = 1, kMaxSupersample = 8;
 
 struct CameraParams {

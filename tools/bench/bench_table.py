@@ -133,9 +133,9 @@ def main():
     race = google_benchmark(os.path.join(b, "host_sim/eval/bench_race"), ".", reps,
                             "bench_race (physics, races, plot)")
     render = google_benchmark(os.path.join(b, "tests/host_sim/render/bench_render"),
-                              "BM_Gray64x48_RaceCourse(NoAvx2|Supersample3)?/", reps,
+                              "BM_Gray64x48_RaceCourse(NoAvx2|Supersample2)?/", reps,
                               "bench_render (64x48 frames, 8 conditions, with and without the AVX2 builds, "
-                              "and at 3x supersampling)")
+                              "and at 2x supersampling)")
     nn = google_benchmark(os.path.join(b, "tools/export/bench_nn"), "BM_Perception(Int8Firmware|Int8FirmwareAvx2|FloatEigen)$", reps,
                           "bench_nn (int8 and float perception)")
     sil = bench_sil_formats(b, a.netns_run, reps)
@@ -202,26 +202,36 @@ def main():
     print("|---|---|---|---|")
     for r in rows:
         print("| " + " | ".join(r) + " |")
-    # The defaults before 2026-12-25, measured in the same run: RungeKutta2 every 1 ms
-    # (docs/physics.md) and the camera at 3x supersampling (docs/performance.md). Not what races
-    # fly, so they answer no goal above.
-    ss3_frames = [seconds(r, "cpu_time") for name, r in render.items() if "Supersample3/" in name]
+    # The physics step before 2026-12-25 (RungeKutta2 every 1 ms, docs/physics.md), measured in
+    # the same run: not what races fly, so it answers no goal above.
     print()
-    print("With the defaults before 2026-12-25 (`--physics rk2-1ms`, `--camera-supersample 3`), same run:")
+    print("With `--physics rk2-1ms` (two RungeKutta2 steps per 2 ms firmware step, the races' step until "
+          "2026-12-25; docs/physics.md), same run:")
     print()
-    print("| stage | rk2-1ms, camera at 3× | default (above) |")
+    print("| stage | with rk2-1ms | default (above) |")
     print("|---|---|---|")
     for stage, name, default in (("physics alone (`BM_PhysicsAloneRk2Every1ms`)", "BM_PhysicsAloneRk2Every1ms", physics),
                                  ("whole in-process race, ground-truth waypoints (`BM_RaceInProcessRk2Every1ms`)",
                                   "BM_RaceInProcessRk2Every1ms", race_gt),
-                                 ("whole in-process race with the camera at 60 Hz "
-                                  "(`BM_RaceInProcessWithCameraRk2Supersample3`)",
-                                  "BM_RaceInProcessWithCameraRk2Supersample3", race_cam),
-                                 ("the paper's system, in process (`BM_RacePaperSystemInProcessRk2Supersample3`)",
-                                  "BM_RacePaperSystemInProcessRk2Supersample3", paper)):
+                                 ("the paper's system, in process (`BM_RacePaperSystemInProcessRk2Every1ms`)",
+                                  "BM_RacePaperSystemInProcessRk2Every1ms", paper)):
         print(f"| {stage} | {rt(name):.1f}× | {default:.1f}× |")
-    print(f"| camera, 64×48 frame (`BM_Gray64x48_RaceCourseSupersample3`), mean / slowest condition | "
-          f"{1e3 * statistics.mean(ss3_frames):.3f} / {1e3 * max(ss3_frames):.3f} ms | "
+    # Fewer pixels, measured in the same run: not the shipped network's camera (its frames were
+    # drawn at 3x), so it answers no goal above either (docs/performance.md).
+    ss2_frames = [seconds(r, "cpu_time") for name, r in render.items() if "Supersample2/" in name]
+    print()
+    print("With `--camera-supersample 2` (the camera drawn at 2× the output resolution instead of 3×; not the "
+          "shipped network's camera, docs/performance.md), same run:")
+    print()
+    print("| stage | with --camera-supersample 2 | default (above) |")
+    print("|---|---|---|")
+    for stage, name, default in (("whole in-process race with the camera at 60 Hz (`BM_RaceInProcessWithCameraSupersample2`)",
+                                  "BM_RaceInProcessWithCameraSupersample2", race_cam),
+                                 ("the paper's system, in process (`BM_RacePaperSystemInProcessSupersample2`)",
+                                  "BM_RacePaperSystemInProcessSupersample2", paper)):
+        print(f"| {stage} | {rt(name):.1f}× | {default:.1f}× |")
+    print(f"| camera, 64×48 frame (`BM_Gray64x48_RaceCourseSupersample2`), mean / slowest condition | "
+          f"{1e3 * statistics.mean(ss2_frames):.3f} / {1e3 * max(ss2_frames):.3f} ms | "
           f"{1e3 * statistics.mean(frames):.3f} / {1e3 * max(frames):.3f} ms |")
     return 0
 

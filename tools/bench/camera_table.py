@@ -15,12 +15,11 @@ CONDITIONS = ["grass", "grass-hd", "mud", "snow", "fog", "rain", "sunrise", "nig
 
 # benchmark family (and supersample argument) -> the table's first three columns
 VIEWS = [
-    (("BM_Gray64x48", "0"), "gray 64 × 48", "demo (5 gates, 32 markers)", "2 (default)"),
-    (("BM_Gray64x48_RaceCourse", None), "gray 64 × 48", "race course (20 gates, 110 markers)", "2 (default)"),
+    (("BM_Gray64x48", "0"), "gray 64 × 48", "demo (5 gates, 32 markers)", "3 (default)"),
+    (("BM_Gray64x48_RaceCourse", None), "gray 64 × 48", "race course (20 gates, 110 markers)", "3 (default)"),
     (("BM_Gray64x48_RaceCourseNoAvx2", None), "gray 64 × 48, without AVX2 (scalar background, cv::warpPerspective)",
-     "race course", "2 (default)"),
-    (("BM_Gray64x48_RaceCourseSupersample3", None), "gray 64 × 48", "race course", "3 (the default until 2026-12-25)"),
-    (("BM_Gray64x48", "3"), "gray 64 × 48", "demo", "3"),
+     "race course", "3 (default)"),
+    (("BM_Gray64x48", "2"), "gray 64 × 48", "demo", "2"),
     (("BM_Gray64x48", "4"), "gray 64 × 48", "demo", "4"),
     (("BM_Color320x240", None), "colour 320 × 240", "demo", "2"),
 ]

@@ -207,7 +207,7 @@ TEST(EvalGrid, CellsNestConditionSeedPolicyTrackAndRowsAreLabelled) {
   tilted.camera_uptilt_deg = 30.0;
   EXPECT_NE(EvalGrid(tilted).fingerprint(), EvalGrid(perceived).fingerprint()) << "the camera's tilt changes flights";
   EvalGridOptions coarser = perceived;
-  coarser.camera_supersample = 3;
+  coarser.camera_supersample = 2;
   EXPECT_NE(EvalGrid(coarser).fingerprint(), EvalGrid(perceived).fingerprint()) << "the camera's pixels change flights";
   coarser.camera_supersample = cfn::render::kShippedSupersample;
   EXPECT_EQ(EvalGrid(coarser).fingerprint(), EvalGrid(perceived).fingerprint()) << "the default keeps older grids' fingerprints";

@@ -87,12 +87,12 @@ TEST(PerturbedView, TheFrameIsTheCameraAtTheDisplacedPoseAndTheZeroOffsetIsTheOr
 // `cfn dataset --camera-supersample`: the views are drawn at the race camera's supersampling.
 TEST(PerturbedView, TheViewsCameraDrawsAtTheSupersamplingAsked) {
   const Fixture f;
-  const eval::TrackViews finer(kTrack, "grass", 1, render::kShippedPerceptionInput, render::kShippedCameraUptiltDeg, 3);
+  const eval::TrackViews coarse(kTrack, "grass", 1, render::kShippedPerceptionInput, render::kShippedCameraUptiltDeg, 2);
   EXPECT_EQ(f.views.camera().params().supersample, render::kShippedSupersample);
-  EXPECT_EQ(finer.camera().params().supersample, 3);
-  const cv::Mat shipped = f.views.camera().render_gray(f.position, f.attitude, 0.5);
-  const cv::Mat three = finer.camera().render_gray(f.position, f.attitude, 0.5);
-  EXPECT_NE(std::vector<uint8_t>(shipped.datastart, shipped.dataend), std::vector<uint8_t>(three.datastart, three.dataend));
+  EXPECT_EQ(coarse.camera().params().supersample, 2);
+  const cv::Mat fine = f.views.camera().render_gray(f.position, f.attitude, 0.5);
+  const cv::Mat two = coarse.camera().render_gray(f.position, f.attitude, 0.5);
+  EXPECT_NE(std::vector<uint8_t>(fine.datastart, fine.dataend), std::vector<uint8_t>(two.datastart, two.dataend));
 }
 
 TEST(PerturbedView, OffsetsAreSeededAndStayInTheirRanges) {

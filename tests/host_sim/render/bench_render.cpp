@@ -36,7 +36,7 @@ void BM_Gray64x48(benchmark::State& state) {
   fly(state, cam, true);
 }
 // Args: condition (kAllConditions order), supersample (0 = the default).
-BENCHMARK(BM_Gray64x48)->ArgsProduct({benchmark::CreateDenseRange(0, 7, 1), {0, 3, 4}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Gray64x48)->ArgsProduct({benchmark::CreateDenseRange(0, 7, 1), {0, 2, 4}})->Unit(benchmark::kMicrosecond);
 
 // A race-sized course: 20 gates on a 70 m circle, markers every 4 m on both sides (220).
 void fly_race_course(benchmark::State& state, int supersample = cfn::render::kShippedSupersample) {
@@ -73,10 +73,10 @@ void fly_race_course(benchmark::State& state, int supersample = cfn::render::kSh
 void BM_Gray64x48_RaceCourse(benchmark::State& state) { fly_race_course(state); }
 BENCHMARK(BM_Gray64x48_RaceCourse)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
 
-// The same course at three times supersampling (`--camera-supersample 3`), the camera's default
-// until 2026-12-25: it answers no goal (docs/performance.md).
-void BM_Gray64x48_RaceCourseSupersample3(benchmark::State& state) { fly_race_course(state, 3); }
-BENCHMARK(BM_Gray64x48_RaceCourseSupersample3)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
+// The same course at two times supersampling instead of three (`--camera-supersample 2`): not
+// the shipped network's camera, so it answers no goal (docs/performance.md).
+void BM_Gray64x48_RaceCourseSupersample2(benchmark::State& state) { fly_race_course(state, 2); }
+BENCHMARK(BM_Gray64x48_RaceCourseSupersample2)->DenseRange(0, 7)->Unit(benchmark::kMicrosecond);
 
 // The same frames as a CPU without AVX2 draws them: the background pass's scalar loop
 // (host_sim/render/background.hpp) and the ground by cv::warpPerspective and the scalar blend

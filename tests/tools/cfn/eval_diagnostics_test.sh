@@ -168,22 +168,22 @@ short_learn() { "$cfn" learn --tracks $track --episodes 2 --explore-episodes 1 -
 short_learn --out "$dir/rk3.cfnm"; short_learn --physics rk2-1ms --out "$dir/rk2.cfnm"
 cmp -s "$dir/rk2.cfnm" "$dir/rk3.cfnm" && fail "learn --physics rk2-1ms learned from the default's flights"
 # --camera-supersample: the camera's internal resolution, on eval and race. The default's value
-# changes nothing; 3 (the value before it) draws other pixels, so a perception flight changes, and race flies what eval
+# changes nothing; 2 draws other pixels, so a perception flight changes, and race flies what eval
 # flies. Out of range is refused.
 refused ev "--camera-supersample" --camera-supersample 0 --out "$dir/x"
 refused ev "--camera-supersample" --camera-supersample 9 --out "$dir/x"
 pe() { ev --perception "$@" > /dev/null || fail "eval --perception $*"; }
-pe --out "$dir/ss-default"; pe --camera-supersample 2 --out "$dir/ss2"; pe --camera-supersample 3 --out "$dir/ss3"
-cmp -s <(steps ss-default) <(steps ss2) || fail "--camera-supersample 2 (the default) changed the flight"
-cmp -s <(steps ss-default) <(steps ss3) && fail "--camera-supersample 3 did not change the perception flight"
-"$cfn" race --track $track --pilot pid1 --perception --camera-supersample 3 --out "$dir/race-ss3" \
+pe --out "$dir/ss-default"; pe --camera-supersample 3 --out "$dir/ss3"; pe --camera-supersample 2 --out "$dir/ss2"
+cmp -s <(steps ss-default) <(steps ss3) || fail "--camera-supersample 3 (the default) changed the flight"
+cmp -s <(steps ss-default) <(steps ss2) && fail "--camera-supersample 2 did not change the perception flight"
+"$cfn" race --track $track --pilot pid1 --perception --camera-supersample 2 --out "$dir/race-ss2" \
   > /dev/null 2>&1
-cmp -s <(grep -v '^#' "$dir/race-ss3/short-a-pid1.csv") <(steps ss3) || fail "race --camera-supersample 3: not eval's flight"
-# A dataset at 3x: the same flight (pid1 on ground truth), other pixels, in the frames and in the
+cmp -s <(grep -v '^#' "$dir/race-ss2/short-a-pid1.csv") <(steps ss2) || fail "race --camera-supersample 2: not eval's flight"
+# A dataset at 2x: the same flight (pid1 on ground truth), other pixels, in the frames and in the
 # perturbed views rendered beside them.
-short_ds --camera-supersample 2 --out "$dir/ss2.ds"
-cmp -s "$dir/rk3.ds" "$dir/ss2.ds" || fail "dataset --camera-supersample 2 (the default) changed the frames"
-short_ds --camera-supersample 3 --perturbed-views 1 --out "$dir/ss3v.ds"
-short_ds --perturbed-views 1 --out "$dir/ss2v.ds"
-cmp -s "$dir/ss3v.ds" "$dir/ss2v.ds" && fail "dataset --camera-supersample 3 recorded the default's frames"
+short_ds --camera-supersample 3 --out "$dir/ss3.ds"
+cmp -s "$dir/rk3.ds" "$dir/ss3.ds" || fail "dataset --camera-supersample 3 (the default) changed the frames"
+short_ds --camera-supersample 2 --perturbed-views 1 --out "$dir/ss2v.ds"
+short_ds --perturbed-views 1 --out "$dir/ss3v.ds"
+cmp -s "$dir/ss3v.ds" "$dir/ss2v.ds" && fail "dataset --camera-supersample 2 recorded the default's frames"
 echo "eval_diagnostics_test: passed (random:0.5 flew $k of $n frames on ground truth)"
