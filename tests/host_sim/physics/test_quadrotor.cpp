@@ -322,19 +322,28 @@ TEST(Quadrotor, DirectRungeKuttaStepsGiveSimbodyIntegratorsStatesBitForBit) {
   }
 }
 
-TEST(Quadrotor, OneMillisecondStepsStayWithinTheStatedErrorOfTenTimesSmallerSteps) {
-  SimOptions fine;
-  fine.max_internal_step_s = kDt / 10;
-  Quadrotor coarse_quad;
-  Quadrotor fine_quad(QuadParams::racing_5inch(), fine);
+// The largest position gap over the 5 s manoeuvre between one internal step per command period
+// and ten, for the method and the period given.
+double gap_to_ten_times_smaller_steps(IntegrationMethod method, double period_s) {
+  SimOptions coarse, fine;
+  coarse.method = fine.method = method;
+  coarse.max_internal_step_s = period_s;
+  fine.max_internal_step_s = period_s / 10;
+  Quadrotor coarse_quad(QuadParams::racing_5inch(), coarse), fine_quad(QuadParams::racing_5inch(), fine);
   std::vector<Eigen::Vector3d> coarse_positions;
-  testing::fly_manoeuvre(coarse_quad, 5.0, kDt, 1, [&](long, const RigidState& s) {
+  testing::fly_manoeuvre(coarse_quad, 5.0, period_s, 1, [&](long, const RigidState& s) {
     coarse_positions.push_back(s.position_m);
   });
   double max_error = 0;
-  testing::fly_manoeuvre(fine_quad, 5.0, kDt, 10, [&](long k, const RigidState& s) {
+  testing::fly_manoeuvre(fine_quad, 5.0, period_s, 10, [&](long k, const RigidState& s) {
     max_error = std::max(max_error, (s.position_m - coarse_positions[static_cast<size_t>(k)]).norm());
   });
+  return max_error;
+}
+
+TEST(Quadrotor, OneMillisecondStepsStayWithinTheStatedErrorOfTenTimesSmallerSteps) {
+  ASSERT_EQ(SimOptions{}.method, IntegrationMethod::RungeKutta2);  // the library's default
+  const double max_error = gap_to_ten_times_smaller_steps(SimOptions{}.method, kDt);
   EXPECT_LT(max_error, kStatedStepErrorM);
   EXPECT_GT(max_error, 0.0);  // the two runs really used different steps
 }
@@ -343,20 +352,7 @@ TEST(Quadrotor, OneMillisecondStepsStayWithinTheStatedErrorOfTenTimesSmallerStep
 // RungeKutta3 step per 2 ms command, against the same commands flown with ten RungeKutta3 steps
 // each. docs/physics.md states the bound.
 TEST(Quadrotor, TheRacesRungeKutta3StepStaysWithinItsStatedErrorOfTenTimesSmallerSteps) {
-  constexpr double kRaceStepS = 2e-3;
-  SimOptions race, fine;
-  race.method = fine.method = IntegrationMethod::RungeKutta3;
-  race.max_internal_step_s = kRaceStepS;
-  fine.max_internal_step_s = kRaceStepS / 10;
-  Quadrotor race_quad(QuadParams::racing_5inch(), race), fine_quad(QuadParams::racing_5inch(), fine);
-  std::vector<Eigen::Vector3d> race_positions;
-  testing::fly_manoeuvre(race_quad, 5.0, kRaceStepS, 1, [&](long, const RigidState& s) {
-    race_positions.push_back(s.position_m);
-  });
-  double max_error = 0;
-  testing::fly_manoeuvre(fine_quad, 5.0, kRaceStepS, 10, [&](long k, const RigidState& s) {
-    max_error = std::max(max_error, (s.position_m - race_positions[static_cast<size_t>(k)]).norm());
-  });
+  const double max_error = gap_to_ten_times_smaller_steps(IntegrationMethod::RungeKutta3, 2e-3);
   RecordProperty("max_error_mm", std::to_string(max_error * 1e3));
   std::printf("max position error of the race step: %.4f mm\n", max_error * 1e3);
   EXPECT_LT(max_error, kStatedRaceStepErrorM);
