@@ -78,7 +78,9 @@ EvalGrid::EvalGrid(EvalGridOptions o) : options_(std::move(o)) {
   if (options_.camera_uptilt_deg != render::kShippedCameraUptiltDeg) diag << "camera_uptilt " << options_.camera_uptilt_deg << "\n";
   if (options_.camera_supersample != render::kShippedSupersample)
     diag << "camera_supersample " << options_.camera_supersample << "\n";
-  if (options_.physics != kDefaultPhysics) diag << "physics " << physics_step_name(options_.physics) << "\n";
+  // Keyed to rk2-1ms, the default when grids first had fingerprints, not to kDefaultPhysics: a
+  // grid keeps its fingerprint when the default changes, so --resume never mixes two physics.
+  if (options_.physics != PhysicsStep::Rk2Every1ms) diag << "physics " << physics_step_name(options_.physics) << "\n";
   if (!options_.host_perception_model.empty())
     diag << "host_perception " << options_.host_perception_arch << " " << options_.host_perception_model.string() << "\n";
   if (!diag.str().empty()) h = fnv1a(diag.str(), h);

@@ -46,7 +46,7 @@ struct EvalGridOptions {
   std::string camera_input = render::network_input_name(render::kShippedPerceptionInput);
   double camera_uptilt_deg = render::kShippedCameraUptiltDeg;  // RaceOptions::camera_uptilt_deg
   int camera_supersample = render::kShippedSupersample;        // RaceOptions::camera_supersample
-  PhysicsStep physics = kDefaultPhysics;              // RaceOptions::physics
+  PhysicsStep physics = kDefaultPhysics;                       // RaceOptions::physics
   VehicleLimits limits;                    // for the reference laps
 };
 

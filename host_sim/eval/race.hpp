@@ -1,8 +1,8 @@
 // One race: a track flown by the firmware (through an FcLink) in the Simbody simulator, judged
 // by the referee, in lockstep on simulated time: physics and firmware at 500 Hz (physics at
-// 1 kHz with --physics rk2-1ms), camera at 60 Hz. Writes the flight log (CSV) and the top-down trajectory plot (PNG). run_race is a
-// thin driver over the steppable Episode (host_sim/eval/episode.hpp) with the flight log, the
-// plot and on_camera_frame as its observers.
+// 1 kHz with --physics rk2-1ms), camera at 60 Hz. Writes the flight log (CSV) and the top-down
+// trajectory plot (PNG). run_race is a thin driver over the steppable Episode
+// (host_sim/eval/episode.hpp) with the flight log, the plot and on_camera_frame as its observers.
 #pragma once
 
 #include "host_sim/bridge/fault_injection.hpp"
@@ -66,10 +66,11 @@ struct TruthFrames {
 TruthFrames parse_truth_frames(const std::string& text);
 
 // How a race steps the physics (docs/physics.md, "Integration"): one RungeKutta3 step per 2 ms
-// firmware step, the default since 2026-12-25, with which every current result and shipped
-// network was made (70x more accurate on the test manoeuvre than the step before it and faster
-// races, docs/performance.md); or Simbody's RungeKutta2 every 1 ms, the default until then,
-// which the results dated before it were flown with.
+// firmware step, the default since 2026-12-25, on which every current result was flown and
+// every shipped CFN learned (70x more accurate on the test manoeuvre than the step before it,
+// and faster races, docs/performance.md); or Simbody's RungeKutta2 every 1 ms, the default
+// until then, on which the older results and the shipped perception network's recordings were
+// flown (docs/results.md, "The races' physics step since 2026-12-25").
 enum class PhysicsStep { Rk2Every1ms, Rk3Every2ms };
 inline constexpr PhysicsStep kDefaultPhysics = PhysicsStep::Rk3Every2ms;
 const char* physics_step_name(PhysicsStep p);  // "rk2-1ms", "rk3-2ms"

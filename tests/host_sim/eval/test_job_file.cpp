@@ -214,8 +214,6 @@ TEST(EvalGrid, CellsNestConditionSeedPolicyTrackAndRowsAreLabelled) {
   EvalGridOptions rk2 = o;
   rk2.physics = cfn::eval::PhysicsStep::Rk2Every1ms;
   EXPECT_NE(EvalGrid(rk2).fingerprint(), g.fingerprint()) << "the physics step changes flights";
-  rk2.physics = cfn::eval::kDefaultPhysics;
-  EXPECT_EQ(EvalGrid(rk2).fingerprint(), g.fingerprint()) << "the default is not in the fingerprint";
   EvalGridOptions bad = o;
   bad.policies = {"pid3"};
   EXPECT_TRUE(contains(error_of([&] { EvalGrid{bad}; }), "pid3"));

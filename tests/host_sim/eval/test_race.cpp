@@ -132,8 +132,8 @@ TEST(Race, Pid2FliesFarFasterThanPid1) {
 
 // RaceOptions::physics: the default (one RungeKutta3 step per 2 ms firmware step) flies the race
 // the step before it (RungeKutta2 every 1 ms) flies, to within a few centimetres, and the option
-// really reaches the physics (the flight logs differ). Both logs have one row per firmware step, at the same times, up to
-// the finish.
+// really reaches the physics (the flight logs differ). Both logs have one row per firmware
+// step, at the same times, up to the finish.
 TEST(Race, TheRk3DefaultFliesTheRk2StepsRaceWithinCentimetres) {
   const fs::path dir = cfn::test_support::scratch_path("race-physics");
   RaceOptions o = pid1_on_small_track(dir);
