@@ -109,6 +109,11 @@ void BusLink::flush() {
     ~Empty() { queue.clear(); }
   } empty{outgoing_};
   bus_->send_batch(outgoing_.data(), outgoing_.size());
+  // The steps before this one go to disk now, while the firmware works on this one: a flush
+  // after the answer put a system call on the lockstep's path. So between two steps the file
+  // holds every whole step but the latest; every way out of the link (end_run, a timeout, the
+  // peer's exit, the destructor) flushes the rest.
+  if (recording_file_.is_open()) recording_file_.flush();
   // Recorded once sent, while the firmware works on them: formatting the lines before the
   // send put them on the lockstep's path. The file's order and stamps are the same (nothing
   // is received in between, and stamp_us_ moves only after the step's send).
@@ -241,8 +246,6 @@ FcResponse BusLink::step(const FcRequest& request) {
       // The core's flags come with the telemetry (PilotTelemetry::core_flags), as in process.
       if (step_status_ && (motors_->parts & proto::kAnswerHasStatus) != 0U) status_ = step_status_;
       ++lockstep_.steps;
-      // Whole steps on disk: a reader (replay, a test) sees the run even while the link lives.
-      if (recording_file_.is_open()) recording_file_.flush();
       return last_;
     }
   }

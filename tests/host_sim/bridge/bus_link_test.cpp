@@ -99,6 +99,15 @@ TEST(BusLink, RaceOverMemBusGivesTheInProcessFlightLogAndReplaysIdentically) {
   // The recording beside the flight log replays into a fresh node with zero differences.
   const fs::path rec = dir / "bus.candump.log";
   ASSERT_EQ(bus_link.recording(), rec);
+  // While the link lives, the file holds every whole step but the latest (flushed during the
+  // next step's wait, off the lockstep's path); ending the run writes the rest.
+  {
+    std::ifstream live(rec);
+    const sil::ReplayReport r = sil::replay(live, rec.string());
+    EXPECT_TRUE(r.identical()) << sil::describe(r, rec.string());
+    EXPECT_EQ(r.steps, 749U);
+  }
+  bus_link.end_run();
   std::ifstream in(rec);
   const sil::ReplayReport r = sil::replay(in, rec.string());
   EXPECT_TRUE(r.identical()) << sil::describe(r, rec.string());
